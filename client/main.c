@@ -1,0 +1,31 @@
+/* main.c — `roughgas`: run a job locally, or talk to roughgasd over HTTP. */
+#include <stdio.h>
+#include <string.h>
+
+#include "client.h"
+
+static void usage(FILE *f)
+{
+    fputs("usage:\n"
+          "  roughgas run --local -                  job JSON on stdin, result JSON on stdout\n"
+          "  roughgas run --local --kind theory --alpha 0.9 --beta 0 [--kappa 0.4] [--curves csv]\n"
+          "  roughgas submit|status|wait|cancel|result|curves|sweep … [--server URL]\n"
+          "  roughgas help\n",
+          f);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return RG_EXIT_USAGE;
+    }
+    const char *cmd = argv[1];
+    if (strcmp(cmd, "help") == 0 || strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0) {
+        usage(stdout);
+        return RG_EXIT_OK;
+    }
+    if (strcmp(cmd, "run") == 0)
+        return rg_client_run_local(argc - 2, argv + 2);
+    return rg_client_remote(argc - 1, argv + 1);
+}

@@ -1,0 +1,115 @@
+/* job.c — see job.h. */
+#include "job.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg_error *err)
+{
+    *doc = NULL;
+    json_t *d = json_object();
+    json_t *params = rg_params_to_json(p);
+    if (d == NULL || params == NULL ||
+        json_object_set_new(d, "kind", json_string(rg_kind_name(p->kind))) ||
+        json_object_set_new(d, "params", params) ||
+        json_object_set_new(d, "engine_version", json_string(rg_engine_version(p->kind)))) {
+        json_decref(d);
+        return rg_fail(err, RG_ENOMEM, "", "out of memory building the result document");
+    }
+    rg_status s = p->kind == RG_KIND_DSMC ? rg_dsmc_fill(p, hooks, d, err)
+                                          : rg_theory_fill(p, hooks, d, err);
+    if (s != RG_OK) {
+        json_decref(d);
+        return s;
+    }
+    *doc = d;
+    return RG_OK;
+}
+
+int rg_hooks_progress(const rg_hooks *hooks, double fraction)
+{
+    if (hooks == NULL || hooks->progress == NULL)
+        return 0;
+    return hooks->progress(hooks->ctx, fraction);
+}
+
+char *rg_json_dump(const json_t *doc)
+{
+    return json_dumps(doc, JSON_COMPACT | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(15));
+}
+
+json_t *rg_json_array_of(const double *x, int n)
+{
+    json_t *a = json_array();
+    if (a == NULL)
+        return NULL;
+    for (int i = 0; i < n; i++) {
+        /* JSON has no NaN/Inf: a non-finite value (never expected) is written as null. */
+        json_t *v = isfinite(x[i]) ? json_real(x[i]) : json_null();
+        if (v == NULL || json_array_append_new(a, v)) {
+            json_decref(a);
+            return NULL;
+        }
+    }
+    return a;
+}
+
+static int column_wanted(const char *name, const char *only)
+{
+    if (only == NULL || strcmp(name, "N") == 0)
+        return 1;
+    size_t n = strlen(name);
+    for (const char *q = only; *q;) {
+        const char *e = strchr(q, ',');
+        size_t len = e ? (size_t)(e - q) : strlen(q);
+        if (len == n && strncmp(q, name, n) == 0)
+            return 1;
+        if (e == NULL)
+            break;
+        q = e + 1;
+    }
+    return 0;
+}
+
+char *rg_curves_csv(const json_t *curves, const char *only)
+{
+    if (!json_is_object(curves))
+        return NULL;
+    const json_t *cols[64];
+    const char *names[64];
+    int nc = 0;
+    size_t rows = 0;
+    const char *key;
+    json_t *val;
+    json_object_foreach((json_t *)curves, key, val) {
+        if (!json_is_array(val) || !column_wanted(key, only) || nc == 64)
+            continue;
+        if (nc == 0 || json_array_size(val) < rows)
+            rows = json_array_size(val);
+        names[nc] = key;
+        cols[nc++] = val;
+    }
+    size_t cap = 64 + rows * (size_t)nc * 24 + (size_t)nc * 16, len = 0;
+    char *out = malloc(cap);
+    if (out == NULL)
+        return NULL;
+    for (int c = 0; c < nc; c++)
+        len += (size_t)snprintf(out + len, cap - len, "%s%s", c ? "," : "", names[c]);
+    out[len++] = '\n';
+    for (size_t r = 0; r < rows; r++) {
+        for (int c = 0; c < nc; c++) {
+            const json_t *v = json_array_get(cols[c], r);
+            if (c)
+                out[len++] = ',';
+            if (json_is_number(v))
+                len += (size_t)snprintf(out + len, cap - len, "%.15g", json_number_value(v));
+            else
+                len += (size_t)snprintf(out + len, cap - len, "nan");
+        }
+        out[len++] = '\n';
+    }
+    out[len] = '\0';
+    return out;
+}

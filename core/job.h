@@ -1,0 +1,48 @@
+/* job.h — running a job and its result document.
+ *
+ * rg_job_run is the one entry point that `roughgas run --local`, the daemon's workers and batch
+ * scripts share: it dispatches on the kind and returns the result document (DESIGN.md §3, the
+ * API contract) as a jansson object:
+ *   {"kind", "params" (normalized), "engine_version", … engine fields …}
+ * The engines add their own fields to the document (see rg_theory_fill, rg_dsmc_fill). */
+#ifndef RG_JOB_H
+#define RG_JOB_H
+
+#include <jansson.h>
+
+#include "params.h"
+#include "rg_error.h"
+
+/* Hooks a caller gives a running job. progress(ctx, fraction) is called only from the thread
+ * that called rg_job_run, with fraction in [0, 1] non-decreasing, at least every ~0.25 s of
+ * wall time for long jobs; a nonzero return asks the job to stop, and the job then returns
+ * RG_ECANCELLED promptly (well within a second). hooks and progress may be NULL. */
+typedef struct {
+    int (*progress)(void *ctx, double fraction);
+    void *ctx;
+} rg_hooks;
+
+/* Runs the job and sets *doc to a new result document. On failure *doc is NULL and err says
+ * why. */
+rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg_error *err);
+
+/* Engines: add their fields to doc (which already holds kind, params, engine_version). */
+rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err);
+rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err);
+
+/* Calls hooks->progress when there is one; returns nonzero when the caller asked to stop. */
+int rg_hooks_progress(const rg_hooks *hooks, double fraction);
+
+/* Serializes a document the way every layer does (compact, keys in insertion order, reals with
+ * 15 significant digits: one formatting for local runs, the store and the API). malloc'd. */
+char *rg_json_dump(const json_t *doc);
+
+/* Helpers for engines building documents: a JSON array of n doubles (NULL on OOM). */
+json_t *rg_json_array_of(const double *x, int n);
+
+/* The "curves" object of a document as CSV: a header line, then one line per N. Columns are
+ * the object's arrays in their order (N first); names listed in `only` (comma-separated, NULL
+ * for all) restrict the columns, N always kept. malloc'd; NULL on OOM or a malformed object. */
+char *rg_curves_csv(const json_t *curves, const char *only);
+
+#endif

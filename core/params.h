@@ -1,0 +1,86 @@
+/* params.h — job parameters: parsing from JSON, validation, defaults, canonical form, grid.
+ *
+ * A job is (kind, parameters). Everything that enters a computation is in rg_params, so the
+ * canonical form of rg_params (plus the engine version) identifies a result: it is the cache
+ * key. `threads` is the one exception: results are bit-identical for any thread count, so it is
+ * left out of the key. Field names are the JSON names of DESIGN.md and the API. */
+#ifndef RG_PARAMS_H
+#define RG_PARAMS_H
+
+#include <jansson.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "rg_error.h"
+
+typedef enum { RG_KIND_THEORY = 0, RG_KIND_DSMC = 1 } rg_kind;
+typedef enum { RG_SPACING_LOG = 0, RG_SPACING_LINEAR = 1 } rg_spacing;
+
+typedef struct {
+    rg_kind kind;
+    double alpha;       /* normal restitution, [0, 1] */
+    double beta;        /* tangential restitution, [-1, 1] (-1 smooth, +1 perfectly rough) */
+    double kappa;       /* reduced moment of inertia 4I/(m sigma^2), (0, 2/3]; default 2/5 */
+    double theta0;      /* initial T_r/T_t of the two-temperature Maxwellian, > 0; default 1 */
+    double collisions;  /* N_max: collisions per particle to evolve to */
+    int samples;        /* points of the output grid in N, N = 0 included */
+    rg_spacing spacing; /* log (default) or linear grid in N */
+    /* DSMC only (zero for theory jobs). */
+    int64_t particles;
+    int replicas;
+    uint64_t seed;
+    int threads;         /* worker threads for the replicas; 0 = one per core; not in the key */
+    double average_from; /* start N of the stationary average window; < 0 = choose automatically */
+} rg_params;
+
+/* Caps that refuse absurd jobs. The server may change them; rg_limits_default gives the
+ * values used by `roughgas run --local` and by default in roughgasd. */
+typedef struct {
+    int64_t max_particles;
+    int max_replicas;
+    int max_threads;
+    int max_samples;
+    double max_collisions;     /* N_max cap for DSMC */
+    double max_theory_collisions;
+    double max_memory_bytes;   /* particles * replicas * bytes per particle */
+    double max_work;           /* particles * replicas * collisions: binary collisions in all */
+} rg_limits;
+
+void rg_limits_default(rg_limits *lim);
+
+/* Bytes of particle state per particle in the DSMC engine (for the memory cap). */
+#define RG_DSMC_BYTES_PER_PARTICLE 64.0
+
+/* Validates a job body (a JSON object) and fills *out with defaults. Unknown fields, wrong
+ * types, NaN/Inf, out-of-range values and sizes over `lim` are refused with err->field naming
+ * the field. lim may be NULL for the defaults. */
+rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_params *out,
+                              rg_error *err);
+
+/* The same from JSON text (malformed JSON → RG_EINVAL with field ""). */
+rg_status rg_params_from_text(const char *text, size_t len, const rg_limits *lim,
+                              rg_params *out, rg_error *err);
+
+/* The normalized parameters as a JSON object (every field of the kind, defaults filled).
+ * Returns a new reference, or NULL when out of memory. */
+json_t *rg_params_to_json(const rg_params *p);
+
+/* The canonical form: compact JSON, keys sorted, floats in their shortest round-trip form,
+ * `threads` left out. Parsing it back gives bit-identical parameters. malloc'd; NULL on OOM. */
+char *rg_params_canonical(const rg_params *p);
+
+/* "theory" / "dsmc"; rg_kind_from_name returns -1 for an unknown name. */
+const char *rg_kind_name(rg_kind kind);
+int rg_kind_from_name(const char *name);
+
+/* The engine version of a kind: part of the cache key; bumped whenever numbers could change. */
+const char *rg_engine_version(rg_kind kind);
+
+/* The output grid in N: fills N[0..p->samples-1] (N[0] = 0, increasing, N[last] = collisions).
+ * Log spacing starts at min(0.01, collisions/10) after the initial point. */
+void rg_grid_fill(const rg_params *p, double *N);
+
+/* Writes the shortest decimal form of a finite x that strtod reads back exactly. */
+void rg_format_double(double x, char *buf, size_t size);
+
+#endif

@@ -1,0 +1,23 @@
+/* testlib.h — a tiny assertion kit for the ctest programs. Each check prints one line on
+ * failure; rg_test_done() prints "N passed, M failed" and gives the exit status. */
+#ifndef RG_TESTLIB_H
+#define RG_TESTLIB_H
+
+#include <stdio.h>
+
+extern int rg_test_passed, rg_test_failed;
+
+/* Records one check; returns cond so a test can stop early. */
+int rg_test_check(int cond, const char *file, int line, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+
+#define CHECK(cond, ...) rg_test_check(!!(cond), __FILE__, __LINE__, __VA_ARGS__)
+/* |a - b| <= tol, with the values printed on failure. */
+#define CHECK_NEAR(a, b, tol, what)                                                                \
+    rg_test_check(fabs((double)(a) - (double)(b)) <= (double)(tol), __FILE__, __LINE__,            \
+                  "%s: %.17g vs %.17g (|diff| %.3g > tol %.3g)", (what), (double)(a), (double)(b), \
+                  fabs((double)(a) - (double)(b)), (double)(tol))
+
+int rg_test_done(void);
+
+#endif
