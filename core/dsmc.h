@@ -1,0 +1,140 @@
+/* dsmc.h — direct simulation Monte Carlo of the homogeneous Boltzmann–Enskog equation for
+ * inelastic rough hard spheres (DESIGN.md §2, issue 3).
+ *
+ * One homogeneous cell of n particles in which every pair is a candidate. A candidate pair is
+ * accepted with probability |g|/g_max, with the strict majorant g_max = 2 max_i |v_i| (the mean
+ * velocity is kept at zero), and σ̂ is then drawn from the (ĝ·σ̂)-weighted hemisphere, so the
+ * accepted collisions follow the kernel Θ(g·σ̂)(g·σ̂) exactly. g_max is recomputed from the
+ * particles at every maintenance pass, so it follows the cooling (falls as √T) and the
+ * acceptance does not decay. Time is N = accepted binary collisions / n.
+ *
+ * Particle state: v and ω in two arrays of 4 doubles per particle (xyz + pad, 32-byte slots):
+ * 64 bytes per particle (RG_DSMC_BYTES_PER_PARTICLE), and a rejected candidate touches only v.
+ * Every ~N/2 (and at every output point) a maintenance pass subtracts the mean velocity, resets
+ * g_max and the running energy, and, when the temperature has fallen below a threshold,
+ * multiplies all v and ω by a power of two (exact in floating point, so the reduced quantities
+ * are bit-identical with or without it); the accumulated exponent gives absolute T_t, T_r.
+ *
+ * R replicas run on independent xoshiro256++ streams (replica r: the seed's state jumped r
+ * times) in parallel threads; each replica's numbers depend only on (seed, r, parameters), and
+ * replicas are combined in index order, so results are bit-identical for any thread count. */
+#ifndef RG_DSMC_H
+#define RG_DSMC_H
+
+#include <stdint.h>
+
+#include "collision.h"
+#include "job.h"
+#include "moments.h"
+#include "rg_error.h"
+#include "rng.h"
+
+/* The quantities recorded at every output point of every replica. */
+enum {
+    RG_DQ_THETA, RG_DQ_A20, RG_DQ_A02, RG_DQ_A11, RG_DQ_A00_1, /* the theory's five */
+    RG_DQ_T_T, RG_DQ_T_R,                                       /* absolute temperatures */
+    RG_DQ_C6, RG_DQ_W6, RG_DQ_C8, RG_DQ_W8,                     /* ⟨c⁶⟩ ⟨w⁶⟩ ⟨c⁸⟩ ⟨w⁸⟩ */
+    RG_DQ_TAU,      /* reduced time τ = ∫ν dt from the measured collision rate */
+    RG_DSMC_NQ
+};
+
+/* Names of the quantities as they appear in the result document. */
+extern const char *const rg_dsmc_quantity_names[RG_DSMC_NQ];
+
+#define RG_DSMC_RING 16 /* candidate pairs drawn ahead, so their particles can be prefetched */
+#define RG_DSMC_EBUF 64 /* random unit vectors drawn ahead in one batch */
+
+/* One replica's particles and generator. */
+typedef struct {
+    rg_collision_coeffs coeffs;
+    int64_t n;
+    double *v, *w;            /* 4 doubles per particle */
+    void *mem;
+    rg_rng rng;
+    int64_t ring_i[RG_DSMC_RING], ring_j[RG_DSMC_RING];
+    int ring_pos;
+    double ebuf[3 * RG_DSMC_EBUF];
+    int ebuf_pos;
+    double vmax2;             /* ≥ max |v_i|² (exact at maintenance, raised by collisions) */
+    double gmax2, inv_gmax;   /* g_max² = 4 vmax2, 1/g_max */
+    uint64_t collisions;      /* accepted binary collisions */
+    uint64_t candidates;
+    double inv_g_sum;         /* Σ of 1/g_max over the candidates since the last maintenance */
+    double tau;               /* τ at the last maintenance pass */
+    double sqrtT_last;        /* √T_t at the last maintenance pass */
+    int scale_exp;            /* v, ω have been multiplied by 2^scale_exp since the start */
+    double rescale_below;     /* maintenance rescales when T = (T_t+T_r)/2 falls below this */
+    double max_mean_rel;      /* largest |u|/√T_t removed by a maintenance pass */
+} rg_dsmc_system;
+
+/* Allocates the particles of n ≥ 2 (the only allocation; reuse the system for many replicas). */
+rg_status rg_dsmc_system_alloc(rg_dsmc_system *sys, int64_t n, rg_error *err);
+void rg_dsmc_system_free(rg_dsmc_system *sys);
+
+/* Draws the initial two-temperature Maxwellian (T_t = 1, T_r = θ0 exactly after removing the
+ * sample's mean velocity and rescaling) from the generator state *rng, and resets the counters. */
+rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, double kappa,
+                              double theta0, const rg_rng *rng, rg_error *err);
+
+/* Performs exactly `count` accepted collisions (no maintenance; the hot loop). */
+void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count);
+
+/* The maintenance pass described above. */
+void rg_dsmc_maintain(rg_dsmc_system *sys);
+
+/* Moments of the current state (T_t, T_r absolute), optionally adding to histograms of |c|, |w|. */
+void rg_dsmc_measure(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
+                     rg_histogram *hw);
+
+/* A run of R replicas. */
+typedef struct {
+    double alpha, beta, kappa, theta0;
+    int64_t particles;
+    int replicas;
+    uint64_t seed;
+    int threads;          /* 0 = one per online core; never more than replicas */
+    const double *N;      /* the output grid: N[0] = 0, non-decreasing, samples ≥ 1 points */
+    int samples;
+    double hist_from;     /* histograms add up the grid points with N ≥ hist_from */
+    int hist_c_bins, hist_w_bins;        /* 0: defaults (|c| < 6 and |w| < 16, width 0.05) */
+    double hist_c_width, hist_w_width;
+    double maintain_every; /* N between maintenance passes; 0: 0.5 */
+    double rescale_below;  /* 0: 1e-60 */
+} rg_dsmc_config;
+
+typedef struct {
+    int samples, replicas;
+    double *q;                 /* q[(r * samples + k) * RG_DSMC_NQ + quantity] */
+    uint64_t *hist_c, *hist_w; /* per replica: [r * (bins + 1) + i], bins+1 = overflow */
+    int hist_c_bins, hist_w_bins;
+    double hist_c_width, hist_w_width;
+    int hist_points;           /* grid points that went into the histograms */
+    uint64_t collisions, candidates; /* all replicas */
+    double max_mean_rel;       /* momentum check: largest |u|/√T_t removed by maintenance */
+    double wall_seconds;
+    int threads_used;
+} rg_dsmc_result;
+
+/* Runs the replicas. hooks->progress is called only from the calling thread, every ~0.1 s;
+ * a nonzero return stops all replicas within a few milliseconds and gives RG_ECANCELLED.
+ * On success *res owns its arrays (rg_dsmc_result_free). */
+rg_status rg_dsmc_run(const rg_dsmc_config *cfg, const rg_hooks *hooks, rg_dsmc_result *res,
+                      rg_error *err);
+void rg_dsmc_result_free(rg_dsmc_result *res);
+
+/* Value of quantity q at grid point k of replica r. */
+static inline double rg_dsmc_q(const rg_dsmc_result *res, int r, int k, int q)
+{
+    return res->q[((int64_t)r * res->samples + k) * RG_DSMC_NQ + q];
+}
+
+/* Replica mean and standard error (sd/√R; NaN when R = 1) of quantity q at every grid point. */
+void rg_dsmc_curve(const rg_dsmc_result *res, int q, double *mean, double *se);
+
+/* Time average of quantity q over the grid points with N ≥ from (trapezoidal in N), averaged over
+ * replicas, with its standard error: across the replicas' own time averages when R ≥ 2, else from
+ * batch means (5 batches in N). Returns the number of grid points used (0: none). */
+int rg_dsmc_time_average(const rg_dsmc_result *res, const double *N, int q, double from,
+                         double *mean, double *se);
+
+#endif

@@ -1,0 +1,293 @@
+/* test_dsmc.c — the DSMC engine (core/dsmc.h) at small sizes: conservation laws over whole runs,
+ * bit-identical results for any thread count, exact rescaling, acceptance that does not decay,
+ * τ, cancellation from the calling thread, and refusals naming the field. The physics checks
+ * against known values are in test_dsmc_hcs.c and test_dsmc_gs.c. */
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dsmc.h"
+#include "testlib.h"
+
+static void grid(double *N, int samples, double nmax, rg_spacing spacing)
+{
+    rg_params p;
+    memset(&p, 0, sizeof p);
+    p.collisions = nmax, p.samples = samples, p.spacing = spacing;
+    rg_grid_fill(&p, N);
+}
+
+static rg_dsmc_config config(double alpha, double beta, int64_t n, int R, const double *N,
+                             int samples)
+{
+    rg_dsmc_config c;
+    memset(&c, 0, sizeof c);
+    c.alpha = alpha, c.beta = beta, c.kappa = 0.4, c.theta0 = 1.0;
+    c.particles = n, c.replicas = R, c.seed = 42, c.threads = 1;
+    c.N = N, c.samples = samples, c.hist_from = 0.0;
+    return c;
+}
+
+/* Momentum: the bare collision loop, with no maintenance pass, keeps Σv to rounding. */
+static void test_momentum(void)
+{
+    rg_dsmc_system sys;
+    rg_error err;
+    if (!CHECK(rg_dsmc_system_alloc(&sys, 500, &err) == RG_OK, "alloc"))
+        return;
+    rg_rng rng;
+    rg_rng_seed(&rng, 9);
+    CHECK(rg_dsmc_system_init(&sys, 0.7, 0.3, 0.4, 2.0, &rng, &err) == RG_OK, "init");
+    double P0[3] = {0, 0, 0}, P1[3] = {0, 0, 0}, sabs = 0;
+    for (int64_t i = 0; i < sys.n; i++)
+        for (int d = 0; d < 3; d++)
+            P0[d] += sys.v[4 * i + d], sabs += fabs(sys.v[4 * i + d]);
+    rg_dsmc_collide(&sys, 20000); /* N = 40 */
+    double sabs1 = 0;
+    for (int64_t i = 0; i < sys.n; i++)
+        for (int d = 0; d < 3; d++)
+            P1[d] += sys.v[4 * i + d], sabs1 += fabs(sys.v[4 * i + d]);
+    CHECK(sys.collisions == 20000, "collisions counted: %llu", (unsigned long long)sys.collisions);
+    for (int d = 0; d < 3; d++)
+        CHECK(fabs(P1[d] - P0[d]) < 1e-12 * sabs1, "momentum component %d: %.3g -> %.3g (scale %.3g)",
+              d, P0[d], P1[d], sabs1);
+    CHECK(sabs1 < 0.5 * sabs, "the gas cooled (sum|v| %.3g -> %.3g)", sabs, sabs1);
+    rg_dsmc_system_free(&sys);
+}
+
+/* Energy T_t + T_r conserved to 1e-12 relative over a whole run for α = 1, β = ±1. */
+static void test_energy(double beta)
+{
+    double N[30];
+    grid(N, 30, 30.0, RG_SPACING_LOG);
+    rg_dsmc_config c = config(1.0, beta, 1000, 2, N, 30);
+    c.theta0 = 0.5;
+    rg_dsmc_result res;
+    rg_error err;
+    if (!CHECK(rg_dsmc_run(&c, NULL, &res, &err) == RG_OK, "run: %s", err.message))
+        return;
+    double worst = 0;
+    for (int r = 0; r < 2; r++) {
+        double E0 = rg_dsmc_q(&res, r, 0, RG_DQ_T_T) + rg_dsmc_q(&res, r, 0, RG_DQ_T_R);
+        for (int k = 0; k < 30; k++) {
+            double E = rg_dsmc_q(&res, r, k, RG_DQ_T_T) + rg_dsmc_q(&res, r, k, RG_DQ_T_R);
+            worst = fmax(worst, fabs(E / E0 - 1.0));
+        }
+    }
+    CHECK(worst < 1e-12, "beta=%g: energy drift %.3g over N=30", beta, worst);
+    CHECK(res.max_mean_rel < 1e-12, "momentum drift |u|/sqrt(T_t) = %.3g", res.max_mean_rel);
+    /* The rough elastic gas equilibrates θ towards 1 from θ0 = 0.5; the smooth one keeps θ0. */
+    double th = rg_dsmc_q(&res, 0, 29, RG_DQ_THETA);
+    if (beta > 0)
+        CHECK(fabs(th - 1.0) < 0.05, "beta=1: theta -> 1 (equipartition), got %.4g", th);
+    else
+        CHECK(fabs(th - 0.5) < 1e-12, "beta=-1: rotation untouched, theta %.17g", th);
+    rg_dsmc_result_free(&res);
+}
+
+static int same_result(const rg_dsmc_result *a, const rg_dsmc_result *b)
+{
+    size_t nq = (size_t)a->replicas * (size_t)a->samples * RG_DSMC_NQ;
+    return a->replicas == b->replicas && a->samples == b->samples &&
+           memcmp(a->q, b->q, nq * sizeof(double)) == 0 &&
+           memcmp(a->hist_c, b->hist_c,
+                  (size_t)a->replicas * (size_t)(a->hist_c_bins + 1) * sizeof(uint64_t)) == 0 &&
+           memcmp(a->hist_w, b->hist_w,
+                  (size_t)a->replicas * (size_t)(a->hist_w_bins + 1) * sizeof(uint64_t)) == 0 &&
+           a->collisions == b->collisions && a->candidates == b->candidates;
+}
+
+/* One seed: the same bits with 1, 2 and 3 threads; another seed: different numbers. */
+static void test_threads(void)
+{
+    double N[20];
+    grid(N, 20, 10.0, RG_SPACING_LOG);
+    rg_dsmc_config c = config(0.8, 0.2, 800, 3, N, 20);
+    c.hist_from = 2.0;
+    rg_dsmc_result r1, r2, r3, r4;
+    rg_error err;
+    CHECK(rg_dsmc_run(&c, NULL, &r1, &err) == RG_OK, "threads=1");
+    c.threads = 2;
+    CHECK(rg_dsmc_run(&c, NULL, &r2, &err) == RG_OK, "threads=2");
+    c.threads = 3;
+    CHECK(rg_dsmc_run(&c, NULL, &r3, &err) == RG_OK, "threads=3");
+    CHECK(r2.threads_used == 2 && r3.threads_used == 3, "threads used %d %d", r2.threads_used,
+          r3.threads_used);
+    CHECK(same_result(&r1, &r2), "1 and 2 threads give bit-identical results");
+    CHECK(same_result(&r1, &r3), "1 and 3 threads give bit-identical results");
+    c.seed = 43;
+    CHECK(rg_dsmc_run(&c, NULL, &r4, &err) == RG_OK, "seed 43");
+    CHECK(!same_result(&r1, &r4), "another seed gives other numbers");
+    /* Replicas are independent streams: replica 0 and 1 differ. */
+    CHECK(rg_dsmc_q(&r1, 0, 19, RG_DQ_A20) != rg_dsmc_q(&r1, 1, 19, RG_DQ_A20),
+          "replicas differ");
+    rg_dsmc_result_free(&r1), rg_dsmc_result_free(&r2), rg_dsmc_result_free(&r3);
+    rg_dsmc_result_free(&r4);
+}
+
+/* Rescaling by powers of two is exact: forcing it at every pass changes no bit of the reduced
+ * quantities nor of the absolute temperatures. A strongly inelastic gas cools by ~1e-13 here. */
+static void test_rescale(void)
+{
+    double N[15];
+    grid(N, 15, 40.0, RG_SPACING_LINEAR);
+    rg_dsmc_config c = config(0.3, 0.6, 600, 1, N, 15);
+    rg_dsmc_result a, b;
+    rg_error err;
+    CHECK(rg_dsmc_run(&c, NULL, &a, &err) == RG_OK, "default rescale");
+    c.rescale_below = 1e300; /* rescale at every maintenance pass */
+    CHECK(rg_dsmc_run(&c, NULL, &b, &err) == RG_OK, "forced rescale");
+    CHECK(same_result(&a, &b), "forced rescaling leaves every number bit-identical");
+    double T0 = rg_dsmc_q(&a, 0, 0, RG_DQ_T_T), T1 = rg_dsmc_q(&a, 0, 14, RG_DQ_T_T);
+    CHECK(T1 < 1e-6 * T0, "the gas cooled strongly: T_t %.3g -> %.3g", T0, T1);
+    rg_dsmc_result_free(&a), rg_dsmc_result_free(&b);
+}
+
+/* The majorant follows the cooling: the acceptance at the end of a run where T falls by many
+ * orders of magnitude is that of the start, within noise. */
+static void test_acceptance(void)
+{
+    rg_dsmc_system sys;
+    rg_error err;
+    if (!CHECK(rg_dsmc_system_alloc(&sys, 2000, &err) == RG_OK, "alloc"))
+        return;
+    rg_rng rng;
+    rg_rng_seed(&rng, 5);
+    rg_dsmc_system_init(&sys, 0.2, 0.0, 0.4, 1.0, &rng, &err);
+    double first = 0, last = 0;
+    for (int k = 0; k < 120; k++) { /* N = 60 */
+        uint64_t c0 = sys.candidates;
+        rg_dsmc_collide(&sys, 1000);
+        double acc = 1000.0 / (double)(sys.candidates - c0);
+        if (k < 10)
+            first += acc / 10;
+        if (k >= 110)
+            last += acc / 10;
+        rg_dsmc_maintain(&sys);
+    }
+    rg_moments m;
+    rg_dsmc_measure(&sys, &m, NULL, NULL);
+    CHECK(m.T_t < 1e-10, "the gas cooled: T_t = %.3g", m.T_t);
+    CHECK(first > 0.1 && fabs(last / first - 1.0) < 0.25, "acceptance %.3f at start, %.3f at end",
+          first, last);
+    rg_dsmc_system_free(&sys);
+}
+
+/* τ: for elastic smooth spheres (a Maxwellian for ever) dN/dτ = 1, so τ(N) = N. */
+static void test_tau(void)
+{
+    double N[5] = {0, 1, 5, 10, 20};
+    rg_dsmc_config c = config(1.0, -1.0, 2000, 2, N, 5);
+    rg_dsmc_result res;
+    rg_error err;
+    if (!CHECK(rg_dsmc_run(&c, NULL, &res, &err) == RG_OK, "run"))
+        return;
+    for (int r = 0; r < 2; r++)
+        CHECK_NEAR(rg_dsmc_q(&res, r, 4, RG_DQ_TAU) / 20.0, 1.0, 0.01, "tau/N at N=20");
+    CHECK(rg_dsmc_q(&res, 0, 0, RG_DQ_TAU) == 0.0, "tau(0) = 0");
+    rg_dsmc_result_free(&res);
+}
+
+typedef struct {
+    pthread_t caller;
+    int calls, other_thread, cancel_after;
+    double last;
+} hook_state;
+
+static int hook(void *ctx, double f)
+{
+    hook_state *h = ctx;
+    h->calls++;
+    if (!pthread_equal(h->caller, pthread_self()))
+        h->other_thread++;
+    h->last = f;
+    return h->calls > h->cancel_after;
+}
+
+static void test_cancel(void)
+{
+    double N[10];
+    grid(N, 10, 1e4, RG_SPACING_LOG);
+    rg_dsmc_config c = config(0.9, 0.0, 20000, 2, N, 10); /* ~4e8 collisions: never finishes */
+    c.threads = 2;
+    hook_state h = {pthread_self(), 0, 0, 2, 0};
+    rg_hooks hooks = {hook, &h};
+    rg_dsmc_result res;
+    rg_error err;
+    rg_error_clear(&err);
+    rg_status s = rg_dsmc_run(&c, &hooks, &res, &err);
+    CHECK(s == RG_ECANCELLED, "cancelled run returns RG_ECANCELLED (got %d)", s);
+    CHECK(h.calls == 3 && h.other_thread == 0, "hook called %d times, %d from another thread",
+          h.calls, h.other_thread);
+    CHECK(h.last >= 0 && h.last < 0.5, "progress fraction %.3g", h.last);
+    CHECK(res.q == NULL, "no result arrays after a cancel");
+}
+
+static void test_refusals(void)
+{
+    double N[3] = {0, 1, 2}, Nbad[3] = {0, 2, 1};
+    static const struct {
+        int which;
+        const char *field;
+    } cases[] = {{0, "alpha"}, {1, "beta"}, {2, "kappa"}, {3, "particles"}, {4, "replicas"},
+                 {5, "theta0"}, {6, "threads"}, {7, "collisions"}, {8, "samples"}};
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        rg_dsmc_config c = config(0.9, 0.0, 100, 1, N, 3);
+        switch (cases[i].which) {
+        case 0: c.alpha = 1.2; break;
+        case 1: c.beta = NAN; break;
+        case 2: c.kappa = 0.9; break;
+        case 3: c.particles = 1; break;
+        case 4: c.replicas = 0; break;
+        case 5: c.theta0 = -1; break;
+        case 6: c.threads = -2; break;
+        case 7: c.N = Nbad; break;
+        case 8: c.samples = 0; break;
+        }
+        rg_dsmc_result res;
+        rg_error err;
+        rg_error_clear(&err);
+        rg_status s = rg_dsmc_run(&c, NULL, &res, &err);
+        CHECK(s == RG_EINVAL && strcmp(err.field, cases[i].field) == 0,
+              "bad %s: status %d field '%s'", cases[i].field, s, err.field);
+    }
+    /* Through the job layer: DSMC bodies refused with the field named. */
+    static const struct {
+        const char *body, *field;
+        rg_status code;
+    } jobs[] = {
+        {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":1}", "particles", RG_EINVAL},
+        {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":\"many\"}", "particles", RG_EINVAL},
+        {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"replicas\":-1}", "replicas", RG_EINVAL},
+        {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"seed\":1.5}", "seed", RG_EINVAL},
+        {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"average_from\":-2}", "average_from", RG_EINVAL},
+        {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"theta0\":0}", "theta0", RG_EINVAL},
+        {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":2e7,\"replicas\":200}", "particles", RG_ETOOBIG},
+        {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":1e6,\"replicas\":100,\"collisions\":1e5}", "collisions", RG_ETOOBIG},
+        {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"partcles\":1000}", "partcles", RG_EINVAL},
+    };
+    for (size_t i = 0; i < sizeof jobs / sizeof jobs[0]; i++) {
+        rg_params p;
+        rg_error err;
+        rg_error_clear(&err);
+        rg_status s = rg_params_from_text(jobs[i].body, strlen(jobs[i].body), NULL, &p, &err);
+        CHECK(s == jobs[i].code && strcmp(err.field, jobs[i].field) == 0,
+              "job %zu: status %d field '%s' (want %d '%s')", i, s, err.field, jobs[i].code,
+              jobs[i].field);
+    }
+}
+
+int main(void)
+{
+    test_momentum();
+    test_energy(-1.0);
+    test_energy(1.0);
+    test_threads();
+    test_rescale();
+    test_acceptance();
+    test_tau();
+    test_cancel();
+    test_refusals();
+    return rg_test_done();
+}
