@@ -1,0 +1,748 @@
+/* gs.c — the Grad–Sonine theory: collisional moments, evolution, stationary state, linear
+ * stability, relaxation periods and marginal distributions. See gs.h; equation numbers are the
+ * supplement's of Vega Reyes, Santos, Kremer, PRE 89, 020202(R) (2014). */
+#include "gs.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_deriv.h>
+#include <gsl/gsl_eigen.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_linalg.h>
+#include <gsl/gsl_odeiv2.h>
+#include <gsl/gsl_roots.h>
+
+#include "relax.h"
+
+/* ODE tolerances (relative, absolute on the log variables) for every evolution. */
+#define GS_EPS_REL 1e-10
+#define GS_EPS_ABS 1e-12
+/* Stationary residuals must be below this (max over the five right-hand sides). */
+#define GS_RESIDUAL_TOL 1e-10
+/* A stationary cumulant smaller than this in magnitude is zero up to rounding (it is exactly
+ * zero only at alpha = 1, beta = 1): its relative relaxation criterion is undefined. */
+#define GS_ZERO_CUMULANT 1e-13
+/* An evolution within this distance (max over the log variables) of the stationary state has
+ * settled: it stays there to rounding, since the stationary state is stable. */
+#define GS_SETTLED 1e-13
+
+/* ------------------------------------------------------------------------------------------
+ * Collisional moments, supplement Eqs. (22)-(30n).
+ * at = alpha~ = (1+alpha)/2, bt = beta~ = kappa/(1+kappa) (1+beta)/2 (Eq. 20a); d = 2 a11 - a00.
+ * ------------------------------------------------------------------------------------------ */
+void rg_gs_moments_eval(double alpha, double beta, double kappa, const rg_gs_state *s,
+                        rg_gs_moments *m)
+{
+    const double at = 0.5 * (1.0 + alpha);
+    const double bt = kappa / (1.0 + kappa) * 0.5 * (1.0 + beta);
+    const double k = kappa, th = s->theta;
+    const double a20 = s->a20, a02 = s->a02, a11 = s->a11, a00 = s->a00_1;
+    const double d = 2.0 * a11 - a00;
+    const double bk = bt / k; /* beta~/kappa, everywhere below */
+    const double at2 = at * at, bt2 = bt * bt, at3 = at2 * at, bt3 = bt2 * bt;
+
+    /* Eq. (22) */
+    m->mu20 = 4.0 * (at * (1.0 - at) + bt * (1.0 - bt)) * (1.0 + 3.0 * a20 / 16.0) -
+              4.0 * bt2 * th / k * (1.0 - a20 / 16.0 + d / 8.0);
+
+    /* Eq. (23) */
+    m->mu02 = 4.0 * bk *
+              ((1.0 - bk) * (1.0 - a20 / 16.0 + d / 8.0) - bt / th * (1.0 + 3.0 * a20 / 16.0));
+
+    /* Eq. (28) */
+    m->mu40 =
+        16.0 * (at3 * (2.0 - at) + bt3 * (2.0 - bt) - at * bt * (1.0 - at - bt + at * bt)) +
+        22.0 * (at + bt) - 38.0 * (at2 + bt2) -
+        15.0 *
+            (at * bt * (23.0 / 15.0 - at - bt + at * bt) - 269.0 / 120.0 * (at + bt) +
+             357.0 / 120.0 * (at2 + bt2) - at3 * (2.0 - at) - bt3 * (2.0 - bt)) *
+            a20 -
+        22.0 * bt2 * th / k * (1.0 + 41.0 * a20 / 176.0 + 3.0 * d / 8.0) +
+        16.0 * bt2 * th / k * (at * (1.0 - at) + 2.0 * bt * (1.0 - bt)) *
+            (1.0 + 3.0 * a20 / 16.0 + 3.0 * d / 8.0) -
+        16.0 * bt2 * bt2 * th * th / (k * k) * (1.0 - a20 / 16.0 + a02 / 2.0 + d / 4.0);
+
+    /* Eq. (29) */
+    m->mu22 =
+        6.0 *
+            (at * (1.0 - at) + bt * (1.0 - bt) - 4.0 * at * bt / (3.0 * k) * (1.0 - at) * (1.0 - bk) -
+             8.0 * bt2 / (3.0 * k) * (0.75 - bt - bk + 2.0 * bt * bk)) *
+            (1.0 + 3.0 * a20 / 16.0 + 3.0 * d / 8.0) +
+        7.0 * bk * (1.0 - bk) * (1.0 + 29.0 * a20 / 112.0) - 3.0 * bt2 / (2.0 * k * th) * a20 -
+        8.0 * bt2 / (k * th) * (9.0 / 8.0 - at * (1.0 - at) - 2.0 * bt * (1.0 - bt)) *
+            (1.0 + 15.0 * a20 / 16.0) -
+        bt2 * th / k * (5.0 - 8.0 * bk * (1.0 - bk)) * a02 -
+        8.0 * bt2 * th / k * (1.0 - 2.0 * bk * (1.0 - bk)) * (1.0 - a20 / 16.0 + d / 4.0) +
+        3.0 * (bk * (37.0 / 12.0 - 2.0 * bt - 7.0 * bk / 4.0) + at + bt - 4.0 * at * bt / (3.0 * k)) *
+            d / 2.0 +
+        (5.0 * (at + bt) - 3.0 * (at2 + bt2) + 4.0 * bk * (1.0 - bt) -
+         bt2 / (k * k) * (2.0 + k * th)) *
+            3.0 * a00 / 4.0;
+
+    /* Eq. (30) */
+    m->mu04 =
+        bk * (4.0 * (1.0 - bk) * (5.0 - 4.0 * bk * (1.0 - bk)) * (1.0 - a20 / 16.0) -
+              4.0 * bt / th * (5.0 - 8.0 * bk * (1.0 - bk)) *
+                  (1.0 + 3.0 * a20 / 16.0 + 3.0 * d / 8.0) -
+              5.0 * (1.0 - 4.0 * bk / 5.0) * d -
+              16.0 * bt3 / (k * th * th) * (1.0 + 15.0 * a20 / 16.0) +
+              4.0 * (5.0 - 6.5 * bk + 4.0 * bk * bk - 2.0 * bk * bk * bk) * (a02 + d / 2.0) +
+              (1.0 - bk - bt / th) * 1.5 * a00);
+
+    /* Eq. (30n) */
+    m->mu00_2 =
+        2.0 * (at * (1.0 - at) - bt2 * (1.0 + 1.0 / (k * k))) *
+            (1.0 + 3.0 * a20 / 16.0 + 3.0 * a11 / 4.0 + 3.0 * a00 / 4.0) +
+        at * (a11 + 4.0 * a00) +
+        2.0 * bt * (1.0 + (1.0 - bt) / k) *
+            (1.0 + 3.0 * a20 / 16.0 + 5.0 * a11 / 4.0 + 13.0 * a00 / 8.0) +
+        3.0 * bt * (0.75 - at) * (1.0 + 1.0 / k) * a00 - bt2 / (k * th) * (1.0 + 7.0 * a20 / 16.0) -
+        bt2 * th / k * (1.0 - a20 / 16.0 + d / 4.0);
+}
+
+/* Eqs. (1.8)-(1.9). */
+double rg_gs_theta_maxwell(double alpha, double beta, double kappa)
+{
+    if (!(beta > -1.0))
+        return INFINITY;
+    double C = (1.0 + kappa) / (2.0 * kappa * (1.0 + beta)) *
+               ((1.0 + kappa) * (1.0 - alpha * alpha) / (1.0 + beta) -
+                (1.0 - kappa) * (1.0 - beta));
+    /* sqrt(1+C^2)+C loses every digit for large negative C: use 1/(sqrt(1+C^2)-C). */
+    return C >= 0.0 ? hypot(1.0, C) + C : 1.0 / (hypot(1.0, C) - C);
+}
+
+/* Supplement Eqs. (evotheta)-(evob). L(mu/(1+b)) = mu - mu^(0) b, where mu^(0) is the moment at
+ * zero cumulants (same theta): the quotient linearized in the cumulants. */
+void rg_gs_rhs(double alpha, double beta, double kappa, const rg_gs_state *s,
+               double f[RG_GS_DIM])
+{
+    rg_gs_moments m, m0;
+    rg_gs_state z = {s->theta, 0.0, 0.0, 0.0, 0.0};
+    rg_gs_moments_eval(alpha, beta, kappa, s, &m);
+    rg_gs_moments_eval(alpha, beta, kappa, &z, &m0);
+    f[0] = 2.0 / 3.0 * (m.mu20 - m.mu02);
+    f[1] = 4.0 / 15.0 * (5.0 * m.mu20 - (m.mu40 - m0.mu40 * s->a20));
+    f[2] = 4.0 / 15.0 * (5.0 * m.mu02 - (m.mu04 - m0.mu04 * s->a02));
+    f[3] = 4.0 / 9.0 * (1.5 * m.mu20 + 1.5 * m.mu02 - (m.mu22 - m0.mu22 * s->a11));
+    f[4] = 4.0 / 3.0 *
+           (0.5 * m.mu20 + 0.5 * m.mu02 - (m.mu00_2 - m0.mu00_2 * (s->a11 + 2.5 * s->a00_1)));
+}
+
+/* The right-hand sides at fixed theta as F0 + G a, a = (a20, a02, a11, a00_1): exact, since
+ * they are linear in the cumulants. G[i][k] is row-major 5 x 4. */
+static void rhs_linear(double alpha, double beta, double kappa, double theta,
+                       double F0[RG_GS_DIM], double G[RG_GS_DIM][4])
+{
+    rg_gs_state s = {theta, 0.0, 0.0, 0.0, 0.0};
+    rg_gs_rhs(alpha, beta, kappa, &s, F0);
+    for (int k = 0; k < 4; k++) {
+        rg_gs_state e = s;
+        double f[RG_GS_DIM];
+        if (k == 0) e.a20 = 1.0;
+        if (k == 1) e.a02 = 1.0;
+        if (k == 2) e.a11 = 1.0;
+        if (k == 3) e.a00_1 = 1.0;
+        rg_gs_rhs(alpha, beta, kappa, &e, f);
+        for (int i = 0; i < RG_GS_DIM; i++)
+            G[i][k] = f[i] - F0[i];
+    }
+}
+
+/* Log variables y <-> state. */
+static void state_from_y(const double *y, rg_gs_state *s)
+{
+    s->theta = exp(y[0]);
+    s->a20 = expm1(y[1]);
+    s->a02 = expm1(y[2]);
+    s->a11 = expm1(y[3]);
+    s->a00_1 = (expm1(y[4]) - expm1(y[3])) / 2.5;
+}
+
+static int y_from_state(const rg_gs_state *s, double *y)
+{
+    double b = s->a11 + 2.5 * s->a00_1;
+    if (!(s->theta > 0.0 && s->a20 > -1.0 && s->a02 > -1.0 && s->a11 > -1.0 && b > -1.0))
+        return -1;
+    y[0] = log(s->theta);
+    y[1] = log1p(s->a20);
+    y[2] = log1p(s->a02);
+    y[3] = log1p(s->a11);
+    y[4] = log1p(b);
+    return 0;
+}
+
+/* ------------------------------------------------------------------------------------------
+ * Stationary state.
+ * ------------------------------------------------------------------------------------------ */
+typedef struct {
+    double alpha, beta, kappa;
+} gs_coeffs;
+
+/* At fixed theta, solves the theta, a20, a11 and b equations (linear in the cumulants) for the
+ * four cumulants, as the supplement does. Returns -1 when that 4x4 system is singular. */
+static int cumulants_at(const gs_coeffs *c, double theta, rg_gs_state *s, double *g02)
+{
+    double F0[RG_GS_DIM], G[RG_GS_DIM][4];
+    rhs_linear(c->alpha, c->beta, c->kappa, theta, F0, G);
+    static const int rows[4] = {0, 1, 3, 4};
+    double A[16], b[4], x[4];
+    for (int r = 0; r < 4; r++) {
+        for (int k = 0; k < 4; k++)
+            A[4 * r + k] = G[rows[r]][k];
+        b[r] = -F0[rows[r]];
+    }
+    gsl_matrix_view Av = gsl_matrix_view_array(A, 4, 4);
+    gsl_vector_view bv = gsl_vector_view_array(b, 4), xv = gsl_vector_view_array(x, 4);
+    size_t pdata[4];
+    gsl_permutation perm = {4, pdata};
+    int sign;
+    gsl_linalg_LU_decomp(&Av.matrix, &perm, &sign);
+    double scale = 0.0;
+    for (int i = 0; i < 16; i++)
+        scale = fmax(scale, fabs(A[i]));
+    for (int i = 0; i < 4; i++)
+        if (!(fabs(A[5 * i]) > 1e-14 * scale)) /* singular: GSL would raise an error */
+            return -1;
+    gsl_linalg_LU_solve(&Av.matrix, &perm, &bv.vector, &xv.vector);
+    s->theta = theta;
+    s->a20 = x[0];
+    s->a02 = x[1];
+    s->a11 = x[2];
+    s->a00_1 = x[3];
+    if (g02) {
+        double f = F0[2];
+        for (int k = 0; k < 4; k++)
+            f += G[2][k] * x[k];
+        *g02 = f;
+    }
+    return 0;
+}
+
+/* The remaining (a02) equation as a function of ln theta, for the root finder. A singular
+ * point is a pole of this function; it returns a huge finite value there (GSL refuses
+ * non-finite values), and the residual check afterwards rejects a pole taken for a root. */
+static double g_of_lntheta(double lt, void *params)
+{
+    rg_gs_state s;
+    double g;
+    if (cumulants_at(params, exp(lt), &s, &g) != 0 || !isfinite(g))
+        return 1e300;
+    return g;
+}
+
+static double max_residual(const gs_coeffs *c, const rg_gs_state *s)
+{
+    double f[RG_GS_DIM], r = 0.0;
+    rg_gs_rhs(c->alpha, c->beta, c->kappa, s, f);
+    for (int i = 0; i < RG_GS_DIM; i++)
+        r = fmax(r, fabs(f[i]));
+    return isfinite(r) ? r : INFINITY;
+}
+
+static int physical(const rg_gs_state *s)
+{
+    double y[RG_GS_DIM];
+    return y_from_state(s, y) == 0;
+}
+
+/* Brent on [lo, hi] (in ln theta), which brackets a sign change. 0 and *out on a valid root. */
+static int brent(gsl_root_fsolver *fs, const gs_coeffs *c, double lo, double hi,
+                 rg_gs_state *out)
+{
+    gsl_function F = {g_of_lntheta, (void *)c};
+    if (gsl_root_fsolver_set(fs, &F, lo, hi) != GSL_SUCCESS)
+        return -1;
+    for (int it = 0; it < 200; it++) {
+        if (gsl_root_fsolver_iterate(fs) != GSL_SUCCESS)
+            return -1;
+        double a = gsl_root_fsolver_x_lower(fs), b = gsl_root_fsolver_x_upper(fs);
+        if (gsl_root_test_interval(a, b, 1e-15, 0.0) == GSL_SUCCESS)
+            break;
+    }
+    double r = gsl_root_fsolver_root(fs);
+    if (cumulants_at(c, exp(r), out, NULL) != 0)
+        return -1;
+    if (!(max_residual(c, out) < GS_RESIDUAL_TOL) || !physical(out))
+        return -1;
+    return 0;
+}
+
+static rg_status stationary_with(gsl_root_fsolver *fs, double alpha, double beta, double kappa,
+                                 rg_gs_state *out, rg_error *err)
+{
+    if (!(beta > -1.0))
+        return rg_fail(err, RG_ENOROOT, "beta",
+                       "no stationary state for smooth spheres (beta = -1): rotation decouples "
+                       "from translation, so theta has no stationary value");
+    const gs_coeffs c = {alpha, beta, kappa};
+    const double tm = rg_gs_theta_maxwell(alpha, beta, kappa);
+    if (!(tm > 0.0 && isfinite(tm)))
+        return rg_fail(err, RG_ENOROOT, "beta", "the Maxwellian estimate of theta is %g", tm);
+    /* Walk outwards from the estimate in ln theta, alternately up and down, and take the first
+     * sign change that holds a valid root: the one nearest the estimate. */
+    const double l0 = log(tm), step = log(1.02);
+    double g0 = g_of_lntheta(l0, (void *)&c);
+    if (g0 == 0.0 && cumulants_at(&c, tm, out, NULL) == 0 && physical(out))
+        return RG_OK;
+    double lhi = l0, ghi = g0, llo = l0, glo = g0;
+    for (int k = 1; k <= 400; k++) { /* up to a factor 1.02^400 ~ 2750 either way */
+        double l = l0 + k * step, g = g_of_lntheta(l, (void *)&c);
+        if ((g > 0) != (ghi > 0) && brent(fs, &c, lhi, l, out) == 0)
+            return RG_OK;
+        lhi = l;
+        ghi = g;
+        l = l0 - k * step;
+        g = g_of_lntheta(l, (void *)&c);
+        if ((g > 0) != (glo > 0) && brent(fs, &c, l, llo, out) == 0)
+            return RG_OK;
+        llo = l;
+        glo = g;
+    }
+    return rg_fail(err, RG_ENOROOT, "beta",
+                   "no physical stationary root of the GS equations near the Maxwellian estimate "
+                   "theta = %.6g (alpha = %g, beta = %g, kappa = %g)",
+                   tm, alpha, beta, kappa);
+}
+
+rg_status rg_gs_stationary(double alpha, double beta, double kappa, rg_gs_state *out,
+                           rg_error *err)
+{
+    gsl_root_fsolver *fs = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
+    if (fs == NULL)
+        return rg_fail(err, RG_ENOMEM, "", "out of memory (root solver)");
+    rg_status st = stationary_with(fs, alpha, beta, kappa, out, err);
+    gsl_root_fsolver_free(fs);
+    return st;
+}
+
+/* ------------------------------------------------------------------------------------------
+ * Workspace and the ODE system in N.
+ * y = (ln theta, ln(1+a20), ln(1+a02), ln(1+a11), ln(1+a11+5a00/2), tau);
+ * dy/dN = (dy/dtau) / (1 - a20/16) and dtau/dN = 1/(1 - a20/16) (DESIGN.md §2).
+ * ------------------------------------------------------------------------------------------ */
+#define ODE_DIM (RG_GS_DIM + 1)
+
+struct rg_gs_work {
+    gs_coeffs c;
+    gsl_odeiv2_system sys;
+    gsl_odeiv2_driver *drv;
+    gsl_root_fsolver *root;
+    gsl_eigen_nonsymm_workspace *eig;
+    gsl_matrix *J;
+    gsl_vector_complex *eval;
+    /* Accepted steps of the relaxation run: N and y, grown on demand. */
+    double *steps;
+    size_t nsteps, cap;
+    double *series; /* one quantity along the steps, for rg_relaxation_period */
+    double *Nser;
+};
+
+static int ode_rhs(double t, const double y[], double dydt[], void *params)
+{
+    (void)t;
+    const gs_coeffs *c = params;
+    rg_gs_state s;
+    state_from_y(y, &s);
+    double f[RG_GS_DIM];
+    rg_gs_rhs(c->alpha, c->beta, c->kappa, &s, f);
+    double dNdtau = 1.0 - s.a20 / 16.0;
+    if (!(dNdtau > 0.0) || !isfinite(f[0] + f[1] + f[2] + f[3] + f[4]))
+        return GSL_EBADFUNC;
+    for (int i = 0; i < RG_GS_DIM; i++)
+        dydt[i] = f[i] / dNdtau;
+    dydt[RG_GS_DIM] = 1.0 / dNdtau;
+    return GSL_SUCCESS;
+}
+
+rg_gs_work *rg_gs_work_alloc(void)
+{
+    rg_gs_work *w = calloc(1, sizeof *w);
+    if (w == NULL)
+        return NULL;
+    w->sys.function = ode_rhs;
+    w->sys.jacobian = NULL;
+    w->sys.dimension = ODE_DIM;
+    w->sys.params = &w->c;
+    w->drv = gsl_odeiv2_driver_alloc_standard_new(&w->sys, gsl_odeiv2_step_rk8pd, 1e-3,
+                                                  GS_EPS_ABS, GS_EPS_REL, 1.0, 0.0);
+    w->root = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
+    w->eig = gsl_eigen_nonsymm_alloc(RG_GS_DIM);
+    w->J = gsl_matrix_alloc(RG_GS_DIM, RG_GS_DIM);
+    w->eval = gsl_vector_complex_alloc(RG_GS_DIM);
+    w->cap = 1024;
+    w->steps = malloc(w->cap * (ODE_DIM + 1) * sizeof(double));
+    w->series = malloc(w->cap * sizeof(double));
+    w->Nser = malloc(w->cap * sizeof(double));
+    if (!w->drv || !w->root || !w->eig || !w->J || !w->eval || !w->steps || !w->series ||
+        !w->Nser) {
+        rg_gs_work_free(w);
+        return NULL;
+    }
+    return w;
+}
+
+void rg_gs_work_free(rg_gs_work *w)
+{
+    if (w == NULL)
+        return;
+    if (w->drv) gsl_odeiv2_driver_free(w->drv);
+    if (w->root) gsl_root_fsolver_free(w->root);
+    if (w->eig) gsl_eigen_nonsymm_free(w->eig);
+    if (w->J) gsl_matrix_free(w->J);
+    if (w->eval) gsl_vector_complex_free(w->eval);
+    free(w->steps);
+    free(w->series);
+    free(w->Nser);
+    free(w);
+}
+
+static void work_set(rg_gs_work *w, double alpha, double beta, double kappa)
+{
+    w->c.alpha = alpha;
+    w->c.beta = beta;
+    w->c.kappa = kappa;
+    gsl_odeiv2_driver_reset(w->drv);
+    gsl_odeiv2_driver_reset_hstart(w->drv, 1e-3);
+}
+
+static rg_status ode_failed(int status, double N, rg_error *err)
+{
+    return rg_fail(err, RG_ENUMERIC, "",
+                   "the GS evolution failed at N = %.6g (GSL status %d: %s)", N, status,
+                   gsl_strerror(status));
+}
+
+/* ------------------------------------------------------------------------------------------
+ * Linear stability.
+ * ------------------------------------------------------------------------------------------ */
+typedef struct {
+    const gs_coeffs *c;
+    rg_gs_state s;
+    int row;
+} dtheta_ctx;
+
+static double f_of_lntheta(double lt, void *params)
+{
+    dtheta_ctx *d = params;
+    rg_gs_state s = d->s;
+    s.theta = exp(lt);
+    double f[RG_GS_DIM];
+    rg_gs_rhs(d->c->alpha, d->c->beta, d->c->kappa, &s, f);
+    return f[d->row];
+}
+
+rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kappa,
+                            const rg_gs_state *s, double re[RG_GS_DIM], double im[RG_GS_DIM],
+                            rg_error *err)
+{
+    work_set(w, alpha, beta, kappa);
+    /* dF/dx with x = (ln theta, a20, a02, a11, a00_1): exact in the cumulants (linear), central
+     * differences with Richardson extrapolation (gsl_deriv_central) in ln theta. */
+    double F0[RG_GS_DIM], G[RG_GS_DIM][4], Fx[RG_GS_DIM][RG_GS_DIM];
+    rhs_linear(alpha, beta, kappa, s->theta, F0, G);
+    dtheta_ctx d = {&w->c, *s, 0};
+    gsl_function F = {f_of_lntheta, &d};
+    for (int i = 0; i < RG_GS_DIM; i++) {
+        double v, e;
+        d.row = i;
+        gsl_deriv_central(&F, log(s->theta), 1e-3, &v, &e);
+        Fx[i][0] = v;
+        for (int k = 0; k < 4; k++)
+            Fx[i][k + 1] = G[i][k];
+    }
+    /* dx/dy for y = (ln theta, ln(1+a20), ln(1+a02), ln(1+a11), ln(1+b)), b = a11 + 5a00/2;
+     * at a fixed point the Jacobian in y is dF/dx dx/dy (similar to the one in x). */
+    double b1 = 1.0 + s->a11 + 2.5 * s->a00_1;
+    double X[RG_GS_DIM][RG_GS_DIM] = {{0}};
+    X[0][0] = 1.0;
+    X[1][1] = 1.0 + s->a20;
+    X[2][2] = 1.0 + s->a02;
+    X[3][3] = 1.0 + s->a11;
+    X[4][3] = -(1.0 + s->a11) / 2.5;
+    X[4][4] = b1 / 2.5;
+    double dNdtau = 1.0 - s->a20 / 16.0;
+    for (int i = 0; i < RG_GS_DIM; i++)
+        for (int j = 0; j < RG_GS_DIM; j++) {
+            double v = 0.0;
+            for (int k = 0; k < RG_GS_DIM; k++)
+                v += Fx[i][k] * X[k][j];
+            gsl_matrix_set(w->J, i, j, v / dNdtau); /* per unit N */
+        }
+    for (int i = 0; i < RG_GS_DIM; i++)
+        for (int j = 0; j < RG_GS_DIM; j++)
+            if (!isfinite(gsl_matrix_get(w->J, i, j)))
+                return rg_fail(err, RG_ENUMERIC, "", "the GS Jacobian is not finite");
+    if (gsl_eigen_nonsymm(w->J, w->eval, w->eig) != GSL_SUCCESS)
+        return rg_fail(err, RG_ENUMERIC, "", "the eigenvalue iteration did not converge");
+    for (int i = 0; i < RG_GS_DIM; i++) {
+        gsl_complex z = gsl_vector_complex_get(w->eval, i);
+        re[i] = GSL_REAL(z);
+        im[i] = GSL_IMAG(z);
+    }
+    /* Slowest first: largest real part first (insertion sort, 5 entries); conjugate pairs
+     * keep the positive imaginary part first. */
+    for (int i = 1; i < RG_GS_DIM; i++)
+        for (int j = i; j > 0 && (re[j] > re[j - 1] || (re[j] == re[j - 1] && im[j] > im[j - 1]));
+             j--) {
+            double t = re[j]; re[j] = re[j - 1]; re[j - 1] = t;
+            t = im[j]; im[j] = im[j - 1]; im[j - 1] = t;
+        }
+    return RG_OK;
+}
+
+/* ------------------------------------------------------------------------------------------
+ * Evolution on a given grid.
+ * ------------------------------------------------------------------------------------------ */
+rg_status rg_gs_evolve(rg_gs_work *w, double alpha, double beta, double kappa, double theta0,
+                       const rg_gs_state *stat, const double *N, int n, rg_gs_state *out,
+                       double *tau, const rg_hooks *hooks, double p0, double p1, rg_error *err)
+{
+    work_set(w, alpha, beta, kappa);
+    double y[ODE_DIM] = {log(theta0), 0.0, 0.0, 0.0, 0.0, 0.0};
+    double ys[RG_GS_DIM];
+    int settled = 0, have_ys = stat != NULL && y_from_state(stat, ys) == 0;
+    double t = N[0];
+    for (int i = 0; i < n; i++) {
+        if (settled) {
+            /* At the fixed point (to rounding) the state no longer changes and
+             * dtau/dN = 1/(1 - a20/16) is constant. */
+            y[RG_GS_DIM] += (N[i] - t) / (1.0 - out[i - 1].a20 / 16.0);
+            t = N[i];
+        } else if (N[i] > t) {
+            int st = gsl_odeiv2_driver_apply(w->drv, &t, N[i], y);
+            if (st != GSL_SUCCESS)
+                return ode_failed(st, t, err);
+        }
+        state_from_y(y, &out[i]);
+        if (tau)
+            tau[i] = y[RG_GS_DIM];
+        if (have_ys && !settled) {
+            double dev = 0.0;
+            for (int k = 0; k < RG_GS_DIM; k++)
+                dev = fmax(dev, fabs(y[k] - ys[k]));
+            settled = dev < GS_SETTLED;
+        }
+        if ((i & 31) == 31 && rg_hooks_progress(hooks, p0 + (p1 - p0) * (i + 1) / n))
+            return rg_fail(err, RG_ECANCELLED, "", "cancelled");
+    }
+    return RG_OK;
+}
+
+/* ------------------------------------------------------------------------------------------
+ * Relaxation periods.
+ * ------------------------------------------------------------------------------------------ */
+static double quantity(const rg_gs_state *s, int q)
+{
+    switch (q) {
+    case 0: return s->theta;
+    case 1: return s->a20;
+    case 2: return s->a02;
+    case 3: return s->a11;
+    default: return s->a00_1;
+    }
+}
+
+static int push_step(rg_gs_work *w, double t, const double *y)
+{
+    if (w->nsteps == w->cap) {
+        size_t cap = 2 * w->cap;
+        double *a = realloc(w->steps, cap * (ODE_DIM + 1) * sizeof(double));
+        if (a == NULL)
+            return -1;
+        w->steps = a;
+        double *b = realloc(w->series, cap * sizeof(double));
+        if (b == NULL)
+            return -1;
+        w->series = b;
+        double *c = realloc(w->Nser, cap * sizeof(double));
+        if (c == NULL)
+            return -1;
+        w->Nser = c;
+        w->cap = cap;
+    }
+    double *p = w->steps + w->nsteps * (ODE_DIM + 1);
+    p[0] = t;
+    memcpy(p + 1, y, ODE_DIM * sizeof(double));
+    w->nsteps++;
+    return 0;
+}
+
+typedef struct {
+    rg_gs_work *w;
+    const double *y0; /* state at N0 */
+    double N0, Xs;
+    int q;
+    int status;
+} crossing_ctx;
+
+/* |X(N) - Xs|/|Xs| - tol, X(N) re-integrated from the stored step at N0 (inside one step). */
+static double crossing_fn(double Nq, void *params)
+{
+    crossing_ctx *c = params;
+    double y[ODE_DIM], t = c->N0;
+    memcpy(y, c->y0, sizeof y);
+    gsl_odeiv2_driver_reset(c->w->drv);
+    if (Nq > t) {
+        int st = gsl_odeiv2_driver_apply(c->w->drv, &t, Nq, y);
+        if (st != GSL_SUCCESS) {
+            c->status = st;
+            return 0.0;
+        }
+    }
+    rg_gs_state s;
+    state_from_y(y, &s);
+    return fabs(quantity(&s, c->q) - c->Xs) / fabs(c->Xs) - RG_RELAX_TOL;
+}
+
+rg_status rg_gs_relax(rg_gs_work *w, double alpha, double beta, double kappa, double theta0,
+                      const rg_gs_state *stat, double tau_slowest, rg_gs_relaxation *out,
+                      const rg_hooks *hooks, double p0, double p1, rg_error *err)
+{
+    work_set(w, alpha, beta, kappa);
+    double Xs[RG_GS_DIM];
+    for (int q = 0; q < RG_GS_DIM; q++) {
+        Xs[q] = quantity(stat, q);
+        if (q > 0 && fabs(Xs[q]) < GS_ZERO_CUMULANT)
+            Xs[q] = 0.0; /* zero up to rounding: N_r undefined */
+    }
+    /* Evolve step by step until every defined deviation is far under the tolerance (20x) and
+     * N is past several slowest relaxation scales, so that no later excursion can cross it. */
+    const double far = RG_RELAX_TOL / 20.0;
+    const double Nmin = fmax(10.0, 4.0 * tau_slowest);
+    const double Ncap = fmax(1e4, 400.0 * tau_slowest);
+    double y[ODE_DIM] = {log(theta0), 0.0, 0.0, 0.0, 0.0, 0.0};
+    double t = 0.0, h = 1e-3;
+    gsl_odeiv2_driver *d = w->drv;
+    w->nsteps = 0;
+    if (push_step(w, t, y))
+        return rg_fail(err, RG_ENOMEM, "", "out of memory (relaxation steps)");
+    for (;;) {
+        int st = gsl_odeiv2_evolve_apply(d->e, d->c, d->s, &w->sys, &t, Ncap, &h, y);
+        if (st != GSL_SUCCESS)
+            return ode_failed(st, t, err);
+        if (push_step(w, t, y))
+            return rg_fail(err, RG_ENOMEM, "", "out of memory (relaxation steps)");
+        rg_gs_state s;
+        state_from_y(y, &s);
+        int done = t >= Nmin;
+        for (int q = 0; q < RG_GS_DIM && done; q++)
+            if (Xs[q] != 0.0 && !(fabs(quantity(&s, q) - Xs[q]) < far * fabs(Xs[q])))
+                done = 0;
+        if (done)
+            break;
+        if (t >= Ncap)
+            return rg_fail(err, RG_ENUMERIC, "beta",
+                           "the GS evolution has not relaxed after N = %.6g collisions per "
+                           "particle",
+                           t);
+        if ((w->nsteps & 1023) == 0 &&
+            rg_hooks_progress(hooks, p0 + (p1 - p0) * fmin(1.0, t / (2.0 * Nmin))))
+            return rg_fail(err, RG_ECANCELLED, "", "cancelled");
+    }
+    /* For each quantity, rg_relaxation_period on the accepted steps says in which step the last
+     * crossing lies; Brent on the re-integrated trajectory inside that step places it. */
+    double Nr[RG_GS_DIM];
+    const size_t ns = w->nsteps, stride = ODE_DIM + 1;
+    for (size_t i = 0; i < ns; i++)
+        w->Nser[i] = w->steps[i * stride];
+    for (int q = 0; q < RG_GS_DIM; q++) {
+        if (Xs[q] == 0.0) {
+            Nr[q] = NAN;
+            continue;
+        }
+        for (size_t i = 0; i < ns; i++) {
+            rg_gs_state s;
+            state_from_y(w->steps + i * stride + 1, &s);
+            w->series[i] = quantity(&s, q);
+        }
+        double nr = rg_relaxation_period(w->Nser, w->series, (int)ns, Xs[q], RG_RELAX_TOL);
+        Nr[q] = nr;
+        if (!isfinite(nr) || nr <= w->Nser[0])
+            continue;
+        size_t k = 0; /* the step [Nser[k], Nser[k+1]] holding nr */
+        while (k + 2 < ns && w->Nser[k + 1] < nr)
+            k++;
+        if (w->Nser[k + 1] < nr)
+            continue;
+        crossing_ctx cc = {w, w->steps + k * stride + 1, w->Nser[k], Xs[q], q, GSL_SUCCESS};
+        gsl_function F = {crossing_fn, &cc};
+        double lo = w->Nser[k], hi = w->Nser[k + 1];
+        double flo = crossing_fn(lo, &cc), fhi = crossing_fn(hi, &cc);
+        if (cc.status != GSL_SUCCESS)
+            return ode_failed(cc.status, lo, err);
+        if (!((flo >= 0.0) && (fhi < 0.0)))
+            continue; /* keep the interpolated value */
+        if (flo == 0.0) {
+            Nr[q] = lo;
+            continue;
+        }
+        if (gsl_root_fsolver_set(w->root, &F, lo, hi) != GSL_SUCCESS)
+            continue;
+        for (int it = 0; it < 100; it++) {
+            if (gsl_root_fsolver_iterate(w->root) != GSL_SUCCESS || cc.status != GSL_SUCCESS)
+                break;
+            if (gsl_root_test_interval(gsl_root_fsolver_x_lower(w->root),
+                                       gsl_root_fsolver_x_upper(w->root), 1e-9, 1e-10) ==
+                GSL_SUCCESS)
+                break;
+        }
+        if (cc.status != GSL_SUCCESS)
+            return ode_failed(cc.status, lo, err);
+        Nr[q] = gsl_root_fsolver_root(w->root);
+    }
+    out->theta = Nr[0];
+    out->a20 = Nr[1];
+    out->a02 = Nr[2];
+    out->a11 = Nr[3];
+    out->a00_1 = Nr[4];
+    double mx = NAN;
+    for (int q = 0; q < RG_GS_DIM; q++)
+        if (!isnan(Nr[q]))
+            mx = isnan(mx) ? Nr[q] : fmax(mx, Nr[q]);
+    out->max = mx;
+    return RG_OK;
+}
+
+rg_status rg_gs_relaxation_periods(double alpha, double beta, double kappa, double theta0,
+                                   rg_gs_relaxation *out, double *tau_slowest, rg_error *err)
+{
+    rg_gs_work *w = rg_gs_work_alloc();
+    if (w == NULL)
+        return rg_fail(err, RG_ENOMEM, "", "out of memory (GS workspace)");
+    rg_gs_state s;
+    double re[RG_GS_DIM], im[RG_GS_DIM];
+    rg_status st = stationary_with(w->root, alpha, beta, kappa, &s, err);
+    if (st == RG_OK)
+        st = rg_gs_eigenvalues(w, alpha, beta, kappa, &s, re, im, err);
+    if (st == RG_OK) {
+        *tau_slowest = -1.0 / re[0];
+        st = rg_gs_relax(w, alpha, beta, kappa, theta0, &s, *tau_slowest, out, NULL, 0.0, 1.0,
+                         err);
+    }
+    rg_gs_work_free(w);
+    return st;
+}
+
+rg_status rg_gs_stationary_work(rg_gs_work *w, double alpha, double beta, double kappa,
+                                rg_gs_state *out, rg_error *err)
+{
+    return stationary_with(w->root, alpha, beta, kappa, out, err);
+}
+
+/* ------------------------------------------------------------------------------------------
+ * Marginal distributions of the truncated expansion, supplement Eq. (20).
+ * ------------------------------------------------------------------------------------------ */
+void rg_gs_marginals(const rg_gs_state *s, const double *x, int n, double *phi_c, double *phi_w)
+{
+    const double norm = 4.0 / sqrt(M_PI); /* 4 pi pi^{-3/2} */
+    for (int i = 0; i < n; i++) {
+        double x2 = x[i] * x[i], m = norm * x2 * exp(-x2);
+        double s2 = (15.0 - 20.0 * x2 + 4.0 * x2 * x2) / 8.0; /* L_2^{(1/2)}(x^2) */
+        if (phi_c) phi_c[i] = m * (1.0 + s->a20 * s2);
+        if (phi_w) phi_w[i] = m * (1.0 + s->a02 * s2);
+    }
+}
