@@ -182,56 +182,59 @@ typedef struct {
     double alpha, beta, kappa;
 } gs_coeffs;
 
-/* At fixed theta, solves the theta, a20, a11 and b equations (linear in the cumulants) for the
- * four cumulants, as the supplement does. Returns -1 when that 4x4 system is singular. */
-static int cumulants_at(const gs_coeffs *c, double theta, rg_gs_state *s, double *g02)
+/* At fixed theta the five stationarity conditions F0 + G a = 0 are linear in the four
+ * cumulants, so a stationary theta is a zero of det[F0 | G] (5 x 5). This is the supplement's
+ * elimination (solve four equations for the cumulants, insert them in the a02 one: the
+ * tenth-degree equation in theta) without its poles: where the four-equation system is
+ * singular or ill-conditioned (alpha -> 1, beta -> -1, where a02 hardly enters the other four)
+ * the determinant stays smooth. Rows are scaled to unit max-norm (the sign is unchanged). */
+static void stationary_matrix(const gs_coeffs *c, double theta, double M[25])
 {
     double F0[RG_GS_DIM], G[RG_GS_DIM][4];
     rhs_linear(c->alpha, c->beta, c->kappa, theta, F0, G);
-    static const int rows[4] = {0, 1, 3, 4};
-    double A[16], b[4], x[4];
-    for (int r = 0; r < 4; r++) {
-        for (int k = 0; k < 4; k++)
-            A[4 * r + k] = G[rows[r]][k];
-        b[r] = -F0[rows[r]];
+    for (int i = 0; i < RG_GS_DIM; i++) {
+        double row[5] = {F0[i], G[i][0], G[i][1], G[i][2], G[i][3]}, sc = 0.0;
+        for (int k = 0; k < 5; k++)
+            sc = fmax(sc, fabs(row[k]));
+        if (!(sc > 0.0))
+            sc = 1.0;
+        for (int k = 0; k < 5; k++)
+            M[5 * i + k] = row[k] / sc;
     }
-    gsl_matrix_view Av = gsl_matrix_view_array(A, 4, 4);
-    gsl_vector_view bv = gsl_vector_view_array(b, 4), xv = gsl_vector_view_array(x, 4);
-    size_t pdata[4];
-    gsl_permutation perm = {4, pdata};
-    int sign;
-    gsl_linalg_LU_decomp(&Av.matrix, &perm, &sign);
-    double scale = 0.0;
-    for (int i = 0; i < 16; i++)
-        scale = fmax(scale, fabs(A[i]));
-    for (int i = 0; i < 4; i++)
-        if (!(fabs(A[5 * i]) > 1e-14 * scale)) /* singular: GSL would raise an error */
-            return -1;
-    gsl_linalg_LU_solve(&Av.matrix, &perm, &bv.vector, &xv.vector);
-    s->theta = theta;
-    s->a20 = x[0];
-    s->a02 = x[1];
-    s->a11 = x[2];
-    s->a00_1 = x[3];
-    if (g02) {
-        double f = F0[2];
-        for (int k = 0; k < 4; k++)
-            f += G[2][k] * x[k];
-        *g02 = f;
-    }
-    return 0;
 }
 
-/* The remaining (a02) equation as a function of ln theta, for the root finder. A singular
- * point is a pole of this function; it returns a huge finite value there (GSL refuses
- * non-finite values), and the residual check afterwards rejects a pole taken for a root. */
-static double g_of_lntheta(double lt, void *params)
+static double det_of_lntheta(double lt, void *params)
 {
-    rg_gs_state s;
-    double g;
-    if (cumulants_at(params, exp(lt), &s, &g) != 0 || !isfinite(g))
-        return 1e300;
-    return g;
+    double M[25];
+    stationary_matrix(params, exp(lt), M);
+    gsl_matrix_view Mv = gsl_matrix_view_array(M, 5, 5);
+    size_t pdata[5];
+    gsl_permutation perm = {5, pdata};
+    int sign;
+    gsl_linalg_LU_decomp(&Mv.matrix, &perm, &sign);
+    double d = gsl_linalg_LU_det(&Mv.matrix, sign);
+    return isfinite(d) ? d : 1e300; /* GSL refuses non-finite values; never expected */
+}
+
+/* The cumulants at a stationary theta: the null vector (1, a) of [F0 | G], from the SVD. */
+static int cumulants_at(const gs_coeffs *c, double theta, rg_gs_state *s)
+{
+    double M[25], V[25], S[5], work[5];
+    stationary_matrix(c, theta, M);
+    gsl_matrix_view Mv = gsl_matrix_view_array(M, 5, 5), Vv = gsl_matrix_view_array(V, 5, 5);
+    gsl_vector_view Sv = gsl_vector_view_array(S, 5), Wv = gsl_vector_view_array(work, 5);
+    if (gsl_linalg_SV_decomp(&Mv.matrix, &Vv.matrix, &Sv.vector, &Wv.vector) != GSL_SUCCESS)
+        return -1;
+    /* Singular values come sorted in decreasing order: the last column of V is the null vector. */
+    double v0 = V[5 * 0 + 4];
+    if (!(fabs(v0) > 0.0))
+        return -1;
+    s->theta = theta;
+    s->a20 = V[5 * 1 + 4] / v0;
+    s->a02 = V[5 * 2 + 4] / v0;
+    s->a11 = V[5 * 3 + 4] / v0;
+    s->a00_1 = V[5 * 4 + 4] / v0;
+    return 0;
 }
 
 static double max_residual(const gs_coeffs *c, const rg_gs_state *s)
@@ -253,7 +256,7 @@ static int physical(const rg_gs_state *s)
 static int brent(gsl_root_fsolver *fs, const gs_coeffs *c, double lo, double hi,
                  rg_gs_state *out)
 {
-    gsl_function F = {g_of_lntheta, (void *)c};
+    gsl_function F = {det_of_lntheta, (void *)c};
     if (gsl_root_fsolver_set(fs, &F, lo, hi) != GSL_SUCCESS)
         return -1;
     for (int it = 0; it < 200; it++) {
@@ -264,7 +267,7 @@ static int brent(gsl_root_fsolver *fs, const gs_coeffs *c, double lo, double hi,
             break;
     }
     double r = gsl_root_fsolver_root(fs);
-    if (cumulants_at(c, exp(r), out, NULL) != 0)
+    if (cumulants_at(c, exp(r), out) != 0)
         return -1;
     if (!(max_residual(c, out) < GS_RESIDUAL_TOL) || !physical(out))
         return -1;
@@ -285,18 +288,19 @@ static rg_status stationary_with(gsl_root_fsolver *fs, double alpha, double beta
     /* Walk outwards from the estimate in ln theta, alternately up and down, and take the first
      * sign change that holds a valid root: the one nearest the estimate. */
     const double l0 = log(tm), step = log(1.02);
-    double g0 = g_of_lntheta(l0, (void *)&c);
-    if (g0 == 0.0 && cumulants_at(&c, tm, out, NULL) == 0 && physical(out))
+    double g0 = det_of_lntheta(l0, (void *)&c);
+    if (g0 == 0.0 && cumulants_at(&c, tm, out) == 0 && physical(out) &&
+        max_residual(&c, out) < GS_RESIDUAL_TOL)
         return RG_OK;
     double lhi = l0, ghi = g0, llo = l0, glo = g0;
     for (int k = 1; k <= 400; k++) { /* up to a factor 1.02^400 ~ 2750 either way */
-        double l = l0 + k * step, g = g_of_lntheta(l, (void *)&c);
+        double l = l0 + k * step, g = det_of_lntheta(l, (void *)&c);
         if ((g > 0) != (ghi > 0) && brent(fs, &c, lhi, l, out) == 0)
             return RG_OK;
         lhi = l;
         ghi = g;
         l = l0 - k * step;
-        g = g_of_lntheta(l, (void *)&c);
+        g = det_of_lntheta(l, (void *)&c);
         if ((g > 0) != (glo > 0) && brent(fs, &c, l, llo, out) == 0)
             return RG_OK;
         llo = l;

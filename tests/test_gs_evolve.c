@@ -1,0 +1,201 @@
+/* test_gs_evolve.c — the GS evolution in N (supplement Eqs. evotheta-evob with
+ * dN/dtau = 1 - a20/16), its end point, the relaxation periods N_r and the paper's statements
+ * about them. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "gs.h"
+#include "relax.h"
+#include "testlib.h"
+
+#define LEN(a) (sizeof(a) / sizeof((a)[0]))
+
+static double q_of(const rg_gs_state *s, int q)
+{
+    return q == 0 ? s->theta : q == 1 ? s->a20 : q == 2 ? s->a02 : q == 3 ? s->a11 : s->a00_1;
+}
+
+/* A log grid from 0 to Nmax (n points, N[0] = 0). */
+static void log_grid(double *N, int n, double Nmax)
+{
+    N[0] = 0.0;
+    for (int i = 1; i < n; i++)
+        N[i] = 0.01 * pow(Nmax / 0.01, (double)(i - 1) / (n - 2));
+    N[n - 1] = Nmax;
+}
+
+int main(void)
+{
+    rg_gs_work *w = rg_gs_work_alloc();
+    if (!CHECK(w != NULL, "workspace"))
+        return rg_test_done();
+    enum { NG = 120 };
+    double N[NG], tau[NG];
+    rg_gs_state c[NG];
+    rg_error err;
+
+    /* alpha = beta = 1 from the equilibrium Maxwellian: nothing moves (integrated all the way,
+     * no stationary shortcut), and tau = N. */
+    static const double kappas[] = {0.05, 0.4, 0.5, 2.0 / 3};
+    log_grid(N, NG, 1000.0);
+    for (size_t k = 0; k < LEN(kappas); k++) {
+        CHECK(rg_gs_evolve(w, 1.0, 1.0, kappas[k], 1.0, NULL, N, NG, c, tau, NULL, 0, 1, &err) ==
+                  RG_OK,
+              "evolve: %s", err.message);
+        double dev = 0.0;
+        for (int i = 0; i < NG; i++) {
+            dev = fmax(dev, fabs(c[i].theta - 1.0));
+            dev = fmax(dev, fmax(fabs(c[i].a20), fabs(c[i].a02)));
+            dev = fmax(dev, fmax(fabs(c[i].a11), fabs(c[i].a00_1)));
+            dev = fmax(dev, fabs(tau[i] - N[i]) / fmax(1.0, N[i]));
+        }
+        CHECK(dev < 1e-12, "alpha=beta=1, kappa %g: max deviation from equilibrium %g", kappas[k],
+              dev);
+    }
+
+    /* The evolution (integrated all the way) ends at the stationary state, and the stationary
+     * shortcut of rg_gs_evolve gives the same curves. */
+    typedef struct { double alpha, beta, kappa, theta0; } evo_case;
+    static const evo_case ends[] = {{0.9, 0.0, 0.4, 1.0},   {0.9, -0.5, 0.4, 1.0},
+                                    {0.7, -0.575, 0.4, 1.0}, {0.5, 0.5, 2.0 / 3, 1.0},
+                                    {0.0, 1.0, 0.1, 1.0},    {1.0, 0.0, 0.4, 1.0},
+                                    {0.9, 0.0, 0.4, 5.0},    {0.8, -0.8, 0.4, 0.2}};
+    for (size_t i = 0; i < LEN(ends); i++) {
+        const evo_case *e = &ends[i];
+        rg_gs_state s, c2[NG];
+        double re[RG_GS_DIM], im[RG_GS_DIM], tau2[NG];
+        if (!CHECK(rg_gs_stationary_work(w, e->alpha, e->beta, e->kappa, &s, &err) == RG_OK &&
+                       rg_gs_eigenvalues(w, e->alpha, e->beta, e->kappa, &s, re, im, &err) ==
+                           RG_OK,
+                   "%s", err.message))
+            continue;
+        double Nend = fmax(200.0, 40.0 * (-1.0 / re[0]));
+        log_grid(N, NG, Nend);
+        CHECK(rg_gs_evolve(w, e->alpha, e->beta, e->kappa, e->theta0, NULL, N, NG, c, tau, NULL,
+                           0, 1, &err) == RG_OK,
+              "evolve: %s", err.message);
+        CHECK(rg_gs_evolve(w, e->alpha, e->beta, e->kappa, e->theta0, &s, N, NG, c2, tau2, NULL,
+                           0, 1, &err) == RG_OK,
+              "evolve (shortcut): %s", err.message);
+        const rg_gs_state *f = &c[NG - 1];
+        CHECK(fabs(f->theta / s.theta - 1.0) < 1e-8 && fabs(f->a20 - s.a20) < 1e-8 &&
+                  fabs(f->a02 - s.a02) < 1e-8 && fabs(f->a11 - s.a11) < 1e-8 &&
+                  fabs(f->a00_1 - s.a00_1) < 1e-8,
+              "(%g, %g, %g, theta0 %g): end (%.10g %.6g %.6g %.6g %.6g) vs stationary "
+              "(%.10g %.6g %.6g %.6g %.6g)",
+              e->alpha, e->beta, e->kappa, e->theta0, f->theta, f->a20, f->a02, f->a11, f->a00_1,
+              s.theta, s.a20, s.a02, s.a11, s.a00_1);
+        double dmax = 0.0;
+        for (int j = 0; j < NG; j++)
+            for (int q = 0; q < 5; q++)
+                dmax = fmax(dmax, fabs(q_of(&c[j], q) - q_of(&c2[j], q)) /
+                                      (q == 0 ? s.theta : 1.0));
+        CHECK(dmax < 1e-9, "shortcut curves differ by %g", dmax);
+        CHECK(fabs(tau2[NG - 1] / tau[NG - 1] - 1.0) < 1e-9, "shortcut tau %.12g vs %.12g",
+              tau2[NG - 1], tau[NG - 1]);
+        CHECK_NEAR(c[0].theta, e->theta0, 1e-15, "starts at theta0");
+        /* tau: the GS time; at late times dtau/dN = 1/(1 - a20/16). */
+        double slope = (tau[NG - 1] - tau[NG - 2]) / (N[NG - 1] - N[NG - 2]);
+        CHECK_NEAR(slope, 1.0 / (1.0 - s.a20 / 16.0), 1e-9, "dtau/dN at the stationary state");
+    }
+
+    /* The slowest eigenvalue is the late decay rate of the deviations (alpha 0.9, beta 0: all
+     * eigenvalues real). */
+    {
+        rg_gs_state s;
+        double re[RG_GS_DIM], im[RG_GS_DIM];
+        rg_gs_stationary_work(w, 0.9, 0.0, 0.4, &s, &err);
+        rg_gs_eigenvalues(w, 0.9, 0.0, 0.4, &s, re, im, &err);
+        double Nq[3] = {0.0, 40.0, 60.0};
+        rg_gs_state cq[3];
+        rg_gs_evolve(w, 0.9, 0.0, 0.4, 1.0, NULL, Nq, 3, cq, NULL, NULL, 0, 1, &err);
+        double rate = log(fabs(cq[2].a02 - s.a02) / fabs(cq[1].a02 - s.a02)) / 20.0;
+        CHECK(fabs(rate / re[0] - 1.0) < 1e-3, "late decay rate %g vs slowest eigenvalue %g", rate,
+              re[0]);
+        CHECK(fabs(im[0]) == 0.0, "slowest eigenvalue real at beta 0");
+    }
+
+    /* N_r refined inside the last violating step agrees with rg_relaxation_period on a fine
+     * uniform grid (spacing 0.005). */
+    {
+        enum { NF = 12001 };
+        double *Nf = malloc(NF * sizeof *Nf), *X = malloc(NF * sizeof *X);
+        rg_gs_state *cf = malloc(NF * sizeof *cf);
+        if (CHECK(Nf && X && cf, "alloc")) {
+            for (int i = 0; i < NF; i++)
+                Nf[i] = 0.005 * i;
+            static const double bs[] = {0.0, -0.5};
+            for (size_t b = 0; b < LEN(bs); b++) {
+                rg_gs_state s;
+                double re[RG_GS_DIM], im[RG_GS_DIM];
+                rg_gs_relaxation nr;
+                rg_gs_stationary_work(w, 0.9, bs[b], 0.4, &s, &err);
+                rg_gs_eigenvalues(w, 0.9, bs[b], 0.4, &s, re, im, &err);
+                CHECK(rg_gs_relax(w, 0.9, bs[b], 0.4, 1.0, &s, -1.0 / re[0], &nr, NULL, 0, 1,
+                                  &err) == RG_OK,
+                      "relax: %s", err.message);
+                rg_gs_evolve(w, 0.9, bs[b], 0.4, 1.0, NULL, Nf, NF, cf, NULL, NULL, 0, 1, &err);
+                double got[5] = {nr.theta, nr.a20, nr.a02, nr.a11, nr.a00_1};
+                for (int q = 0; q < 5; q++) {
+                    for (int i = 0; i < NF; i++)
+                        X[i] = q_of(&cf[i], q);
+                    double fine = rg_relaxation_period(Nf, X, NF, q_of(&s, q), RG_RELAX_TOL);
+                    CHECK(fabs(fine - got[q]) < 0.005, "beta %g quantity %d: N_r %.6g vs fine grid "
+                          "%.6g", bs[b], q, got[q], fine);
+                }
+            }
+        }
+        free(Nf);
+        free(X);
+        free(cf);
+    }
+
+    /* The paper: N_r ~ 10 (between 5 and 15) at beta = 0 whatever alpha (Fig. 2 inset). */
+    for (int i = 0; i <= 10; i++) {
+        double al = 0.1 * i, tau_s;
+        rg_gs_relaxation nr;
+        rg_status st = rg_gs_relaxation_periods(al, 0.0, 0.4, 1.0, &nr, &tau_s, &err);
+        if (!CHECK(st == RG_OK, "alpha %g: %s", al, err.message))
+            continue;
+        printf("beta 0, alpha %.1f: N_r %.3f (theta %.3f a20 %.3f a02 %.3f a11 %.3f a00 %.3f), "
+               "-1/Re(s) %.3f\n",
+               al, nr.max, nr.theta, nr.a20, nr.a02, nr.a11, nr.a00_1, tau_s);
+        CHECK(nr.max > 5.0 && nr.max < 15.0, "alpha %g, beta 0: N_r = %g not in (5, 15)", al,
+              nr.max);
+        double all[5] = {nr.theta, nr.a20, nr.a02, nr.a11, nr.a00_1}, mx = -1.0;
+        for (int q = 0; q < 5; q++)
+            if (!isnan(all[q]))
+                mx = fmax(mx, all[q]);
+        CHECK(mx == nr.max, "max is the maximum of the five");
+    }
+
+    /* The paper: N_r grows dramatically as beta -> -1, past 10^3 collisions per particle at
+     * alpha = 0.9 (Fig. 2); -1/Re(s) grows with it (supplement Fig. 0A a). */
+    {
+        static const double bs[] = {0.0, -0.5, -0.9, -0.99};
+        double prev = 0.0, prev_tau = 0.0;
+        for (size_t b = 0; b < LEN(bs); b++) {
+            double tau_s;
+            rg_gs_relaxation nr;
+            if (!CHECK(rg_gs_relaxation_periods(0.9, bs[b], 0.4, 1.0, &nr, &tau_s, &err) == RG_OK,
+                       "%s", err.message))
+                continue;
+            printf("alpha 0.9, beta %g: N_r %.4g, -1/Re(s) %.4g\n", bs[b], nr.max, tau_s);
+            CHECK(nr.max > prev && tau_s > prev_tau, "N_r and -1/Re(s) grow as beta decreases");
+            prev = nr.max;
+            prev_tau = tau_s;
+        }
+        CHECK(prev > 1e3, "alpha 0.9, beta -0.99: N_r = %g > 10^3", prev);
+    }
+
+    /* Smooth spheres: no stationary state, so no relaxation period. */
+    {
+        double tau_s;
+        rg_gs_relaxation nr;
+        CHECK(rg_gs_relaxation_periods(0.9, -1.0, 0.4, 1.0, &nr, &tau_s, &err) == RG_ENOROOT,
+              "beta -1: RG_ENOROOT");
+    }
+    rg_gs_work_free(w);
+    return rg_test_done();
+}
