@@ -501,6 +501,24 @@ rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kap
 /* ------------------------------------------------------------------------------------------
  * Evolution on a given grid.
  * ------------------------------------------------------------------------------------------ */
+/* Integrates y from *t to t1 with the workspace's adaptive stepper (what
+ * gsl_odeiv2_driver_apply does), asking hooks whether to stop every 4096 steps so that a long
+ * interval can be cancelled. */
+static rg_status advance(rg_gs_work *w, double *t, double t1, double *y, const rg_hooks *hooks,
+                         double fraction, rg_error *err)
+{
+    gsl_odeiv2_driver *d = w->drv;
+    unsigned long steps = 0;
+    while (*t < t1) {
+        int st = gsl_odeiv2_evolve_apply(d->e, d->c, d->s, &w->sys, t, t1, &d->h, y);
+        if (st != GSL_SUCCESS)
+            return ode_failed(st, *t, err);
+        if ((++steps & 4095) == 0 && rg_hooks_progress(hooks, fraction))
+            return rg_fail(err, RG_ECANCELLED, "", "cancelled");
+    }
+    return RG_OK;
+}
+
 rg_status rg_gs_evolve(rg_gs_work *w, double alpha, double beta, double kappa, double theta0,
                        const rg_gs_state *stat, const double *N, int n, rg_gs_state *out,
                        double *tau, const rg_hooks *hooks, double p0, double p1, rg_error *err)
@@ -511,15 +529,16 @@ rg_status rg_gs_evolve(rg_gs_work *w, double alpha, double beta, double kappa, d
     int settled = 0, have_ys = stat != NULL && y_from_state(stat, ys) == 0;
     double t = N[0];
     for (int i = 0; i < n; i++) {
+        double fraction = p0 + (p1 - p0) * i / n;
         if (settled) {
             /* At the fixed point (to rounding) the state no longer changes and
              * dtau/dN = 1/(1 - a20/16) is constant. */
             y[RG_GS_DIM] += (N[i] - t) / (1.0 - out[i - 1].a20 / 16.0);
             t = N[i];
         } else if (N[i] > t) {
-            int st = gsl_odeiv2_driver_apply(w->drv, &t, N[i], y);
-            if (st != GSL_SUCCESS)
-                return ode_failed(st, t, err);
+            rg_status st = advance(w, &t, N[i], y, hooks, fraction, err);
+            if (st != RG_OK)
+                return st;
         }
         state_from_y(y, &out[i]);
         if (tau)
@@ -530,7 +549,7 @@ rg_status rg_gs_evolve(rg_gs_work *w, double alpha, double beta, double kappa, d
                 dev = fmax(dev, fabs(y[k] - ys[k]));
             settled = dev < GS_SETTLED;
         }
-        if ((i & 31) == 31 && rg_hooks_progress(hooks, p0 + (p1 - p0) * (i + 1) / n))
+        if ((i & 31) == 31 && rg_hooks_progress(hooks, fraction))
             return rg_fail(err, RG_ECANCELLED, "", "cancelled");
     }
     return RG_OK;

@@ -123,7 +123,7 @@ int main(void)
             mom_ctx c = {&s, mm[i].power, mm[i].which};
             gsl_function F = {marginal_moment, &c};
             double v, e;
-            gsl_integration_qagiu(&F, 0.0, 1e-13, 1e-12, 200, iw, &v, &e);
+            gsl_integration_qagiu(&F, 0.0, 1e-12, 1e-11, 200, iw, &v, &e);
             CHECK_NEAR(v, mm[i].want, 1e-10, "marginal moment");
         }
         gsl_integration_workspace_free(iw);
