@@ -25,6 +25,13 @@ static void log_grid(double *N, int n, double Nmax)
     N[n - 1] = Nmax;
 }
 
+static int cancel_now(void *ctx, double f)
+{
+    (void)f;
+    ++*(int *)ctx;
+    return 1;
+}
+
 int main(void)
 {
     rg_gs_work *w = rg_gs_work_alloc();
@@ -195,6 +202,17 @@ int main(void)
         rg_gs_relaxation nr;
         CHECK(rg_gs_relaxation_periods(0.9, -1.0, 0.4, 1.0, &nr, &tau_s, &err) == RG_ENOROOT,
               "beta -1: RG_ENOROOT");
+    }
+    /* One long grid interval (N = 0 to 1e8, nearly smooth spheres) is still cancellable. */
+    {
+        int calls = 0;
+        rg_hooks h = {cancel_now, &calls};
+        double Nl[2] = {0.0, 1e8};
+        rg_gs_state cl[2];
+        CHECK(rg_gs_evolve(w, 0.9, -0.9999, 0.4, 1.0, NULL, Nl, 2, cl, NULL, &h, 0, 1, &err) ==
+                      RG_ECANCELLED &&
+                  calls == 1,
+              "long interval cancelled (%d calls)", calls);
     }
     rg_gs_work_free(w);
     return rg_test_done();
