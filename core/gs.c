@@ -28,6 +28,9 @@
 /* An evolution within this distance (max over the log variables) of the stationary state has
  * settled: it stays there to rounding, since the stationary state is stable. */
 #define GS_SETTLED 1e-13
+/* Above this slowest relaxation scale (in N) the evolution is integrated with the implicit BDF
+ * (stiff: the fast rates are ~1 per collision). Measured crossover of the cost: ~300. */
+#define GS_STIFF_TAU 300.0
 
 /* ------------------------------------------------------------------------------------------
  * Collisional moments, supplement Eqs. (22)-(30n).
@@ -68,7 +71,8 @@ void rg_gs_moments_eval(double alpha, double beta, double kappa, const rg_gs_sta
     /* Eq. (29) */
     m->mu22 =
         6.0 *
-            (at * (1.0 - at) + bt * (1.0 - bt) - 4.0 * at * bt / (3.0 * k) * (1.0 - at) * (1.0 - bk) -
+            (at * (1.0 - at) + bt * (1.0 - bt) -
+             4.0 * at * bt / (3.0 * k) * (1.0 - at) * (1.0 - bk) -
              8.0 * bt2 / (3.0 * k) * (0.75 - bt - bk + 2.0 * bt * bk)) *
             (1.0 + 3.0 * a20 / 16.0 + 3.0 * d / 8.0) +
         7.0 * bk * (1.0 - bk) * (1.0 + 29.0 * a20 / 112.0) - 3.0 * bt2 / (2.0 * k * th) * a20 -
@@ -76,7 +80,9 @@ void rg_gs_moments_eval(double alpha, double beta, double kappa, const rg_gs_sta
             (1.0 + 15.0 * a20 / 16.0) -
         bt2 * th / k * (5.0 - 8.0 * bk * (1.0 - bk)) * a02 -
         8.0 * bt2 * th / k * (1.0 - 2.0 * bk * (1.0 - bk)) * (1.0 - a20 / 16.0 + d / 4.0) +
-        3.0 * (bk * (37.0 / 12.0 - 2.0 * bt - 7.0 * bk / 4.0) + at + bt - 4.0 * at * bt / (3.0 * k)) *
+        3.0 *
+            (bk * (37.0 / 12.0 - 2.0 * bt - 7.0 * bk / 4.0) + at + bt -
+             4.0 * at * bt / (3.0 * k)) *
             d / 2.0 +
         (5.0 * (at + bt) - 3.0 * (at2 + bt2) + 4.0 * bk * (1.0 - bt) -
          bt2 / (k * k) * (2.0 + k * th)) *
@@ -333,7 +339,8 @@ rg_status rg_gs_stationary(double alpha, double beta, double kappa, rg_gs_state 
 struct rg_gs_work {
     gs_coeffs c;
     gsl_odeiv2_system sys;
-    gsl_odeiv2_driver *drv;
+    gsl_odeiv2_driver *drv;      /* the one in use: rk, or bdf for a stiff evolution */
+    gsl_odeiv2_driver *rk, *bdf; /* explicit rk8pd; implicit msbdf (with ode_jac) */
     gsl_root_fsolver *root;
     gsl_eigen_nonsymm_workspace *eig;
     gsl_matrix *J;
@@ -344,6 +351,8 @@ struct rg_gs_work {
     double *series; /* one quantity along the steps, for rg_relaxation_period */
     double *Nser;
 };
+
+static void jac_y(const gs_coeffs *c, const rg_gs_state *s, double Fy[RG_GS_DIM][RG_GS_DIM]);
 
 static int ode_rhs(double t, const double y[], double dydt[], void *params)
 {
@@ -362,17 +371,49 @@ static int ode_rhs(double t, const double y[], double dydt[], void *params)
     return GSL_SUCCESS;
 }
 
+/* The Jacobian of ode_rhs, for the implicit (stiff) stepper. With D = 1 - a20/16 and
+ * f = F/D: df/dy = (dF/dy)/D + F d(1/D)/dy, d(1/D)/dy1 = (1+a20)/(16 D^2); tau enters nothing. */
+static int ode_jac(double t, const double y[], double *dfdy, double dfdt[], void *params)
+{
+    (void)t;
+    const gs_coeffs *c = params;
+    rg_gs_state s;
+    state_from_y(y, &s);
+    double f[RG_GS_DIM], Fy[RG_GS_DIM][RG_GS_DIM];
+    rg_gs_rhs(c->alpha, c->beta, c->kappa, &s, f);
+    jac_y(c, &s, Fy);
+    double D = 1.0 - s.a20 / 16.0;
+    if (!(D > 0.0))
+        return GSL_EBADFUNC;
+    double dinv1 = (1.0 + s.a20) / (16.0 * D * D);
+    for (int i = 0; i < ODE_DIM; i++) {
+        for (int j = 0; j < ODE_DIM; j++) {
+            double v = 0.0;
+            if (i < RG_GS_DIM && j < RG_GS_DIM)
+                v = Fy[i][j] / D + (j == 1 ? f[i] * dinv1 : 0.0);
+            else if (i == RG_GS_DIM && j == 1)
+                v = dinv1;
+            dfdy[i * ODE_DIM + j] = v;
+        }
+        dfdt[i] = 0.0;
+    }
+    return GSL_SUCCESS;
+}
+
 rg_gs_work *rg_gs_work_alloc(void)
 {
     rg_gs_work *w = calloc(1, sizeof *w);
     if (w == NULL)
         return NULL;
     w->sys.function = ode_rhs;
-    w->sys.jacobian = NULL;
+    w->sys.jacobian = ode_jac;
     w->sys.dimension = ODE_DIM;
     w->sys.params = &w->c;
-    w->drv = gsl_odeiv2_driver_alloc_standard_new(&w->sys, gsl_odeiv2_step_rk8pd, 1e-3,
+    w->rk = gsl_odeiv2_driver_alloc_standard_new(&w->sys, gsl_odeiv2_step_rk8pd, 1e-3,
+                                                 GS_EPS_ABS, GS_EPS_REL, 1.0, 0.0);
+    w->bdf = gsl_odeiv2_driver_alloc_standard_new(&w->sys, gsl_odeiv2_step_msbdf, 1e-3,
                                                   GS_EPS_ABS, GS_EPS_REL, 1.0, 0.0);
+    w->drv = w->rk;
     w->root = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
     w->eig = gsl_eigen_nonsymm_alloc(RG_GS_DIM);
     w->J = gsl_matrix_alloc(RG_GS_DIM, RG_GS_DIM);
@@ -381,7 +422,7 @@ rg_gs_work *rg_gs_work_alloc(void)
     w->steps = malloc(w->cap * (ODE_DIM + 1) * sizeof(double));
     w->series = malloc(w->cap * sizeof(double));
     w->Nser = malloc(w->cap * sizeof(double));
-    if (!w->drv || !w->root || !w->eig || !w->J || !w->eval || !w->steps || !w->series ||
+    if (!w->rk || !w->bdf || !w->root || !w->eig || !w->J || !w->eval || !w->steps || !w->series ||
         !w->Nser) {
         rg_gs_work_free(w);
         return NULL;
@@ -393,7 +434,8 @@ void rg_gs_work_free(rg_gs_work *w)
 {
     if (w == NULL)
         return;
-    if (w->drv) gsl_odeiv2_driver_free(w->drv);
+    if (w->rk) gsl_odeiv2_driver_free(w->rk);
+    if (w->bdf) gsl_odeiv2_driver_free(w->bdf);
     if (w->root) gsl_root_fsolver_free(w->root);
     if (w->eig) gsl_eigen_nonsymm_free(w->eig);
     if (w->J) gsl_matrix_free(w->J);
@@ -404,8 +446,13 @@ void rg_gs_work_free(rg_gs_work *w)
     free(w);
 }
 
-static void work_set(rg_gs_work *w, double alpha, double beta, double kappa)
+/* Sets the coefficients and picks the integrator: once the slowest relaxation scale is long
+ * (nearly smooth spheres) the evolution is stiff (fast modes decay in ~1 collision, the slow one
+ * in tau_slowest), rk8pd's steps are held at ~1 collision by stability, and the implicit BDF
+ * takes steps that grow with the solution's own scale. tau_slowest <= 0: not known, rk8pd. */
+static void work_set(rg_gs_work *w, double alpha, double beta, double kappa, double tau_slowest)
 {
+    w->drv = tau_slowest > GS_STIFF_TAU ? w->bdf : w->rk;
     w->c.alpha = alpha;
     w->c.beta = beta;
     w->c.kappa = kappa;
@@ -439,16 +486,14 @@ static double f_of_lntheta(double lt, void *params)
     return f[d->row];
 }
 
-rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kappa,
-                            const rg_gs_state *s, double re[RG_GS_DIM], double im[RG_GS_DIM],
-                            rg_error *err)
+/* dF/dx with x = (ln theta, a20, a02, a11, a00_1), F the five tau-derivatives: exact in the
+ * cumulants (F is linear in them), central differences with Richardson extrapolation
+ * (gsl_deriv_central) in ln theta. */
+static void jac_x(const gs_coeffs *c, const rg_gs_state *s, double Fx[RG_GS_DIM][RG_GS_DIM])
 {
-    work_set(w, alpha, beta, kappa);
-    /* dF/dx with x = (ln theta, a20, a02, a11, a00_1): exact in the cumulants (linear), central
-     * differences with Richardson extrapolation (gsl_deriv_central) in ln theta. */
-    double F0[RG_GS_DIM], G[RG_GS_DIM][4], Fx[RG_GS_DIM][RG_GS_DIM];
-    rhs_linear(alpha, beta, kappa, s->theta, F0, G);
-    dtheta_ctx d = {&w->c, *s, 0};
+    double F0[RG_GS_DIM], G[RG_GS_DIM][4];
+    rhs_linear(c->alpha, c->beta, c->kappa, s->theta, F0, G);
+    dtheta_ctx d = {c, *s, 0};
     gsl_function F = {f_of_lntheta, &d};
     for (int i = 0; i < RG_GS_DIM; i++) {
         double v, e;
@@ -458,24 +503,42 @@ rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kap
         for (int k = 0; k < 4; k++)
             Fx[i][k + 1] = G[i][k];
     }
-    /* dx/dy for y = (ln theta, ln(1+a20), ln(1+a02), ln(1+a11), ln(1+b)), b = a11 + 5a00/2;
-     * at a fixed point the Jacobian in y is dF/dx dx/dy (similar to the one in x). */
-    double b1 = 1.0 + s->a11 + 2.5 * s->a00_1;
-    double X[RG_GS_DIM][RG_GS_DIM] = {{0}};
+}
+
+/* dF/dy = dF/dx dx/dy for the log variables y = (ln theta, ln(1+a20), ln(1+a02), ln(1+a11),
+ * ln(1+b)), b = a11 + 5a00_1/2. */
+static void jac_y(const gs_coeffs *c, const rg_gs_state *s, double Fy[RG_GS_DIM][RG_GS_DIM])
+{
+    double Fx[RG_GS_DIM][RG_GS_DIM], X[RG_GS_DIM][RG_GS_DIM] = {{0}};
+    jac_x(c, s, Fx);
     X[0][0] = 1.0;
     X[1][1] = 1.0 + s->a20;
     X[2][2] = 1.0 + s->a02;
     X[3][3] = 1.0 + s->a11;
     X[4][3] = -(1.0 + s->a11) / 2.5;
-    X[4][4] = b1 / 2.5;
-    double dNdtau = 1.0 - s->a20 / 16.0;
+    X[4][4] = (1.0 + s->a11 + 2.5 * s->a00_1) / 2.5;
     for (int i = 0; i < RG_GS_DIM; i++)
         for (int j = 0; j < RG_GS_DIM; j++) {
             double v = 0.0;
             for (int k = 0; k < RG_GS_DIM; k++)
                 v += Fx[i][k] * X[k][j];
-            gsl_matrix_set(w->J, i, j, v / dNdtau); /* per unit N */
+            Fy[i][j] = v;
         }
+}
+
+rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kappa,
+                            const rg_gs_state *s, double re[RG_GS_DIM], double im[RG_GS_DIM],
+                            rg_error *err)
+{
+    work_set(w, alpha, beta, kappa, 0.0);
+    /* At a fixed point the Jacobian in y is similar to the one in x (same eigenvalues), and
+     * the one in N is the one in tau divided by dN/dtau = 1 - a20/16. */
+    double Fy[RG_GS_DIM][RG_GS_DIM];
+    jac_y(&w->c, s, Fy);
+    double dNdtau = 1.0 - s->a20 / 16.0;
+    for (int i = 0; i < RG_GS_DIM; i++)
+        for (int j = 0; j < RG_GS_DIM; j++)
+            gsl_matrix_set(w->J, i, j, Fy[i][j] / dNdtau);
     for (int i = 0; i < RG_GS_DIM; i++)
         for (int j = 0; j < RG_GS_DIM; j++)
             if (!isfinite(gsl_matrix_get(w->J, i, j)))
@@ -520,10 +583,11 @@ static rg_status advance(rg_gs_work *w, double *t, double t1, double *y, const r
 }
 
 rg_status rg_gs_evolve(rg_gs_work *w, double alpha, double beta, double kappa, double theta0,
-                       const rg_gs_state *stat, const double *N, int n, rg_gs_state *out,
-                       double *tau, const rg_hooks *hooks, double p0, double p1, rg_error *err)
+                       const rg_gs_state *stat, double tau_slowest, const double *N, int n,
+                       rg_gs_state *out, double *tau, const rg_hooks *hooks, double p0, double p1,
+                       rg_error *err)
 {
-    work_set(w, alpha, beta, kappa);
+    work_set(w, alpha, beta, kappa, tau_slowest);
     double y[ODE_DIM] = {log(theta0), 0.0, 0.0, 0.0, 0.0, 0.0};
     double ys[RG_GS_DIM];
     int settled = 0, have_ys = stat != NULL && y_from_state(stat, ys) == 0;
@@ -625,7 +689,7 @@ rg_status rg_gs_relax(rg_gs_work *w, double alpha, double beta, double kappa, do
                       const rg_gs_state *stat, double tau_slowest, rg_gs_relaxation *out,
                       const rg_hooks *hooks, double p0, double p1, rg_error *err)
 {
-    work_set(w, alpha, beta, kappa);
+    work_set(w, alpha, beta, kappa, tau_slowest);
     double Xs[RG_GS_DIM];
     for (int q = 0; q < RG_GS_DIM; q++) {
         Xs[q] = quantity(stat, q);

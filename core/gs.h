@@ -72,14 +72,20 @@ rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kap
  * sampled at the increasing N[0..n-1] (N[0] = 0): fills out[i] and tau[i] (tau may be NULL).
  * When stat (the stationary state, or NULL) is given, the integration stops once the state is
  * within 1e-13 of it (in the log variables), and the rest of the grid holds that state, with
- * tau advancing at the constant rate dtau/dN = 1/(1 - a20/16).
+ * tau advancing at the constant rate dtau/dN = 1/(1 - a20/16). tau_slowest (-1/Re(s) of the
+ * slowest eigenvalue, or 0 when unknown) chooses the integrator: explicit rk8pd, or the
+ * implicit msbdf when the evolution is stiff (tau_slowest > 300, nearly smooth spheres).
  * Progress goes to hooks as fractions in [p0, p1]; RG_ECANCELLED when it asks to stop. */
 rg_status rg_gs_evolve(rg_gs_work *w, double alpha, double beta, double kappa, double theta0,
-                       const rg_gs_state *stat, const double *N, int n, rg_gs_state *out,
-                       double *tau, const rg_hooks *hooks, double p0, double p1, rg_error *err);
+                       const rg_gs_state *stat, double tau_slowest, const double *N, int n,
+                       rg_gs_state *out, double *tau, const rg_hooks *hooks, double p0, double p1,
+                       rg_error *err);
 
 /* Relaxation periods from theta0 towards the given stationary state (with its slowest
- * relaxation scale tau_slowest in N, used to decide how long to evolve). */
+ * relaxation scale tau_slowest in N, used to decide how long to evolve and which integrator to
+ * use, as in rg_gs_evolve). The evolution runs until every deviation is under 1/20 of the 5 %
+ * and N > max(10, 4 tau_slowest); the last crossing of each quantity is then placed by Brent on
+ * the re-integrated trajectory inside the adaptive step that holds it. */
 rg_status rg_gs_relax(rg_gs_work *w, double alpha, double beta, double kappa, double theta0,
                       const rg_gs_state *stat, double tau_slowest, rg_gs_relaxation *out,
                       const rg_hooks *hooks, double p0, double p1, rg_error *err);

@@ -85,8 +85,9 @@ rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
 
     /* The evolution on the job's grid, and the GS marginals at the stationary state. */
     rg_grid_fill(p, N);
-    if ((st = rg_gs_evolve(w, al, be, ka, p->theta0, &stat, N, n, curve, tau, hooks, 0.5, 0.95, err)) !=
-        RG_OK)
+    st = rg_gs_evolve(w, al, be, ka, p->theta0, &stat, tau_slowest, N, n, curve, tau, hooks, 0.5,
+                      0.95, err);
+    if (st != RG_OK)
         goto done;
     for (int i = 0; i < DIST_POINTS; i++)
         x[i] = DIST_MAX * i / (DIST_POINTS - 1);

@@ -47,8 +47,8 @@ int main(void)
     static const double kappas[] = {0.05, 0.4, 0.5, 2.0 / 3};
     log_grid(N, NG, 1000.0);
     for (size_t k = 0; k < LEN(kappas); k++) {
-        CHECK(rg_gs_evolve(w, 1.0, 1.0, kappas[k], 1.0, NULL, N, NG, c, tau, NULL, 0, 1, &err) ==
-                  RG_OK,
+        CHECK(rg_gs_evolve(w, 1.0, 1.0, kappas[k], 1.0, NULL, 0.0, N, NG, c, tau, NULL, 0, 1,
+                           &err) == RG_OK,
               "evolve: %s", err.message);
         double dev = 0.0;
         for (int i = 0; i < NG; i++) {
@@ -67,7 +67,8 @@ int main(void)
     static const evo_case ends[] = {{0.9, 0.0, 0.4, 1.0},   {0.9, -0.5, 0.4, 1.0},
                                     {0.7, -0.575, 0.4, 1.0}, {0.5, 0.5, 2.0 / 3, 1.0},
                                     {0.0, 1.0, 0.1, 1.0},    {1.0, 0.0, 0.4, 1.0},
-                                    {0.9, 0.0, 0.4, 5.0},    {0.8, -0.8, 0.4, 0.2}};
+                                    {0.9, 0.0, 0.4, 5.0},    {0.8, -0.8, 0.4, 0.2},
+                                    {0.9, -0.99, 0.4, 1.0}}; /* stiff: msbdf */
     for (size_t i = 0; i < LEN(ends); i++) {
         const evo_case *e = &ends[i];
         rg_gs_state s, c2[NG];
@@ -79,11 +80,12 @@ int main(void)
             continue;
         double Nend = fmax(200.0, 40.0 * (-1.0 / re[0]));
         log_grid(N, NG, Nend);
-        CHECK(rg_gs_evolve(w, e->alpha, e->beta, e->kappa, e->theta0, NULL, N, NG, c, tau, NULL,
-                           0, 1, &err) == RG_OK,
+        double ts = -1.0 / re[0];
+        CHECK(rg_gs_evolve(w, e->alpha, e->beta, e->kappa, e->theta0, NULL, ts, N, NG, c, tau,
+                           NULL, 0, 1, &err) == RG_OK,
               "evolve: %s", err.message);
-        CHECK(rg_gs_evolve(w, e->alpha, e->beta, e->kappa, e->theta0, &s, N, NG, c2, tau2, NULL,
-                           0, 1, &err) == RG_OK,
+        CHECK(rg_gs_evolve(w, e->alpha, e->beta, e->kappa, e->theta0, &s, ts, N, NG, c2, tau2,
+                           NULL, 0, 1, &err) == RG_OK,
               "evolve (shortcut): %s", err.message);
         const rg_gs_state *f = &c[NG - 1];
         CHECK(fabs(f->theta / s.theta - 1.0) < 1e-8 && fabs(f->a20 - s.a20) < 1e-8 &&
@@ -107,6 +109,35 @@ int main(void)
         CHECK_NEAR(slope, 1.0 / (1.0 - s.a20 / 16.0), 1e-9, "dtau/dN at the stationary state");
     }
 
+    /* Stiff case (alpha 0.9, beta -0.98, -1/Re(s) ~ 1300): the implicit BDF and rk8pd give the
+     * same curves, and the same N_r. */
+    {
+        rg_gs_state s, cr[NG], cb[NG];
+        double re[RG_GS_DIM], im[RG_GS_DIM];
+        rg_gs_stationary_work(w, 0.9, -0.98, 0.4, &s, &err);
+        rg_gs_eigenvalues(w, 0.9, -0.98, 0.4, &s, re, im, &err);
+        double ts = -1.0 / re[0];
+        log_grid(N, NG, 5000.0);
+        CHECK(rg_gs_evolve(w, 0.9, -0.98, 0.4, 1.0, NULL, 0.0, N, NG, cr, NULL, NULL, 0, 1,
+                           &err) == RG_OK &&
+                  rg_gs_evolve(w, 0.9, -0.98, 0.4, 1.0, NULL, ts, N, NG, cb, NULL, NULL, 0, 1,
+                               &err) == RG_OK,
+              "evolve: %s", err.message);
+        double d = 0.0;
+        for (int j = 0; j < NG; j++)
+            for (int q = 0; q < 5; q++)
+                d = fmax(d, fabs(q_of(&cr[j], q) - q_of(&cb[j], q)) / (q == 0 ? cr[j].theta : 1.0));
+        CHECK(d < 1e-7, "msbdf vs rk8pd: max difference %g", d);
+        rg_gs_relaxation nb, nk;
+        CHECK(rg_gs_relax(w, 0.9, -0.98, 0.4, 1.0, &s, ts, &nb, NULL, 0, 1, &err) == RG_OK,
+              "relax (msbdf): %s", err.message);
+        /* tau_slowest under the stiff threshold selects rk8pd; 4x that for the stop rule. */
+        CHECK(rg_gs_relax(w, 0.9, -0.98, 0.4, 1.0, &s, 299.0, &nk, NULL, 0, 1, &err) == RG_OK,
+              "relax (rk8pd): %s", err.message);
+        CHECK(fabs(nb.max / nk.max - 1.0) < 1e-6 && fabs(nb.a02 / nk.a02 - 1.0) < 1e-6,
+              "N_r msbdf %.10g vs rk8pd %.10g", nb.max, nk.max);
+    }
+
     /* The slowest eigenvalue is the late decay rate of the deviations (alpha 0.9, beta 0: all
      * eigenvalues real). */
     {
@@ -116,7 +147,7 @@ int main(void)
         rg_gs_eigenvalues(w, 0.9, 0.0, 0.4, &s, re, im, &err);
         double Nq[3] = {0.0, 40.0, 60.0};
         rg_gs_state cq[3];
-        rg_gs_evolve(w, 0.9, 0.0, 0.4, 1.0, NULL, Nq, 3, cq, NULL, NULL, 0, 1, &err);
+        rg_gs_evolve(w, 0.9, 0.0, 0.4, 1.0, NULL, 0.0, Nq, 3, cq, NULL, NULL, 0, 1, &err);
         double rate = log(fabs(cq[2].a02 - s.a02) / fabs(cq[1].a02 - s.a02)) / 20.0;
         CHECK(fabs(rate / re[0] - 1.0) < 1e-3, "late decay rate %g vs slowest eigenvalue %g", rate,
               re[0]);
@@ -142,7 +173,8 @@ int main(void)
                 CHECK(rg_gs_relax(w, 0.9, bs[b], 0.4, 1.0, &s, -1.0 / re[0], &nr, NULL, 0, 1,
                                   &err) == RG_OK,
                       "relax: %s", err.message);
-                rg_gs_evolve(w, 0.9, bs[b], 0.4, 1.0, NULL, Nf, NF, cf, NULL, NULL, 0, 1, &err);
+                rg_gs_evolve(w, 0.9, bs[b], 0.4, 1.0, NULL, 0.0, Nf, NF, cf, NULL, NULL, 0, 1,
+                             &err);
                 double got[5] = {nr.theta, nr.a20, nr.a02, nr.a11, nr.a00_1};
                 for (int q = 0; q < 5; q++) {
                     for (int i = 0; i < NF; i++)
@@ -209,8 +241,8 @@ int main(void)
         rg_hooks h = {cancel_now, &calls};
         double Nl[2] = {0.0, 1e8};
         rg_gs_state cl[2];
-        CHECK(rg_gs_evolve(w, 0.9, -0.9999, 0.4, 1.0, NULL, Nl, 2, cl, NULL, &h, 0, 1, &err) ==
-                      RG_ECANCELLED &&
+        CHECK(rg_gs_evolve(w, 0.9, -0.9999, 0.4, 1.0, NULL, 0.0, Nl, 2, cl, NULL, &h, 0, 1,
+                           &err) == RG_ECANCELLED &&
                   calls == 1,
               "long interval cancelled (%d calls)", calls);
     }

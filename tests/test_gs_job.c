@@ -131,8 +131,8 @@ int main(void)
         CHECK(json_array_size(json_object_get(ds, "c")) == 201 &&
                   json_array_size(json_object_get(ds, "phi_w")) == 201,
               "distributions on 201 points");
-        CHECK(pg.calls >= 2 && pg.monotone && pg.last == 1.0, "progress %d calls, monotone, ends at 1",
-              pg.calls);
+        CHECK(pg.calls >= 2 && pg.monotone && pg.last == 1.0,
+              "progress %d calls, monotone, ends at 1", pg.calls);
         char *text = rg_json_dump(doc);
         CHECK(text && strstr(text, "\"kind\":\"theory\"") && !strstr(text, "nan"), "serializes");
         free(text);

@@ -118,7 +118,8 @@ int main(void)
         rg_gs_state s = {0.5, -0.03, 0.4, 0.05, -0.02};
         gsl_integration_workspace *iw = gsl_integration_workspace_alloc(200);
         static const struct { int power, which; double want; } mm[] = {
-            {0, 0, 1.0}, {2, 0, 1.5}, {4, 0, 3.75 * 0.97}, {0, 1, 1.0}, {2, 1, 1.5}, {4, 1, 3.75 * 1.4}};
+            {0, 0, 1.0}, {2, 0, 1.5}, {4, 0, 3.75 * 0.97},
+            {0, 1, 1.0}, {2, 1, 1.5}, {4, 1, 3.75 * 1.4}};
         for (size_t i = 0; iw && i < LEN(mm); i++) {
             mom_ctx c = {&s, mm[i].power, mm[i].which};
             gsl_function F = {marginal_moment, &c};
