@@ -1,8 +1,287 @@
-/* dsmc_doc.c — the DSMC job's result document (stub until the DSMC engine lands). */
+/* dsmc_doc.c — the DSMC job's result document (DESIGN.md §3, issue 3).
+ *
+ * Runs the replicas of core/dsmc.c on the job's grid and adds to the document:
+ *   "stationary", "stationary_se"   time averages over the window (θ and the four cumulants);
+ *   "average_window"                {"from","to","source","points", …}: where the window starts
+ *                                   and why ("job": average_from; "gs_N_r": twice the GS relaxation
+ *                                   period of the state; "last_half": the second half of the run,
+ *                                   when there is no GS N_r or the run is shorter than 2 N_r/0.8);
+ *   "relaxation"                    simulated N_r (paper's 5 % criterion, core/relax.h) of the
+ *                                   replica-averaged curves against the stationary values (null:
+ *                                   still outside at the end), "max" over the five, the relative
+ *                                   noise of each curve (mean se over the window / |X_s|),
+ *                                   "noise_limited": the quantities whose noise is not below a
+ *                                   third of the 5 % band (their N_r means little; "max_resolved"
+ *                                   leaves them out), N_r of the sixth/eighth moments, and the
+ *                                   GS N_r beside;
+ *   "curves"                        N, tau, θ, a20, a02, a11, a00_1, T_t, T_r, each with "<q>_se";
+ *   "moments"                       ⟨c⁶⟩ ⟨w⁶⟩ ⟨c⁸⟩ ⟨w⁸⟩: stationary (+ se), Maxwellian values, curves;
+ *   "histograms"                    φ_c, φ_w at bin centres, averaged over the window (+ se);
+ *   "collisions", "candidates", "acceptance", "wall_seconds", "collisions_per_second",
+ *   "threads_used", "momentum_drift".
+ * Standard errors are across replicas (null with one replica, except the stationary values,
+ * which then use batch means). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dsmc.h"
+#include "gs.h"
 #include "job.h"
+#include "relax.h"
+
+/* The window starts at WINDOW_GS_FACTOR × the GS N_r: at N_r the deviations are still 5 %. */
+#define WINDOW_GS_FACTOR 2.0
+
+static json_t *num(double x)
+{
+    return isfinite(x) ? json_real(x) : json_null();
+}
+
+static const char *const five[] = {"theta", "a20", "a02", "a11", "a00_1"};
+static const int five_q[] = {RG_DQ_THETA, RG_DQ_A20, RG_DQ_A02, RG_DQ_A11, RG_DQ_A00_1};
+static const char *const six8[] = {"c6", "w6", "c8", "w8"};
+static const int six8_q[] = {RG_DQ_C6, RG_DQ_W6, RG_DQ_C8, RG_DQ_W8};
+
+/* Adds "<name>" and "<name>_se" curves of quantity q to o. */
+static int add_curve(json_t *o, const rg_dsmc_result *res, int q, const char *name, double *m,
+                     double *se)
+{
+    char key[32];
+    rg_dsmc_curve(res, q, m, se);
+    snprintf(key, sizeof key, "%s_se", name);
+    int bad = json_object_set_new(o, name, rg_json_array_of(m, res->samples));
+    bad |= json_object_set_new(o, key, rg_json_array_of(se, res->samples));
+    return bad;
+}
+
+/* Histogram of one variable, averaged over the window: φ from the replicas' summed counts, the
+ * se from the spread of the replicas' own φ; trimmed after the last non-empty bin. */
+static json_t *histogram(const uint64_t *counts, int R, int bins, double width, const char *xname,
+                         const char *phiname, const char *widthname, const char *beyondname)
+{
+    uint64_t *sum = calloc((size_t)bins + 1, sizeof *sum);
+    double *x = malloc((size_t)bins * sizeof *x), *phi = malloc((size_t)bins * sizeof *phi);
+    double *pr = malloc((size_t)bins * (size_t)R * sizeof *pr), *se = malloc((size_t)bins * sizeof *se);
+    json_t *o = NULL;
+    if (sum && x && phi && pr && se) {
+        for (int r = 0; r < R; r++) {
+            const uint64_t *c = counts + (size_t)r * (size_t)(bins + 1);
+            for (int i = 0; i <= bins; i++)
+                sum[i] += c[i];
+            rg_histogram_density(c, bins, width, x, pr + (size_t)r * (size_t)bins);
+        }
+        rg_histogram_density(sum, bins, width, x, phi);
+        int last = 0;
+        for (int i = 0; i < bins; i++)
+            if (sum[i])
+                last = i + 1;
+        for (int i = 0; i < bins; i++) {
+            double ss = 0;
+            for (int r = 0; r < R; r++) {
+                double d = pr[(size_t)r * (size_t)bins + i] - phi[i];
+                ss += d * d;
+            }
+            se[i] = R > 1 ? sqrt(ss / (R - 1) / R) : NAN;
+        }
+        char sekey[32];
+        snprintf(sekey, sizeof sekey, "%s_se", phiname);
+        o = json_object();
+        if (o && (json_object_set_new(o, xname, rg_json_array_of(x, last)) ||
+                  json_object_set_new(o, phiname, rg_json_array_of(phi, last)) ||
+                  json_object_set_new(o, sekey, rg_json_array_of(se, last)) ||
+                  json_object_set_new(o, widthname, json_real(width)) ||
+                  json_object_set_new(o, beyondname, json_integer((json_int_t)sum[bins])))) {
+            json_decref(o);
+            o = NULL;
+        }
+    }
+    free(sum), free(x), free(phi), free(pr), free(se);
+    return o;
+}
+
+/* Merges the members of src into dst (src is consumed). */
+static int merge(json_t *dst, json_t *src)
+{
+    if (src == NULL)
+        return -1;
+    int bad = json_object_update(dst, src);
+    json_decref(src);
+    return bad;
+}
 
 rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err)
 {
-    (void)p; (void)hooks; (void)doc;
-    return rg_fail(err, RG_EINTERNAL, "kind", "the DSMC engine is not built yet");
+    int S = p->samples, R = p->replicas;
+    double *N = malloc((size_t)S * sizeof *N), *m = malloc((size_t)S * sizeof *m);
+    double *se = malloc((size_t)S * sizeof *se);
+    if (!N || !m || !se) {
+        free(N), free(m), free(se);
+        return rg_fail(err, RG_ENOMEM, "samples", "out of memory for %d samples", S);
+    }
+    rg_grid_fill(p, N);
+    double Nmax = N[S - 1];
+
+    /* The averaging window, fixed before the run so the histograms can be summed on the fly. */
+    double from;
+    const char *source;
+    char note[320] = "";
+    rg_gs_relaxation gsr;
+    double tau_slow = NAN;
+    rg_error gerr;
+    rg_error_clear(&gerr);
+    int have_gs = rg_gs_relaxation_periods(p->alpha, p->beta, p->kappa, p->theta0, &gsr,
+                                           &tau_slow, &gerr) == RG_OK &&
+                  isfinite(gsr.max);
+    if (p->average_from >= 0.0) {
+        from = p->average_from;
+        source = "job";
+    } else if (have_gs && WINDOW_GS_FACTOR * gsr.max <= 0.8 * Nmax) {
+        from = WINDOW_GS_FACTOR * gsr.max;
+        source = "gs_N_r";
+    } else {
+        from = 0.5 * Nmax;
+        source = "last_half";
+        if (have_gs)
+            snprintf(note, sizeof note,
+                     "the run (N = %g) is shorter than %g x the GS relaxation period N_r = %.3g: "
+                     "the averages may not be stationary",
+                     Nmax, WINDOW_GS_FACTOR / 0.8, gsr.max);
+        else
+            snprintf(note, sizeof note, "no GS relaxation period: %.250s", gerr.message);
+    }
+
+    rg_dsmc_config cfg;
+    memset(&cfg, 0, sizeof cfg);
+    cfg.alpha = p->alpha, cfg.beta = p->beta, cfg.kappa = p->kappa, cfg.theta0 = p->theta0;
+    cfg.particles = p->particles, cfg.replicas = R, cfg.seed = p->seed, cfg.threads = p->threads;
+    cfg.N = N, cfg.samples = S, cfg.hist_from = from;
+    rg_dsmc_result res;
+    rg_status s = rg_dsmc_run(&cfg, hooks, &res, err);
+    if (s != RG_OK) {
+        free(N), free(m), free(se);
+        return s;
+    }
+
+    int bad = 0;
+    /* Stationary values and the simulated relaxation periods. */
+    json_t *stat = json_object(), *stat_se = json_object(), *nr = json_object(),
+           *noise = json_object(), *gsnr = json_object();
+    json_t *mom_st = json_object(), *mom_se = json_object(), *mom_nr = json_object();
+    bad |= !stat || !stat_se || !nr || !noise || !gsnr || !mom_st || !mom_se || !mom_nr;
+    double nr_max = -INFINITY, nr_rel = -INFINITY;
+    int points = 0, nr_unbounded = 0, rel_unbounded = 0;
+    json_t *limited = json_array();
+    bad |= limited == NULL;
+    for (int i = 0; i < 9 && !bad; i++) {
+        int q = i < 5 ? five_q[i] : six8_q[i - 5];
+        const char *name = i < 5 ? five[i] : six8[i - 5];
+        double xs, xse;
+        points = rg_dsmc_time_average(&res, N, q, from, &xs, &xse);
+        rg_dsmc_curve(&res, q, m, se);
+        double t = rg_relaxation_period(N, m, S, xs, RG_RELAX_TOL);
+        /* How noisy the curve is against the 5 % band: mean se over the window / |X_s|. */
+        double ns = 0;
+        int cnt = 0;
+        for (int k = 0; k < S; k++)
+            if (N[k] >= from && isfinite(se[k]))
+                ns += se[k], cnt++;
+        double rel = cnt ? ns / cnt / fabs(xs) : NAN;
+        if (i < 5) {
+            bad |= json_object_set_new(stat, name, num(xs));
+            bad |= json_object_set_new(stat_se, name, num(xse));
+            bad |= json_object_set_new(nr, name, num(t));
+            bad |= json_object_set_new(noise, name, num(rel));
+            if (isinf(t))
+                nr_unbounded = 1;
+            else if (isfinite(t) && t > nr_max)
+                nr_max = t;
+            /* A curve whose noise is not well inside the 5 % band cannot give its N_r. */
+            int noisy = !(rel < RG_RELAX_TOL / 3);
+            if (noisy)
+                bad |= json_array_append_new(limited, json_string(name));
+            else if (isinf(t))
+                rel_unbounded = 1;
+            else if (isfinite(t) && t > nr_rel)
+                nr_rel = t;
+        } else {
+            bad |= json_object_set_new(mom_st, name, num(xs));
+            bad |= json_object_set_new(mom_se, name, num(xse));
+            bad |= json_object_set_new(mom_nr, name, num(t));
+        }
+    }
+    if (!bad) {
+        bad |= json_object_set_new(nr, "max", nr_unbounded ? json_null() : num(nr_max));
+        bad |= json_object_set_new(nr, "max_resolved", rel_unbounded ? json_null() : num(nr_rel));
+        const double g[5] = {gsr.theta, gsr.a20, gsr.a02, gsr.a11, gsr.a00_1};
+        for (int i = 0; i < 5; i++)
+            bad |= json_object_set_new(gsnr, five[i], have_gs ? num(g[i]) : json_null());
+        bad |= json_object_set_new(gsnr, "max", have_gs ? num(gsr.max) : json_null());
+    }
+    json_t *window = json_pack("{s:f,s:f,s:s,s:i,s:b}", "from", from, "to", Nmax, "source", source,
+                               "points", points, "after_simulated_N_r",
+                               !nr_unbounded && isfinite(nr_max) && from >= nr_max);
+    if (window && note[0])
+        bad |= json_object_set_new(window, "note", json_string(note));
+    bad |= window == NULL;
+    bad |= json_object_set_new(doc, "stationary", stat);
+    bad |= json_object_set_new(doc, "stationary_se", stat_se);
+    bad |= json_object_set_new(doc, "average_window", window);
+    json_t *relax = json_pack("{s:o,s:f,s:o,s:o,s:o,s:o,s:o}", "N_r", nr, "tol", RG_RELAX_TOL,
+                              "relative_noise", noise, "noise_limited", limited, "N_r_moments",
+                              mom_nr, "gs_N_r", gsnr, "gs_tau_slowest",
+                              num(have_gs ? tau_slow : NAN));
+    bad |= relax == NULL || json_object_set_new(doc, "relaxation", relax);
+
+    /* Curves. */
+    json_t *curves = json_object();
+    bad |= curves == NULL;
+    if (!bad) {
+        bad |= json_object_set_new(curves, "N", rg_json_array_of(N, S));
+        rg_dsmc_curve(&res, RG_DQ_TAU, m, se);
+        bad |= json_object_set_new(curves, "tau", rg_json_array_of(m, S));
+        for (int i = 0; i < 5; i++)
+            bad |= add_curve(curves, &res, five_q[i], five[i], m, se);
+        bad |= add_curve(curves, &res, RG_DQ_T_T, "T_t", m, se);
+        bad |= add_curve(curves, &res, RG_DQ_T_R, "T_r", m, se);
+    }
+    bad |= json_object_set_new(doc, "curves", curves);
+
+    /* Sixth and eighth moments. */
+    json_t *mcurves = json_object();
+    bad |= mcurves == NULL;
+    for (int i = 0; i < 4 && !bad; i++)
+        bad |= add_curve(mcurves, &res, six8_q[i], six8[i], m, se);
+    json_t *moments = json_pack("{s:o,s:o,s:{s:f,s:f,s:f,s:f},s:o}", "stationary", mom_st,
+                                "stationary_se", mom_se, "maxwellian", "c6", 105.0 / 8, "w6",
+                                105.0 / 8, "c8", 945.0 / 16, "w8", 945.0 / 16, "curves", mcurves);
+    bad |= moments == NULL || json_object_set_new(doc, "moments", moments);
+
+    /* Histograms over the window. */
+    json_t *hist = json_pack("{s:f,s:i}", "from", from, "points", res.hist_points);
+    bad |= hist == NULL;
+    if (!bad) {
+        json_t *hc = histogram(res.hist_c, R, res.hist_c_bins, res.hist_c_width, "c", "phi_c",
+                               "width_c", "beyond_c");
+        json_t *hw = histogram(res.hist_w, R, res.hist_w_bins, res.hist_w_width, "w", "phi_w",
+                               "width_w", "beyond_w");
+        bad |= merge(hist, hc);
+        bad |= merge(hist, hw);
+    }
+    bad |= json_object_set_new(doc, "histograms", hist);
+
+    double cps = res.wall_seconds > 0 ? (double)res.collisions / res.wall_seconds : NAN;
+    bad |= json_object_set_new(doc, "collisions", json_integer((json_int_t)res.collisions));
+    bad |= json_object_set_new(doc, "candidates", json_integer((json_int_t)res.candidates));
+    bad |= json_object_set_new(doc, "acceptance",
+                               num((double)res.collisions / (double)res.candidates));
+    bad |= json_object_set_new(doc, "wall_seconds", json_real(res.wall_seconds));
+    bad |= json_object_set_new(doc, "collisions_per_second", num(cps));
+    bad |= json_object_set_new(doc, "threads_used", json_integer(res.threads_used));
+    bad |= json_object_set_new(doc, "momentum_drift", num(res.max_mean_rel));
+    rg_dsmc_result_free(&res);
+    free(N), free(m), free(se);
+    if (bad)
+        return rg_fail(err, RG_ENOMEM, "", "out of memory building the DSMC document");
+    return RG_OK;
 }
