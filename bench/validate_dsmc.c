@@ -245,12 +245,29 @@ static void tail(void)
     if (m >= 5) {
         double cl[3], cq[3];
         double rl = fit(xs, ys, m, 0, cl), rq = fit(xs, ys, m, 1, cq);
-        printf("tail fit over w in [%.2f, %.2f] (%d bins):\n", xs[0], xs[m - 1], m);
+        printf("tail fit over w in [%.2f, %.2f] (%d bins, each >= 25 counts):\n", xs[0],
+               xs[m - 1], m);
         printf("  ln phi_w = %.3f %+.4f w            (exponential: A = %.3f), rms residual %.3f\n",
                cl[0], cl[1], -cl[1], rl);
         printf("  ln phi_w = %.3f %+.4f w %+.4f w^2  rms residual %.3f\n", cq[0], cq[1], cq[2],
                rq);
-        printf("  (a Maxwellian tail would be ln phi = const + 2 ln w - w^2: curvature -1)\n");
+        printf("  (a Maxwellian tail: ln phi = const + 2 ln w - w^2, curvature -1)\n");
+        static const double edges[] = {2.5, 4, 6, 9, 12};
+        printf("  local exponential rate A = -d ln phi_w/dw:");
+        for (int e = 0; e < 4; e++) {
+            int lo = 0, hi = 0;
+            while (lo < m && xs[lo] < edges[e])
+                lo++;
+            hi = lo;
+            while (hi < m && xs[hi] < edges[e + 1])
+                hi++;
+            if (hi - lo >= 3) {
+                double c[3];
+                fit(xs + lo, ys + lo, hi - lo, 0, c);
+                printf("  [%g,%g): %.3f", edges[e], edges[e + 1], -c[1]);
+            }
+        }
+        printf("\n");
     }
     json_decref(d);
 }

@@ -467,7 +467,7 @@ rg_status rg_dsmc_run(const rg_dsmc_config *cfg, const rg_hooks *hooks, rg_dsmc_
     res->samples = S, res->replicas = R;
     res->hist_c_bins = cfg->hist_c_bins ? cfg->hist_c_bins : 120;
     res->hist_c_width = cfg->hist_c_width > 0 ? cfg->hist_c_width : 0.05;
-    res->hist_w_bins = cfg->hist_w_bins ? cfg->hist_w_bins : 320;
+    res->hist_w_bins = cfg->hist_w_bins ? cfg->hist_w_bins : 400;
     res->hist_w_width = cfg->hist_w_width > 0 ? cfg->hist_w_width : 0.05;
     for (int k = 0; k < S; k++)
         res->hist_points += cfg->N[k] >= cfg->hist_from;

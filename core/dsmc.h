@@ -96,7 +96,7 @@ typedef struct {
     const double *N;      /* the output grid: N[0] = 0, non-decreasing, samples ≥ 1 points */
     int samples;
     double hist_from;     /* histograms add up the grid points with N ≥ hist_from */
-    int hist_c_bins, hist_w_bins;        /* 0: defaults (|c| < 6 and |w| < 16, width 0.05) */
+    int hist_c_bins, hist_w_bins;        /* 0: defaults (|c| < 6 and |w| < 20, width 0.05) */
     double hist_c_width, hist_w_width;
     double maintain_every; /* N between maintenance passes; 0: 0.5 */
     double rescale_below;  /* 0: 1e-60 */
