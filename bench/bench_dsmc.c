@@ -1,7 +1,8 @@
 /* bench_dsmc.c — DSMC throughput: accepted collisions per second per core at 10^5 and 10^6
  * particles, memory per particle, and the speed-up from 1 to 2 threads (two replicas).
- * Prints one JSON object. Timings are wall clock on a possibly shared machine: noisy.
- *   build/bench_dsmc [collisions_per_particle]   (default 20) */
+ * Prints one JSON object. Timings are wall clock on a possibly shared machine, so every figure
+ * is the best of three runs (noise only ever slows a run down).
+ *   build/bench_dsmc [collisions_per_particle]   (default 20; the 10^6 loop runs half of it) */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -64,19 +65,25 @@ static double run_rate(int64_t n, double Nmax, int threads, double *wall)
 int main(int argc, char **argv)
 {
     double Nmax = argc > 1 ? atof(argv[1]) : 20.0;
-    double acc5, acc6;
-    double r5 = loop_rate(100000, Nmax, &acc5);
-    double r6 = loop_rate(1000000, Nmax / 2, &acc6);
-    double w1, w2;
-    double t1 = run_rate(100000, Nmax, 1, &w1);
-    double t2 = run_rate(100000, Nmax, 2, &w2);
+    double acc5, acc6, r5 = 0, r6 = 0, t1 = 0, t2 = 0, w1 = INFINITY, w2 = INFINITY;
+    for (int rep = 0; rep < 3; rep++) {
+        double a, b, w;
+        r5 = fmax(r5, loop_rate(100000, Nmax, &acc5));
+        r6 = fmax(r6, loop_rate(1000000, Nmax / 2, &acc6));
+        a = run_rate(100000, Nmax, 1, &w);
+        if (w < w1)
+            w1 = w, t1 = a;
+        b = run_rate(100000, Nmax, 2, &w);
+        if (w < w2)
+            w2 = w, t2 = b;
+    }
     printf("{\"collisions_per_particle\":%g,"
            "\"per_core_loop\":{\"1e5\":%.4g,\"1e6\":%.4g},"
            "\"acceptance\":{\"1e5\":%.4f,\"1e6\":%.4f},"
            "\"bytes_per_particle\":%d,"
            "\"run_2_replicas_1e5\":{\"threads_1\":{\"collisions_per_second\":%.4g,\"wall\":%.3f},"
            "\"threads_2\":{\"collisions_per_second\":%.4g,\"wall\":%.3f},\"speedup\":%.3f},"
-           "\"note\":\"wall-clock on a shared 2-core machine: noisy\"}\n",
+           "\"note\":\"best of 3, wall clock on a shared 2-core machine: noisy\"}\n",
            Nmax, r5, r6, acc5, acc6, (int)(2 * 4 * sizeof(double)), t1, w1, t2, w2, w1 / w2);
     return 0;
 }

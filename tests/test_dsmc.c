@@ -278,6 +278,50 @@ static void test_refusals(void)
     }
 }
 
+/* The averaging window's source through the job layer: the job's average_from, the GS N_r, or
+ * the second half with a note when there is no GS stationary state (smooth spheres). */
+static void test_window_source(void)
+{
+    static const struct {
+        const char *body, *source;
+        double from;
+    } cases[] = {
+        {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":500,\"replicas\":2,"
+         "\"collisions\":20,\"samples\":11,\"spacing\":\"linear\",\"average_from\":6}",
+         "job", 6},
+        {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":-1,\"particles\":500,\"replicas\":2,"
+         "\"collisions\":20,\"samples\":11,\"spacing\":\"linear\"}",
+         "last_half", 10},
+        {"{\"kind\":\"dsmc\",\"alpha\":0.7,\"beta\":0,\"particles\":500,\"replicas\":2,"
+         "\"collisions\":40,\"samples\":11,\"spacing\":\"linear\"}",
+         "gs_N_r", NAN},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        rg_params p;
+        rg_error err;
+        json_t *doc = NULL;
+        if (!CHECK(rg_params_from_text(cases[i].body, strlen(cases[i].body), NULL, &p, &err) ==
+                           RG_OK &&
+                       rg_job_run(&p, NULL, &doc, &err) == RG_OK,
+                   "window case %zu: %s", i, err.message))
+            continue;
+        const json_t *w = json_object_get(doc, "average_window");
+        const char *src = json_string_value(json_object_get(w, "source"));
+        double from = json_number_value(json_object_get(w, "from"));
+        CHECK(src && strcmp(src, cases[i].source) == 0, "window case %zu: source %s (want %s)", i,
+              src ? src : "(none)", cases[i].source);
+        if (!isnan(cases[i].from))
+            CHECK_NEAR(from, cases[i].from, 1e-12, "window start");
+        else
+            CHECK(from > 0 && from < 0.8 * 40, "window from the GS N_r: %g", from);
+        if (strcmp(cases[i].source, "last_half") == 0)
+            CHECK(json_is_string(json_object_get(w, "note")), "last_half comes with a note");
+        const json_t *h = json_object_get(doc, "histograms");
+        CHECK(json_number_value(json_object_get(h, "from")) == from, "histograms over the window");
+        json_decref(doc);
+    }
+}
+
 int main(void)
 {
     test_momentum();
@@ -289,5 +333,6 @@ int main(void)
     test_tau();
     test_cancel();
     test_refusals();
+    test_window_source();
     return rg_test_done();
 }
