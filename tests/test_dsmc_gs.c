@@ -9,10 +9,17 @@
  * O(|a|) ≈ 10 %; the sixth-degree cumulants this run measures (a03 = 1 + 3a02 − (8/105)⟨w⁶⟩ is
  * ≈ −0.05) are of the same size. So the truncation allowance is 0.15 |X_GS| + a02_GS² for the
  * cumulants, and 1 % for θ (which GS gets to a few 1e-4 in the paper's Fig. 3d at α = 0.9).
- * A wrong κ, β̃ or time unit moves θ by far more than that (θ ∝ roughly 1/κ here). */
+ * A wrong κ, β̃ or time unit moves θ by far more than that (θ ∝ roughly 1/κ here).
+ *
+ * Second part: at the Maxwellian (N = 0) the GS collisional moments have no truncation error
+ * (all cumulants vanish), so the initial rates d ln θ/dτ, d ln(1+a_jk)/dτ of the DSMC must equal
+ * GS's right-hand sides (rg_gs_rhs) within the statistics: 16 replicas of 2·10⁵ particles, each
+ * rate from one replica's own difference between N = 0 and N = 0.05 (so the initial sampling
+ * noise cancels), compared within 4 se. */
 #include <math.h>
 #include <string.h>
 
+#include "dsmc.h"
 #include "gs.h"
 #include "job.h"
 #include "testlib.h"
@@ -23,8 +30,52 @@ static double get(const json_t *o, const char *k)
     return json_is_number(v) ? json_number_value(v) : NAN;
 }
 
+/* Initial rates at (α, β) against GS at the Maxwellian. */
+static void initial_rates(double alpha, double beta)
+{
+    double N[2] = {0, 0.05};
+    rg_dsmc_config c;
+    memset(&c, 0, sizeof c);
+    c.alpha = alpha, c.beta = beta, c.kappa = 0.4, c.theta0 = 1;
+    c.particles = 200000, c.replicas = 16, c.seed = 11, c.threads = 2;
+    c.N = N, c.samples = 2, c.hist_from = 1e9;
+    rg_dsmc_result res;
+    rg_error err;
+    if (!CHECK(rg_dsmc_run(&c, NULL, &res, &err) == RG_OK, "run: %s", err.message))
+        return;
+    rg_gs_state z = {1, 0, 0, 0, 0};
+    double f[5];
+    rg_gs_rhs(alpha, beta, 0.4, &z, f);
+    static const char *const name[5] = {"ln theta", "ln(1+a20)", "ln(1+a02)", "ln(1+a11)",
+                                        "ln(1+a11+5a00_1/2)"};
+    for (int q = 0; q < 5; q++) {
+        double s = 0, ss = 0;
+        for (int r = 0; r < 16; r++) {
+            double x[2];
+            for (int k = 0; k < 2; k++) {
+                double a11 = rg_dsmc_q(&res, r, k, RG_DQ_A11), b = rg_dsmc_q(&res, r, k, RG_DQ_A00_1);
+                x[k] = q == 0   ? log(rg_dsmc_q(&res, r, k, RG_DQ_THETA))
+                       : q == 1 ? log1p(rg_dsmc_q(&res, r, k, RG_DQ_A20))
+                       : q == 2 ? log1p(rg_dsmc_q(&res, r, k, RG_DQ_A02))
+                       : q == 3 ? log1p(a11)
+                                : log1p(a11 + 2.5 * b);
+            }
+            double d = (x[1] - x[0]) / rg_dsmc_q(&res, r, 1, RG_DQ_TAU);
+            s += d, ss += d * d;
+        }
+        double m = s / 16, se = sqrt((ss / 16 - m * m) / 15);
+        printf("alpha %.2f beta %+.3f  d %-20s/dtau: DSMC %+.5f +- %.5f   GS %+.5f\n", alpha, beta,
+               name[q], m, se, f[q]);
+        CHECK(fabs(m - f[q]) <= 4 * se + 1e-4, "initial rate of %s at (%g, %g): %.5f +- %.5f vs %.5f",
+              name[q], alpha, beta, m, se, f[q]);
+    }
+    rg_dsmc_result_free(&res);
+}
+
 int main(void)
 {
+    initial_rates(0.9, -0.5);
+    initial_rates(0.7, 0.5);
     const char *body = "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0.5,\"particles\":10000,"
                        "\"replicas\":8,\"collisions\":40,\"samples\":41,\"spacing\":\"linear\","
                        "\"seed\":7,\"threads\":2}";

@@ -38,16 +38,17 @@ int main(void)
     rg_histogram hc = {60, 0.1, cc}, hw = {60, 0.1, cw};
     rg_moments m;
     rg_moments_compute(v, w, 3, n, kappa, &m, &hc, &hw);
-    /* Standard errors of the estimators for a Maxwellian: sd/√n with sd(4/15 c⁴) = √(4/15·…)
-     * ≈ 2.72, sd(4/9 c²w²) ≈ 1.80, sd of a00_1's summand ≈ 0.75; 5σ bounds. */
+    /* Standard errors of the estimators for a Maxwellian, by the delta method with the sample's
+     * own T_t, T_r in c and w (which removes most of the variance): a20 = (3/5)⟨v⁴⟩/⟨v²⟩²·(…) − 1
+     * has sd 0.73/√n (likewise a02), a11 0.67/√n, a00_1 0.60/√n; 5σ bounds. */
     double sn = 1.0 / sqrt((double)n);
     CHECK_NEAR(m.T_t, 2.0, 5 * 2.0 * sqrt(2.0 / 3.0) * sn, "T_t");
     CHECK_NEAR(m.T_r, 0.5, 5 * 0.5 * sqrt(2.0 / 3.0) * sn, "T_r");
     CHECK_NEAR(m.u[0], 3.0, 5 * sqrt(2.0) * sn, "u_x");
-    CHECK_NEAR(m.a20, 0.0, 5 * 2.72 * sn, "a20 of a Maxwellian");
-    CHECK_NEAR(m.a02, 0.0, 5 * 2.72 * sn, "a02 of a Maxwellian");
-    CHECK_NEAR(m.a11, 0.0, 5 * 1.80 * sn, "a11 of a Maxwellian");
-    CHECK_NEAR(m.a00_1, 0.0, 5 * 0.75 * sn, "a00_1 of a Maxwellian");
+    CHECK_NEAR(m.a20, 0.0, 5 * 0.73 * sn, "a20 of a Maxwellian");
+    CHECK_NEAR(m.a02, 0.0, 5 * 0.73 * sn, "a02 of a Maxwellian");
+    CHECK_NEAR(m.a11, 0.0, 5 * 0.67 * sn, "a11 of a Maxwellian");
+    CHECK_NEAR(m.a00_1, 0.0, 5 * 0.60 * sn, "a00_1 of a Maxwellian");
     /* ⟨c⁶⟩ = 105/8, ⟨c⁸⟩ = 945/16 (sd ≈ 47 and 450 per particle). */
     CHECK_NEAR(m.c6, 105.0 / 8, 5 * 47 * sn, "<c^6>");
     CHECK_NEAR(m.w6, 105.0 / 8, 5 * 47 * sn, "<w^6>");
