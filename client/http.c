@@ -1,0 +1,164 @@
+/* http.c — one libcurl easy handle per client connection; see http.h. */
+#include "http.h"
+
+#include <curl/curl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* A growable response buffer with a mandatory maximum (curl's dynbuf habit): past the maximum
+ * the write callback refuses, curl aborts the transfer and the buffer is freed by the caller. */
+typedef struct {
+    char *data;
+    size_t len, cap, max;
+    int overflow;
+} growbuf;
+
+static size_t on_data(char *ptr, size_t size, size_t nmemb, void *userdata)
+{
+    growbuf *b = userdata;
+    size_t n = size * nmemb;
+    if (n > b->max - b->len) {
+        b->overflow = 1;
+        return 0;
+    }
+    if (b->len + n + 1 > b->cap) {
+        size_t cap = b->cap ? b->cap : 4096;
+        while (cap < b->len + n + 1)
+            cap *= 2;
+        char *d = realloc(b->data, cap);
+        if (d == NULL)
+            return 0;
+        b->data = d;
+        b->cap = cap;
+    }
+    memcpy(b->data + b->len, ptr, n);
+    b->len += n;
+    b->data[b->len] = '\0';
+    return n;
+}
+
+int rg_conn_open(rg_conn *c, const char *server, char *errbuf, size_t errsize)
+{
+    memset(c, 0, sizeof *c);
+    size_t n = strlen(server);
+    while (n > 0 && server[n - 1] == '/')
+        n--;
+    if (n == 0 || n >= sizeof c->base) {
+        snprintf(errbuf, errsize, "bad server URL \"%s\"", server);
+        return -1;
+    }
+    if (strncmp(server, "http://", 7) != 0 && strncmp(server, "https://", 8) != 0) {
+        snprintf(errbuf, errsize, "server URL \"%s\" must start with http://", server);
+        return -1;
+    }
+    memcpy(c->base, server, n);
+    c->base[n] = '\0';
+    c->timeout_ms = 120000;
+    c->connect_ms = 5000;
+    c->curl = curl_easy_init();
+    struct curl_slist *h = curl_slist_append(NULL, "Content-Type: application/json");
+    struct curl_slist *h2 = h ? curl_slist_append(h, "Expect:") : NULL;
+    if (c->curl == NULL || h2 == NULL) {
+        curl_slist_free_all(h);
+        curl_easy_cleanup(c->curl);
+        c->curl = NULL;
+        snprintf(errbuf, errsize, "out of memory initializing libcurl");
+        return -1;
+    }
+    c->headers = h2;
+    return 0;
+}
+
+void rg_conn_close(rg_conn *c)
+{
+    if (c->curl)
+        curl_easy_cleanup(c->curl);
+    curl_slist_free_all(c->headers);
+    c->curl = NULL;
+    c->headers = NULL;
+}
+
+void rg_reply_free(rg_reply *r)
+{
+    free(r->body);
+    r->body = NULL;
+    r->len = 0;
+}
+
+int rg_conn_request(rg_conn *c, const char *method, const char *path, const char *body,
+                    rg_reply *r)
+{
+    memset(r, 0, sizeof *r);
+    snprintf(r->url, sizeof r->url, "%s%s", c->base, path);
+    CURL *h = c->curl;
+    growbuf b = {NULL, 0, 0, RG_MAX_RESPONSE, 0};
+    char cerr[CURL_ERROR_SIZE] = "";
+
+    /* The handle is reused for keep-alive; options are reset so one request's method or body
+     * never leaks into the next. */
+    curl_easy_reset(h);
+    curl_easy_setopt(h, CURLOPT_URL, r->url);
+    curl_easy_setopt(h, CURLOPT_NOSIGNAL, 1L);
+    curl_easy_setopt(h, CURLOPT_CONNECTTIMEOUT_MS, c->connect_ms);
+    curl_easy_setopt(h, CURLOPT_TIMEOUT_MS, c->timeout_ms);
+    curl_easy_setopt(h, CURLOPT_PROTOCOLS_STR, "http,https");
+    curl_easy_setopt(h, CURLOPT_HTTPHEADER, (struct curl_slist *)c->headers);
+    curl_easy_setopt(h, CURLOPT_WRITEFUNCTION, on_data);
+    curl_easy_setopt(h, CURLOPT_WRITEDATA, &b);
+    curl_easy_setopt(h, CURLOPT_ERRORBUFFER, cerr);
+    curl_easy_setopt(h, CURLOPT_USERAGENT, "roughgas-client/1");
+    if (strcmp(method, "GET") != 0)
+        curl_easy_setopt(h, CURLOPT_CUSTOMREQUEST, method);
+    if (body) {
+        curl_easy_setopt(h, CURLOPT_POSTFIELDS, body);
+        curl_easy_setopt(h, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)strlen(body));
+    }
+
+    CURLcode rc = curl_easy_perform(h);
+    if (rc != CURLE_OK) {
+        const char *why = b.overflow ? "response larger than the client's limit"
+                          : cerr[0]  ? cerr
+                                     : curl_easy_strerror(rc);
+        snprintf(r->error, sizeof r->error, "%s %.300s: %.180s", method, r->url, why);
+        free(b.data);
+        return -1;
+    }
+    curl_easy_getinfo(h, CURLINFO_RESPONSE_CODE, &r->status);
+    char *ct = NULL;
+    curl_easy_getinfo(h, CURLINFO_CONTENT_TYPE, &ct);
+    if (ct)
+        snprintf(r->content_type, sizeof r->content_type, "%s", ct);
+    if (b.data == NULL) {
+        b.data = calloc(1, 1);
+        if (b.data == NULL) {
+            snprintf(r->error, sizeof r->error, "out of memory");
+            return -1;
+        }
+    }
+    r->body = b.data;
+    r->len = b.len;
+    return 0;
+}
+
+int rg_url_escape(const char *s, char *out, size_t size)
+{
+    static const char hex[] = "0123456789ABCDEF";
+    size_t j = 0;
+    for (; *s; s++) {
+        unsigned char ch = (unsigned char)*s;
+        int plain = (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') ||
+                    (ch >= '0' && ch <= '9') || ch == '-' || ch == '_' || ch == '.' || ch == '~';
+        if (j + (plain ? 1 : 3) >= size)
+            return -1;
+        if (plain) {
+            out[j++] = (char)ch;
+        } else {
+            out[j++] = '%';
+            out[j++] = hex[ch >> 4];
+            out[j++] = hex[ch & 15];
+        }
+    }
+    out[j] = '\0';
+    return 0;
+}
