@@ -29,8 +29,8 @@
  * settled: it stays there to rounding, since the stationary state is stable. */
 #define GS_SETTLED 1e-13
 /* Above this slowest relaxation scale (in N) the evolution is integrated with the implicit BDF
- * (stiff: the fast rates are ~1 per collision). Measured crossover of the cost: ~300. */
-#define GS_STIFF_TAU 300.0
+ * (stiff: the fast rates are ~1 per collision). Measured crossover of the cost: ~100-200. */
+#define GS_STIFF_TAU 150.0
 
 /* ------------------------------------------------------------------------------------------
  * Collisional moments, supplement Eqs. (22)-(30n).

@@ -131,8 +131,8 @@ int main(void)
         rg_gs_relaxation nb, nk;
         CHECK(rg_gs_relax(w, 0.9, -0.98, 0.4, 1.0, &s, ts, &nb, NULL, 0, 1, &err) == RG_OK,
               "relax (msbdf): %s", err.message);
-        /* tau_slowest under the stiff threshold selects rk8pd; 4x that for the stop rule. */
-        CHECK(rg_gs_relax(w, 0.9, -0.98, 0.4, 1.0, &s, 299.0, &nk, NULL, 0, 1, &err) == RG_OK,
+        /* tau_slowest under the stiff threshold (150) selects rk8pd; 4x that for the stop rule. */
+        CHECK(rg_gs_relax(w, 0.9, -0.98, 0.4, 1.0, &s, 149.0, &nk, NULL, 0, 1, &err) == RG_OK,
               "relax (rk8pd): %s", err.message);
         CHECK(fabs(nb.max / nk.max - 1.0) < 1e-6 && fabs(nb.a02 / nk.a02 - 1.0) < 1e-6,
               "N_r msbdf %.10g vs rk8pd %.10g", nb.max, nk.max);
