@@ -45,7 +45,9 @@ rg_status rg_gs_stationary(double alpha, double beta, double kappa, rg_gs_state 
 
 /* Relaxation periods N_r (5 % criterion via core/relax.h rg_relaxation_period) of each quantity
  * from the Maxwellian with theta0, and their maximum; *tau_slowest = -1/Re(s) of the slowest
- * eigenvalue (in units of N). NaN entries where X_s == 0 (max ignores them). */
+ * eigenvalue (in units of N). NaN entries where X_s == 0 (max ignores them); a stationary
+ * cumulant under 1e-13 in magnitude counts as zero (it is exactly zero only at alpha = beta = 1,
+ * where the solver gives ~1e-16). */
 rg_status rg_gs_relaxation_periods(double alpha, double beta, double kappa, double theta0,
                                    rg_gs_relaxation *out, double *tau_slowest, rg_error *err);
 
