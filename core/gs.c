@@ -31,6 +31,9 @@
 /* Above this slowest relaxation scale (in N) the evolution is integrated with the implicit BDF
  * (stiff: the fast rates are ~1 per collision). Measured crossover of the cost: ~100-200. */
 #define GS_STIFF_TAU 150.0
+/* ... and when theta0 and the stationary theta differ by more than a factor e^9 ~ 8000
+ * (measured: rk8pd 1 ms vs BDF 4 ms at a factor 1000, 300 ms vs 5 ms at 10^6). */
+#define GS_STIFF_THETA_LOG 9.0
 
 /* ------------------------------------------------------------------------------------------
  * Collisional moments, supplement Eqs. (22)-(30n).
@@ -363,8 +366,11 @@ static int ode_rhs(double t, const double y[], double dydt[], void *params)
     double f[RG_GS_DIM];
     rg_gs_rhs(c->alpha, c->beta, c->kappa, &s, f);
     double dNdtau = 1.0 - s.a20 / 16.0;
+    /* A trial state out of the domain (a too long trial step when the rates are huge, e.g. at
+     * theta0 far from theta_s): GSL_EDOM makes the evolve halve the step and retry (GSL_EBADFUNC
+     * would end the integration). */
     if (!(dNdtau > 0.0) || !isfinite(f[0] + f[1] + f[2] + f[3] + f[4]))
-        return GSL_EBADFUNC;
+        return GSL_EDOM;
     for (int i = 0; i < RG_GS_DIM; i++)
         dydt[i] = f[i] / dNdtau;
     dydt[RG_GS_DIM] = 1.0 / dNdtau;
@@ -384,7 +390,7 @@ static int ode_jac(double t, const double y[], double *dfdy, double dfdt[], void
     jac_y(c, &s, Fy);
     double D = 1.0 - s.a20 / 16.0;
     if (!(D > 0.0))
-        return GSL_EBADFUNC;
+        return GSL_EDOM;
     double dinv1 = (1.0 + s.a20) / (16.0 * D * D);
     for (int i = 0; i < ODE_DIM; i++) {
         for (int j = 0; j < ODE_DIM; j++) {
@@ -446,13 +452,22 @@ void rg_gs_work_free(rg_gs_work *w)
     free(w);
 }
 
-/* Sets the coefficients and picks the integrator: once the slowest relaxation scale is long
- * (nearly smooth spheres) the evolution is stiff (fast modes decay in ~1 collision, the slow one
- * in tau_slowest), rk8pd's steps are held at ~1 collision by stability, and the implicit BDF
- * takes steps that grow with the solution's own scale. tau_slowest <= 0: not known, rk8pd. */
-static void work_set(rg_gs_work *w, double alpha, double beta, double kappa, double tau_slowest)
+/* Whether an evolution from theta0 is stiff. It is once the slowest relaxation scale is long
+ * (nearly smooth spheres: fast modes decay in ~1 collision, the slow one in tau_slowest, and
+ * rk8pd's steps are held at ~1 collision by stability), and when theta0 is orders of magnitude
+ * away from the stationary theta (the 1/theta and theta^2 terms of the moments make the first
+ * rates huge). Then the implicit BDF, whose steps grow with the solution's own scale, is the
+ * right integrator. tau_slowest <= 0 and stat == NULL: not known. */
+static int is_stiff(double tau_slowest, double theta0, const rg_gs_state *stat)
 {
-    w->drv = tau_slowest > GS_STIFF_TAU ? w->bdf : w->rk;
+    return tau_slowest > GS_STIFF_TAU ||
+           (stat != NULL && fabs(log(theta0 / stat->theta)) > GS_STIFF_THETA_LOG);
+}
+
+/* Sets the coefficients and picks the integrator (rk8pd, or msbdf when stiff). */
+static void work_set(rg_gs_work *w, double alpha, double beta, double kappa, int stiff)
+{
+    w->drv = stiff ? w->bdf : w->rk;
     w->c.alpha = alpha;
     w->c.beta = beta;
     w->c.kappa = kappa;
@@ -530,7 +545,7 @@ rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kap
                             const rg_gs_state *s, double re[RG_GS_DIM], double im[RG_GS_DIM],
                             rg_error *err)
 {
-    work_set(w, alpha, beta, kappa, 0.0);
+    work_set(w, alpha, beta, kappa, 0);
     /* At a fixed point the Jacobian in y is similar to the one in x (same eigenvalues), and
      * the one in N is the one in tau divided by dN/dtau = 1 - a20/16. */
     double Fy[RG_GS_DIM][RG_GS_DIM];
@@ -587,7 +602,7 @@ rg_status rg_gs_evolve(rg_gs_work *w, double alpha, double beta, double kappa, d
                        rg_gs_state *out, double *tau, const rg_hooks *hooks, double p0, double p1,
                        rg_error *err)
 {
-    work_set(w, alpha, beta, kappa, tau_slowest);
+    work_set(w, alpha, beta, kappa, is_stiff(tau_slowest, theta0, stat));
     double y[ODE_DIM] = {log(theta0), 0.0, 0.0, 0.0, 0.0, 0.0};
     double ys[RG_GS_DIM];
     int settled = 0, have_ys = stat != NULL && y_from_state(stat, ys) == 0;
@@ -689,7 +704,7 @@ rg_status rg_gs_relax(rg_gs_work *w, double alpha, double beta, double kappa, do
                       const rg_gs_state *stat, double tau_slowest, rg_gs_relaxation *out,
                       const rg_hooks *hooks, double p0, double p1, rg_error *err)
 {
-    work_set(w, alpha, beta, kappa, tau_slowest);
+    work_set(w, alpha, beta, kappa, is_stiff(tau_slowest, theta0, stat));
     double Xs[RG_GS_DIM];
     for (int q = 0; q < RG_GS_DIM; q++) {
         Xs[q] = quantity(stat, q);

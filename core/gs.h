@@ -75,8 +75,9 @@ rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kap
  * When stat (the stationary state, or NULL) is given, the integration stops once the state is
  * within 1e-13 of it (in the log variables), and the rest of the grid holds that state, with
  * tau advancing at the constant rate dtau/dN = 1/(1 - a20/16). tau_slowest (-1/Re(s) of the
- * slowest eigenvalue, or 0 when unknown) chooses the integrator: explicit rk8pd, or the
- * implicit msbdf when the evolution is stiff (tau_slowest > 150, nearly smooth spheres).
+ * slowest eigenvalue, or 0 when unknown) and stat choose the integrator: explicit rk8pd, or
+ * the implicit msbdf when the evolution is stiff (tau_slowest > 150, nearly smooth spheres; or
+ * theta0 more than ~8000 times away from the stationary theta).
  * Progress goes to hooks as fractions in [p0, p1]; RG_ECANCELLED when it asks to stop. */
 rg_status rg_gs_evolve(rg_gs_work *w, double alpha, double beta, double kappa, double theta0,
                        const rg_gs_state *stat, double tau_slowest, const double *N, int n,

@@ -23,6 +23,10 @@ static const job_case cases[] = {
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"kappa\":0.4}", RG_OK, ""},
     {"{\"kind\":\"theory\",\"alpha\":0.7,\"beta\":-0.575,\"samples\":50}", RG_OK, ""},
     {"{\"kind\":\"theory\",\"alpha\":1,\"beta\":1,\"theta0\":3,\"spacing\":\"linear\"}", RG_OK, ""},
+    /* theta0 far from theta_s: huge first rates, the stiff integrator */
+    {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"theta0\":1e-6}", RG_OK, ""},
+    {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0.9,\"theta0\":1e6}", RG_OK, ""},
+    {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":-0.99999,\"collisions\":1e8}", RG_OK, ""},
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":-1}", RG_ENOROOT, "beta"},
     {"{\"kind\":\"theory\",\"alpha\":1.2,\"beta\":0}", RG_EINVAL, "alpha"},
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":-1.5}", RG_EINVAL, "beta"},
@@ -73,6 +77,17 @@ int main(void)
         rg_status s = run(cases[i].body, NULL, &doc, &err);
         CHECK(s == cases[i].code, "%s: status %d, expected %d (%s)", cases[i].body, s,
               cases[i].code, err.message);
+        if (s == RG_OK) { /* the evolution reaches the stationary state */
+            const json_t *th = json_object_get(json_object_get(doc, "curves"), "theta");
+            double end = json_number_value(json_array_get(th, json_array_size(th) - 1));
+            double ths = json_number_value(
+                json_object_get(json_object_get(doc, "stationary"), "theta"));
+            if (json_number_value(json_object_get(json_object_get(doc, "params"), "collisions")) >
+                20.0 * json_number_value(json_object_get(json_object_get(doc, "relaxation"),
+                                                         "tau_slowest")))
+                CHECK(fabs(end / ths - 1.0) < 1e-8, "%s: theta ends at %.12g, stationary %.12g",
+                      cases[i].body, end, ths);
+        }
         if (cases[i].code != RG_OK)
             CHECK(doc == NULL && strcmp(err.field, cases[i].field) == 0 && err.message[0],
                   "%s: field \"%s\", expected \"%s\"", cases[i].body, err.field, cases[i].field);
