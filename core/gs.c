@@ -28,6 +28,12 @@
 /* An evolution within this distance (max over the log variables) of the stationary state has
  * settled: it stays there to rounding, since the stationary state is stable. */
 #define GS_SETTLED 1e-13
+/* Above this slowest relaxation scale (in N) the evolution is integrated with the implicit BDF
+ * (stiff: the fast rates are ~1 per collision). Measured crossover of the cost: ~100-200. */
+#define GS_STIFF_TAU 150.0
+/* ... and when theta0 and the stationary theta differ by more than a factor e^9 ~ 8000
+ * (measured: rk8pd 1 ms vs BDF 4 ms at a factor 1000, 300 ms vs 5 ms at 10^6). */
+#define GS_STIFF_THETA_LOG 9.0
 
 /* ------------------------------------------------------------------------------------------
  * Collisional moments, supplement Eqs. (22)-(30n).
@@ -68,7 +74,8 @@ void rg_gs_moments_eval(double alpha, double beta, double kappa, const rg_gs_sta
     /* Eq. (29) */
     m->mu22 =
         6.0 *
-            (at * (1.0 - at) + bt * (1.0 - bt) - 4.0 * at * bt / (3.0 * k) * (1.0 - at) * (1.0 - bk) -
+            (at * (1.0 - at) + bt * (1.0 - bt) -
+             4.0 * at * bt / (3.0 * k) * (1.0 - at) * (1.0 - bk) -
              8.0 * bt2 / (3.0 * k) * (0.75 - bt - bk + 2.0 * bt * bk)) *
             (1.0 + 3.0 * a20 / 16.0 + 3.0 * d / 8.0) +
         7.0 * bk * (1.0 - bk) * (1.0 + 29.0 * a20 / 112.0) - 3.0 * bt2 / (2.0 * k * th) * a20 -
@@ -76,7 +83,9 @@ void rg_gs_moments_eval(double alpha, double beta, double kappa, const rg_gs_sta
             (1.0 + 15.0 * a20 / 16.0) -
         bt2 * th / k * (5.0 - 8.0 * bk * (1.0 - bk)) * a02 -
         8.0 * bt2 * th / k * (1.0 - 2.0 * bk * (1.0 - bk)) * (1.0 - a20 / 16.0 + d / 4.0) +
-        3.0 * (bk * (37.0 / 12.0 - 2.0 * bt - 7.0 * bk / 4.0) + at + bt - 4.0 * at * bt / (3.0 * k)) *
+        3.0 *
+            (bk * (37.0 / 12.0 - 2.0 * bt - 7.0 * bk / 4.0) + at + bt -
+             4.0 * at * bt / (3.0 * k)) *
             d / 2.0 +
         (5.0 * (at + bt) - 3.0 * (at2 + bt2) + 4.0 * bk * (1.0 - bt) -
          bt2 / (k * k) * (2.0 + k * th)) *
@@ -182,56 +191,59 @@ typedef struct {
     double alpha, beta, kappa;
 } gs_coeffs;
 
-/* At fixed theta, solves the theta, a20, a11 and b equations (linear in the cumulants) for the
- * four cumulants, as the supplement does. Returns -1 when that 4x4 system is singular. */
-static int cumulants_at(const gs_coeffs *c, double theta, rg_gs_state *s, double *g02)
+/* At fixed theta the five stationarity conditions F0 + G a = 0 are linear in the four
+ * cumulants, so a stationary theta is a zero of det[F0 | G] (5 x 5). This is the supplement's
+ * elimination (solve four equations for the cumulants, insert them in the a02 one: the
+ * tenth-degree equation in theta) without its poles: where the four-equation system is
+ * singular or ill-conditioned (alpha -> 1, beta -> -1, where a02 hardly enters the other four)
+ * the determinant stays smooth. Rows are scaled to unit max-norm (the sign is unchanged). */
+static void stationary_matrix(const gs_coeffs *c, double theta, double M[25])
 {
     double F0[RG_GS_DIM], G[RG_GS_DIM][4];
     rhs_linear(c->alpha, c->beta, c->kappa, theta, F0, G);
-    static const int rows[4] = {0, 1, 3, 4};
-    double A[16], b[4], x[4];
-    for (int r = 0; r < 4; r++) {
-        for (int k = 0; k < 4; k++)
-            A[4 * r + k] = G[rows[r]][k];
-        b[r] = -F0[rows[r]];
+    for (int i = 0; i < RG_GS_DIM; i++) {
+        double row[5] = {F0[i], G[i][0], G[i][1], G[i][2], G[i][3]}, sc = 0.0;
+        for (int k = 0; k < 5; k++)
+            sc = fmax(sc, fabs(row[k]));
+        if (!(sc > 0.0))
+            sc = 1.0;
+        for (int k = 0; k < 5; k++)
+            M[5 * i + k] = row[k] / sc;
     }
-    gsl_matrix_view Av = gsl_matrix_view_array(A, 4, 4);
-    gsl_vector_view bv = gsl_vector_view_array(b, 4), xv = gsl_vector_view_array(x, 4);
-    size_t pdata[4];
-    gsl_permutation perm = {4, pdata};
-    int sign;
-    gsl_linalg_LU_decomp(&Av.matrix, &perm, &sign);
-    double scale = 0.0;
-    for (int i = 0; i < 16; i++)
-        scale = fmax(scale, fabs(A[i]));
-    for (int i = 0; i < 4; i++)
-        if (!(fabs(A[5 * i]) > 1e-14 * scale)) /* singular: GSL would raise an error */
-            return -1;
-    gsl_linalg_LU_solve(&Av.matrix, &perm, &bv.vector, &xv.vector);
-    s->theta = theta;
-    s->a20 = x[0];
-    s->a02 = x[1];
-    s->a11 = x[2];
-    s->a00_1 = x[3];
-    if (g02) {
-        double f = F0[2];
-        for (int k = 0; k < 4; k++)
-            f += G[2][k] * x[k];
-        *g02 = f;
-    }
-    return 0;
 }
 
-/* The remaining (a02) equation as a function of ln theta, for the root finder. A singular
- * point is a pole of this function; it returns a huge finite value there (GSL refuses
- * non-finite values), and the residual check afterwards rejects a pole taken for a root. */
-static double g_of_lntheta(double lt, void *params)
+static double det_of_lntheta(double lt, void *params)
 {
-    rg_gs_state s;
-    double g;
-    if (cumulants_at(params, exp(lt), &s, &g) != 0 || !isfinite(g))
-        return 1e300;
-    return g;
+    double M[25];
+    stationary_matrix(params, exp(lt), M);
+    gsl_matrix_view Mv = gsl_matrix_view_array(M, 5, 5);
+    size_t pdata[5];
+    gsl_permutation perm = {5, pdata};
+    int sign;
+    gsl_linalg_LU_decomp(&Mv.matrix, &perm, &sign);
+    double d = gsl_linalg_LU_det(&Mv.matrix, sign);
+    return isfinite(d) ? d : 1e300; /* GSL refuses non-finite values; never expected */
+}
+
+/* The cumulants at a stationary theta: the null vector (1, a) of [F0 | G], from the SVD. */
+static int cumulants_at(const gs_coeffs *c, double theta, rg_gs_state *s)
+{
+    double M[25], V[25], S[5], work[5];
+    stationary_matrix(c, theta, M);
+    gsl_matrix_view Mv = gsl_matrix_view_array(M, 5, 5), Vv = gsl_matrix_view_array(V, 5, 5);
+    gsl_vector_view Sv = gsl_vector_view_array(S, 5), Wv = gsl_vector_view_array(work, 5);
+    if (gsl_linalg_SV_decomp(&Mv.matrix, &Vv.matrix, &Sv.vector, &Wv.vector) != GSL_SUCCESS)
+        return -1;
+    /* Singular values come sorted in decreasing order: the last column of V is the null vector. */
+    double v0 = V[5 * 0 + 4];
+    if (!(fabs(v0) > 0.0))
+        return -1;
+    s->theta = theta;
+    s->a20 = V[5 * 1 + 4] / v0;
+    s->a02 = V[5 * 2 + 4] / v0;
+    s->a11 = V[5 * 3 + 4] / v0;
+    s->a00_1 = V[5 * 4 + 4] / v0;
+    return 0;
 }
 
 static double max_residual(const gs_coeffs *c, const rg_gs_state *s)
@@ -253,7 +265,7 @@ static int physical(const rg_gs_state *s)
 static int brent(gsl_root_fsolver *fs, const gs_coeffs *c, double lo, double hi,
                  rg_gs_state *out)
 {
-    gsl_function F = {g_of_lntheta, (void *)c};
+    gsl_function F = {det_of_lntheta, (void *)c};
     if (gsl_root_fsolver_set(fs, &F, lo, hi) != GSL_SUCCESS)
         return -1;
     for (int it = 0; it < 200; it++) {
@@ -264,7 +276,7 @@ static int brent(gsl_root_fsolver *fs, const gs_coeffs *c, double lo, double hi,
             break;
     }
     double r = gsl_root_fsolver_root(fs);
-    if (cumulants_at(c, exp(r), out, NULL) != 0)
+    if (cumulants_at(c, exp(r), out) != 0)
         return -1;
     if (!(max_residual(c, out) < GS_RESIDUAL_TOL) || !physical(out))
         return -1;
@@ -285,18 +297,19 @@ static rg_status stationary_with(gsl_root_fsolver *fs, double alpha, double beta
     /* Walk outwards from the estimate in ln theta, alternately up and down, and take the first
      * sign change that holds a valid root: the one nearest the estimate. */
     const double l0 = log(tm), step = log(1.02);
-    double g0 = g_of_lntheta(l0, (void *)&c);
-    if (g0 == 0.0 && cumulants_at(&c, tm, out, NULL) == 0 && physical(out))
+    double g0 = det_of_lntheta(l0, (void *)&c);
+    if (g0 == 0.0 && cumulants_at(&c, tm, out) == 0 && physical(out) &&
+        max_residual(&c, out) < GS_RESIDUAL_TOL)
         return RG_OK;
     double lhi = l0, ghi = g0, llo = l0, glo = g0;
     for (int k = 1; k <= 400; k++) { /* up to a factor 1.02^400 ~ 2750 either way */
-        double l = l0 + k * step, g = g_of_lntheta(l, (void *)&c);
+        double l = l0 + k * step, g = det_of_lntheta(l, (void *)&c);
         if ((g > 0) != (ghi > 0) && brent(fs, &c, lhi, l, out) == 0)
             return RG_OK;
         lhi = l;
         ghi = g;
         l = l0 - k * step;
-        g = g_of_lntheta(l, (void *)&c);
+        g = det_of_lntheta(l, (void *)&c);
         if ((g > 0) != (glo > 0) && brent(fs, &c, l, llo, out) == 0)
             return RG_OK;
         llo = l;
@@ -329,7 +342,8 @@ rg_status rg_gs_stationary(double alpha, double beta, double kappa, rg_gs_state 
 struct rg_gs_work {
     gs_coeffs c;
     gsl_odeiv2_system sys;
-    gsl_odeiv2_driver *drv;
+    gsl_odeiv2_driver *drv;      /* the one in use: rk, or bdf for a stiff evolution */
+    gsl_odeiv2_driver *rk, *bdf; /* explicit rk8pd; implicit msbdf (with ode_jac) */
     gsl_root_fsolver *root;
     gsl_eigen_nonsymm_workspace *eig;
     gsl_matrix *J;
@@ -341,6 +355,8 @@ struct rg_gs_work {
     double *Nser;
 };
 
+static void jac_y(const gs_coeffs *c, const rg_gs_state *s, double Fy[RG_GS_DIM][RG_GS_DIM]);
+
 static int ode_rhs(double t, const double y[], double dydt[], void *params)
 {
     (void)t;
@@ -350,11 +366,43 @@ static int ode_rhs(double t, const double y[], double dydt[], void *params)
     double f[RG_GS_DIM];
     rg_gs_rhs(c->alpha, c->beta, c->kappa, &s, f);
     double dNdtau = 1.0 - s.a20 / 16.0;
+    /* A trial state out of the domain (a too long trial step when the rates are huge, e.g. at
+     * theta0 far from theta_s): GSL_EDOM makes the evolve halve the step and retry (GSL_EBADFUNC
+     * would end the integration). */
     if (!(dNdtau > 0.0) || !isfinite(f[0] + f[1] + f[2] + f[3] + f[4]))
-        return GSL_EBADFUNC;
+        return GSL_EDOM;
     for (int i = 0; i < RG_GS_DIM; i++)
         dydt[i] = f[i] / dNdtau;
     dydt[RG_GS_DIM] = 1.0 / dNdtau;
+    return GSL_SUCCESS;
+}
+
+/* The Jacobian of ode_rhs, for the implicit (stiff) stepper. With D = 1 - a20/16 and
+ * f = F/D: df/dy = (dF/dy)/D + F d(1/D)/dy, d(1/D)/dy1 = (1+a20)/(16 D^2); tau enters nothing. */
+static int ode_jac(double t, const double y[], double *dfdy, double dfdt[], void *params)
+{
+    (void)t;
+    const gs_coeffs *c = params;
+    rg_gs_state s;
+    state_from_y(y, &s);
+    double f[RG_GS_DIM], Fy[RG_GS_DIM][RG_GS_DIM];
+    rg_gs_rhs(c->alpha, c->beta, c->kappa, &s, f);
+    jac_y(c, &s, Fy);
+    double D = 1.0 - s.a20 / 16.0;
+    if (!(D > 0.0))
+        return GSL_EDOM;
+    double dinv1 = (1.0 + s.a20) / (16.0 * D * D);
+    for (int i = 0; i < ODE_DIM; i++) {
+        for (int j = 0; j < ODE_DIM; j++) {
+            double v = 0.0;
+            if (i < RG_GS_DIM && j < RG_GS_DIM)
+                v = Fy[i][j] / D + (j == 1 ? f[i] * dinv1 : 0.0);
+            else if (i == RG_GS_DIM && j == 1)
+                v = dinv1;
+            dfdy[i * ODE_DIM + j] = v;
+        }
+        dfdt[i] = 0.0;
+    }
     return GSL_SUCCESS;
 }
 
@@ -364,11 +412,14 @@ rg_gs_work *rg_gs_work_alloc(void)
     if (w == NULL)
         return NULL;
     w->sys.function = ode_rhs;
-    w->sys.jacobian = NULL;
+    w->sys.jacobian = ode_jac;
     w->sys.dimension = ODE_DIM;
     w->sys.params = &w->c;
-    w->drv = gsl_odeiv2_driver_alloc_standard_new(&w->sys, gsl_odeiv2_step_rk8pd, 1e-3,
+    w->rk = gsl_odeiv2_driver_alloc_standard_new(&w->sys, gsl_odeiv2_step_rk8pd, 1e-3,
+                                                 GS_EPS_ABS, GS_EPS_REL, 1.0, 0.0);
+    w->bdf = gsl_odeiv2_driver_alloc_standard_new(&w->sys, gsl_odeiv2_step_msbdf, 1e-3,
                                                   GS_EPS_ABS, GS_EPS_REL, 1.0, 0.0);
+    w->drv = w->rk;
     w->root = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
     w->eig = gsl_eigen_nonsymm_alloc(RG_GS_DIM);
     w->J = gsl_matrix_alloc(RG_GS_DIM, RG_GS_DIM);
@@ -377,7 +428,7 @@ rg_gs_work *rg_gs_work_alloc(void)
     w->steps = malloc(w->cap * (ODE_DIM + 1) * sizeof(double));
     w->series = malloc(w->cap * sizeof(double));
     w->Nser = malloc(w->cap * sizeof(double));
-    if (!w->drv || !w->root || !w->eig || !w->J || !w->eval || !w->steps || !w->series ||
+    if (!w->rk || !w->bdf || !w->root || !w->eig || !w->J || !w->eval || !w->steps || !w->series ||
         !w->Nser) {
         rg_gs_work_free(w);
         return NULL;
@@ -389,7 +440,8 @@ void rg_gs_work_free(rg_gs_work *w)
 {
     if (w == NULL)
         return;
-    if (w->drv) gsl_odeiv2_driver_free(w->drv);
+    if (w->rk) gsl_odeiv2_driver_free(w->rk);
+    if (w->bdf) gsl_odeiv2_driver_free(w->bdf);
     if (w->root) gsl_root_fsolver_free(w->root);
     if (w->eig) gsl_eigen_nonsymm_free(w->eig);
     if (w->J) gsl_matrix_free(w->J);
@@ -400,8 +452,22 @@ void rg_gs_work_free(rg_gs_work *w)
     free(w);
 }
 
-static void work_set(rg_gs_work *w, double alpha, double beta, double kappa)
+/* Whether an evolution from theta0 is stiff. It is once the slowest relaxation scale is long
+ * (nearly smooth spheres: fast modes decay in ~1 collision, the slow one in tau_slowest, and
+ * rk8pd's steps are held at ~1 collision by stability), and when theta0 is orders of magnitude
+ * away from the stationary theta (the 1/theta and theta^2 terms of the moments make the first
+ * rates huge). Then the implicit BDF, whose steps grow with the solution's own scale, is the
+ * right integrator. tau_slowest <= 0 and stat == NULL: not known. */
+static int is_stiff(double tau_slowest, double theta0, const rg_gs_state *stat)
 {
+    return tau_slowest > GS_STIFF_TAU ||
+           (stat != NULL && fabs(log(theta0 / stat->theta)) > GS_STIFF_THETA_LOG);
+}
+
+/* Sets the coefficients and picks the integrator (rk8pd, or msbdf when stiff). */
+static void work_set(rg_gs_work *w, double alpha, double beta, double kappa, int stiff)
+{
+    w->drv = stiff ? w->bdf : w->rk;
     w->c.alpha = alpha;
     w->c.beta = beta;
     w->c.kappa = kappa;
@@ -435,16 +501,14 @@ static double f_of_lntheta(double lt, void *params)
     return f[d->row];
 }
 
-rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kappa,
-                            const rg_gs_state *s, double re[RG_GS_DIM], double im[RG_GS_DIM],
-                            rg_error *err)
+/* dF/dx with x = (ln theta, a20, a02, a11, a00_1), F the five tau-derivatives: exact in the
+ * cumulants (F is linear in them), central differences with Richardson extrapolation
+ * (gsl_deriv_central) in ln theta. */
+static void jac_x(const gs_coeffs *c, const rg_gs_state *s, double Fx[RG_GS_DIM][RG_GS_DIM])
 {
-    work_set(w, alpha, beta, kappa);
-    /* dF/dx with x = (ln theta, a20, a02, a11, a00_1): exact in the cumulants (linear), central
-     * differences with Richardson extrapolation (gsl_deriv_central) in ln theta. */
-    double F0[RG_GS_DIM], G[RG_GS_DIM][4], Fx[RG_GS_DIM][RG_GS_DIM];
-    rhs_linear(alpha, beta, kappa, s->theta, F0, G);
-    dtheta_ctx d = {&w->c, *s, 0};
+    double F0[RG_GS_DIM], G[RG_GS_DIM][4];
+    rhs_linear(c->alpha, c->beta, c->kappa, s->theta, F0, G);
+    dtheta_ctx d = {c, *s, 0};
     gsl_function F = {f_of_lntheta, &d};
     for (int i = 0; i < RG_GS_DIM; i++) {
         double v, e;
@@ -454,24 +518,42 @@ rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kap
         for (int k = 0; k < 4; k++)
             Fx[i][k + 1] = G[i][k];
     }
-    /* dx/dy for y = (ln theta, ln(1+a20), ln(1+a02), ln(1+a11), ln(1+b)), b = a11 + 5a00/2;
-     * at a fixed point the Jacobian in y is dF/dx dx/dy (similar to the one in x). */
-    double b1 = 1.0 + s->a11 + 2.5 * s->a00_1;
-    double X[RG_GS_DIM][RG_GS_DIM] = {{0}};
+}
+
+/* dF/dy = dF/dx dx/dy for the log variables y = (ln theta, ln(1+a20), ln(1+a02), ln(1+a11),
+ * ln(1+b)), b = a11 + 5a00_1/2. */
+static void jac_y(const gs_coeffs *c, const rg_gs_state *s, double Fy[RG_GS_DIM][RG_GS_DIM])
+{
+    double Fx[RG_GS_DIM][RG_GS_DIM], X[RG_GS_DIM][RG_GS_DIM] = {{0}};
+    jac_x(c, s, Fx);
     X[0][0] = 1.0;
     X[1][1] = 1.0 + s->a20;
     X[2][2] = 1.0 + s->a02;
     X[3][3] = 1.0 + s->a11;
     X[4][3] = -(1.0 + s->a11) / 2.5;
-    X[4][4] = b1 / 2.5;
-    double dNdtau = 1.0 - s->a20 / 16.0;
+    X[4][4] = (1.0 + s->a11 + 2.5 * s->a00_1) / 2.5;
     for (int i = 0; i < RG_GS_DIM; i++)
         for (int j = 0; j < RG_GS_DIM; j++) {
             double v = 0.0;
             for (int k = 0; k < RG_GS_DIM; k++)
                 v += Fx[i][k] * X[k][j];
-            gsl_matrix_set(w->J, i, j, v / dNdtau); /* per unit N */
+            Fy[i][j] = v;
         }
+}
+
+rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kappa,
+                            const rg_gs_state *s, double re[RG_GS_DIM], double im[RG_GS_DIM],
+                            rg_error *err)
+{
+    work_set(w, alpha, beta, kappa, 0);
+    /* At a fixed point the Jacobian in y is similar to the one in x (same eigenvalues), and
+     * the one in N is the one in tau divided by dN/dtau = 1 - a20/16. */
+    double Fy[RG_GS_DIM][RG_GS_DIM];
+    jac_y(&w->c, s, Fy);
+    double dNdtau = 1.0 - s->a20 / 16.0;
+    for (int i = 0; i < RG_GS_DIM; i++)
+        for (int j = 0; j < RG_GS_DIM; j++)
+            gsl_matrix_set(w->J, i, j, Fy[i][j] / dNdtau);
     for (int i = 0; i < RG_GS_DIM; i++)
         for (int j = 0; j < RG_GS_DIM; j++)
             if (!isfinite(gsl_matrix_get(w->J, i, j)))
@@ -497,25 +579,45 @@ rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kap
 /* ------------------------------------------------------------------------------------------
  * Evolution on a given grid.
  * ------------------------------------------------------------------------------------------ */
-rg_status rg_gs_evolve(rg_gs_work *w, double alpha, double beta, double kappa, double theta0,
-                       const rg_gs_state *stat, const double *N, int n, rg_gs_state *out,
-                       double *tau, const rg_hooks *hooks, double p0, double p1, rg_error *err)
+/* Integrates y from *t to t1 with the workspace's adaptive stepper (what
+ * gsl_odeiv2_driver_apply does), asking hooks whether to stop every 4096 steps so that a long
+ * interval can be cancelled. */
+static rg_status advance(rg_gs_work *w, double *t, double t1, double *y, const rg_hooks *hooks,
+                         double fraction, rg_error *err)
 {
-    work_set(w, alpha, beta, kappa);
+    gsl_odeiv2_driver *d = w->drv;
+    unsigned long steps = 0;
+    while (*t < t1) {
+        int st = gsl_odeiv2_evolve_apply(d->e, d->c, d->s, &w->sys, t, t1, &d->h, y);
+        if (st != GSL_SUCCESS)
+            return ode_failed(st, *t, err);
+        if ((++steps & 4095) == 0 && rg_hooks_progress(hooks, fraction))
+            return rg_fail(err, RG_ECANCELLED, "", "cancelled");
+    }
+    return RG_OK;
+}
+
+rg_status rg_gs_evolve(rg_gs_work *w, double alpha, double beta, double kappa, double theta0,
+                       const rg_gs_state *stat, double tau_slowest, const double *N, int n,
+                       rg_gs_state *out, double *tau, const rg_hooks *hooks, double p0, double p1,
+                       rg_error *err)
+{
+    work_set(w, alpha, beta, kappa, is_stiff(tau_slowest, theta0, stat));
     double y[ODE_DIM] = {log(theta0), 0.0, 0.0, 0.0, 0.0, 0.0};
     double ys[RG_GS_DIM];
     int settled = 0, have_ys = stat != NULL && y_from_state(stat, ys) == 0;
     double t = N[0];
     for (int i = 0; i < n; i++) {
+        double fraction = p0 + (p1 - p0) * i / n;
         if (settled) {
             /* At the fixed point (to rounding) the state no longer changes and
              * dtau/dN = 1/(1 - a20/16) is constant. */
             y[RG_GS_DIM] += (N[i] - t) / (1.0 - out[i - 1].a20 / 16.0);
             t = N[i];
         } else if (N[i] > t) {
-            int st = gsl_odeiv2_driver_apply(w->drv, &t, N[i], y);
-            if (st != GSL_SUCCESS)
-                return ode_failed(st, t, err);
+            rg_status st = advance(w, &t, N[i], y, hooks, fraction, err);
+            if (st != RG_OK)
+                return st;
         }
         state_from_y(y, &out[i]);
         if (tau)
@@ -526,7 +628,7 @@ rg_status rg_gs_evolve(rg_gs_work *w, double alpha, double beta, double kappa, d
                 dev = fmax(dev, fabs(y[k] - ys[k]));
             settled = dev < GS_SETTLED;
         }
-        if ((i & 31) == 31 && rg_hooks_progress(hooks, p0 + (p1 - p0) * (i + 1) / n))
+        if ((i & 31) == 31 && rg_hooks_progress(hooks, fraction))
             return rg_fail(err, RG_ECANCELLED, "", "cancelled");
     }
     return RG_OK;
@@ -602,7 +704,7 @@ rg_status rg_gs_relax(rg_gs_work *w, double alpha, double beta, double kappa, do
                       const rg_gs_state *stat, double tau_slowest, rg_gs_relaxation *out,
                       const rg_hooks *hooks, double p0, double p1, rg_error *err)
 {
-    work_set(w, alpha, beta, kappa);
+    work_set(w, alpha, beta, kappa, is_stiff(tau_slowest, theta0, stat));
     double Xs[RG_GS_DIM];
     for (int q = 0; q < RG_GS_DIM; q++) {
         Xs[q] = quantity(stat, q);
