@@ -1,5 +1,5 @@
 # Writes OUT: a C file with the schema migrations (FILES, sorted) as NUL-terminated strings.
-set(body "/* Generated from schema/*.sql by schema/embed.cmake. Do not edit. */\n#include <stddef.h>\n")
+set(body "/* Generated from the schema .sql files by schema/embed.cmake. Do not edit. */\n#include <stddef.h>\n")
 set(names "")
 set(i 0)
 foreach(f ${FILES})

@@ -1,0 +1,162 @@
+/* main.c — roughgasd: the daemon. Parses the command line, opens the store (schema applied,
+ * jobs of a dead daemon requeued), starts the workers and the HTTP front, then waits for
+ * SIGTERM/SIGINT: stop accepting, cancel running jobs back into the queue, exit 0. */
+#include <errno.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "server.h"
+
+double rg_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_REALTIME, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+void rg_log(const char *fmt, ...)
+{
+    char line[1024];
+    struct timespec t;
+    clock_gettime(CLOCK_REALTIME, &t);
+    struct tm tm;
+    gmtime_r(&t.tv_sec, &tm);
+    size_t n = strftime(line, sizeof line, "%Y-%m-%dT%H:%M:%S", &tm);
+    n += (size_t)snprintf(line + n, sizeof line - n, ".%03ldZ roughgasd ", t.tv_nsec / 1000000);
+    va_list ap;
+    va_start(ap, fmt);
+    if (n < sizeof line)
+        vsnprintf(line + n, sizeof line - n, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "%s\n", line); /* one write per line: lines of threads do not mix */
+}
+
+static void usage(void)
+{
+    fprintf(stderr, "usage: roughgasd [--db PATH] [--listen HOST:PORT] [--workers N] "
+                    "[--http-threads N]\n"
+                    "  defaults: --db var/roughgas.db --listen 127.0.0.1:8080 --workers <cores>\n");
+}
+
+int main(int argc, char **argv)
+{
+    const char *db = NULL, *listen = "127.0.0.1:8080";
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    int workers = cores > 0 ? (int)cores : 1, http_threads = 4;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
+            usage();
+            return 0;
+        }
+        if (i + 1 >= argc) {
+            usage();
+            return 2;
+        }
+        const char *v = argv[++i];
+        char *end;
+        if (strcmp(a, "--db") == 0)
+            db = v;
+        else if (strcmp(a, "--listen") == 0)
+            listen = v;
+        else if (strcmp(a, "--workers") == 0 || strcmp(a, "--http-threads") == 0) {
+            long n = strtol(v, &end, 10);
+            if (*end || n < 1 || n > 256) {
+                fprintf(stderr, "roughgasd: %s must be an integer in [1, 256]\n", a);
+                return 2;
+            }
+            if (a[2] == 'w')
+                workers = (int)n;
+            else
+                http_threads = (int)n;
+        } else {
+            usage();
+            return 2;
+        }
+    }
+    if (db == NULL) {
+        if (mkdir("var", 0755) != 0 && errno != EEXIST) {
+            fprintf(stderr, "roughgasd: cannot create ./var: %s\n", strerror(errno));
+            return 1;
+        }
+        db = "var/roughgas.db";
+    }
+    char host[128];
+    const char *colon = strrchr(listen, ':');
+    char *end;
+    long port = colon ? strtol(colon + 1, &end, 10) : -1;
+    if (colon == NULL || (size_t)(colon - listen) >= sizeof host || *end || port < 0 ||
+        port > 65535) {
+        fprintf(stderr, "roughgasd: --listen wants HOST:PORT, got \"%s\"\n", listen);
+        return 2;
+    }
+    snprintf(host, sizeof host, "%.*s", (int)(colon - listen), listen);
+
+    /* Signals are taken by sigwait below, in this thread only: block them before any thread
+     * exists so every thread inherits the mask. */
+    sigset_t sigs;
+    sigemptyset(&sigs);
+    sigaddset(&sigs, SIGTERM);
+    sigaddset(&sigs, SIGINT);
+    pthread_sigmask(SIG_BLOCK, &sigs, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    static rg_server srv; /* the one daemon of this process */
+    memset(&srv, 0, sizeof srv);
+    rg_limits_default(&srv.limits);
+    srv.n_workers = workers;
+    srv.started_at = rg_now();
+    pthread_mutex_init(&srv.mu, NULL);
+    pthread_cond_init(&srv.cv, NULL);
+
+    char msg[512];
+    if (rg_store_open(&srv.store, db, msg, sizeof msg) != RG_STORE_OK) {
+        fprintf(stderr, "roughgasd: %s\n", msg);
+        return 1;
+    }
+    sqlite3 *c = rg_store_get(&srv.store);
+    int requeued = 0, abandoned = 0;
+    if (c == NULL || rg_store_recover(c, RG_MAX_ATTEMPTS, &requeued, &abandoned) != RG_STORE_OK) {
+        fprintf(stderr, "roughgasd: cannot recover the queue of %s\n", db);
+        rg_store_put(&srv.store, c);
+        rg_store_close(&srv.store);
+        return 1;
+    }
+    rg_store_put(&srv.store, c);
+    if (requeued || abandoned)
+        rg_log("recovered: %d interrupted job(s) requeued, %d failed after %d attempts", requeued,
+               abandoned, RG_MAX_ATTEMPTS);
+
+    if (rg_workers_start(&srv) != 0) {
+        rg_workers_stop(&srv);
+        rg_store_close(&srv.store);
+        return 1;
+    }
+    if (rg_http_start(&srv, host, (int)port, http_threads) != 0) {
+        rg_workers_stop(&srv);
+        rg_store_close(&srv.store);
+        return 1;
+    }
+    rg_log("listening on http://%s:%ld (database %s, schema %d, %d workers, %d http threads)",
+           host, port, db, rg_store_schema_version(), workers, http_threads);
+
+    int sig = 0;
+    while (sigwait(&sigs, &sig) != 0)
+        ;
+    rg_log("%s: stopping (no new requests; running jobs go back to the queue)",
+           sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    atomic_store(&srv.stopping, 1);
+    rg_http_stop(&srv);
+    rg_workers_stop(&srv);
+    rg_store_close(&srv.store);
+    pthread_mutex_destroy(&srv.mu);
+    pthread_cond_destroy(&srv.cv);
+    rg_log("stopped");
+    return 0;
+}

@@ -1,0 +1,215 @@
+/* queue.c — the worker pool: claim a queued job, run it through the core, store the result.
+ *
+ * Jobs run only here, never in an HTTP callback. A worker owns one SQLite connection. Claiming
+ * is one write transaction (rg_store_claim), so two workers never get the same job. While a job
+ * runs, its progress hook writes progress and ETA at most every PROGRESS_EVERY seconds and reads
+ * back the cancel flag that DELETE /v1/jobs/{id} sets; the engine then stops within its own
+ * hook period (≤ 0.25 s), which keeps cancellation well inside a second. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "job.h"
+#include "server.h"
+
+#define PROGRESS_EVERY 0.2 /* seconds between progress writes of one job */
+
+typedef struct {
+    rg_server *srv;
+    rg_slot *slot;
+    sqlite3 *db;
+    int64_t id;
+    double t0, last;
+    int cancelled; /* a user asked to cancel (as opposed to a shutdown) */
+} run_ctx;
+
+static int on_progress(void *ctx, double fraction)
+{
+    run_ctx *r = ctx;
+    if (atomic_load(&r->srv->stopping))
+        return 1;
+    if (atomic_load(&r->slot->cancel))
+        r->cancelled = 1;
+    double t = rg_now();
+    if (t - r->last >= PROGRESS_EVERY) {
+        r->last = t;
+        double el = t - r->t0;
+        double eta = fraction > 1e-3 ? el * (1.0 - fraction) / fraction : NAN;
+        int cancel = 0;
+        if (rg_store_progress(r->db, r->id, fraction, eta, &cancel) == RG_STORE_OK && cancel)
+            r->cancelled = 1;
+    }
+    return r->cancelled;
+}
+
+/* Retries a store write a few times: a result must not be lost to a transient error. */
+static int with_retry(int rc_first, int (*again)(void *), void *arg)
+{
+    int rc = rc_first;
+    for (int i = 0; rc == RG_STORE_ERROR && i < 3; i++) {
+        struct timespec ts = {0, 200000000};
+        nanosleep(&ts, NULL);
+        rc = again(arg);
+    }
+    return rc;
+}
+
+typedef struct {
+    sqlite3 *db;
+    int64_t id;
+    const json_t *doc;
+} ok_args;
+
+static int finish_ok_again(void *a)
+{
+    ok_args *o = a;
+    return rg_store_finish_ok(o->db, o->id, o->doc);
+}
+
+static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, int attempt)
+{
+    rg_server *srv = slot->srv;
+    rg_params p;
+    rg_error err;
+    rg_error_clear(&err);
+    if (rg_params_from_text(params, strlen(params), &srv->limits, &p, &err) != RG_OK) {
+        /* Stored parameters that no longer validate (caps lowered since): fail, naming why. */
+        rg_store_finish_err(db, id, "failed", &err);
+        rg_log("job %lld running -> failed (%s: %s)", (long long)id, err.field, err.message);
+        atomic_fetch_add(&srv->jobs_finished, 1);
+        return;
+    }
+    rg_log("job %lld queued -> running (%s, attempt %d)", (long long)id, rg_kind_name(p.kind),
+           attempt);
+    run_ctx r = {.srv = srv, .slot = slot, .db = db, .id = id, .t0 = rg_now(), .last = 0.0, .cancelled = 0};
+    r.last = r.t0;
+    rg_hooks hooks = {.progress = on_progress, .ctx = &r};
+    json_t *doc = NULL;
+    rg_status s = rg_job_run(&p, &hooks, &doc, &err);
+    double wall = rg_now() - r.t0;
+    if (s == RG_OK) {
+        ok_args a = {db, id, doc};
+        int rc = with_retry(rg_store_finish_ok(db, id, doc), finish_ok_again, &a);
+        if (rc == RG_STORE_OK) {
+            rg_log("job %lld running -> succeeded (%.3f s)", (long long)id, wall);
+            atomic_fetch_add(&srv->jobs_succeeded, 1);
+            const json_t *c = json_object_get(doc, "collisions");
+            if (p.kind == RG_KIND_DSMC && json_is_number(c)) {
+                double cur = atomic_load(&srv->dsmc_collisions);
+                while (!atomic_compare_exchange_weak(&srv->dsmc_collisions, &cur,
+                                                     cur + json_number_value(c)))
+                    ;
+                cur = atomic_load(&srv->dsmc_seconds);
+                while (!atomic_compare_exchange_weak(&srv->dsmc_seconds, &cur, cur + wall))
+                    ;
+            }
+        } else {
+            rg_fail(&err, RG_EINTERNAL, "", "the result could not be stored");
+            rg_store_finish_err(db, id, "failed", &err);
+            rg_log("job %lld running -> failed (the result could not be stored)", (long long)id);
+        }
+        atomic_fetch_add(&srv->jobs_finished, 1);
+        json_decref(doc);
+    } else if (s == RG_ECANCELLED && !r.cancelled) {
+        /* Shutdown: the job goes back to the queue for the next start. */
+        rg_store_requeue(db, id);
+        atomic_fetch_add(&srv->jobs_requeued, 1);
+        rg_log("job %lld running -> queued (daemon stopping, %.3f s)", (long long)id, wall);
+    } else if (s == RG_ECANCELLED) {
+        rg_fail(&err, RG_ECANCELLED, "", "cancelled while running");
+        rg_store_finish_err(db, id, "cancelled", &err);
+        atomic_fetch_add(&srv->jobs_finished, 1);
+        rg_log("job %lld running -> cancelled (%.3f s)", (long long)id, wall);
+    } else {
+        rg_store_finish_err(db, id, "failed", &err);
+        atomic_fetch_add(&srv->jobs_finished, 1);
+        rg_log("job %lld running -> failed (%s %s: %s)", (long long)id, rg_status_name(err.code),
+               err.field, err.message);
+    }
+}
+
+static void *worker_main(void *arg)
+{
+    rg_slot *slot = arg;
+    rg_server *srv = slot->srv;
+    sqlite3 *db = rg_store_connect(&srv->store);
+    if (db == NULL) {
+        rg_log("worker: cannot open the database");
+        return NULL;
+    }
+    while (!atomic_load(&srv->stopping)) {
+        int64_t id;
+        char *params = NULL;
+        int attempts = 0;
+        int rc = rg_store_claim(db, &id, &params, &attempts);
+        if (rc == RG_STORE_OK) {
+            atomic_fetch_add(&srv->jobs_claimed, 1);
+            atomic_store(&slot->cancel, 0);
+            atomic_store(&slot->job, (long long)id);
+            run_one(slot, db, id, params, attempts);
+            atomic_store(&slot->job, 0);
+            free(params);
+            continue;
+        }
+        /* Empty queue (or a failed claim): sleep until a submission or the next tick. */
+        pthread_mutex_lock(&srv->mu);
+        if (!atomic_load(&srv->stopping)) {
+            struct timespec ts;
+            clock_gettime(CLOCK_REALTIME, &ts);
+            ts.tv_sec += 1;
+            pthread_cond_timedwait(&srv->cv, &srv->mu, &ts);
+        }
+        pthread_mutex_unlock(&srv->mu);
+    }
+    sqlite3_close(db);
+    return NULL;
+}
+
+void rg_server_kick(rg_server *srv)
+{
+    pthread_mutex_lock(&srv->mu);
+    pthread_cond_broadcast(&srv->cv);
+    pthread_mutex_unlock(&srv->mu);
+}
+
+int rg_workers_start(rg_server *srv)
+{
+    srv->workers = calloc((size_t)srv->n_workers, sizeof *srv->workers);
+    srv->slots = calloc((size_t)srv->n_workers, sizeof *srv->slots);
+    if (srv->workers == NULL || srv->slots == NULL) {
+        srv->n_workers = 0;
+        return -1;
+    }
+    for (int i = 0; i < srv->n_workers; i++) {
+        srv->slots[i].srv = srv;
+        int e = pthread_create(&srv->workers[i], NULL, worker_main, &srv->slots[i]);
+        if (e != 0) {
+            rg_log("cannot start worker %d: %s", i, strerror(e));
+            srv->n_workers = i;
+            return -1;
+        }
+    }
+    return 0;
+}
+
+void rg_workers_stop(rg_server *srv)
+{
+    atomic_store(&srv->stopping, 1);
+    rg_server_kick(srv);
+    for (int i = 0; i < srv->n_workers; i++)
+        pthread_join(srv->workers[i], NULL);
+    free(srv->workers);
+    free(srv->slots);
+    srv->workers = NULL;
+    srv->slots = NULL;
+}
+
+void rg_workers_cancel(rg_server *srv, int64_t id)
+{
+    for (int i = 0; i < srv->n_workers; i++)
+        if (atomic_load(&srv->slots[i].job) == (long long)id)
+            atomic_store(&srv->slots[i].cancel, 1);
+}

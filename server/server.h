@@ -1,0 +1,74 @@
+/* server.h — the daemon's shared state: the store, the worker pool, the HTTP front, counters. */
+#ifndef RG_SERVER_H
+#define RG_SERVER_H
+
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdint.h>
+
+#include "params.h"
+#include "store.h"
+
+#define RG_MAX_BODY (1024 * 1024) /* request bodies are capped at 1 MiB (413 past it) */
+#define RG_MAX_ATTEMPTS 3         /* a job the daemon died running this often is failed */
+#define RG_MAX_SWEEP_POINTS 10000
+
+struct rg_server;
+
+/* What one worker is running, so that DELETE can flag it without waiting for the worker's
+ * next database round trip. */
+typedef struct {
+    struct rg_server *srv;
+    _Atomic long long job; /* id of the running job, 0 when idle */
+    atomic_int cancel;     /* set by DELETE /v1/jobs/{job} */
+} rg_slot;
+
+typedef struct rg_server {
+    rg_store store;
+    rg_limits limits;
+    int n_workers;
+    pthread_t *workers;
+    rg_slot *slots; /* one per worker */
+    /* Workers sleep on cv until a submission (or a 1 s tick) and stop when stopping is set. */
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    atomic_int stopping;
+    struct MHD_Daemon *mhd;
+    double started_at;
+    /* Counters since start, for /metrics. */
+    atomic_llong requests_total;
+    atomic_llong requests_4xx;
+    atomic_llong requests_5xx;
+    atomic_llong jobs_finished;  /* succeeded + failed + cancelled by this process */
+    atomic_llong jobs_succeeded;
+    atomic_llong jobs_claimed;
+    atomic_llong jobs_requeued;
+    _Atomic double dsmc_collisions; /* binary collisions simulated by this process */
+    _Atomic double dsmc_seconds;    /* wall seconds those took */
+} rg_server;
+
+/* Wakes the workers after a submission. */
+void rg_server_kick(rg_server *srv);
+
+/* Worker pool (queue.c). */
+int rg_workers_start(rg_server *srv);
+/* Flags the worker running job id, if any, to stop it now. */
+void rg_workers_cancel(rg_server *srv, int64_t id);
+/* Asks running jobs to stop (they go back to the queue) and joins the workers. */
+void rg_workers_stop(rg_server *srv);
+
+/* HTTP front (http.c). */
+int rg_http_start(rg_server *srv, const char *host, int port, int threads);
+void rg_http_stop(rg_server *srv);
+
+/* Sweeps (sweep.c): expands a sweep body into its points. pts is malloc'd (n points); on a bad
+ * body returns an error naming the field and changes nothing. */
+rg_status rg_sweep_expand(const json_t *body, const rg_limits *lim, rg_params **pts, int *n,
+                          rg_error *err);
+
+/* One log line on stderr, with a UTC timestamp. */
+void rg_log(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+
+double rg_now(void);
+
+#endif

@@ -1,0 +1,115 @@
+/* store.h — the SQLite layer of roughgasd: schema, connections, jobs, results, sweeps.
+ *
+ * One database file in WAL mode. Each thread that touches the store takes a connection from a
+ * small pool (workers keep their own). Every function that writes does so in one transaction
+ * (BEGIN IMMEDIATE), so a job's result and its final state appear together or not at all, and
+ * no job is claimed twice. Functions return RG_STORE_OK, RG_STORE_NOTFOUND, RG_STORE_CONFLICT or
+ * RG_STORE_ERROR (logged with SQLite's message). */
+#ifndef RG_STORE_H
+#define RG_STORE_H
+
+#include <jansson.h>
+#include <pthread.h>
+#include <sqlite3.h>
+#include <stdint.h>
+
+#include "params.h"
+#include "rg_error.h"
+
+enum { RG_STORE_OK = 0, RG_STORE_NOTFOUND = 1, RG_STORE_CONFLICT = 2, RG_STORE_ERROR = -1 };
+
+#define RG_STORE_POOL_MAX 64
+
+typedef struct {
+    char *path;
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    sqlite3 *idle[RG_STORE_POOL_MAX];
+    int n_idle, n_open;
+} rg_store;
+
+/* Opens (creating) the database, sets WAL/foreign keys, applies the embedded migrations past
+ * PRAGMA user_version, and refuses a database newer than this build. On failure writes a
+ * message into msg and returns RG_STORE_ERROR. */
+int rg_store_open(rg_store *st, const char *path, char *msg, size_t msgsize);
+void rg_store_close(rg_store *st);
+
+/* A connection of the pool (NULL when none can be opened); give it back with rg_store_put. */
+sqlite3 *rg_store_get(rg_store *st);
+void rg_store_put(rg_store *st, sqlite3 *db);
+/* A connection outside the pool, for a thread that keeps it (a worker). */
+sqlite3 *rg_store_connect(rg_store *st);
+
+/* The schema version this build writes. */
+int rg_store_schema_version(void);
+
+/* Start-up recovery: jobs left `running` by a dead daemon go back to `queued` (attempts kept),
+ * or to `failed` once they used max_attempts, or to `cancelled` when a cancel was pending.
+ * *requeued and *abandoned count them. */
+int rg_store_recover(sqlite3 *db, int max_attempts, int *requeued, int *abandoned);
+
+/* Submission outcome. */
+enum { RG_SUBMIT_NEW = 0, RG_SUBMIT_CACHED = 1, RG_SUBMIT_RERUN = 2 };
+
+/* Submits one job: inserts it, or finds the job with the same cache key (a cache hit), or puts a
+ * failed/cancelled job with that key back in the queue (a re-run). Inside a transaction the
+ * caller opened (in_tx = 1) or in its own. */
+int rg_store_submit(sqlite3 *db, const rg_params *p, int in_tx, int64_t *id, int *outcome);
+
+/* The job as the API shows it (a new object), or NULL with *rc = RG_STORE_NOTFOUND/ERROR. */
+json_t *rg_store_job_json(sqlite3 *db, int64_t id, int *rc);
+
+/* The job's state name into state[16]. */
+int rg_store_job_state(sqlite3 *db, int64_t id, char state[16]);
+
+/* GET /v1/jobs: state and kind filters (NULL = any), at most limit rows with id > after, in
+ * id order. Sets *out to {"jobs":[…],"next":id|null}. */
+int rg_store_list_jobs(sqlite3 *db, const char *state, const char *kind, int limit, int64_t after,
+                       json_t **out);
+
+/* The stored result document text (malloc'd) of a succeeded job. RG_STORE_CONFLICT when the
+ * job exists but has no result (its state is then in state[16]). */
+int rg_store_result_text(sqlite3 *db, int64_t id, char **text, char state[16]);
+
+/* Cancel: a queued job becomes cancelled at once (*now_state "cancelled"); a running one is
+ * flagged (the worker stops it, *now_state "running"). A finished job: RG_STORE_CONFLICT. */
+int rg_store_cancel(sqlite3 *db, int64_t id, char now_state[16]);
+
+/* Worker side. Claims the oldest queued job (state → running, attempts + 1, one transaction).
+ * Returns RG_STORE_OK with *id and *params (malloc'd canonical text), RG_STORE_NOTFOUND when
+ * the queue is empty. */
+int rg_store_claim(sqlite3 *db, int64_t *id, char **params, int *attempts);
+/* Records progress and ETA of a running job; *cancel is set when a cancel was requested. */
+int rg_store_progress(sqlite3 *db, int64_t id, double fraction, double eta, int *cancel);
+/* Stores the result document and every row derived from it, and marks the job succeeded: one
+ * transaction. */
+int rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc);
+/* Marks a job failed or cancelled with err. */
+int rg_store_finish_err(sqlite3 *db, int64_t id, const char *state, const rg_error *err);
+/* Puts a running job back in the queue (drain at shutdown), not counting the attempt. */
+int rg_store_requeue(sqlite3 *db, int64_t id);
+
+/* Sweeps: creates the sweep and its points (each through rg_store_submit) in one transaction.
+ * pts holds n parameter sets. *cached counts the cache hits. */
+int rg_store_sweep_create(sqlite3 *db, const char *body, const rg_params *pts, int n,
+                          int64_t *sweep_id, int *cached);
+/* GET /v1/sweeps/{id}: {"id","kind","points_total","done","progress","state","points":[…]}. */
+int rg_store_sweep_json(sqlite3 *db, int64_t id, json_t **out);
+
+/* GET /v1/curves: succeeded jobs whose parameters match (NULL/NaN = any), their curves
+ * restricted to `quantity` (NULL = all). *out = {"curves":[{"job","params","curves":{…}}…]}. */
+int rg_store_find_curves(sqlite3 *db, const char *kind, double alpha, double beta, double kappa,
+                         const char *quantity, int limit, json_t **out);
+
+/* For /metrics: job counts per state into counts[5] (queued, running, succeeded, failed,
+ * cancelled) and the total of DSMC collisions in stored results. */
+int rg_store_counts(sqlite3 *db, int64_t counts[5], double *collisions);
+
+extern const char *const rg_store_states[5];
+
+/* Picks from a document's curves the columns a `quantity` list asks for ("a02,theta"; NULL for
+ * all): N always, each named quantity and its "_se" when present. New object or NULL when a
+ * name is unknown (then *bad names it). */
+json_t *rg_curves_select(const json_t *curves, const char *quantity, char bad[48]);
+
+#endif
