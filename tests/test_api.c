@@ -1,0 +1,877 @@
+/* test_api.c — the HTTP API against a live roughgasd (the build's own binary, ASan in `make test`).
+ *
+ * The test starts the daemon on a free loopback port with a fresh database in a temporary
+ * directory, talks to it with libcurl, reads the database directly with SQLite to see what was
+ * (not) written, and stops it at the end. What it shows (issue 4):
+ *   - a theory job over HTTP gives the same document as `roughgas run --local`;
+ *   - the same job twice is one row, the second answer a cache hit; a failed job can be re-run;
+ *   - a 2 α × 21 β theory sweep completes with a 42-row table; an overlapping sweep reuses it;
+ *   - curves as JSON and CSV, distributions, the stored-curve search;
+ *   - cancelling a running DSMC job ends it cancelled within a second;
+ *   - kill -9 during a DSMC job, restart on the same database: the job succeeds, earlier results
+ *     are intact; SIGTERM puts a running job back in the queue and exits 0;
+ *   - every bad input of the table `bad_inputs` answers 4xx naming the field and changes nothing;
+ *   - a database newer than the daemon is refused.
+ * Parts that need an engine are skipped (with a line saying so) while the engine is a stub. */
+#include <curl/curl.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <jansson.h>
+#include <math.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sqlite3.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "testlib.h"
+
+static char g_build[1024], g_dir[256], g_db[512], g_base[64], g_listen[64];
+static pid_t g_pid = -1;
+static CURL *g_curl;
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_REALTIME, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static void nap(double s)
+{
+    struct timespec t = {(time_t)s, (long)((s - floor(s)) * 1e9)};
+    nanosleep(&t, NULL);
+}
+
+static int free_port(void)
+{
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    struct sockaddr_in a = {0};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof a;
+    if (fd < 0 || bind(fd, (struct sockaddr *)&a, sizeof a) || getsockname(fd, (struct sockaddr *)&a, &len)) {
+        perror("free_port");
+        exit(1);
+    }
+    close(fd);
+    return ntohs(a.sin_port);
+}
+
+/* ---- HTTP ---- */
+
+typedef struct {
+    char *data;
+    size_t len;
+} mem;
+
+static size_t on_data(char *p, size_t size, size_t n, void *ud)
+{
+    mem *m = ud;
+    char *d = realloc(m->data, m->len + size * n + 1);
+    if (d == NULL)
+        return 0;
+    memcpy(d + m->len, p, size * n);
+    m->data = d;
+    m->len += size * n;
+    d[m->len] = '\0';
+    return size * n;
+}
+
+/* One request; returns the body (malloc'd, "" when none) and sets *status (0 on no answer). */
+static char *http(const char *method, const char *path, const char *body, size_t blen, long *status)
+{
+    char url[512];
+    snprintf(url, sizeof url, "%s%s", g_base, path);
+    mem m = {calloc(1, 1), 0};
+    curl_easy_reset(g_curl);
+    curl_easy_setopt(g_curl, CURLOPT_URL, url);
+    curl_easy_setopt(g_curl, CURLOPT_CUSTOMREQUEST, method);
+    curl_easy_setopt(g_curl, CURLOPT_WRITEFUNCTION, on_data);
+    curl_easy_setopt(g_curl, CURLOPT_WRITEDATA, &m);
+    curl_easy_setopt(g_curl, CURLOPT_TIMEOUT, 60L);
+    struct curl_slist *h = NULL;
+    if (body) {
+        h = curl_slist_append(h, "Content-Type: application/json");
+        h = curl_slist_append(h, "Expect:");
+        curl_easy_setopt(g_curl, CURLOPT_HTTPHEADER, h);
+        curl_easy_setopt(g_curl, CURLOPT_POSTFIELDS, body);
+        curl_easy_setopt(g_curl, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)blen);
+    }
+    *status = 0;
+    if (curl_easy_perform(g_curl) == CURLE_OK)
+        curl_easy_getinfo(g_curl, CURLINFO_RESPONSE_CODE, status);
+    curl_slist_free_all(h);
+    return m.data;
+}
+
+static json_t *http_json(const char *method, const char *path, const char *body, long *status)
+{
+    char *text = http(method, path, body, body ? strlen(body) : 0, status);
+    json_t *j = json_loads(text, 0, NULL);
+    free(text);
+    return j;
+}
+
+static const char *jstr(const json_t *o, const char *key)
+{
+    const char *s = json_string_value(json_object_get(o, key));
+    return s ? s : "";
+}
+
+static const char *err_field(const json_t *j)
+{
+    const json_t *f = json_object_get(json_object_get(j, "error"), "field");
+    return json_is_string(f) ? json_string_value(f) : NULL;
+}
+
+/* ---- the daemon ---- */
+
+static pid_t spawn_daemon(const char *db)
+{
+    char exe[1100], log[300];
+    snprintf(exe, sizeof exe, "%s/roughgasd", g_build);
+    snprintf(log, sizeof log, "%s/daemon.log", g_dir);
+    pid_t pid = fork();
+    if (pid == 0) {
+        int fd = open(log, O_WRONLY | O_CREAT | O_APPEND, 0644);
+        if (fd >= 0) {
+            dup2(fd, 2);
+            dup2(fd, 1);
+        }
+        execl(exe, "roughgasd", "--db", db, "--listen", g_listen, "--workers", "2", (char *)NULL);
+        _exit(127);
+    }
+    return pid;
+}
+
+static int exit_status(pid_t pid, double timeout)
+{
+    double t0 = now();
+    int st;
+    while (now() - t0 < timeout) {
+        pid_t r = waitpid(pid, &st, WNOHANG);
+        if (r == pid)
+            return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+        nap(0.02);
+    }
+    kill(pid, SIGKILL);
+    waitpid(pid, &st, 0);
+    return -1;
+}
+
+static int daemon_start(void)
+{
+    g_pid = spawn_daemon(g_db);
+    for (double t0 = now(); now() - t0 < 60;) {
+        long st;
+        free(http("GET", "/healthz", NULL, 0, &st));
+        if (st == 200)
+            return 1;
+        if (waitpid(g_pid, NULL, WNOHANG) == g_pid) {
+            g_pid = -1;
+            return 0;
+        }
+        nap(0.05);
+    }
+    return 0;
+}
+
+static int daemon_stop(int sig)
+{
+    if (g_pid <= 0)
+        return -1;
+    kill(g_pid, sig);
+    int rc = exit_status(g_pid, 60);
+    g_pid = -1;
+    return rc;
+}
+
+/* ---- the database, read directly ---- */
+
+static char *db_text(const char *sql)
+{
+    sqlite3 *db;
+    char *out = NULL;
+    if (sqlite3_open_v2(g_db, &db, SQLITE_OPEN_READONLY, NULL) == SQLITE_OK) {
+        sqlite3_busy_timeout(db, 10000);
+        sqlite3_stmt *s;
+        if (sqlite3_prepare_v2(db, sql, -1, &s, NULL) == SQLITE_OK) {
+            if (sqlite3_step(s) == SQLITE_ROW && sqlite3_column_text(s, 0))
+                out = strdup((const char *)sqlite3_column_text(s, 0));
+            sqlite3_finalize(s);
+        } else {
+            fprintf(stderr, "db_text: %s\n", sqlite3_errmsg(db));
+        }
+    }
+    sqlite3_close(db);
+    return out ? out : strdup("");
+}
+
+static long long db_int(const char *sql)
+{
+    char *t = db_text(sql);
+    long long v = atoll(t);
+    free(t);
+    return v;
+}
+
+/* Everything a bad request could change: row counts of every table and each job's state. */
+static char *db_snapshot(void)
+{
+    return db_text("SELECT (SELECT count(*) FROM jobs) || ' ' || (SELECT count(*) FROM results) "
+                   "|| ' ' || (SELECT count(*) FROM curves) || ' ' || (SELECT count(*) FROM "
+                   "stationary) || ' ' || (SELECT count(*) FROM eigenvalues) || ' ' || (SELECT "
+                   "count(*) FROM relaxation_periods) || ' ' || (SELECT count(*) FROM "
+                   "distributions) || ' ' || (SELECT count(*) FROM sweeps) || ' ' || (SELECT "
+                   "count(*) FROM sweep_points) || ' ' || coalesce((SELECT group_concat(id || ':' "
+                   "|| state || ':' || attempts || ':' || cancel_requested, ',') FROM jobs), '')");
+}
+
+/* ---- jobs ---- */
+
+static long long submit(const char *body, long *status, int *cached)
+{
+    json_t *j = http_json("POST", "/v1/jobs", body, status);
+    long long id = json_integer_value(json_object_get(j, "id"));
+    if (cached)
+        *cached = json_is_true(json_object_get(j, "cached"));
+    json_decref(j);
+    return id;
+}
+
+static json_t *job(long long id)
+{
+    char path[64];
+    long st;
+    snprintf(path, sizeof path, "/v1/jobs/%lld", id);
+    return http_json("GET", path, NULL, &st);
+}
+
+static int finished(const char *s)
+{
+    return !strcmp(s, "succeeded") || !strcmp(s, "failed") || !strcmp(s, "cancelled");
+}
+
+/* Polls until the job ends; returns its final state into state[16] ("" on timeout). */
+static void wait_job(long long id, double timeout, char state[16])
+{
+    state[0] = '\0';
+    for (double t0 = now(); now() - t0 < timeout; nap(0.05)) {
+        json_t *j = job(id);
+        const char *s = jstr(j, "state");
+        if (finished(s)) {
+            snprintf(state, 16, "%s", s);
+            json_decref(j);
+            return;
+        }
+        json_decref(j);
+    }
+}
+
+/* Polls until the job runs with progress > min_progress. */
+static int wait_running(long long id, double min_progress, double timeout)
+{
+    for (double t0 = now(); now() - t0 < timeout; nap(0.02)) {
+        json_t *j = job(id);
+        int ok = !strcmp(jstr(j, "state"), "running") &&
+                 json_number_value(json_object_get(j, "progress")) > min_progress;
+        int done = finished(jstr(j, "state"));
+        json_decref(j);
+        if (ok)
+            return 1;
+        if (done)
+            return 0;
+    }
+    return 0;
+}
+
+/* Runs `roughgas run --local -` on body; returns the document (NULL when it fails). */
+static json_t *run_local(const char *body)
+{
+    char in[300], out[300], cmd[2000];
+    snprintf(in, sizeof in, "%s/job.json", g_dir);
+    snprintf(out, sizeof out, "%s/local.json", g_dir);
+    FILE *f = fopen(in, "w");
+    if (f == NULL)
+        return NULL;
+    fputs(body, f);
+    fclose(f);
+    snprintf(cmd, sizeof cmd, "'%s/roughgas' run --local - < '%s' > '%s' 2>/dev/null", g_build, in,
+             out);
+    if (system(cmd) != 0)
+        return NULL;
+    return json_load_file(out, 0, NULL);
+}
+
+/* ---- the bad-input table ---- */
+
+typedef struct {
+    const char *method, *path;
+    const char *body;  /* NULL: none; "@big": 2 MiB of a valid-looking prefix and spaces */
+    long status;       /* expected status */
+    const char *field; /* expected error.field */
+} bad_case;
+
+static const bad_case bad_inputs[] = {
+    /* malformed JSON and wrong shapes */
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",", 400, "body"},
+    {"POST", "/v1/jobs", "", 400, "body"},
+    {"POST", "/v1/jobs", "[1,2]", 400, "body"},
+    {"POST", "/v1/jobs", "\"theory\"", 400, "body"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"alpha\":0.8,\"beta\":0}", 400, "body"},
+    /* wrong types */
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":\"0.9\",\"beta\":0}", 400, "alpha"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":true}", 400, "beta"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":null}", 400, "beta"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"kappa\":[0.4]}", 400, "kappa"},
+    {"POST", "/v1/jobs", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":\"many\"}", 400, "particles"},
+    {"POST", "/v1/jobs", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"seed\":1.5}", 400, "seed"},
+    /* NaN/Inf: not JSON, so jansson refuses the body */
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":NaN,\"beta\":0}", 400, "body"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":-Infinity}", 400, "body"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":1e999,\"beta\":0}", 400, "body"},
+    /* out of range */
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":1.5,\"beta\":0}", 400, "alpha"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":-0.01,\"beta\":0}", 400, "alpha"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":-1.01}", 400, "beta"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"kappa\":0}", 400, "kappa"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"kappa\":0.7}", 400, "kappa"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"theta0\":-1}", 400, "theta0"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"collisions\":0}", 400, "collisions"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"spacing\":\"cubic\"}", 400, "spacing"},
+    /* absurd sizes */
+    {"POST", "/v1/jobs", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":1e12}", 400, "particles"},
+    {"POST", "/v1/jobs", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"replicas\":100000}", 400, "replicas"},
+    {"POST", "/v1/jobs", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"collisions\":1e9}", 400, "collisions"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"samples\":1e9}", 400, "samples"},
+    {"POST", "/v1/jobs", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":10000000,\"replicas\":200}", 400, "particles"},
+    /* unknown kind, missing kind, unknown field */
+    {"POST", "/v1/jobs", "{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0}", 400, "kind"},
+    {"POST", "/v1/jobs", "{\"alpha\":0.9,\"beta\":0}", 400, "kind"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"aplha\":0.9,\"beta\":0}", 400, "aplha"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"particles\":100}", 400, "particles"},
+    /* oversized body */
+    {"POST", "/v1/jobs", "@big", 413, "body"},
+    {"POST", "/v1/sweeps", "@big", 413, "body"},
+    /* unknown ids and paths */
+    {"GET", "/v1/jobs/999999", NULL, 404, "id"},
+    {"GET", "/v1/jobs/abc", NULL, 404, "id"},
+    {"GET", "/v1/jobs/0", NULL, 404, "id"},
+    {"GET", "/v1/jobs/999999/result", NULL, 404, "id"},
+    {"GET", "/v1/jobs/999999/curves", NULL, 404, "id"},
+    {"GET", "/v1/jobs/999999/distributions", NULL, 404, "id"},
+    {"DELETE", "/v1/jobs/999999", NULL, 404, "id"},
+    {"GET", "/v1/sweeps/999999", NULL, 404, "id"},
+    {"GET", "/v1/nothing", NULL, 404, "path"},
+    {"GET", "/v1/jobs/1/nothing", NULL, 404, "path"},
+    /* method not allowed */
+    {"PUT", "/v1/jobs", "{}", 405, "method"},
+    {"DELETE", "/v1/jobs", NULL, 405, "method"},
+    {"POST", "/v1/jobs/1", "{}", 405, "method"},
+    {"PATCH", "/v1/jobs/1", "{}", 405, "method"},
+    {"DELETE", "/v1/jobs/1/result", NULL, 405, "method"},
+    {"GET", "/v1/sweeps", NULL, 405, "method"},
+    {"DELETE", "/v1/sweeps/1", NULL, 405, "method"},
+    {"POST", "/v1/curves", "{}", 405, "method"},
+    {"POST", "/healthz", "{}", 405, "method"},
+    {"DELETE", "/metrics", NULL, 405, "method"},
+    /* bad query arguments */
+    {"GET", "/v1/jobs?status=bogus", NULL, 400, "status"},
+    {"GET", "/v1/jobs?kind=md", NULL, 400, "kind"},
+    {"GET", "/v1/jobs?limit=0", NULL, 400, "limit"},
+    {"GET", "/v1/jobs?limit=abc", NULL, 400, "limit"},
+    {"GET", "/v1/jobs?after=-3", NULL, 400, "after"},
+    {"GET", "/v1/jobs/1/curves?quantity=zeta", NULL, 400, "quantity"},
+    {"GET", "/v1/jobs/1/curves?quantity=a02,zeta", NULL, 400, "quantity"},
+    {"GET", "/v1/jobs/1/curves?format=xml", NULL, 400, "format"},
+    {"GET", "/v1/curves?alpha=abc", NULL, 400, "alpha"},
+    {"GET", "/v1/curves?beta=nan", NULL, 400, "beta"},
+    {"GET", "/v1/curves?kappa=inf", NULL, 400, "kappa"},
+    {"GET", "/v1/curves?kind=md", NULL, 400, "kind"},
+    {"GET", "/v1/curves?quantity=zeta", NULL, 400, "quantity"},
+    /* bad sweeps: nothing of the sweep is written when one point is bad */
+    {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":[0.9,\"x\"],\"beta\":0}", 400, "alpha"},
+    {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":[],\"beta\":0}", 400, "alpha"},
+    {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":[0.9,0.8,1.2],\"beta\":0}", 400, "alpha"},
+    {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":{\"from\":-1,\"to\":1,\"step\":0}}", 400, "beta"},
+    {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":{\"from\":1,\"to\":-1,\"step\":0.1}}", 400, "beta"},
+    {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":{\"from\":-1,\"to\":1}}", 400, "beta"},
+    {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":{\"from\":-1,\"to\":1,\"step\":1e-9}}", 400, "beta"},
+    {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":{\"from\":-1,\"to\":1.5,\"step\":0.5}}", 400, "beta"},
+    {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":\"all\"}", 400, "beta"},
+    {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":[0,0.5],\"kappa\":2}", 400, "kappa"},
+    {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"beta\":[0,0.5]}", 400, "alpha"},
+    {"POST", "/v1/sweeps", "{\"kind\":\"lattice\",\"alpha\":0.9,\"beta\":[0,0.5]}", 400, "kind"},
+    {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":0.9,", 400, "body"},
+};
+
+static void t_bad_inputs(void)
+{
+    /* 2 MiB: a job that would be valid if it were not padded past the cap. */
+    size_t big_len = 2u * 1024 * 1024;
+    char *big = malloc(big_len + 1);
+    const char *head = "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0.123}";
+    memset(big, ' ', big_len);
+    memcpy(big, head, strlen(head));
+    big[big_len] = '\0';
+
+    char *before = db_snapshot();
+    size_t n = sizeof bad_inputs / sizeof bad_inputs[0];
+    for (size_t i = 0; i < n; i++) {
+        const bad_case *c = &bad_inputs[i];
+        long st;
+        const char *body = c->body && strcmp(c->body, "@big") == 0 ? big : c->body;
+        char *text = http(c->method, c->path, body, body ? strlen(body) : 0, &st);
+        json_t *j = json_loads(text, 0, NULL);
+        const char *field = err_field(j);
+        CHECK(st == c->status, "bad input %zu: %s %s %.60s: status %ld, expected %ld (%s)", i,
+              c->method, c->path, c->body ? c->body : "", st, c->status, text);
+        CHECK(field && strcmp(field, c->field) == 0,
+              "bad input %zu: %s %s %.60s: field \"%s\", expected \"%s\"", i, c->method, c->path,
+              c->body ? c->body : "", field ? field : "(none)", c->field);
+        CHECK(json_is_string(json_object_get(json_object_get(j, "error"), "code")) &&
+                  json_is_string(json_object_get(json_object_get(j, "error"), "message")),
+              "bad input %zu: error has code and message", i);
+        json_decref(j);
+        free(text);
+        char *after = db_snapshot();
+        CHECK(strcmp(before, after) == 0, "bad input %zu (%s %s) changed the database:\n %s\n %s",
+              i, c->method, c->path, before, after);
+        free(after);
+    }
+    free(before);
+    free(big);
+    /* The daemon is still fine. */
+    long st;
+    free(http("GET", "/healthz", NULL, 0, &st));
+    CHECK(st == 200, "healthz after the bad inputs: %ld", st);
+}
+
+/* ---- the tests ---- */
+
+#define THEORY_JOB "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"kappa\":0.4}"
+
+static long long t_submit_cache(int theory_ok)
+{
+    long st;
+    int cached = -1;
+    long long id = submit(THEORY_JOB, &st, &cached);
+    CHECK(st == 201 && id > 0 && cached == 0, "first submission: 201 new (got %ld, id %lld)", st, id);
+    char state[16];
+    wait_job(id, 120, state);
+    if (!theory_ok) {
+        /* The stub engine fails the job; a failed job must not block a re-run. */
+        CHECK(strcmp(state, "failed") == 0, "stub theory job ends failed (%s)", state);
+        json_t *j = job(id);
+        json_t *e = json_object_get(j, "error");
+        CHECK(json_is_object(e) && json_is_string(json_object_get(e, "code")) &&
+                  json_is_string(json_object_get(e, "message")),
+              "a failed job shows its error");
+        json_decref(j);
+        long long id2 = submit(THEORY_JOB, &st, &cached);
+        CHECK(st == 201 && id2 == id && cached == 0, "resubmitting a failed job re-runs it (%ld)", st);
+        wait_job(id, 120, state);
+        return id;
+    }
+    CHECK(strcmp(state, "succeeded") == 0, "theory job succeeded (%s)", state);
+    json_t *j = job(id);
+    CHECK(json_number_value(json_object_get(j, "progress")) == 1.0, "progress 1 when done");
+    CHECK(json_integer_value(json_object_get(j, "attempts")) == 1, "one attempt");
+    CHECK(json_is_number(json_object_get(j, "started_at")) &&
+              json_is_number(json_object_get(j, "finished_at")),
+          "timings present");
+    json_decref(j);
+
+    long long rows = db_int("SELECT count(*) FROM jobs");
+    long long id2 = submit(THEORY_JOB, &st, &cached);
+    CHECK(st == 200 && cached == 1 && id2 == id, "second submission: 200 cache hit of the same job "
+          "(status %ld, cached %d, id %lld vs %lld)", st, cached, id2, id);
+    /* The same job written differently (defaults spelled out, keys reordered) is the same key. */
+    long long id3 = submit("{\"kappa\":0.4,\"beta\":0,\"alpha\":0.90,\"kind\":\"theory\","
+                           "\"theta0\":1,\"spacing\":\"log\"}", &st, &cached);
+    CHECK(st == 200 && cached == 1 && id3 == id, "equivalent body is a cache hit (%ld, %lld)", st, id3);
+    CHECK(db_int("SELECT count(*) FROM jobs") == rows, "no new row for the cache hits");
+    CHECK(db_int("SELECT count(*) FROM jobs WHERE kind='theory' AND abs(alpha-0.9)<1e-15 AND "
+                 "beta=0 AND abs(kappa-0.4)<1e-15") == 1, "one row for the job");
+
+    /* HTTP result == roughgas run --local. */
+    char path[64];
+    snprintf(path, sizeof path, "/v1/jobs/%lld/result", id);
+    char *text = http("GET", path, NULL, 0, &st);
+    json_t *remote = json_loads(text, 0, NULL);
+    json_t *local = run_local(THEORY_JOB);
+    CHECK(st == 200 && remote && local, "result over HTTP and locally (status %ld)", st);
+    CHECK(local && remote && json_equal(local, remote), "HTTP result equals run --local");
+    char *ltext = local ? json_dumps(local, JSON_COMPACT | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(15)) : NULL;
+    CHECK(ltext && strcmp(ltext, text) == 0, "HTTP result text equals run --local text");
+    free(ltext);
+    /* The rows agree with the document. */
+    json_t *stn = json_object_get(remote, "stationary");
+    char sql[256];
+    snprintf(sql, sizeof sql, "SELECT value FROM stationary WHERE job_id=%lld AND quantity='theta'", id);
+    char *v = db_text(sql);
+    CHECK_NEAR(atof(v), json_number_value(json_object_get(stn, "theta")), 1e-12, "stationary theta row");
+    free(v);
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM curves WHERE job_id=%lld", id);
+    CHECK(db_int(sql) == (long long)json_array_size(json_object_get(json_object_get(remote, "curves"), "N")),
+          "one curve row per grid point");
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM eigenvalues WHERE job_id=%lld", id);
+    CHECK(db_int(sql) == (long long)json_array_size(json_object_get(remote, "eigenvalues")),
+          "one eigenvalue row per eigenvalue");
+    json_decref(remote);
+    json_decref(local);
+    free(text);
+
+    /* Listing, filters and pagination. */
+    json_t *l = http_json("GET", "/v1/jobs?kind=theory&status=succeeded&limit=1", NULL, &st);
+    CHECK(st == 200 && json_array_size(json_object_get(l, "jobs")) == 1, "list with filters");
+    json_decref(l);
+    return id;
+}
+
+static void t_curves(long long id)
+{
+    char path[128];
+    long st;
+    snprintf(path, sizeof path, "/v1/jobs/%lld/result", id);
+    json_t *doc = http_json("GET", path, NULL, &st);
+    json_t *dc = json_object_get(doc, "curves");
+    size_t n = json_array_size(json_object_get(dc, "N"));
+    CHECK(n >= 2, "document has curves (%zu points)", n);
+
+    snprintf(path, sizeof path, "/v1/jobs/%lld/curves?quantity=a02", id);
+    json_t *c = http_json("GET", path, NULL, &st);
+    CHECK(st == 200 && json_object_size(c) == 2 && json_array_size(json_object_get(c, "a02")) == n,
+          "curves JSON: N and a02, %zu points (status %ld)", n, st);
+    CHECK(json_equal(json_object_get(c, "a02"), json_object_get(dc, "a02")), "a02 as in the document");
+
+    snprintf(path, sizeof path, "/v1/jobs/%lld/curves?quantity=a02&format=csv", id);
+    char *csv = http("GET", path, NULL, 0, &st);
+    CHECK(st == 200 && strncmp(csv, "N,a02\n", 6) == 0, "CSV header N,a02 (%ld: %.20s)", st, csv);
+    size_t lines = 0;
+    int same = 1;
+    char *save = NULL;
+    for (char *line = strtok_r(csv, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
+        if (lines > 0 && lines <= n) {
+            double x, y;
+            same &= sscanf(line, "%lf,%lf", &x, &y) == 2 &&
+                    fabs(x - json_number_value(json_array_get(json_object_get(c, "N"), lines - 1))) <= 1e-13 * fmax(1, fabs(x)) &&
+                    fabs(y - json_number_value(json_array_get(json_object_get(c, "a02"), lines - 1))) <= 1e-13 * fmax(1e-300, fabs(y)) + 1e-300;
+        }
+        lines++;
+    }
+    CHECK(lines == n + 1, "CSV has a header and %zu rows (%zu lines)", n, lines);
+    CHECK(same, "CSV numbers equal the JSON ones");
+    free(csv);
+    json_decref(c);
+
+    snprintf(path, sizeof path, "/v1/jobs/%lld/curves", id);
+    c = http_json("GET", path, NULL, &st);
+    CHECK(st == 200 && json_equal(c, dc), "all curves equal the document's");
+    json_decref(c);
+
+    snprintf(path, sizeof path, "/v1/jobs/%lld/distributions", id);
+    json_t *d = http_json("GET", path, NULL, &st);
+    CHECK(st == 200 && json_equal(json_object_get(d, "distributions"), json_object_get(doc, "distributions")),
+          "distributions as in the document (%ld)", st);
+    json_decref(d);
+
+    json_t *f = http_json("GET", "/v1/curves?kind=theory&alpha=0.9&beta=0&kappa=0.4&quantity=a02", NULL, &st);
+    json_t *list = json_object_get(f, "curves");
+    int found = 0;
+    size_t i;
+    json_t *it;
+    json_array_foreach(list, i, it)
+        found |= json_integer_value(json_object_get(it, "job")) == id &&
+                 json_equal(json_object_get(json_object_get(it, "curves"), "a02"), json_object_get(dc, "a02"));
+    CHECK(st == 200 && found, "stored curves found by parameters (%ld)", st);
+    json_decref(f);
+    f = http_json("GET", "/v1/curves?kind=theory&alpha=0.123", NULL, &st);
+    CHECK(st == 200 && json_array_size(json_object_get(f, "curves")) == 0, "no curves for other parameters");
+    json_decref(f);
+    json_decref(doc);
+}
+
+static json_t *wait_sweep(long long sid, double timeout)
+{
+    char path[64];
+    snprintf(path, sizeof path, "/v1/sweeps/%lld", sid);
+    for (double t0 = now(); now() - t0 < timeout; nap(0.1)) {
+        long st;
+        json_t *s = http_json("GET", path, NULL, &st);
+        if (strcmp(jstr(s, "state"), "running") != 0)
+            return s;
+        json_decref(s);
+    }
+    return NULL;
+}
+
+static void t_sweeps(void)
+{
+    long st;
+    json_t *s = http_json("POST", "/v1/sweeps", "{\"kind\":\"theory\",\"kappa\":0.4,\"alpha\":[0.7,0.9],"
+                          "\"beta\":{\"from\":-1,\"to\":1,\"step\":0.1}}", &st);
+    long long sid = json_integer_value(json_object_get(s, "id"));
+    CHECK(st == 201 && json_integer_value(json_object_get(s, "points_total")) == 42,
+          "sweep of 2 x 21 points created (%ld)", st);
+    json_decref(s);
+    s = wait_sweep(sid, 300);
+    CHECK(s && strcmp(jstr(s, "state"), "succeeded") == 0, "the sweep completes (%s)", s ? jstr(s, "state") : "timeout");
+    json_t *pts = json_object_get(s, "points");
+    CHECK(json_array_size(pts) == 42, "42 points in the table");
+    size_t i;
+    json_t *p;
+    int all = 1;
+    json_array_foreach(pts, i, p)
+        all &= !strcmp(jstr(p, "state"), "succeeded") &&
+               json_is_number(json_object_get(json_object_get(p, "stationary"), "theta")) &&
+               json_is_number(json_object_get(json_object_get(p, "stationary"), "a02"));
+    CHECK(all, "every point succeeded with stationary values");
+    CHECK(json_number_value(json_array_get(pts, 0) ? json_object_get(json_array_get(pts, 0), "beta") : NULL) == -1.0 &&
+              json_number_value(json_object_get(json_array_get(pts, 41), "beta")) == 1.0 &&
+              json_number_value(json_object_get(json_array_get(pts, 41), "alpha")) == 0.9,
+          "the grid runs alpha-major from beta = -1 to 1");
+    json_decref(s);
+    char path[64];
+    snprintf(path, sizeof path, "/v1/sweeps/%lld?format=csv", sid);
+    char *csv = http("GET", path, NULL, 0, &st);
+    int lines = 0;
+    for (char *q = csv; *q; q++)
+        lines += *q == '\n';
+    CHECK(st == 200 && lines == 43 && strncmp(csv, "alpha,beta,job,state,theta,a20,a02,a11,a00_1", 44) == 0,
+          "sweep CSV: header and 42 rows (%d lines)", lines);
+    free(csv);
+    CHECK(db_int("SELECT count(DISTINCT job_id) FROM sweep_points WHERE sweep_id=1") == 42, "42 distinct jobs");
+
+    /* Overlap: alpha = 0.9, beta in [0, 1] is 11 points of the first sweep. */
+    long long rows = db_int("SELECT count(*) FROM jobs");
+    s = http_json("POST", "/v1/sweeps", "{\"kind\":\"theory\",\"kappa\":0.4,\"alpha\":0.9,"
+                  "\"beta\":{\"from\":0,\"to\":1,\"step\":0.1}}", &st);
+    CHECK(st == 201 && json_integer_value(json_object_get(s, "cached")) == 11,
+          "an overlapping sweep reuses its 11 cached points (%ld, cached %lld)", st,
+          (long long)json_integer_value(json_object_get(s, "cached")));
+    CHECK(strcmp(jstr(s, "state"), "succeeded") == 0, "and is complete at once (%s)", jstr(s, "state"));
+    CHECK(db_int("SELECT count(*) FROM jobs") == rows, "no new job rows");
+    json_decref(s);
+    /* Partial overlap: 2 of 4 points are new. */
+    s = http_json("POST", "/v1/sweeps", "{\"kind\":\"theory\",\"kappa\":0.4,\"alpha\":[0.9,0.8],"
+                  "\"beta\":[0.5,0.55]}", &st);
+    sid = json_integer_value(json_object_get(s, "id"));
+    CHECK(st == 201 && json_integer_value(json_object_get(s, "cached")) == 1,
+          "partial overlap: 1 of 4 cached (%lld)", (long long)json_integer_value(json_object_get(s, "cached")));
+    json_decref(s);
+    s = wait_sweep(sid, 120);
+    CHECK(s && strcmp(jstr(s, "state"), "succeeded") == 0, "partial sweep completes");
+    json_decref(s);
+    CHECK(db_int("SELECT count(*) FROM jobs") == rows + 3, "3 new job rows");
+}
+
+#define LONG_DSMC "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":200000,\"collisions\":2000,\"seed\":11}"
+
+static void t_cancel(void)
+{
+    long st;
+    long long id = submit(LONG_DSMC, &st, NULL);
+    CHECK(st == 201, "long DSMC job submitted (%ld)", st);
+    CHECK(wait_running(id, 0.0, 120), "it runs and reports progress");
+    json_t *j = job(id);
+    CHECK(json_is_number(json_object_get(j, "eta_seconds")), "a running job has an ETA");
+    json_decref(j);
+    char path[64];
+    snprintf(path, sizeof path, "/v1/jobs/%lld", id);
+    double t0 = now();
+    j = http_json("DELETE", path, NULL, &st);
+    CHECK(st == 202, "DELETE of a running job: 202 (%ld)", st);
+    json_decref(j);
+    char state[16];
+    wait_job(id, 30, state);
+    double t1 = now();
+    CHECK(strcmp(state, "cancelled") == 0, "the job ends cancelled (%s)", state);
+    j = job(id);
+    double fin = json_number_value(json_object_get(j, "finished_at"));
+    json_decref(j);
+    /* The requirement is a second; measured on the daemon's own clock (finished_at). */
+    CHECK(fin - t0 < 1.0, "cancelled within a second (%.3f s by finished_at, %.3f s seen)", fin - t0, t1 - t0);
+    snprintf(path, sizeof path, "/v1/jobs/%lld/result", id);
+    j = http_json("GET", path, NULL, &st);
+    CHECK(st == 409 && err_field(j), "a cancelled job has no result: 409 (%ld)", st);
+    json_decref(j);
+    snprintf(path, sizeof path, "/v1/jobs/%lld", id);
+    j = http_json("DELETE", path, NULL, &st);
+    CHECK(st == 200, "cancelling again is harmless: 200 (%ld)", st);
+    json_decref(j);
+    /* Re-submission re-runs it; a queued or running re-run can be cancelled as well. */
+    int cached = -1;
+    long long id2 = submit(LONG_DSMC, &st, &cached);
+    CHECK(st == 201 && cached == 0 && id2 == id, "a cancelled job is re-run on resubmission (%ld)", st);
+    j = http_json("DELETE", path, NULL, &st);
+    CHECK(st == 200 || st == 202, "cancel the re-run (%ld)", st);
+    json_decref(j);
+    wait_job(id, 30, state);
+    CHECK(strcmp(state, "cancelled") == 0, "re-run cancelled (%s)", state);
+}
+
+static void t_kill9(void)
+{
+    char *earlier = db_text("SELECT group_concat(r.job_id || ':' || r.document || ':' || (SELECT "
+                            "count(*) FROM curves c WHERE c.job_id=r.job_id) || ':' || (SELECT "
+                            "count(*) FROM stationary s WHERE s.job_id=r.job_id), '|') FROM "
+                            "(SELECT * FROM results ORDER BY job_id) r");
+    long long nres = db_int("SELECT count(*) FROM results");
+    long st;
+    long long id = submit("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0.5,\"particles\":50000,"
+                          "\"replicas\":2,\"collisions\":200,\"seed\":5,\"samples\":30}", &st, NULL);
+    CHECK(st == 201, "DSMC job submitted (%ld)", st);
+    CHECK(wait_running(id, 0.01, 120), "it is running");
+    kill(g_pid, SIGKILL);
+    exit_status(g_pid, 30);
+    g_pid = -1;
+    char sql[128];
+    snprintf(sql, sizeof sql, "SELECT state || ':' || attempts FROM jobs WHERE id=%lld", id);
+    char *s = db_text(sql);
+    CHECK(strcmp(s, "running:1") == 0, "after kill -9 the job is left running, attempt 1 (%s)", s);
+    free(s);
+    CHECK(daemon_start(), "the daemon restarts on the same database");
+    char state[16];
+    wait_job(id, 600, state);
+    CHECK(strcmp(state, "succeeded") == 0, "the interrupted job succeeds after the restart (%s)", state);
+    json_t *j = job(id);
+    CHECK(json_integer_value(json_object_get(j, "attempts")) == 2, "on its second attempt");
+    json_decref(j);
+    char *later = db_text("SELECT group_concat(r.job_id || ':' || r.document || ':' || (SELECT "
+                          "count(*) FROM curves c WHERE c.job_id=r.job_id) || ':' || (SELECT "
+                          "count(*) FROM stationary s WHERE s.job_id=r.job_id), '|') FROM "
+                          "(SELECT * FROM results ORDER BY job_id) r WHERE r.job_id<>"
+                          "(SELECT max(job_id) FROM results)");
+    CHECK(strcmp(earlier, later) == 0, "every earlier result is intact (%zu vs %zu bytes)",
+          strlen(earlier), strlen(later));
+    CHECK(db_int("SELECT count(*) FROM results") == nres + 1, "one more result");
+    char *ic = db_text("PRAGMA integrity_check");
+    CHECK(strcmp(ic, "ok") == 0, "integrity_check ok (%s)", ic);
+    free(ic);
+    free(earlier);
+    free(later);
+    char path[64];
+    snprintf(path, sizeof path, "/v1/jobs/%lld/result", id);
+    j = http_json("GET", path, NULL, &st);
+    CHECK(st == 200 && strcmp(jstr(j, "kind"), "dsmc") == 0, "its result is served (%ld)", st);
+    json_decref(j);
+}
+
+static void t_sigterm(void)
+{
+    long st;
+    long long id = submit("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":200000,"
+                          "\"collisions\":2000,\"seed\":12}", &st, NULL);
+    CHECK(wait_running(id, 0.0, 120), "long job running before SIGTERM");
+    int rc = daemon_stop(SIGTERM);
+    CHECK(rc == 0, "SIGTERM: exit status 0 (%d)", rc);
+    char sql[128];
+    snprintf(sql, sizeof sql, "SELECT state || ':' || attempts FROM jobs WHERE id=%lld", id);
+    char *s = db_text(sql);
+    CHECK(strcmp(s, "queued:0") == 0, "the running job went back to the queue (%s)", s);
+    free(s);
+    CHECK(daemon_start(), "restart after SIGTERM");
+    char path[64];
+    snprintf(path, sizeof path, "/v1/jobs/%lld", id);
+    json_t *j = http_json("DELETE", path, NULL, &st);
+    json_decref(j);
+    char state[16];
+    wait_job(id, 30, state);
+    CHECK(strcmp(state, "cancelled") == 0, "and can be cancelled after the restart (%s)", state);
+}
+
+static void t_newer_schema(void)
+{
+    char path[600];
+    snprintf(path, sizeof path, "%s/newer.db", g_dir);
+    sqlite3 *db;
+    sqlite3_open(path, &db);
+    sqlite3_exec(db, "CREATE TABLE future (x); PRAGMA user_version = 99;", NULL, NULL, NULL);
+    sqlite3_close(db);
+    pid_t pid = spawn_daemon(path);
+    int rc = exit_status(pid, 60);
+    CHECK(rc == 1, "a database newer than the daemon is refused (exit %d)", rc);
+}
+
+static void t_metrics(void)
+{
+    long st;
+    char *m = http("GET", "/metrics", NULL, 0, &st);
+    CHECK(st == 200 && strstr(m, "roughgas_queue_depth ") && strstr(m, "roughgas_jobs{state=\"succeeded\"}") &&
+              strstr(m, "roughgas_jobs_finished_total ") && strstr(m, "roughgas_dsmc_collisions_total "),
+          "metrics in Prometheus text (%ld)", st);
+    free(m);
+    json_t *h = http_json("GET", "/healthz", NULL, &st);
+    CHECK(st == 200 && strcmp(jstr(h, "status"), "ok") == 0, "healthz ok");
+    json_decref(h);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "usage: test_api BUILD_DIR\n");
+        return 2;
+    }
+    snprintf(g_build, sizeof g_build, "%s", argv[1]);
+    snprintf(g_dir, sizeof g_dir, "/tmp/rg_test_api.XXXXXX");
+    if (mkdtemp(g_dir) == NULL) {
+        perror("mkdtemp");
+        return 1;
+    }
+    snprintf(g_db, sizeof g_db, "%s/roughgas.db", g_dir);
+    int port = free_port();
+    snprintf(g_listen, sizeof g_listen, "127.0.0.1:%d", port);
+    snprintf(g_base, sizeof g_base, "http://127.0.0.1:%d", port);
+    curl_global_init(CURL_GLOBAL_DEFAULT);
+    g_curl = curl_easy_init();
+
+    if (!CHECK(daemon_start(), "the daemon starts (log in %s/daemon.log)", g_dir))
+        return rg_test_done();
+    json_t *probe = run_local(THEORY_JOB);
+    int theory_ok = probe != NULL;
+    json_decref(probe);
+    probe = run_local("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":1000,"
+                      "\"replicas\":1,\"collisions\":1,\"samples\":5}");
+    int dsmc_ok = probe != NULL;
+    json_decref(probe);
+    if (!theory_ok)
+        printf("SKIP: the theory engine is a stub here: result/cache/sweep/curve checks skipped\n");
+    if (!dsmc_ok)
+        printf("SKIP: the DSMC engine is a stub here: cancel/kill -9/SIGTERM checks skipped\n");
+
+    long long id = t_submit_cache(theory_ok);
+    t_bad_inputs();
+    if (theory_ok) {
+        t_curves(id);
+        t_sweeps();
+    }
+    if (dsmc_ok) {
+        t_cancel();
+        t_kill9();
+        t_sigterm();
+    }
+    t_metrics();
+    t_newer_schema();
+    int rc = daemon_stop(SIGTERM);
+    CHECK(rc == 0, "SIGTERM at the end: exit status 0 (%d)", rc);
+
+    curl_easy_cleanup(g_curl);
+    curl_global_cleanup();
+    if (rg_test_failed == 0) {
+        char cmd[400];
+        snprintf(cmd, sizeof cmd, "rm -rf '%s'", g_dir);
+        if (system(cmd) != 0)
+            fprintf(stderr, "could not remove %s\n", g_dir);
+    } else {
+        fprintf(stderr, "daemon log and database kept in %s\n", g_dir);
+    }
+    return rg_test_done();
+}
