@@ -26,9 +26,12 @@
 #include "job.h"
 #include "server.h"
 
+#define RG_MAX_DROP ((size_t)64 * 1024 * 1024)
+
 typedef struct {
     rg_buf body;
     int nomem;
+    size_t dropped; /* body bytes read past the cap */
     int status;
     double t0;
     char method[12];
@@ -802,9 +805,17 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         return MHD_YES;
     }
     if (*upload_data_size) {
-        /* Past the cap the buffer refuses and frees itself; the rest is read and dropped. */
-        if (rg_buf_add(&r->body, upload_data, *upload_data_size) == RG_BUF_NOMEM)
+        /* Past the cap the buffer refuses and frees itself; the rest of the body is read and
+         * dropped so that the 413 can be answered (MHD 0.9 cannot answer mid-upload), up to
+         * RG_MAX_DROP, past which the connection is simply closed. */
+        int add = rg_buf_add(&r->body, upload_data, *upload_data_size);
+        if (add == RG_BUF_NOMEM)
             r->nomem = 1;
+        if (add == RG_BUF_TOO_BIG) {
+            r->dropped += *upload_data_size;
+            if (r->dropped > RG_MAX_DROP)
+                return MHD_NO;
+        }
         *upload_data_size = 0;
         return MHD_YES;
     }
