@@ -617,7 +617,7 @@ static void t_sweeps(void)
 {
     long st;
     json_t *s = http_json("POST", "/v1/sweeps", "{\"kind\":\"theory\",\"kappa\":0.4,\"alpha\":[0.7,0.9],"
-                          "\"beta\":{\"from\":-1,\"to\":1,\"step\":0.1}}", &st);
+                          "\"beta\":{\"from\":0,\"to\":1,\"step\":0.05}}", &st);
     long long sid = json_integer_value(json_object_get(s, "id"));
     CHECK(st == 201 && json_integer_value(json_object_get(s, "points_total")) == 42,
           "sweep of 2 x 21 points created (%ld)", st);
@@ -634,10 +634,10 @@ static void t_sweeps(void)
                json_is_number(json_object_get(json_object_get(p, "stationary"), "theta")) &&
                json_is_number(json_object_get(json_object_get(p, "stationary"), "a02"));
     CHECK(all, "every point succeeded with stationary values");
-    CHECK(json_number_value(json_array_get(pts, 0) ? json_object_get(json_array_get(pts, 0), "beta") : NULL) == -1.0 &&
+    CHECK(json_number_value(json_array_get(pts, 0) ? json_object_get(json_array_get(pts, 0), "beta") : NULL) == 0.0 &&
               json_number_value(json_object_get(json_array_get(pts, 41), "beta")) == 1.0 &&
               json_number_value(json_object_get(json_array_get(pts, 41), "alpha")) == 0.9,
-          "the grid runs alpha-major from beta = -1 to 1");
+          "the grid runs alpha-major from beta = 0 to 1");
     json_decref(s);
     char path[64];
     snprintf(path, sizeof path, "/v1/sweeps/%lld?format=csv", sid);
@@ -650,10 +650,11 @@ static void t_sweeps(void)
     free(csv);
     CHECK(db_int("SELECT count(DISTINCT job_id) FROM sweep_points WHERE sweep_id=1") == 42, "42 distinct jobs");
 
-    /* Overlap: alpha = 0.9, beta in [0, 1] is 11 points of the first sweep. */
+    /* Overlap: alpha = 0.9, beta in [0.5, 1] is 11 points of the first sweep (0.5 = 0 + 10 x
+     * 0.05 and 0.5 + 0 x 0.05 must be the same double). */
     long long rows = db_int("SELECT count(*) FROM jobs");
     s = http_json("POST", "/v1/sweeps", "{\"kind\":\"theory\",\"kappa\":0.4,\"alpha\":0.9,"
-                  "\"beta\":{\"from\":0,\"to\":1,\"step\":0.1}}", &st);
+                  "\"beta\":{\"from\":0.5,\"to\":1,\"step\":0.05}}", &st);
     CHECK(st == 201 && json_integer_value(json_object_get(s, "cached")) == 11,
           "an overlapping sweep reuses its 11 cached points (%ld, cached %lld)", st,
           (long long)json_integer_value(json_object_get(s, "cached")));
@@ -662,7 +663,7 @@ static void t_sweeps(void)
     json_decref(s);
     /* Partial overlap: 2 of 4 points are new. */
     s = http_json("POST", "/v1/sweeps", "{\"kind\":\"theory\",\"kappa\":0.4,\"alpha\":[0.9,0.8],"
-                  "\"beta\":[0.5,0.55]}", &st);
+                  "\"beta\":[0.5,0.525]}", &st);
     sid = json_integer_value(json_object_get(s, "id"));
     CHECK(st == 201 && json_integer_value(json_object_get(s, "cached")) == 1,
           "partial overlap: 1 of 4 cached (%lld)", (long long)json_integer_value(json_object_get(s, "cached")));
@@ -671,6 +672,19 @@ static void t_sweeps(void)
     CHECK(s && strcmp(jstr(s, "state"), "succeeded") == 0, "partial sweep completes");
     json_decref(s);
     CHECK(db_int("SELECT count(*) FROM jobs") == rows + 3, "3 new job rows");
+    /* A point that fails (smooth spheres have no stationary theta) fails alone. */
+    s = http_json("POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":[-1,0]}", &st);
+    sid = json_integer_value(json_object_get(s, "id"));
+    json_decref(s);
+    s = wait_sweep(sid, 120);
+    pts = json_object_get(s, "points");
+    CHECK(s && !strcmp(jstr(s, "state"), "finished_with_errors") &&
+              json_integer_value(json_object_get(s, "failed")) == 1 &&
+              !strcmp(jstr(json_array_get(pts, 0), "state"), "failed") &&
+              json_is_null(json_object_get(json_array_get(pts, 0), "stationary")) &&
+              !strcmp(jstr(json_array_get(pts, 1), "state"), "succeeded"),
+          "a failed point (beta = -1) is reported as such, the others succeed");
+    json_decref(s);
 }
 
 #define LONG_DSMC "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":200000,\"collisions\":2000,\"seed\":11}"
