@@ -10,12 +10,16 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "job.h"
 #include "server.h"
 
 #define PROGRESS_EVERY 0.2 /* seconds between progress writes of one job */
+#define WORKER_NICE 10     /* workers (and the engine threads they start) yield to HTTP threads */
 
 typedef struct {
     rg_server *srv;
@@ -135,6 +139,11 @@ static void *worker_main(void *arg)
 {
     rg_slot *slot = arg;
     rg_server *srv = slot->srv;
+    /* On Linux nice is per thread and inherited by the threads this one creates: a saturated
+     * worker pool then leaves the CPU to the request threads first, which keeps status
+     * requests fast while every worker runs a DSMC job. */
+    if (setpriority(PRIO_PROCESS, (id_t)syscall(SYS_gettid), WORKER_NICE) != 0)
+        rg_log("worker: could not lower its priority (%s)", strerror(errno));
     sqlite3 *db = rg_store_connect(&srv->store);
     if (db == NULL) {
         rg_log("worker: cannot open the database");
