@@ -802,6 +802,90 @@ static void t_sigterm(void)
     CHECK(strcmp(state, "cancelled") == 0, "and can be cancelled after the restart (%s)", state);
 }
 
+static void db_exec(const char *sql)
+{
+    sqlite3 *db;
+    char *e = NULL;
+    if (sqlite3_open(g_db, &db) != SQLITE_OK || sqlite3_exec(db, sql, NULL, NULL, &e) != SQLITE_OK)
+        fprintf(stderr, "db_exec: %s\n", e ? e : sqlite3_errmsg(db));
+    sqlite3_free(e);
+    sqlite3_close(db);
+}
+
+/* Start-up recovery of jobs a dead daemon left running: requeued with their attempt count,
+ * failed past the limit of 3 attempts, cancelled when a cancel was pending. The rows are
+ * written as a crash would leave them, with the daemon stopped. */
+static void t_recovery(int theory_ok)
+{
+    CHECK(daemon_stop(SIGTERM) == 0, "daemon stopped for the recovery test");
+    static const char *const row =
+        "INSERT INTO jobs (kind, params, engine_version, cache_key, alpha, beta, kappa, state, "
+        "attempts, cancel_requested, created_at, started_at) VALUES ('theory', '%s', 'theory-1', "
+        "'%s theory-1', %s, %s, 0.4, 'running', %d, %d, 1, 2);";
+    const char *canon[3] = {
+        "{\"alpha\":0.5,\"beta\":0.25,\"collisions\":1000,\"kappa\":0.4,\"kind\":\"theory\",\"samples\":200,\"spacing\":\"log\",\"theta0\":1}",
+        "{\"alpha\":0.5,\"beta\":0.35,\"collisions\":1000,\"kappa\":0.4,\"kind\":\"theory\",\"samples\":200,\"spacing\":\"log\",\"theta0\":1}",
+        "{\"alpha\":0.5,\"beta\":0.45,\"collisions\":1000,\"kappa\":0.4,\"kind\":\"theory\",\"samples\":200,\"spacing\":\"log\",\"theta0\":1}"};
+    const char *betas[3] = {"0.25", "0.35", "0.45"};
+    int attempts[3] = {3, 1, 1}, cancel[3] = {0, 1, 0};
+    char sql[4096];
+    size_t n = 0;
+    n += (size_t)snprintf(sql + n, sizeof sql - n, "BEGIN;");
+    for (int i = 0; i < 3; i++)
+        n += (size_t)snprintf(sql + n, sizeof sql - n, row, canon[i], canon[i], "0.5", betas[i],
+                              attempts[i], cancel[i]);
+    snprintf(sql + n, sizeof sql - n, "COMMIT;");
+    db_exec(sql);
+    long long first = db_int("SELECT id FROM jobs WHERE abs(alpha-0.5)<1e-12 AND abs(beta-0.25)<1e-12");
+    CHECK(first > 0 && db_int("SELECT count(*) FROM jobs WHERE state='running'") == 3,
+          "three jobs left running by a crash");
+    CHECK(daemon_start(), "restart");
+    char state[16];
+    wait_job(first + 2, 120, state);
+    json_t *a = job(first), *b = job(first + 1), *c = job(first + 2);
+    CHECK(!strcmp(jstr(a, "state"), "failed") &&
+              !strcmp(jstr(json_object_get(a, "error"), "code"), "internal_error"),
+          "a job that used its 3 attempts is failed (%s)", jstr(a, "state"));
+    CHECK(!strcmp(jstr(b, "state"), "cancelled"), "a job with a pending cancel is cancelled (%s)",
+          jstr(b, "state"));
+    CHECK(!strcmp(state, theory_ok ? "succeeded" : "failed") &&
+              json_integer_value(json_object_get(c, "attempts")) == 2,
+          "an interrupted job is requeued and run again, attempt 2 (%s, %lld)", state,
+          (long long)json_integer_value(json_object_get(c, "attempts")));
+    json_decref(a);
+    json_decref(b);
+    json_decref(c);
+}
+
+static void t_pages(void)
+{
+    /* Walk the whole job list two at a time with the cursor: every job once, in id order. */
+    long long total = db_int("SELECT count(*) FROM jobs"), seen = 0, last = 0;
+    long long after = 0;
+    int ordered = 1;
+    for (int guard = 0; guard < 1000; guard++) {
+        char path[96];
+        long st;
+        snprintf(path, sizeof path, "/v1/jobs?limit=2&after=%lld", after);
+        json_t *l = http_json("GET", path, NULL, &st);
+        size_t i;
+        json_t *j;
+        json_array_foreach(json_object_get(l, "jobs"), i, j) {
+            long long id = json_integer_value(json_object_get(j, "id"));
+            ordered &= id > last;
+            last = id;
+            seen++;
+        }
+        json_t *next = json_object_get(l, "next");
+        int more = json_is_integer(next);
+        after = more ? json_integer_value(next) : 0;
+        json_decref(l);
+        if (!more)
+            break;
+    }
+    CHECK(seen == total && ordered, "pagination visits all %lld jobs once in order (%lld)", total, seen);
+}
+
 static void t_newer_schema(void)
 {
     char path[600];
@@ -872,7 +956,9 @@ int main(int argc, char **argv)
         t_kill9();
         t_sigterm();
     }
+    t_pages();
     t_metrics();
+    t_recovery(theory_ok);
     t_newer_schema();
     int rc = daemon_stop(SIGTERM);
     CHECK(rc == 0, "SIGTERM at the end: exit status 0 (%d)", rc);
