@@ -934,7 +934,8 @@ int rg_store_sweep_json(sqlite3 *db, int64_t id, json_t **out)
     s = prep(db, "SELECT p.idx, p.alpha, p.beta, p.job_id, j.state, j.progress, st.quantity, "
                  "st.value, st.se FROM sweep_points p JOIN jobs j ON j.id=p.job_id LEFT JOIN "
                  "stationary st ON st.job_id=p.job_id AND j.state='succeeded' WHERE p.sweep_id=?1 "
-                 "ORDER BY p.idx");
+                 "ORDER BY p.idx, CASE st.quantity WHEN 'theta' THEN 0 WHEN 'a20' THEN 1 WHEN "
+                 "'a02' THEN 2 WHEN 'a11' THEN 3 WHEN 'a00_1' THEN 4 ELSE 5 END, st.quantity");
     if (s == NULL) {
         json_decref(o);
         return RG_STORE_ERROR;
