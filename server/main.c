@@ -111,6 +111,9 @@ int main(int argc, char **argv)
     memset(&srv, 0, sizeof srv);
     rg_limits_default(&srv.limits);
     srv.n_workers = workers;
+    /* Workers share the cores: a job gets its share, so a full pool does not oversubscribe.
+     * Results do not depend on it (threads is not part of the cache key). */
+    srv.job_threads = cores > workers ? (int)(cores / workers) : 1;
     srv.started_at = rg_now();
     pthread_mutex_init(&srv.mu, NULL);
     pthread_cond_init(&srv.cv, NULL);

@@ -86,6 +86,8 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
         atomic_fetch_add(&srv->jobs_finished, 1);
         return;
     }
+    if (p.kind == RG_KIND_DSMC)
+        p.threads = srv->job_threads;
     rg_log("job %lld queued -> running (%s, attempt %d)", (long long)id, rg_kind_name(p.kind),
            attempt);
     run_ctx r = {.srv = srv, .slot = slot, .db = db, .id = id, .t0 = rg_now(), .last = 0.0, .cancelled = 0};
