@@ -472,7 +472,7 @@ static void post_sweep(rg_server *srv, sqlite3 *db, req_ctx *r, reply *rp)
     rg_log("sweep %lld: %d points, %d cached", (long long)sid, n, cached);
     rg_server_kick(srv);
     json_t *o;
-    if (rg_store_sweep_json(db, sid, &o) != RG_STORE_OK) {
+    if (rg_store_sweep_json(db, sid, srv->n_workers, &o) != RG_STORE_OK) {
         reply_store_error(rp);
         return;
     }
@@ -528,13 +528,14 @@ static char *sweep_csv(const json_t *sw)
     return out;
 }
 
-static void get_sweep(struct MHD_Connection *c, sqlite3 *db, long long id, reply *rp)
+static void get_sweep(rg_server *srv, struct MHD_Connection *c, sqlite3 *db, long long id,
+                      reply *rp)
 {
     int csv;
     if (format_arg(c, rp, &csv))
         return;
     json_t *o;
-    int rc = rg_store_sweep_json(db, id, &o);
+    int rc = rg_store_sweep_json(db, id, srv->n_workers, &o);
     if (rc == RG_STORE_NOTFOUND) {
         reply_not_found(rp, "sweep", id);
         return;
@@ -779,7 +780,7 @@ static void route(rg_server *srv, struct MHD_Connection *c, const char *url, con
     case R_CURVES: get_curves(c, db, id, rp); break;
     case R_DIST: get_distributions(db, id, rp); break;
     case R_SWEEPS: post_sweep(srv, db, r, rp); break;
-    case R_SWEEP: get_sweep(c, db, id, rp); break;
+    case R_SWEEP: get_sweep(srv, c, db, id, rp); break;
     case R_FIND: find_curves(c, db, rp); break;
     case R_NONE: break;
     }

@@ -906,7 +906,7 @@ fail:
     return RG_STORE_ERROR;
 }
 
-int rg_store_sweep_json(sqlite3 *db, int64_t id, json_t **out)
+int rg_store_sweep_json(sqlite3 *db, int64_t id, int n_workers, json_t **out)
 {
     *out = NULL;
     sqlite3_stmt *s = prep(db, "SELECT kind, points, created_at, body FROM sweeps WHERE id=?1");
@@ -932,7 +932,8 @@ int rg_store_sweep_json(sqlite3 *db, int64_t id, json_t **out)
     sqlite3_finalize(s);
     /* One row per (point, stationary quantity); points without a result give one row. */
     s = prep(db, "SELECT p.idx, p.alpha, p.beta, p.job_id, j.state, j.progress, st.quantity, "
-                 "st.value, st.se FROM sweep_points p JOIN jobs j ON j.id=p.job_id LEFT JOIN "
+                 "st.value, st.se, j.finished_at-j.started_at, j.eta_seconds FROM sweep_points p "
+                 "JOIN jobs j ON j.id=p.job_id LEFT JOIN "
                  "stationary st ON st.job_id=p.job_id AND j.state='succeeded' WHERE p.sweep_id=?1 "
                  "ORDER BY p.idx, CASE st.quantity WHEN 'theta' THEN 0 WHEN 'a20' THEN 1 WHEN "
                  "'a02' THEN 2 WHEN 'a11' THEN 3 WHEN 'a00_1' THEN 4 ELSE 5 END, st.quantity");
@@ -943,7 +944,8 @@ int rg_store_sweep_json(sqlite3 *db, int64_t id, json_t **out)
     sqlite3_bind_int64(s, 1, id);
     json_t *points = json_array(), *pt = NULL;
     int last_idx = -1, done = 0, failed = 0, bad = points == NULL;
-    double progress = 0.0;
+    double progress = 0.0, took = 0.0, eta_running = 0.0;
+    int n_took = 0, n_queued = 0;
     while (!bad && (step = sqlite3_step(s)) == SQLITE_ROW) {
         int idx = sqlite3_column_int(s, 0);
         if (idx != last_idx) {
@@ -954,6 +956,14 @@ int rg_store_sweep_json(sqlite3 *db, int64_t id, json_t **out)
             done += fin;
             failed += fin && strcmp(state, "succeeded") != 0;
             progress += fin ? 1.0 : sqlite3_column_double(s, 5);
+            if (!strcmp(state, "succeeded") && sqlite3_column_type(s, 9) != SQLITE_NULL) {
+                took += sqlite3_column_double(s, 9);
+                n_took++;
+            } else if (!strcmp(state, "running")) {
+                eta_running += sqlite3_column_double(s, 10);
+            } else if (!strcmp(state, "queued")) {
+                n_queued++;
+            }
             pt = json_pack("{s:f,s:f,s:I,s:s,s:n}", "alpha", sqlite3_column_double(s, 1), "beta",
                            sqlite3_column_double(s, 2), "job", (json_int_t)sqlite3_column_int64(s, 3),
                            "state", state, "stationary");
@@ -982,11 +992,18 @@ int rg_store_sweep_json(sqlite3 *db, int64_t id, json_t **out)
             json_object_del(p, "stationary_se");
     }
     size_t total = json_array_size(points);
+    /* ETA: what the running points say, plus the queued ones at the mean time of the finished
+     * ones, shared by the workers (unknown until one point has finished). */
+    json_t *eta = n_queued == 0 ? json_real(eta_running / (n_workers > 0 ? n_workers : 1))
+                  : n_took > 0  ? json_real((eta_running + n_queued * took / n_took) /
+                                            (n_workers > 0 ? n_workers : 1))
+                                : json_null();
     const char *state = done < (int)total ? "running" : failed ? "finished_with_errors" : "succeeded";
     if (bad || json_object_set_new(o, "done", json_integer(done)) ||
         json_object_set_new(o, "failed", json_integer(failed)) ||
         json_object_set_new(o, "progress", json_real(total ? progress / (double)total : 1.0)) ||
         json_object_set_new(o, "state", json_string(state)) ||
+        json_object_set_new(o, "eta_seconds", eta) ||
         json_object_set_new(o, "points", points)) {
         json_decref(o);
         return RG_STORE_ERROR;

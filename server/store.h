@@ -93,8 +93,9 @@ int rg_store_requeue(sqlite3 *db, int64_t id);
  * pts holds n parameter sets. *cached counts the cache hits. */
 int rg_store_sweep_create(sqlite3 *db, const char *body, const rg_params *pts, int n,
                           int64_t *sweep_id, int *cached);
-/* GET /v1/sweeps/{id}: {"id","kind","points_total","done","progress","state","points":[…]}. */
-int rg_store_sweep_json(sqlite3 *db, int64_t id, json_t **out);
+/* GET /v1/sweeps/{id}: {"id","kind","points_total","done","failed","progress","state",
+ * "eta_seconds","points":[…]}; n_workers scales the ETA. */
+int rg_store_sweep_json(sqlite3 *db, int64_t id, int n_workers, json_t **out);
 
 /* GET /v1/curves: succeeded jobs whose parameters match (NULL/NaN = any), their curves
  * restricted to `quantity` (NULL = all). *out = {"curves":[{"job","params","curves":{…}}…]}. */
