@@ -894,6 +894,13 @@ int rg_http_start(rg_server *srv, const char *host, int port, int threads)
     return 0;
 }
 
+int rg_http_port(rg_server *srv, int fallback)
+{
+    const union MHD_DaemonInfo *info =
+        srv->mhd ? MHD_get_daemon_info(srv->mhd, MHD_DAEMON_INFO_BIND_PORT) : NULL;
+    return info && info->port ? (int)info->port : fallback;
+}
+
 void rg_http_stop(rg_server *srv)
 {
     if (srv->mhd == NULL)

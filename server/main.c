@@ -146,8 +146,8 @@ int main(int argc, char **argv)
         rg_store_close(&srv.store);
         return 1;
     }
-    rg_log("listening on http://%s:%ld (database %s, schema %d, %d workers, %d http threads)",
-           host, port, db, rg_store_schema_version(), workers, http_threads);
+    rg_log("listening on http://%s:%d (database %s, schema %d, %d workers, %d http threads)",
+           host, rg_http_port(&srv, (int)port), db, rg_store_schema_version(), workers, http_threads);
 
     int sig = 0;
     while (sigwait(&sigs, &sig) != 0)

@@ -61,6 +61,8 @@ void rg_workers_stop(rg_server *srv);
 /* HTTP front (http.c). */
 int rg_http_start(rg_server *srv, const char *host, int port, int threads);
 void rg_http_stop(rg_server *srv);
+/* The port actually bound (for --listen HOST:0), or fallback when MHD cannot say. */
+int rg_http_port(rg_server *srv, int fallback);
 
 /* Sweeps (sweep.c): expands a sweep body into its points. pts is malloc'd (n points); on a bad
  * body returns an error naming the field and changes nothing. */
