@@ -411,122 +411,27 @@ static int sweep_done(const json_t *sw, double *frac, double *eta, const char **
     *state = state_of(sw);
     if (*state == NULL)
         *state = ended == n ? "done" : "running";
-    if (terminal_state(state_of(sw)))
+    const char *st = state_of(sw);
+    if (st && (terminal_state(st) || strcmp(st, "finished_with_errors") == 0))
         return 1;
     return n > 0 && ended == n;
 }
 
-/* Appends the numbers of `v` to the flat row under `name` (objects nest as name_sub). */
-static void flatten(json_t *row, json_t *cols, const char *name, const json_t *v)
-{
-    if (json_is_object(v)) {
-        const char *k;
-        json_t *x;
-        json_object_foreach((json_t *)v, k, x) {
-            char sub[256];
-            snprintf(sub, sizeof sub, "%s_%s", name, k);
-            flatten(row, cols, sub, x);
-        }
-    } else if (json_is_number(v) || json_is_string(v) || json_is_boolean(v) || json_is_null(v)) {
-        json_object_set(row, name, (json_t *)v);
-        json_object_set_new(cols, name, json_true());
-    }
-}
-
-static void csv_value(FILE *f, const json_t *v)
-{
-    if (json_is_integer(v)) {
-        fprintf(f, "%lld", (long long)json_integer_value(v));
-    } else if (json_is_real(v)) {
-        char buf[40];
-        rg_format_double(json_real_value(v), buf, sizeof buf);
-        fputs(buf, f);
-    } else if (json_is_true(v) || json_is_false(v)) {
-        fputs(json_is_true(v) ? "true" : "false", f);
-    } else if (json_is_string(v)) {
-        const char *s = json_string_value(v);
-        if (strpbrk(s, ",\"\n")) {
-            fputc('"', f);
-            for (; *s; s++) {
-                if (*s == '"')
-                    fputc('"', f);
-                fputc(*s, f);
-            }
-            fputc('"', f);
-        } else {
-            fputs(s, f);
-        }
-    }
-}
-
-/* The sweep table as CSV: alpha, beta, job, state, then every stationary value. */
-static int print_sweep_csv(const json_t *sw)
-{
-    const json_t *points = json_object_get(sw, "points");
-    json_t *cols = json_object(), *rows = json_array();
-    if (cols == NULL || rows == NULL) {
-        json_decref(cols);
-        json_decref(rows);
-        return RG_EXIT_FAIL;
-    }
-    static const char *const lead[] = {"alpha", "beta", "job", "state"};
-    for (size_t k = 0; k < 4; k++)
-        json_object_set_new(cols, lead[k], json_true());
-    size_t i;
-    json_t *pt;
-    json_array_foreach(points, i, pt) {
-        json_t *row = json_object();
-        if (row == NULL)
-            break;
-        for (size_t k = 0; k < 4; k++) {
-            json_t *v = json_object_get(pt, lead[k]);
-            if (k == 2 && json_is_object(v))
-                v = json_object_get(v, "id");
-            if (k == 3 && v == NULL)
-                v = json_object_get(pt, "status");
-            if (v)
-                json_object_set(row, lead[k], v);
-        }
-        const json_t *st = json_object_get(pt, "stationary");
-        const char *key;
-        json_t *v;
-        json_object_foreach((json_t *)st, key, v)
-            flatten(row, cols, key, v);
-        json_array_append_new(rows, row);
-    }
-    const char *name;
-    json_t *unused;
-    int first = 1;
-    json_object_foreach(cols, name, unused) {
-        fprintf(stdout, "%s%s", first ? "" : ",", name);
-        first = 0;
-    }
-    fputc('\n', stdout);
-    json_t *row;
-    json_array_foreach(rows, i, row) {
-        first = 1;
-        json_object_foreach(cols, name, unused) {
-            if (!first)
-                fputc(',', stdout);
-            first = 0;
-            csv_value(stdout, json_object_get(row, name));
-        }
-        fputc('\n', stdout);
-    }
-    json_decref(cols);
-    json_decref(rows);
-    return RG_EXIT_OK;
-}
-
-/* Prints a sweep answer (JSON as it came, or the CSV table) and, when waited for, says
- * whether every point succeeded. */
-static int print_sweep(const rg_reply *r, const json_t *sw, const opts *o, int waited)
+/* Prints a sweep answer: the JSON as it came, or the server's CSV table (GET
+ * /v1/sweeps/{id}?format=csv: alpha,beta,job,state, then the stationary values and their
+ * errors). When it was waited for, says whether every point succeeded. */
+static int print_sweep(rg_conn *c, const char *id, const rg_reply *r, const json_t *sw,
+                       const opts *o, int waited)
 {
     int ex = RG_EXIT_OK;
-    if (o->format && strcmp(o->format, "csv") == 0)
-        ex = print_sweep_csv(sw);
-    else
+    if (o->format && strcmp(o->format, "csv") == 0) {
+        char path[512];
+        if (job_path(path, sizeof path, "/v1/sweeps", id, "?format=csv") != 0)
+            return usage_error("sweep id too long", "id");
+        ex = request_and_print(c, "GET", path, NULL);
+    } else {
         print_text(stdout, r->body, r->len);
+    }
     if (waited && ex == RG_EXIT_OK) {
         const json_t *points = json_object_get(sw, "points");
         size_t i, bad = 0;
@@ -579,7 +484,7 @@ static int cmd_sweep(rg_conn *c, opts *o)
             return RG_EXIT_FAIL;
         }
         if (!o->wait) {
-            ex = print_sweep(&r, sw, o, 0);
+            ex = print_sweep(c, id, &r, sw, o, 0);
             json_decref(sw);
             rg_reply_free(&r);
             return ex;
@@ -604,7 +509,7 @@ static int cmd_sweep(rg_conn *c, opts *o)
     }
     if (ex != RG_EXIT_OK)
         return ex;
-    ex = print_sweep(&r, sw, o, o->wait);
+    ex = print_sweep(c, id, &r, sw, o, o->wait);
     json_decref(sw);
     rg_reply_free(&r);
     return ex;

@@ -1,0 +1,175 @@
+#!/usr/bin/env bash
+# test_client.sh — the `roughgas` HTTP client against a live roughgasd.
+#
+# Starts BUILD/roughgasd on a free loopback port with a fresh database in a temp dir, then
+# drives BUILD/roughgas: submit (new, cache hit, stdin body), status, wait (exit codes, silent
+# off a terminal, --timeout), result (equal to `roughgas run --local` for the same theory job),
+# curves as CSV and JSON, cancel of a running DSMC job, sweeps (flags with a list and a range,
+# stdin body, overlap reuses the points, CSV table), list, and the error exit codes: 2 and the
+# server's JSON error for 4xx, 1 and a message naming the URL when the server is unreachable.
+# Usage: test_client.sh BUILD_DIR
+set -u
+B=${1:?usage: test_client.sh BUILD_DIR}
+R=$B/roughgas
+D=$B/roughgasd
+if [ ! -x "$D" ]; then
+  echo "FAIL: $D is not built (the server branch is not merged); nothing to test against" >&2
+  exit 1
+fi
+command -v jq >/dev/null || { echo "FAIL: jq is needed (scripts/install-deps.sh installs it)" >&2; exit 1; }
+
+tmp=$(mktemp -d /tmp/rg_client_XXXXXX)
+DPID=
+cleanup() {
+  if [ -n "$DPID" ]; then kill -9 "$DPID" 2>/dev/null; wait "$DPID" 2>/dev/null; fi
+  rm -rf "$tmp"
+}
+trap cleanup EXIT
+
+passed=0 failed=0
+ok() { passed=$((passed + 1)); }
+bad() { failed=$((failed + 1)); echo "FAIL: $*" >&2; }
+# check DESCRIPTION COMMAND… : one assertion.
+check() { local d=$1; shift; if "$@"; then ok; else bad "$d"; fi; }
+
+# rg ARGS… : runs the client against the daemon; sets $out, $err, $rc.
+rg() { out=$("$R" "$@" --server "$URL" 2>"$tmp/err"); rc=$?; err=$(cat "$tmp/err"); }
+# rg_in INPUT ARGS… : the same with INPUT on stdin.
+rg_in() { local in=$1; shift; out=$(printf '%s' "$in" | "$R" "$@" --server "$URL" 2>"$tmp/err"); rc=$?; err=$(cat "$tmp/err"); }
+jqo() { printf '%s' "$out" | jq -r "$@"; }
+jqe() { printf '%s' "$err" | jq -r "$@"; }
+
+start_daemon() {
+  local try i
+  for try in 1 2 3 4 5; do
+    PORT=$((20000 + RANDOM % 40000))
+    URL=http://127.0.0.1:$PORT
+    "$D" --db "$tmp/rg.db" --listen "127.0.0.1:$PORT" --workers 2 >>"$tmp/daemon.log" 2>&1 &
+    DPID=$!
+    for i in $(seq 200); do
+      kill -0 "$DPID" 2>/dev/null || break
+      if "$R" health --server "$URL" >/dev/null 2>&1; then return 0; fi
+      sleep 0.05
+    done
+    kill -9 "$DPID" 2>/dev/null; wait "$DPID" 2>/dev/null; DPID=
+  done
+  return 1
+}
+if ! start_daemon; then
+  echo "FAIL: roughgasd did not start; its log:" >&2
+  tail -n 30 "$tmp/daemon.log" >&2
+  exit 1
+fi
+
+THEORY='{"kind":"theory","alpha":0.9,"beta":0.2,"kappa":0.4,"collisions":50,"samples":21}'
+
+# --- submit: new, then a cache hit with the same id -----------------------------------------
+rg_in "$THEORY" submit -
+check "submit exits 0 (rc=$rc, $err)" [ "$rc" -eq 0 ]
+ID=$(jqo .id)
+check "submit answers an id and cached=false ($out)" [ -n "$ID" -a "$ID" != null -a "$(jqo .cached)" = false ]
+rg submit --kind theory --alpha 0.9 --beta 0.2 --kappa 0.4 --collisions 50 --samples 21
+check "the same job by flags is a cache hit with the same id ($out)" \
+  [ "$rc" -eq 0 -a "$(jqo .id)" = "$ID" -a "$(jqo .cached)" = true ]
+
+# --- wait / status ---------------------------------------------------------------------------
+rg wait "$ID" --timeout 120
+check "wait exits 0 for a succeeded job (rc=$rc, $err)" [ "$rc" -eq 0 ]
+check "wait prints the final job ($out)" [ "$(jqo .state)" = succeeded ]
+check "wait is silent on stderr off a terminal ($err)" [ -z "$err" ]
+rg status "$ID"
+check "status answers the job ($out)" [ "$rc" -eq 0 -a "$(jqo .id)" = "$ID" -a "$(jqo .state)" = succeeded ]
+
+# --- result equals the local run --------------------------------------------------------------
+rg result "$ID"
+check "result exits 0 (rc=$rc, $err)" [ "$rc" -eq 0 ]
+local_doc=$(printf '%s' "$THEORY" | "$R" run --local -)
+check "result over HTTP equals \`roughgas run --local\` for the same job" \
+  [ "$(printf '%s' "$out" | jq -S .)" = "$(printf '%s' "$local_doc" | jq -S .)" ]
+
+# --- curves ----------------------------------------------------------------------------------
+rg curves "$ID" --format csv
+check "curves --format csv: a header with N and 21 rows" \
+  [ "$rc" -eq 0 -a "$(printf '%s\n' "$out" | head -n1 | cut -d, -f1)" = N -a "$(printf '%s\n' "$out" | wc -l)" -eq 22 ]
+check "curves csv has the theta and a02 columns" \
+  bash -c '[[ ",$1," == *,theta,* && ",$1," == *,a02,* ]]' _ "$(printf '%s\n' "$out" | head -n1)"
+rg curves "$ID" --format csv --quantity a02
+check "curves --quantity a02 keeps N and a02 ($(printf '%s\n' "$out" | head -n1))" \
+  [ "$rc" -eq 0 -a "$(printf '%s\n' "$out" | head -n1 | cut -d, -f1-2)" = N,a02 -a "$(printf '%s\n' "$out" | head -n1 | grep -c theta)" -eq 0 ]
+rg curves "$ID"
+check "curves as JSON: 21 values of N and of a02" \
+  [ "$rc" -eq 0 -a "$(jqo '(.curves // .) | [(.N|length), (.a02|length)] | map(tostring) | join(" ")')" = "21 21" ]
+csv_a02=$("$R" curves "$ID" --format csv --quantity a02 --server "$URL" | sed -n 6p | cut -d, -f2)
+json_a02=$(jqo '(.curves // .).a02[4]')
+check "csv and JSON curves agree ($csv_a02 vs $json_a02)" \
+  awk -v a="$csv_a02" -v b="$json_a02" 'BEGIN { d = a - b; exit !(d < 1e-12 && d > -1e-12 && a != "") }'
+
+# --- errors ----------------------------------------------------------------------------------
+rg status 987654321
+check "status of an unknown id exits 2 (rc=$rc)" [ "$rc" -eq 2 ]
+check "… and prints the server's JSON error on stderr ($err)" [ "$(jqe '.error.code | type')" = string ]
+rg submit --kind theory --alpha 1.5 --beta 0
+check "an out-of-range alpha exits 2 (rc=$rc)" [ "$rc" -eq 2 ]
+check "… with the field named ($err)" [ "$(jqe .error.field)" = alpha ]
+rg_in '{"kind":"theory","alpha":0.9,"beta":0,"particles":"many"}' submit -
+check "a wrong type from stdin exits 2 naming the field ($err)" [ "$rc" -eq 2 -a "$(jqe .error.field)" = particles ]
+rg status
+check "status without an id is a usage error (exit 2)" [ "$rc" -eq 2 ]
+dead=http://127.0.0.1:$((PORT == 65535 ? 65534 : PORT + 1))
+out=$("$R" status "$ID" --server "$dead" 2>"$tmp/err"); rc=$?; err=$(cat "$tmp/err")
+check "an unreachable server exits 1 (rc=$rc)" [ "$rc" -eq 1 ]
+check "… with a message naming the URL ($err)" bash -c '[[ "$1" == *"$2"* ]]' _ "$err" "$dead/v1/jobs/$ID"
+out=$(ROUGHGAS_SERVER=$URL "$R" status "$ID" 2>/dev/null); rc=$?
+check "ROUGHGAS_SERVER picks the server" [ "$rc" -eq 0 -a "$(jqo .id)" = "$ID" ]
+
+# --- cancel a running DSMC job ----------------------------------------------------------------
+DSMC='{"kind":"dsmc","alpha":0.8,"beta":0.5,"particles":200000,"replicas":1,"collisions":5000,"seed":'$RANDOM'}'
+rg_in "$DSMC" submit -
+DID=$(jqo .id)
+check "a DSMC job is accepted (rc=$rc, $err)" [ "$rc" -eq 0 -a -n "$DID" ]
+rg wait "$DID" --timeout 0.5
+check "wait --timeout gives up with exit 1 and code timeout ($err)" [ "$rc" -eq 1 -a "$(jqe .error.code)" = timeout ]
+rg cancel "$DID"
+check "cancel exits 0 (rc=$rc, $err)" [ "$rc" -eq 0 ]
+rg wait "$DID" --timeout 30
+check "wait on a cancelled job exits 1 ($rc)" [ "$rc" -eq 1 ]
+check "… its final state is cancelled ($out)" [ "$(jqo .state)" = cancelled ]
+check "… and stderr says so ($err)" [ "$(jqe .error.code)" = job_cancelled ]
+
+# --- sweeps ----------------------------------------------------------------------------------
+rg sweep --kind theory --kappa 0.4 --alpha 0.7,0.9 --beta 0:1:0.25 --collisions 20 --samples 11 --wait --format csv --timeout 300
+check "sweep --wait exits 0 (rc=$rc, $err)" [ "$rc" -eq 0 ]
+check "the sweep table has a header and 2 x 5 rows" [ "$(printf '%s\n' "$out" | wc -l)" -eq 11 ]
+check "… its header starts alpha,beta,job,state ($(printf '%s\n' "$out" | head -n1))" \
+  [ "$(printf '%s\n' "$out" | head -n1 | cut -d, -f1-4)" = alpha,beta,job,state ]
+check "… every row succeeded" [ "$(printf '%s\n' "$out" | tail -n +2 | cut -d, -f4 | sort -u)" = succeeded ]
+check "… and has a stationary theta column" bash -c '[[ "$1" == *theta* ]]' _ "$(printf '%s\n' "$out" | head -n1)"
+job_07_05=$(printf '%s\n' "$out" | awk -F, '$1 == 0.7 && $2 == 0.5 { print $3 }')
+rg_in '{"kind":"theory","kappa":0.4,"alpha":[0.7],"beta":[0.5,0.6],"collisions":20,"samples":11}' sweep - --wait
+check "an overlapping sweep from stdin exits 0 (rc=$rc, $err)" [ "$rc" -eq 0 ]
+check "… it has 2 points" [ "$(jqo '.points | length')" = 2 ]
+check "… and reuses the cached job of (0.7, 0.5) ($job_07_05)" \
+  [ -n "$job_07_05" -a "$(jqo '.points[] | select(.beta == 0.5) | .job')" = "$job_07_05" ]
+SID=$(jqo .id)
+rg sweep "$SID" --format csv
+check "sweep ID --format csv shows the stored sweep" [ "$rc" -eq 0 -a "$(printf '%s\n' "$out" | wc -l)" -eq 3 ]
+rg sweep --kind theory --alpha 0.7,0.9 --beta 2 --wait
+check "a sweep with an out-of-range beta exits 2 naming beta ($err)" [ "$rc" -eq 2 -a "$(jqe .error.field)" = beta ]
+
+# --- list ------------------------------------------------------------------------------------
+rg list --kind theory --limit 3
+check "list --limit 3 answers at most 3 theory jobs" \
+  [ "$rc" -eq 0 -a "$(jqo '.jobs | length')" -le 3 -a "$(jqo '[.jobs[].kind] | unique | join(",")')" = theory ]
+rg list --status cancelled
+check "list --status cancelled finds the DSMC job" [ "$rc" -eq 0 -a "$(jqo "[.jobs[].id] | index($DID) != null")" = true ]
+
+# --- a graceful stop -------------------------------------------------------------------------
+kill -TERM "$DPID"; wait "$DPID"; drc=$?; DPID=
+check "roughgasd exits 0 on SIGTERM (rc=$drc)" [ "$drc" -eq 0 ]
+
+echo "$passed passed, $failed failed"
+if [ "$failed" -ne 0 ]; then
+  echo "--- daemon log (tail)" >&2
+  tail -n 30 "$tmp/daemon.log" >&2
+  exit 1
+fi
