@@ -129,6 +129,10 @@ DID=$(jqo .id)
 check "a DSMC job is accepted (rc=$rc, $err)" [ "$rc" -eq 0 -a -n "$DID" ]
 rg wait "$DID" --timeout 0.5
 check "wait --timeout gives up with exit 1 and code timeout ($err)" [ "$rc" -eq 1 -a "$(jqe .error.code)" = timeout ]
+# On a terminal (script(1) gives it a pseudo-terminal) wait draws a progress bar with an ETA.
+tty_out=$(script -qec "$R wait $DID --timeout 0.6 --server $URL" /dev/null 2>&1 | tr '\r' '\n')
+check "wait draws a progress bar with an ETA on a terminal ($(printf '%s' "$tty_out" | grep -m1 eta))" \
+  bash -c '[[ "$1" == *"job $2 ["*"%"*"running"*"eta"* ]]' _ "$tty_out" "$DID"
 rg cancel "$DID"
 check "cancel exits 0 (rc=$rc, $err)" [ "$rc" -eq 0 ]
 rg wait "$DID" --timeout 30
