@@ -9,7 +9,9 @@
  *   distributions ID                              GET  /v1/jobs/ID/distributions
  *   sweep   [--wait] [--format csv|json] (--name value … | -)   POST /v1/sweeps
  *   sweep   ID [--wait] [--format csv|json]       GET  /v1/sweeps/ID
- *   list    [--status S] [--kind K] [--limit N] [--after ID]    GET /v1/jobs?…
+ *   list    [--status S] [--kind K] [--limit N] [--after ID] [--all]   GET /v1/jobs?…
+ *   find    [--kind K] [--alpha A] [--beta B] [--kappa K] [--quantity Q] [--limit N]
+ *                                                 GET  /v1/curves?… (stored curves by parameters)
  *   health, metrics                               GET /healthz, /metrics
  *
  * Every command takes --server URL (else $ROUGHGAS_SERVER, else http://127.0.0.1:8080).
@@ -34,7 +36,8 @@ typedef struct {
     const char *format;   /* "json" (default) or "csv" */
     const char *quantity; /* curves: column(s) to keep */
     const char *status, *kind, *limit, *after; /* list filters */
-    int wait;
+    const char *alpha, *beta, *kappa;          /* find filters */
+    int wait, all;
     double interval; /* longest pause between polls, seconds */
     double timeout;  /* give up waiting after this many seconds; 0 = never */
     int nrest;
@@ -56,7 +59,9 @@ static const char usage_text[] =
     "  sweep [--wait] [--format csv|json] --alpha 0.7,0.9 --beta -1:1:0.05 [--name value …]\n"
     "  sweep [--wait] [--format csv|json] -        (body on stdin)\n"
     "  sweep ID [--wait] [--format csv|json]\n"
-    "  list [--status S] [--kind K] [--limit N] [--after ID] | health | metrics\n"
+    "  list [--status S] [--kind K] [--limit N] [--after ID] [--all]\n"
+    "  find [--kind K] [--alpha A] [--beta B] [--kappa K] [--quantity Q] [--limit N]\n"
+    "  health | metrics\n"
     "server: --server URL, else $ROUGHGAS_SERVER, else " RG_DEFAULT_SERVER "\n";
 
 static int usage_error(const char *msg, const char *field)
@@ -592,22 +597,90 @@ static int cmd_curves(rg_conn *c, opts *o, const char *id)
     return RG_EXIT_OK;
 }
 
-static int cmd_list(rg_conn *c, const opts *o)
+/* base?name=value&… for the names whose value is not NULL (values percent-encoded). */
+static int build_query(char *path, size_t size, const char *base, const char *const *names,
+                       const char *const *vals, int n, const char **bad)
 {
-    char path[1024] = "/v1/jobs", esc[256];
-    const char *names[] = {"status", "kind", "limit", "after"};
-    const char *vals[] = {o->status, o->kind, o->limit, o->after};
-    size_t n = strlen(path);
+    char esc[256];
+    size_t len = (size_t)snprintf(path, size, "%s", base);
     int first = 1;
-    for (int k = 0; k < 4; k++) {
+    for (int k = 0; k < n; k++) {
         if (vals[k] == NULL)
             continue;
-        if (rg_url_escape(vals[k], esc, sizeof esc) != 0 || n + strlen(esc) + 16 >= sizeof path)
-            return usage_error("option value too long", names[k]);
-        n += (size_t)snprintf(path + n, sizeof path - n, "%c%s=%s", first ? '?' : '&', names[k],
-                              esc);
+        if (rg_url_escape(vals[k], esc, sizeof esc) != 0 || len + strlen(esc) + 16 >= size) {
+            *bad = names[k];
+            return -1;
+        }
+        len += (size_t)snprintf(path + len, size - len, "%c%s=%s", first ? '?' : '&', names[k],
+                                esc);
         first = 0;
     }
+    return 0;
+}
+
+/* GET /v1/jobs with filters; --all follows the "next" cursor and prints one list. */
+static int cmd_list(rg_conn *c, const opts *o)
+{
+    static const char *const names[] = {"status", "kind", "limit", "after"};
+    const char *vals[] = {o->status, o->kind, o->limit, o->after};
+    char path[1024], cursor[32];
+    const char *bad = "";
+    if (build_query(path, sizeof path, "/v1/jobs", names, vals, 4, &bad) != 0)
+        return usage_error("option value too long", bad);
+    if (!o->all)
+        return request_and_print(c, "GET", path, NULL);
+    json_t *all = json_array();
+    if (all == NULL)
+        return RG_EXIT_FAIL;
+    int ex = RG_EXIT_OK;
+    for (int page = 0; page < 100000; page++) {
+        rg_reply r;
+        ex = reply_status(rg_conn_request(c, "GET", path, NULL, &r), &r);
+        json_t *j = ex == RG_EXIT_OK ? json_loadb(r.body, r.len, 0, NULL) : NULL;
+        rg_reply_free(&r);
+        if (ex != RG_EXIT_OK)
+            break;
+        json_t *jobs = json_object_get(j, "jobs");
+        if (!json_is_array(jobs)) {
+            rg_client_print_error("bad_response", "the job list has no \"jobs\" array", "");
+            json_decref(j);
+            ex = RG_EXIT_FAIL;
+            break;
+        }
+        json_array_extend(all, jobs);
+        int more = id_text(json_object_get(j, "next"), cursor, sizeof cursor) == 0;
+        json_decref(j);
+        if (!more)
+            break;
+        vals[3] = cursor;
+        if (build_query(path, sizeof path, "/v1/jobs", names, vals, 4, &bad) != 0) {
+            ex = RG_EXIT_FAIL;
+            break;
+        }
+    }
+    if (ex == RG_EXIT_OK) {
+        json_t *out = json_pack("{s:O,s:n}", "jobs", all, "next");
+        char *text = out ? rg_json_dump(out) : NULL;
+        if (text)
+            print_text(stdout, text, strlen(text));
+        else
+            ex = RG_EXIT_FAIL;
+        free(text);
+        json_decref(out);
+    }
+    json_decref(all);
+    return ex;
+}
+
+/* GET /v1/curves: the stored curves of succeeded jobs with these parameters. */
+static int cmd_find(rg_conn *c, const opts *o)
+{
+    static const char *const names[] = {"kind", "alpha", "beta", "kappa", "quantity", "limit"};
+    const char *vals[] = {o->kind, o->alpha, o->beta, o->kappa, o->quantity, o->limit};
+    char path[1024];
+    const char *bad = "";
+    if (build_query(path, sizeof path, "/v1/curves", names, vals, 6, &bad) != 0)
+        return usage_error("option value too long", bad);
     return request_and_print(c, "GET", path, NULL);
 }
 
@@ -638,7 +711,7 @@ int rg_client_remote(int argc, char **argv)
     memset(&o, 0, sizeof o);
     const optdef server_opt = {"server", &o.server, NULL, NULL};
     const optdef end = {NULL, NULL, NULL, NULL};
-    optdef defs[8];
+    optdef defs[10];
     int nd = 0, ids = 0; /* ids: how many positional ids the command takes (-1: a job body) */
     defs[nd++] = server_opt;
     if (strcmp(cmd, "submit") == 0) {
@@ -668,6 +741,14 @@ int rg_client_remote(int argc, char **argv)
         defs[nd++] = (optdef){"kind", &o.kind, NULL, NULL};
         defs[nd++] = (optdef){"limit", &o.limit, NULL, NULL};
         defs[nd++] = (optdef){"after", &o.after, NULL, NULL};
+        defs[nd++] = (optdef){"all", NULL, &o.all, NULL};
+    } else if (strcmp(cmd, "find") == 0) {
+        defs[nd++] = (optdef){"kind", &o.kind, NULL, NULL};
+        defs[nd++] = (optdef){"alpha", &o.alpha, NULL, NULL};
+        defs[nd++] = (optdef){"beta", &o.beta, NULL, NULL};
+        defs[nd++] = (optdef){"kappa", &o.kappa, NULL, NULL};
+        defs[nd++] = (optdef){"quantity", &o.quantity, NULL, NULL};
+        defs[nd++] = (optdef){"limit", &o.limit, NULL, NULL};
     } else if (strcmp(cmd, "health") != 0 && strcmp(cmd, "metrics") != 0) {
         char msg[128];
         snprintf(msg, sizeof msg, "unknown command \"%s\"", cmd);
@@ -716,6 +797,8 @@ int rg_client_remote(int argc, char **argv)
         ex = cmd_sweep(&c, &o);
     else if (strcmp(cmd, "list") == 0)
         ex = cmd_list(&c, &o);
+    else if (strcmp(cmd, "find") == 0)
+        ex = cmd_find(&c, &o);
     else if (strcmp(cmd, "health") == 0)
         ex = request_and_print(&c, "GET", "/healthz", NULL);
     else if (strcmp(cmd, "metrics") == 0)

@@ -5,7 +5,8 @@
 # drives BUILD/roughgas: submit (new, cache hit, stdin body), status, wait (exit codes, silent
 # off a terminal, --timeout), result (equal to `roughgas run --local` for the same theory job),
 # curves as CSV and JSON, cancel of a running DSMC job, sweeps (flags with a list and a range,
-# stdin body, overlap reuses the points, CSV table), list, and the error exit codes: 2 and the
+# stdin body, overlap reuses the points, CSV table), list (--all follows the cursor), find
+# (stored curves by parameters), and the error exit codes: 2 and the
 # server's JSON error for 4xx, 1 and a message naming the URL when the server is unreachable.
 # Usage: test_client.sh BUILD_DIR
 set -u
@@ -166,6 +167,15 @@ check "list --limit 3 answers at most 3 theory jobs" \
   [ "$rc" -eq 0 -a "$(jqo '.jobs | length')" -le 3 -a "$(jqo '[.jobs[].kind] | unique | join(",")')" = theory ]
 rg list --status cancelled
 check "list --status cancelled finds the DSMC job" [ "$rc" -eq 0 -a "$(jqo "[.jobs[].id] | index($DID) != null")" = true ]
+
+rg list --limit 1000
+total=$(jqo '.jobs | length')
+rg list --all --limit 2
+check "list --all --limit 2 follows the cursor to all $total jobs ($(jqo '.jobs | length'))" \
+  [ "$rc" -eq 0 -a "$(jqo '.jobs | length')" = "$total" -a "$(jqo '[.jobs[].id] | unique | length')" = "$total" ]
+rg find --kind theory --alpha 0.9 --beta 0.2 --kappa 0.4 --quantity a02
+check "find by parameters returns the stored a02 curve of job $ID" \
+  [ "$rc" -eq 0 -a "$(jqo '[.curves[] | select(.job == '"$ID"') | .curves.a02 | length] | .[0]')" = 21 ]
 
 # --- a graceful stop -------------------------------------------------------------------------
 kill -TERM "$DPID"; wait "$DPID"; drc=$?; DPID=
