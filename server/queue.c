@@ -41,7 +41,7 @@ static int on_progress(void *ctx, double fraction)
     if (t - r->last >= PROGRESS_EVERY) {
         r->last = t;
         double el = t - r->t0;
-        double eta = fraction > 1e-3 ? el * (1.0 - fraction) / fraction : NAN;
+        double eta = fraction > 0.0 ? el * (1.0 - fraction) / fraction : NAN;
         int cancel = 0;
         if (rg_store_progress(r->db, r->id, fraction, eta, &cancel) == RG_STORE_OK && cancel)
             r->cancelled = 1;

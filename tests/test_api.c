@@ -694,7 +694,7 @@ static void t_cancel(void)
     long st;
     long long id = submit(LONG_DSMC, &st, NULL);
     CHECK(st == 201, "long DSMC job submitted (%ld)", st);
-    CHECK(wait_running(id, 0.0, 120), "it runs and reports progress");
+    CHECK(wait_running(id, 0.01, 120), "it runs and reports progress");
     json_t *j = job(id);
     CHECK(json_is_number(json_object_get(j, "eta_seconds")), "a running job has an ETA");
     json_decref(j);
@@ -712,6 +712,7 @@ static void t_cancel(void)
     double fin = json_number_value(json_object_get(j, "finished_at"));
     json_decref(j);
     /* The requirement is a second; measured on the daemon's own clock (finished_at). */
+    printf("cancel: finished_at - DELETE = %.3f s, seen by polling after %.3f s\n", fin - t0, t1 - t0);
     CHECK(fin - t0 < 1.0, "cancelled within a second (%.3f s by finished_at, %.3f s seen)", fin - t0, t1 - t0);
     snprintf(path, sizeof path, "/v1/jobs/%lld/result", id);
     j = http_json("GET", path, NULL, &st);
