@@ -780,6 +780,48 @@ static void t_kill9(void)
     json_decref(j);
 }
 
+/* DSMC results through the API: errors come with every curve and stationary value, histograms
+ * with the distributions, and a DSMC sweep table has the _se columns. */
+static void t_dsmc_results(void)
+{
+    long st;
+    json_t *s = http_json("POST", "/v1/sweeps", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":[0,0.5],"
+                          "\"particles\":2000,\"replicas\":2,\"collisions\":5,\"samples\":6,\"seed\":3}", &st);
+    long long sid = json_integer_value(json_object_get(s, "id"));
+    CHECK(st == 201 && json_integer_value(json_object_get(s, "points_total")) == 2, "DSMC sweep (%ld)", st);
+    json_decref(s);
+    s = wait_sweep(sid, 300);
+    CHECK(s && !strcmp(jstr(s, "state"), "succeeded"), "DSMC sweep completes (%s)", s ? jstr(s, "state") : "timeout");
+    json_t *p0 = json_array_get(json_object_get(s, "points"), 0);
+    CHECK(json_is_number(json_object_get(json_object_get(p0, "stationary_se"), "a02")),
+          "DSMC sweep points carry stationary_se");
+    long long job = json_integer_value(json_object_get(p0, "job"));
+    json_decref(s);
+    char path[128];
+    snprintf(path, sizeof path, "/v1/sweeps/%lld?format=csv", sid);
+    char *csv = http("GET", path, NULL, 0, &st);
+    CHECK(st == 200 && strstr(csv, "a00_1,theta_se,a20_se,a02_se,a11_se,a00_1_se\n") != NULL,
+          "DSMC sweep CSV has the _se columns (%.80s)", csv);
+    free(csv);
+    snprintf(path, sizeof path, "/v1/jobs/%lld/curves?quantity=a02,T_t&format=csv", job);
+    csv = http("GET", path, NULL, 0, &st);
+    CHECK(st == 200 && strncmp(csv, "N,a02,a02_se,T_t,T_t_se\n", 24) == 0, "DSMC curves CSV with errors (%.40s)", csv);
+    free(csv);
+    snprintf(path, sizeof path, "/v1/jobs/%lld/distributions", job);
+    json_t *d = http_json("GET", path, NULL, &st);
+    json_t *h = json_object_get(d, "histograms");
+    CHECK(st == 200 && json_array_size(json_object_get(h, "phi_c")) > 0 &&
+              json_array_size(json_object_get(h, "phi_w")) > 0,
+          "DSMC histograms served (%ld)", st);
+    json_decref(d);
+    char sql[160];
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM curves WHERE job_id=%lld AND a02_se IS NOT NULL "
+             "AND T_t IS NOT NULL", job);
+    CHECK(db_int(sql) == 6, "curve rows hold the errors and T_t (%lld)", db_int(sql));
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM distributions WHERE job_id=%lld AND source='histogram'", job);
+    CHECK(db_int(sql) > 0, "histogram rows stored");
+}
+
 static void t_sigterm(void)
 {
     long st;
@@ -955,6 +997,7 @@ int main(int argc, char **argv)
     if (dsmc_ok) {
         t_cancel();
         t_kill9();
+        t_dsmc_results();
         t_sigterm();
     }
     t_pages();
