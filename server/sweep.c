@@ -69,7 +69,7 @@ static rg_status axis_values(const json_t *v, const char *name, double **out, in
                            "%s: a range needs finite from <= to and step > 0", name);
         double count = floor((to - from) / step + 1e-9) + 1.0;
         if (count > RG_MAX_SWEEP_POINTS)
-            return rg_fail(err, RG_ETOOBIG, name, "%s: %.0f points, at most %d", name, count,
+            return rg_fail(err, RG_ETOOBIG, name, "%s: %.3g points, at most %d", name, count,
                            RG_MAX_SWEEP_POINTS);
         int m = (int)count;
         *out = malloc((size_t)m * sizeof(double));
