@@ -7,6 +7,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -118,6 +120,17 @@ int main(int argc, char **argv)
     pthread_mutex_init(&srv.mu, NULL);
     pthread_cond_init(&srv.cv, NULL);
 
+    /* One daemon per database: start-up recovery requeues every `running` job, which would
+     * steal the jobs of a live daemon. The lock dies with the process, kill -9 included. */
+    char lockpath[1100];
+    snprintf(lockpath, sizeof lockpath, "%s.lock", db);
+    int lockfd = open(lockpath, O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (lockfd < 0 || flock(lockfd, LOCK_EX | LOCK_NB) != 0) {
+        fprintf(stderr, "roughgasd: %s: %s\n", lockpath,
+                lockfd < 0 ? strerror(errno) : "another roughgasd is using this database");
+        return 1;
+    }
+
     char msg[512];
     if (rg_store_open(&srv.store, db, msg, sizeof msg) != RG_STORE_OK) {
         fprintf(stderr, "roughgasd: %s\n", msg);
@@ -161,5 +174,6 @@ int main(int argc, char **argv)
     pthread_mutex_destroy(&srv.mu);
     pthread_cond_destroy(&srv.cv);
     rg_log("stopped");
+    close(lockfd);
     return 0;
 }

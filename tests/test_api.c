@@ -929,6 +929,21 @@ static void t_pages(void)
     CHECK(seen == total && ordered, "pagination visits all %lld jobs once in order (%lld)", total, seen);
 }
 
+static void t_second_daemon(void)
+{
+    /* A second daemon on a database in use is refused (its recovery would steal running jobs). */
+    pid_t pid = spawn_daemon(g_db);
+    int rc = exit_status(pid, 60);
+    CHECK(rc == 1, "a second daemon on the same database is refused (exit %d)", rc);
+    char log[300], cmd[400];
+    snprintf(log, sizeof log, "%s/daemon.log", g_dir);
+    snprintf(cmd, sizeof cmd, "grep -q 'another roughgasd is using this database' '%s'", log);
+    CHECK(system(cmd) == 0, "refused for the lock, before touching the database or the port");
+    long st;
+    free(http("GET", "/healthz", NULL, 0, &st));
+    CHECK(st == 200, "the first one still answers (%ld)", st);
+}
+
 static void t_newer_schema(void)
 {
     char path[600];
@@ -1003,6 +1018,7 @@ int main(int argc, char **argv)
     t_pages();
     t_metrics();
     t_recovery(theory_ok);
+    t_second_daemon();
     t_newer_schema();
     int rc = daemon_stop(SIGTERM);
     CHECK(rc == 0, "SIGTERM at the end: exit status 0 (%d)", rc);
