@@ -1,4 +1,5 @@
 /* main.c — `roughgas`: run a job locally, or talk to roughgasd over HTTP. */
+#include <gsl/gsl_errno.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -20,6 +21,8 @@ int main(int argc, char **argv)
         usage(stderr);
         return RG_EXIT_USAGE;
     }
+    /* GSL's default handler aborts; the core checks every GSL status itself. */
+    gsl_set_error_handler_off();
     const char *cmd = argv[1];
     if (strcmp(cmd, "help") == 0 || strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0) {
         usage(stdout);
