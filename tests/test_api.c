@@ -694,7 +694,7 @@ static void t_cancel(void)
     long st;
     long long id = submit(LONG_DSMC, &st, NULL);
     CHECK(st == 201, "long DSMC job submitted (%ld)", st);
-    CHECK(wait_running(id, 0.0, 120), "it runs and reports progress");
+    CHECK(wait_running(id, 0.01, 120), "it runs and reports progress");
     json_t *j = job(id);
     CHECK(json_is_number(json_object_get(j, "eta_seconds")), "a running job has an ETA");
     json_decref(j);
@@ -712,6 +712,7 @@ static void t_cancel(void)
     double fin = json_number_value(json_object_get(j, "finished_at"));
     json_decref(j);
     /* The requirement is a second; measured on the daemon's own clock (finished_at). */
+    printf("cancel: finished_at - DELETE = %.3f s, seen by polling after %.3f s\n", fin - t0, t1 - t0);
     CHECK(fin - t0 < 1.0, "cancelled within a second (%.3f s by finished_at, %.3f s seen)", fin - t0, t1 - t0);
     snprintf(path, sizeof path, "/v1/jobs/%lld/result", id);
     j = http_json("GET", path, NULL, &st);
@@ -777,6 +778,48 @@ static void t_kill9(void)
     j = http_json("GET", path, NULL, &st);
     CHECK(st == 200 && strcmp(jstr(j, "kind"), "dsmc") == 0, "its result is served (%ld)", st);
     json_decref(j);
+}
+
+/* DSMC results through the API: errors come with every curve and stationary value, histograms
+ * with the distributions, and a DSMC sweep table has the _se columns. */
+static void t_dsmc_results(void)
+{
+    long st;
+    json_t *s = http_json("POST", "/v1/sweeps", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":[0,0.5],"
+                          "\"particles\":2000,\"replicas\":2,\"collisions\":5,\"samples\":6,\"seed\":3}", &st);
+    long long sid = json_integer_value(json_object_get(s, "id"));
+    CHECK(st == 201 && json_integer_value(json_object_get(s, "points_total")) == 2, "DSMC sweep (%ld)", st);
+    json_decref(s);
+    s = wait_sweep(sid, 300);
+    CHECK(s && !strcmp(jstr(s, "state"), "succeeded"), "DSMC sweep completes (%s)", s ? jstr(s, "state") : "timeout");
+    json_t *p0 = json_array_get(json_object_get(s, "points"), 0);
+    CHECK(json_is_number(json_object_get(json_object_get(p0, "stationary_se"), "a02")),
+          "DSMC sweep points carry stationary_se");
+    long long job = json_integer_value(json_object_get(p0, "job"));
+    json_decref(s);
+    char path[128];
+    snprintf(path, sizeof path, "/v1/sweeps/%lld?format=csv", sid);
+    char *csv = http("GET", path, NULL, 0, &st);
+    CHECK(st == 200 && strstr(csv, "a00_1,theta_se,a20_se,a02_se,a11_se,a00_1_se\n") != NULL,
+          "DSMC sweep CSV has the _se columns (%.80s)", csv);
+    free(csv);
+    snprintf(path, sizeof path, "/v1/jobs/%lld/curves?quantity=a02,T_t&format=csv", job);
+    csv = http("GET", path, NULL, 0, &st);
+    CHECK(st == 200 && strncmp(csv, "N,a02,a02_se,T_t,T_t_se\n", 24) == 0, "DSMC curves CSV with errors (%.40s)", csv);
+    free(csv);
+    snprintf(path, sizeof path, "/v1/jobs/%lld/distributions", job);
+    json_t *d = http_json("GET", path, NULL, &st);
+    json_t *h = json_object_get(d, "histograms");
+    CHECK(st == 200 && json_array_size(json_object_get(h, "phi_c")) > 0 &&
+              json_array_size(json_object_get(h, "phi_w")) > 0,
+          "DSMC histograms served (%ld)", st);
+    json_decref(d);
+    char sql[160];
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM curves WHERE job_id=%lld AND a02_se IS NOT NULL "
+             "AND T_t IS NOT NULL", job);
+    CHECK(db_int(sql) == 6, "curve rows hold the errors and T_t (%lld)", db_int(sql));
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM distributions WHERE job_id=%lld AND source='histogram'", job);
+    CHECK(db_int(sql) > 0, "histogram rows stored");
 }
 
 static void t_sigterm(void)
@@ -886,6 +929,21 @@ static void t_pages(void)
     CHECK(seen == total && ordered, "pagination visits all %lld jobs once in order (%lld)", total, seen);
 }
 
+static void t_second_daemon(void)
+{
+    /* A second daemon on a database in use is refused (its recovery would steal running jobs). */
+    pid_t pid = spawn_daemon(g_db);
+    int rc = exit_status(pid, 60);
+    CHECK(rc == 1, "a second daemon on the same database is refused (exit %d)", rc);
+    char log[300], cmd[400];
+    snprintf(log, sizeof log, "%s/daemon.log", g_dir);
+    snprintf(cmd, sizeof cmd, "grep -q 'another roughgasd is using this database' '%s'", log);
+    CHECK(system(cmd) == 0, "refused for the lock, before touching the database or the port");
+    long st;
+    free(http("GET", "/healthz", NULL, 0, &st));
+    CHECK(st == 200, "the first one still answers (%ld)", st);
+}
+
 static void t_newer_schema(void)
 {
     char path[600];
@@ -954,11 +1012,13 @@ int main(int argc, char **argv)
     if (dsmc_ok) {
         t_cancel();
         t_kill9();
+        t_dsmc_results();
         t_sigterm();
     }
     t_pages();
     t_metrics();
     t_recovery(theory_ok);
+    t_second_daemon();
     t_newer_schema();
     int rc = daemon_stop(SIGTERM);
     CHECK(rc == 0, "SIGTERM at the end: exit status 0 (%d)", rc);
