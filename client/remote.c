@@ -2,7 +2,9 @@
  *
  *   submit  [--wait] (--name value … | -)       POST /v1/jobs
  *   status  ID                                    GET  /v1/jobs/ID
- *   wait    ID [--interval S] [--timeout S]       polls GET /v1/jobs/ID until it ends
+ *   wait    ID [--interval S] [--timeout S] [--retry S]   polls GET /v1/jobs/ID until it ends
+ *           (an unanswering daemon is retried for --retry seconds, 30 by default: a restart
+ *           requeues its running jobs, so a wait survives it)
  *   cancel  ID                                    DELETE /v1/jobs/ID
  *   result  ID                                    GET  /v1/jobs/ID/result
  *   curves  ID [--quantity Q] [--format csv|json] GET  /v1/jobs/ID/curves
@@ -40,6 +42,7 @@ typedef struct {
     int wait, all;
     double interval; /* longest pause between polls, seconds */
     double timeout;  /* give up waiting after this many seconds; 0 = never */
+    double retry;    /* while waiting, how long an unanswering daemon is retried, seconds */
     int nrest;
     char **rest;
 } opts;
@@ -54,7 +57,7 @@ typedef struct {
 static const char usage_text[] =
     "usage: roughgas COMMAND [--server URL] …\n"
     "  submit [--wait] --kind theory|dsmc --alpha A --beta B [--name value …] | submit -\n"
-    "  status ID | wait ID [--interval S] [--timeout S] | cancel ID\n"
+    "  status ID | wait ID [--interval S] [--timeout S] [--retry S] | cancel ID\n"
     "  result ID | curves ID [--quantity a02[,theta…]] [--format csv|json] | distributions ID\n"
     "  sweep [--wait] [--format csv|json] --alpha 0.7,0.9 --beta -1:1:0.05 [--name value …]\n"
     "  sweep [--wait] [--format csv|json] -        (body on stdin)\n"
@@ -260,9 +263,29 @@ static int poll_until_done(rg_conn *c, const char *path, const char *what, const
     int tty = isatty(STDERR_FILENO);
     double t0 = now_seconds(), pause = 0.05, maxpause = o->interval > 0 ? o->interval : 0.5;
     int drawn = 0;
+    double outage = -1; /* when the daemon stopped answering, or -1 */
     for (;;) {
         rg_reply r;
         int rc = rg_conn_request(c, "GET", path, NULL, &r);
+        /* No answer or a 5xx: the daemon may be restarting (it requeues the jobs that were
+         * running), so keep polling for --retry seconds before giving up. */
+        if (rc != 0 || r.status >= 500) {
+            double t = now_seconds();
+            if (outage < 0)
+                outage = t;
+            if (t - outage < o->retry && (o->timeout <= 0 || t - t0 <= o->timeout)) {
+                if (tty) {
+                    fprintf(stderr, "\r%s: no answer from %s for %.0f s, retrying\033[K", what,
+                            c->base, t - outage);
+                    drawn = 1;
+                }
+                rg_reply_free(&r);
+                sleep_seconds(0.5);
+                continue;
+            }
+        } else {
+            outage = -1;
+        }
         int ex = reply_status(rc, &r);
         if (ex != RG_EXIT_OK) {
             if (drawn)
@@ -709,25 +732,29 @@ int rg_client_remote(int argc, char **argv)
     const char *cmd = argv[0];
     opts o;
     memset(&o, 0, sizeof o);
+    o.retry = 30;
     const optdef server_opt = {"server", &o.server, NULL, NULL};
     const optdef end = {NULL, NULL, NULL, NULL};
-    optdef defs[10];
+    optdef defs[12];
     int nd = 0, ids = 0; /* ids: how many positional ids the command takes (-1: a job body) */
     defs[nd++] = server_opt;
     if (strcmp(cmd, "submit") == 0) {
         defs[nd++] = (optdef){"wait", NULL, &o.wait, NULL};
         defs[nd++] = (optdef){"interval", NULL, NULL, &o.interval};
         defs[nd++] = (optdef){"timeout", NULL, NULL, &o.timeout};
+        defs[nd++] = (optdef){"retry", NULL, NULL, &o.retry};
         ids = -1;
     } else if (strcmp(cmd, "sweep") == 0) {
         defs[nd++] = (optdef){"wait", NULL, &o.wait, NULL};
         defs[nd++] = (optdef){"format", &o.format, NULL, NULL};
         defs[nd++] = (optdef){"interval", NULL, NULL, &o.interval};
         defs[nd++] = (optdef){"timeout", NULL, NULL, &o.timeout};
+        defs[nd++] = (optdef){"retry", NULL, NULL, &o.retry};
         ids = -1;
     } else if (strcmp(cmd, "wait") == 0) {
         defs[nd++] = (optdef){"interval", NULL, NULL, &o.interval};
         defs[nd++] = (optdef){"timeout", NULL, NULL, &o.timeout};
+        defs[nd++] = (optdef){"retry", NULL, NULL, &o.retry};
         ids = 1;
     } else if (strcmp(cmd, "curves") == 0) {
         defs[nd++] = (optdef){"quantity", &o.quantity, NULL, NULL};

@@ -4,7 +4,8 @@
 # Starts BUILD/roughgasd on a free loopback port with a fresh database in a temp dir, then
 # drives BUILD/roughgas: submit (new, cache hit, stdin body), status, wait (exit codes, silent
 # off a terminal, --timeout), result (equal to `roughgas run --local` for the same theory job),
-# curves as CSV and JSON, cancel of a running DSMC job, sweeps (flags with a list and a range,
+# curves as CSV and JSON, cancel of a running DSMC job, a wait that survives kill -9 and a
+# restart of the daemon, sweeps (flags with a list and a range,
 # stdin body, overlap reuses the points, CSV table), list (--all follows the cursor), find
 # (stored curves by parameters), and the error exit codes: 2 and the
 # server's JSON error for 4xx, 1 and a message naming the URL when the server is unreachable.
@@ -40,19 +41,24 @@ rg_in() { local in=$1; shift; out=$(printf '%s' "$in" | "$R" "$@" --server "$URL
 jqo() { printf '%s' "$out" | jq -r "$@"; }
 jqe() { printf '%s' "$err" | jq -r "$@"; }
 
+# start_on PORT: starts the daemon on the database of this test; 0 when /healthz answers.
+start_on() {
+  local i
+  PORT=$1 URL=http://127.0.0.1:$1
+  "$D" --db "$tmp/rg.db" --listen "127.0.0.1:$PORT" --workers 2 >>"$tmp/daemon.log" 2>&1 &
+  DPID=$!
+  for i in $(seq 200); do
+    kill -0 "$DPID" 2>/dev/null || break
+    if "$R" health --server "$URL" >/dev/null 2>&1; then return 0; fi
+    sleep 0.05
+  done
+  kill -9 "$DPID" 2>/dev/null; wait "$DPID" 2>/dev/null; DPID=
+  return 1
+}
 start_daemon() {
-  local try i
+  local try
   for try in 1 2 3 4 5; do
-    PORT=$((20000 + RANDOM % 40000))
-    URL=http://127.0.0.1:$PORT
-    "$D" --db "$tmp/rg.db" --listen "127.0.0.1:$PORT" --workers 2 >>"$tmp/daemon.log" 2>&1 &
-    DPID=$!
-    for i in $(seq 200); do
-      kill -0 "$DPID" 2>/dev/null || break
-      if "$R" health --server "$URL" >/dev/null 2>&1; then return 0; fi
-      sleep 0.05
-    done
-    kill -9 "$DPID" 2>/dev/null; wait "$DPID" 2>/dev/null; DPID=
+    start_on $((20000 + RANDOM % 40000)) && return 0
   done
   return 1
 }
@@ -176,6 +182,30 @@ check "list --all --limit 2 follows the cursor to all $total jobs ($(jqo '.jobs 
 rg find --kind theory --alpha 0.9 --beta 0.2 --kappa 0.4 --quantity a02
 check "find by parameters returns the stored a02 curve of job $ID" \
   [ "$rc" -eq 0 -a "$(jqo '[.curves[] | select(.job == '"$ID"') | .curves.a02 | length] | .[0]')" = 21 ]
+
+# --- wait survives a daemon killed with -9 and restarted (the running job is requeued) ---------
+rg_in '{"kind":"dsmc","alpha":0.8,"beta":0.5,"particles":10000,"replicas":1,"collisions":200,"seed":'$RANDOM'}' submit -
+KID=$(jqo .id)
+"$R" wait "$KID" --timeout 300 --server "$URL" >"$tmp/kw.out" 2>"$tmp/kw.err" &
+WPID=$!
+for i in $(seq 600); do
+  rg status "$KID"
+  [ "$(jqo .state)" = running ] && break
+  sleep 0.05
+done
+check "the DSMC job to kill under is running ($(jqo .state))" [ "$(jqo .state)" = running ]
+kill -9 "$DPID"; wait "$DPID" 2>/dev/null; DPID=
+sleep 0.5
+restarted=0
+for i in 1 2 3 4 5 6; do start_on "$PORT" && { restarted=1; break; }; sleep 0.5; done
+check "roughgasd restarts on the same port and database" [ "$restarted" -eq 1 ]
+wait "$WPID"; wrc=$?
+out=$(cat "$tmp/kw.out"); err=$(cat "$tmp/kw.err")
+check "wait rode out the restart and exits 0 (rc=$wrc, $err)" [ "$wrc" -eq 0 -a "$(jqo .state)" = succeeded ]
+check "… the job ran a second attempt ($(jqo .attempts))" [ "$(jqo .attempts)" = 2 ]
+rg result "$ID"
+check "the earlier theory result is intact after kill -9" \
+  [ "$rc" -eq 0 -a "$(printf '%s' "$out" | jq -S .)" = "$(printf '%s' "$local_doc" | jq -S .)" ]
 
 # --- a graceful stop -------------------------------------------------------------------------
 kill -TERM "$DPID"; wait "$DPID"; drc=$?; DPID=
