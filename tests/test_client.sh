@@ -184,7 +184,7 @@ check "find by parameters returns the stored a02 curve of job $ID" \
   [ "$rc" -eq 0 -a "$(jqo '[.curves[] | select(.job == '"$ID"') | .curves.a02 | length] | .[0]')" = 21 ]
 
 # --- wait survives a daemon killed with -9 and restarted (the running job is requeued) ---------
-rg_in '{"kind":"dsmc","alpha":0.8,"beta":0.5,"particles":10000,"replicas":1,"collisions":200,"seed":'$RANDOM'}' submit -
+rg_in '{"kind":"dsmc","alpha":0.8,"beta":0.5,"particles":20000,"replicas":1,"collisions":300,"seed":'$RANDOM'}' submit -
 KID=$(jqo .id)
 "$R" wait "$KID" --timeout 300 --server "$URL" >"$tmp/kw.out" 2>"$tmp/kw.err" &
 WPID=$!
