@@ -1,9 +1,9 @@
 /* test_api_concurrency.c — 64 clients at once against a live roughgasd.
  *
  * The test starts the daemon (argv[1]/roughgasd) on a free loopback port with a fresh database,
- * then 64 threads, each with its own libcurl handle, submit the same 8 small theory jobs in
- * rotated orders (so that nearly every submission is a cache hit racing the first one) and poll
- * their states until each job ends. It asserts: one key → one id for every client; exactly one
+ * then 64 threads, each with its own libcurl handle, submit the same 8 small jobs (6 theory,
+ * 2 DSMC) in rotated orders (so that nearly every submission is a cache hit racing the first
+ * one) and poll their states until each job ends. It asserts: one key → one id for every client; exactly one
  * 201 (new) per key and 200 + "cached":true for all the others; states only move forward and
  * progress never goes back; every job ends succeeded; every client reads the same result text;
  * and no job ran twice (attempts = 1, the job list and /metrics count 8 jobs). */
@@ -99,10 +99,16 @@ static int state_rank(const char *s)
 
 static void job_body(int k, char *buf, size_t size)
 {
-    /* Small theory jobs, distinct per k. */
-    snprintf(buf, size, "{\"kind\":\"theory\",\"alpha\":%.2f,\"beta\":%.2f,\"kappa\":0.4,"
-                        "\"collisions\":20,\"samples\":16}",
-             0.55 + 0.05 * k, -0.7 + 0.2 * k);
+    /* Small jobs, distinct per k: theory ones (milliseconds) and two small DSMC ones (a few
+     * tenths of a second), so that clients also see jobs running with progress. */
+    if (k < KEYS - 2)
+        snprintf(buf, size, "{\"kind\":\"theory\",\"alpha\":%.2f,\"beta\":%.2f,"
+                            "\"kappa\":0.4,\"collisions\":20,\"samples\":16}",
+                 0.55 + 0.05 * k, -0.7 + 0.2 * k);
+    else
+        snprintf(buf, size, "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":%.1f,\"particles\":5000,"
+                            "\"replicas\":1,\"collisions\":40,\"samples\":11,\"seed\":%d}",
+                 k == KEYS - 1 ? 0.5 : 0.0, 100 + k);
 }
 
 /* What one client saw. */
@@ -115,6 +121,7 @@ typedef struct {
     int regress;            /* a state or progress went backwards */
     int bad_answers;        /* an answer that was not JSON or lacked a field */
     int polls;
+    int seen_running;       /* polls that found a job running */
     char *result0;          /* the result text of key 0 */
 } client_log;
 
@@ -166,6 +173,7 @@ static void *client(void *arg)
                 if (rk < rank[k] || (rk == rank[k] && p >= 0 && p < progress[k]))
                     lg->regress++;
                 rank[k] = rk;
+                lg->seen_running += rk == 1;
                 if (p >= 0)
                     progress[k] = p;
                 if (rk == 2)
@@ -306,8 +314,9 @@ int main(int argc, char **argv)
         pthread_join(th[i], NULL);
     pthread_barrier_destroy(&start_line);
 
-    int polls = 0;
+    int polls = 0, running_seen = 0;
     for (int i = 0; i < CLIENTS; i++) {
+        running_seen += logs[i].seen_running;
         CHECK(logs[i].bad_answers == 0, "client %d: %d malformed answers", i, logs[i].bad_answers);
         CHECK(logs[i].regress == 0, "client %d: a state or progress went backwards %d times", i,
               logs[i].regress);
@@ -366,7 +375,8 @@ int main(int argc, char **argv)
           "/metrics counts %d jobs finished in all: none ran twice", KEYS);
     free(metrics);
     curl_easy_cleanup(h);
-    printf("%d clients, %d keys, %d status polls\n", CLIENTS, KEYS, polls);
+    printf("%d clients, %d keys, %d status polls (%d saw a job running)\n", CLIENTS, KEYS, polls,
+           running_seen);
 
     /* A graceful stop. */
     kill(pid, SIGTERM);
