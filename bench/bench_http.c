@@ -1,6 +1,6 @@
 /* bench_http.c — HTTP load on a running roughgasd (it starts nothing itself; see bench_http.sh).
  *
- *   bench_http --server http://127.0.0.1:PORT [--workers W] [--connections C]
+ *   bench_http --server http://127.0.0.1:PORT [--workers W (default: /healthz)] [--connections C]
  *              [--requests N] [--submits M] [--duration S] [--particles P] [--collisions X]
  *
  * 1. Saturates the workers: submits W long DSMC jobs (fresh seeds, so no cache hit) and waits
@@ -286,10 +286,10 @@ static int parse_args(int argc, char **argv, config *cf)
             return -1;
         }
     }
-    if (cf->workers < 1 || cf->workers > 64 || cf->connections < 1 || cf->connections > 256 ||
+    if (cf->workers < 0 || cf->workers > 64 || cf->connections < 1 || cf->connections > 256 ||
         cf->requests < 1 || cf->requests > 10000000 || cf->submits < 0 ||
         cf->submits > 10000000 || !(cf->duration > 0 && cf->duration <= 600)) {
-        fprintf(stderr, "bench_http: option out of range (workers 1-64, connections 1-256, "
+        fprintf(stderr, "bench_http: option out of range (workers 0-64 (0: ask /healthz), connections 1-256, "
                         "requests 1-1e7, duration (0, 600] s)\n");
         return -1;
     }
@@ -298,7 +298,7 @@ static int parse_args(int argc, char **argv, config *cf)
 
 int main(int argc, char **argv)
 {
-    config cf = {NULL, 2, 16, 50000, 5000, 30.0, 200000, 2000.0};
+    config cf = {NULL, 0, 16, 50000, 5000, 30.0, 200000, 2000.0};
     if (parse_args(argc, argv, &cf) != 0)
         return 2;
     if (cf.server == NULL) {
@@ -314,15 +314,25 @@ int main(int argc, char **argv)
         return 1;
     json_object_seed(0);
     int ex = 1;
-    int64_t *ids = calloc((size_t)cf.workers, sizeof *ids);
-    char **urls = calloc((size_t)cf.workers, sizeof *urls);
+    int64_t *ids = calloc(64, sizeof *ids);
+    char **urls = calloc(64, sizeof *urls);
     char *first_body = NULL;
     stats st_status = {0}, st_submit = {0};
     json_t *out = json_object();
     if (ids == NULL || urls == NULL || out == NULL)
         goto done;
-    if (request(&cf, "GET", "/healthz", NULL, NULL) != 200) {
+    json_t *health = NULL;
+    long hc = request(&cf, "GET", "/healthz", NULL, &health);
+    json_t *hw = json_object_get(health, "workers");
+    if (cf.workers == 0 && json_is_integer(hw))
+        cf.workers = (int)json_integer_value(hw);
+    json_decref(health);
+    if (hc != 200) {
         fprintf(stderr, "bench_http: no healthy roughgasd at %s\n", cf.server);
+        goto done;
+    }
+    if (cf.workers < 1 || cf.workers > 64) {
+        fprintf(stderr, "bench_http: /healthz gave no worker count; pass --workers\n");
         goto done;
     }
 

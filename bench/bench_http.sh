@@ -37,4 +37,4 @@ if [ -z "$DPID" ]; then
   echo "bench_http.sh: roughgasd did not start" >&2
   exit 1
 fi
-"$H" --server "http://127.0.0.1:$PORT" --workers "$WORKERS" "$@"
+"$H" --server "http://127.0.0.1:$PORT" "$@"
