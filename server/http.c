@@ -31,11 +31,12 @@
 typedef struct {
     rg_buf body;
     int nomem;
+    int started; /* the handler has seen the request once */
     size_t dropped; /* body bytes read past the cap */
     int status;
     double t0;
     char method[12];
-    char url[160];
+    char url[200]; /* as sent, query included (cut past 199 bytes) */
 } req_ctx;
 
 typedef struct {
@@ -794,15 +795,11 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
     (void)version;
     rg_server *srv = cls;
     req_ctx *r = *con_cls;
-    if (r == NULL) {
-        r = calloc(1, sizeof *r);
-        if (r == NULL)
-            return MHD_NO;
-        rg_buf_init(&r->body, RG_MAX_BODY);
-        r->t0 = rg_now();
+    if (r == NULL) /* uri_log could not allocate */
+        return MHD_NO;
+    if (!r->started) {
+        r->started = 1;
         snprintf(r->method, sizeof r->method, "%s", method);
-        snprintf(r->url, sizeof r->url, "%s", url);
-        *con_cls = r;
         return MHD_YES;
     }
     if (*upload_data_size) {
@@ -843,6 +840,22 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
     enum MHD_Result ret = MHD_queue_response(c, (unsigned)rp.status, resp);
     MHD_destroy_response(resp);
     return ret;
+}
+
+/* MHD's first call for a request, with the URI as sent (query included): the request's
+ * context starts here, so that the log line shows what was asked. */
+static void *uri_log(void *cls, const char *uri, struct MHD_Connection *c)
+{
+    (void)cls;
+    (void)c;
+    req_ctx *r = calloc(1, sizeof *r);
+    if (r == NULL)
+        return NULL;
+    rg_buf_init(&r->body, RG_MAX_BODY);
+    r->t0 = rg_now();
+    snprintf(r->method, sizeof r->method, "?");
+    snprintf(r->url, sizeof r->url, "%s", uri);
+    return r;
 }
 
 static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
@@ -886,6 +899,7 @@ int rg_http_start(rg_server *srv, const char *host, int port, int threads)
         MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)256,
         MHD_OPTION_LISTEN_BACKLOG_SIZE, (unsigned)256,
         MHD_OPTION_NOTIFY_COMPLETED, completed, srv,
+        MHD_OPTION_URI_LOG_CALLBACK, uri_log, srv,
         MHD_OPTION_END);
     if (srv->mhd == NULL) {
         rg_log("cannot listen on %s:%d", host, port);
