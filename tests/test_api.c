@@ -1020,8 +1020,8 @@ int main(int argc, char **argv)
     t_recovery(theory_ok);
     t_second_daemon();
     t_newer_schema();
-    int rc = daemon_stop(SIGTERM);
-    CHECK(rc == 0, "SIGTERM at the end: exit status 0 (%d)", rc);
+    int rc = daemon_stop(SIGINT);
+    CHECK(rc == 0, "SIGINT at the end: exit status 0 (%d)", rc);
 
     curl_easy_cleanup(g_curl);
     curl_global_cleanup();
