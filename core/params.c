@@ -68,7 +68,7 @@ static rg_status get_real(const json_t *body, const char *key, int required, dou
     double d = json_number_value(v);
     if (!isfinite(d))
         return rg_fail(err, RG_EINVAL, key, "%s must be finite", key);
-    *x = d;
+    *x = d + 0.0; /* -0 becomes +0: one value, one cache key */
     return RG_OK;
 }
 

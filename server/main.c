@@ -1,6 +1,7 @@
 /* main.c — roughgasd: the daemon. Parses the command line, opens the store (schema applied,
  * jobs of a dead daemon requeued), starts the workers and the HTTP front, then waits for
  * SIGTERM/SIGINT: stop accepting, cancel running jobs back into the queue, exit 0. */
+#include <gsl/gsl_errno.h>
 #include <errno.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -48,6 +49,8 @@ static void usage(void)
 
 int main(int argc, char **argv)
 {
+    /* GSL's default handler aborts the process; the core checks every GSL status itself. */
+    gsl_set_error_handler_off();
     const char *db = NULL, *listen = "127.0.0.1:8080";
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     int workers = cores > 0 ? (int)cores : 1, http_threads = 4;

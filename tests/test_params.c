@@ -92,6 +92,12 @@ int main(void)
     CHECK(canon2 && strcmp(canon, canon2) == 0, "same key: %s vs %s", canon, canon2);
     free(canon);
     free(canon2);
+    /* -0 and 0 are one value and one key. */
+    const char *bz = "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":-0.0}";
+    CHECK(rg_params_from_text(bz, strlen(bz), NULL, &q, &err) == RG_OK, "parse -0");
+    char *cz = rg_params_canonical(&q);
+    CHECK(cz && strstr(cz, "\"beta\":0,") != NULL, "beta -0 canonical: %s", cz ? cz : "(null)");
+    free(cz);
 
     /* Shortest round-trip formatting. */
     const double xs[] = {0.9, 0.1 + 0.2, 1.0 / 3.0, 1e-300, 2.0 / 3.0, 123456789.0, -0.575};
