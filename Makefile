@@ -3,7 +3,7 @@ JOBS    ?= $(shell nproc 2>/dev/null || echo 2)
 DB      ?= var/roughgas.db
 LISTEN  ?= 127.0.0.1:8080
 
-.PHONY: all deps build test serve bench clean
+.PHONY: all deps build test serve bench validate clean
 
 all: build
 
@@ -30,8 +30,14 @@ serve: build
 	  echo '{"kind":"theory","alpha":0.9,"beta":0,"kappa":0.4}' | build/roughgas run --local -; \
 	fi
 
+# Throughput figures (never part of the tests): theory jobs, DSMC collisions/s, HTTP load.
 bench: build
-	@for b in build/bench_*; do echo "== $$b"; $$b; done
+	@for b in build/bench_*; do [ -x "$$b" ] || continue; echo "== $$b"; $$b; done
+	@echo "== bench/bench_http.sh"; bash bench/bench_http.sh build
+
+# The paper's DSMC cases beside the GS theory (minutes).
+validate: build
+	@build/validate_dsmc
 
 clean:
 	rm -rf build
