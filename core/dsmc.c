@@ -127,6 +127,9 @@ rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, do
     double *v = sys->v, *w = sys->w;
     /* Two-temperature Maxwellian: v ~ N(0, T_t = 1), ω ~ N(0, T_r/I) with I = κ/4. */
     for (int64_t i = 0; i < n; i++) {
+        /* Drawing 10^7 particles takes about a second: let a cancel through. */
+        if ((i & 0xffff) == 0 && sys->cancel && __atomic_load_n(sys->cancel, __ATOMIC_RELAXED))
+            return rg_fail(err, RG_ECANCELLED, "", "cancelled while drawing the initial state");
         double g[6];
         gauss2(&sys->rng, &g[0], &g[1]);
         gauss2(&sys->rng, &g[2], &g[3]);
@@ -346,10 +349,11 @@ static int run_replica(run_state *st, rg_dsmc_system *sys, int r)
     for (int i = 0; i < r; i++)
         rg_rng_jump(&rng);
     sys->rescale_below = cfg->rescale_below;
+    sys->cancel = &st->cancel;
     rg_error e;
     if (rg_dsmc_system_init(sys, cfg->alpha, cfg->beta, cfg->kappa, cfg->theta0, &rng, &e) !=
         RG_OK)
-        return 1; /* parameters were validated before: cannot happen */
+        return 1; /* cancelled (the parameters were validated before) */
     uint64_t next_maint = st->maint_step;
     int k = 0;
     while (k < cfg->samples && st->targets[k] == 0)

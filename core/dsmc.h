@@ -65,6 +65,7 @@ typedef struct {
     int scale_exp;            /* v, ω have been multiplied by 2^scale_exp since the start */
     double rescale_below;     /* maintenance rescales when T = (T_t+T_r)/2 falls below this */
     double max_mean_rel;      /* largest |u|/√T_t removed by a maintenance pass */
+    const int *cancel;        /* when not NULL and nonzero, rg_dsmc_system_init stops early */
 } rg_dsmc_system;
 
 /* Allocates the particles of n ≥ 2 (the only allocation; reuse the system for many replicas). */
@@ -72,7 +73,8 @@ rg_status rg_dsmc_system_alloc(rg_dsmc_system *sys, int64_t n, rg_error *err);
 void rg_dsmc_system_free(rg_dsmc_system *sys);
 
 /* Draws the initial two-temperature Maxwellian (T_t = 1, T_r = θ0 exactly after removing the
- * sample's mean velocity and rescaling) from the generator state *rng, and resets the counters. */
+ * sample's mean velocity and rescaling) from the generator state *rng, and resets the counters.
+ * RG_ECANCELLED when *sys->cancel becomes nonzero meanwhile. */
 rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, double kappa,
                               double theta0, const rg_rng *rng, rg_error *err);
 
