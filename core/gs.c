@@ -44,7 +44,9 @@ void rg_gs_moments_eval(double alpha, double beta, double kappa, const rg_gs_sta
 {
     const double at = 0.5 * (1.0 + alpha);
     const double bt = kappa / (1.0 + kappa) * 0.5 * (1.0 + beta);
-    const double k = kappa, th = s->theta;
+    /* Every theta term carries a beta~ factor: for smooth spheres (beta~ = 0) theta enters
+     * nothing, and is not read (it may be infinite there: theta grows without bound). */
+    const double k = kappa, th = bt == 0.0 ? 1.0 : s->theta;
     const double a20 = s->a20, a02 = s->a02, a11 = s->a11, a00 = s->a00_1;
     const double d = 2.0 * a11 - a00;
     const double bk = bt / k; /* beta~/kappa, everywhere below */
@@ -283,14 +285,62 @@ static int brent(gsl_root_fsolver *fs, const gs_coeffs *c, double lo, double hi,
     return 0;
 }
 
+/* Smooth spheres (beta = -1, beta~ = 0): mu02 = mu04 = 0 and no moment depends on theta or a02
+ * (each such term carries beta~), so Eq. (evoa02) reads d ln(1+a02)/dtau = 0: a02 keeps its
+ * initial value, 0 from the Maxwellian. Eqs. (evoa20), (evoa11), (evob) are then linear in
+ * (a20, a11, a00_1) alone and their solution is the stationary point of the cumulants (the
+ * formulas give a11 = a00_1 = 0: their equations are homogeneous in (a11, a00_1), and a20 the
+ * L-form smooth value). Eq. (evotheta) is d ln theta/dtau = (2/3) mu20 >= 0: theta = INFINITY
+ * (alpha < 1), or NAN where mu20 = 0 (alpha = 1: theta stays at theta0). The decoupling is
+ * checked, not assumed: a nonzero a02 row or column is an internal error. */
+static rg_status smooth_stationary(const gs_coeffs *c, rg_gs_state *out, rg_error *err)
+{
+    double F0[RG_GS_DIM], G[RG_GS_DIM][4];
+    rhs_linear(c->alpha, c->beta, c->kappa, 1.0, F0, G);
+    int coupled = F0[2] != 0.0;
+    for (int k = 0; k < 4; k++)
+        coupled |= G[2][k] != 0.0;
+    for (int i = 0; i < RG_GS_DIM; i++)
+        coupled |= G[i][1] != 0.0;
+    if (coupled)
+        return rg_fail(err, RG_EINTERNAL, "beta", "smooth spheres: a02 is not decoupled");
+    static const int rows[3] = {1, 3, 4}, cols[3] = {0, 2, 3}; /* a20, a11, a00_1 */
+    double A[9], b[3], x[3];
+    for (int i = 0; i < 3; i++) {
+        b[i] = -F0[rows[i]];
+        for (int j = 0; j < 3; j++)
+            A[3 * i + j] = G[rows[i]][cols[j]];
+    }
+    gsl_matrix_view Av = gsl_matrix_view_array(A, 3, 3);
+    gsl_vector_view bv = gsl_vector_view_array(b, 3), xv = gsl_vector_view_array(x, 3);
+    size_t pdata[3];
+    gsl_permutation perm = {3, pdata};
+    int sign;
+    gsl_linalg_LU_decomp(&Av.matrix, &perm, &sign);
+    if (gsl_linalg_LU_det(&Av.matrix, sign) == 0.0 ||
+        gsl_linalg_LU_solve(&Av.matrix, &perm, &bv.vector, &xv.vector) != GSL_SUCCESS)
+        return rg_fail(err, RG_ENOROOT, "alpha",
+                       "smooth spheres: the cumulant equations are singular (alpha = %g)",
+                       c->alpha);
+    rg_gs_state s = {1.0, x[0] + 0.0, 0.0, x[1] + 0.0, x[2] + 0.0}; /* + 0.0: no -0 */
+    double f[RG_GS_DIM], r = 0.0;
+    rg_gs_rhs(c->alpha, c->beta, c->kappa, &s, f);
+    for (int i = 1; i < RG_GS_DIM; i++)
+        r = fmax(r, fabs(f[i]));
+    if (!(r < GS_RESIDUAL_TOL) || !physical(&s))
+        return rg_fail(err, RG_ENOROOT, "beta",
+                       "smooth spheres: no physical stationary cumulants (alpha = %g)", c->alpha);
+    s.theta = f[0] > 0.0 ? INFINITY : NAN;
+    *out = s;
+    return RG_OK;
+}
+
 static rg_status stationary_with(gsl_root_fsolver *fs, double alpha, double beta, double kappa,
                                  rg_gs_state *out, rg_error *err)
 {
-    if (!(beta > -1.0))
-        return rg_fail(err, RG_ENOROOT, "beta",
-                       "no stationary state for smooth spheres (beta = -1): rotation decouples "
-                       "from translation, so theta has no stationary value");
     const gs_coeffs c = {alpha, beta, kappa};
+    if (rg_gs_is_smooth(beta))
+        return smooth_stationary(&c, out, err);
     const double tm = rg_gs_theta_maxwell(alpha, beta, kappa);
     if (!(tm > 0.0 && isfinite(tm)))
         return rg_fail(err, RG_ENOROOT, "beta", "the Maxwellian estimate of theta is %g", tm);
@@ -345,9 +395,9 @@ struct rg_gs_work {
     gsl_odeiv2_driver *drv;      /* the one in use: rk, or bdf for a stiff evolution */
     gsl_odeiv2_driver *rk, *bdf; /* explicit rk8pd; implicit msbdf (with ode_jac) */
     gsl_root_fsolver *root;
-    gsl_eigen_nonsymm_workspace *eig;
-    gsl_matrix *J;
-    gsl_vector_complex *eval;
+    gsl_eigen_nonsymm_workspace *eig, *eig3; /* 5 x 5; 3 x 3 for smooth spheres */
+    gsl_matrix *J, *J3;
+    gsl_vector_complex *eval, *eval3;
     /* Accepted steps of the relaxation run: N and y, grown on demand. */
     double *steps;
     size_t nsteps, cap;
@@ -424,12 +474,15 @@ rg_gs_work *rg_gs_work_alloc(void)
     w->eig = gsl_eigen_nonsymm_alloc(RG_GS_DIM);
     w->J = gsl_matrix_alloc(RG_GS_DIM, RG_GS_DIM);
     w->eval = gsl_vector_complex_alloc(RG_GS_DIM);
+    w->eig3 = gsl_eigen_nonsymm_alloc(3);
+    w->J3 = gsl_matrix_alloc(3, 3);
+    w->eval3 = gsl_vector_complex_alloc(3);
     w->cap = 1024;
     w->steps = malloc(w->cap * (ODE_DIM + 1) * sizeof(double));
     w->series = malloc(w->cap * sizeof(double));
     w->Nser = malloc(w->cap * sizeof(double));
-    if (!w->rk || !w->bdf || !w->root || !w->eig || !w->J || !w->eval || !w->steps || !w->series ||
-        !w->Nser) {
+    if (!w->rk || !w->bdf || !w->root || !w->eig || !w->J || !w->eval || !w->eig3 || !w->J3 ||
+        !w->eval3 || !w->steps || !w->series || !w->Nser) {
         rg_gs_work_free(w);
         return NULL;
     }
@@ -446,6 +499,9 @@ void rg_gs_work_free(rg_gs_work *w)
     if (w->eig) gsl_eigen_nonsymm_free(w->eig);
     if (w->J) gsl_matrix_free(w->J);
     if (w->eval) gsl_vector_complex_free(w->eval);
+    if (w->eig3) gsl_eigen_nonsymm_free(w->eig3);
+    if (w->J3) gsl_matrix_free(w->J3);
+    if (w->eval3) gsl_vector_complex_free(w->eval3);
     free(w->steps);
     free(w->series);
     free(w->Nser);
@@ -458,10 +514,14 @@ void rg_gs_work_free(rg_gs_work *w)
  * away from the stationary theta (the 1/theta and theta^2 terms of the moments make the first
  * rates huge). Then the implicit BDF, whose steps grow with the solution's own scale, is the
  * right integrator. tau_slowest <= 0 and stat == NULL: not known. */
-static int is_stiff(double tau_slowest, double theta0, const rg_gs_state *stat)
+static int is_stiff(double beta, double tau_slowest, double theta0, const rg_gs_state *stat)
 {
+    /* Smooth spheres: theta enters no rate, and the cumulants relax in ~1 collision. */
+    if (rg_gs_is_smooth(beta))
+        return 0;
     return tau_slowest > GS_STIFF_TAU ||
-           (stat != NULL && fabs(log(theta0 / stat->theta)) > GS_STIFF_THETA_LOG);
+           (stat != NULL && isfinite(stat->theta) &&
+            fabs(log(theta0 / stat->theta)) > GS_STIFF_THETA_LOG);
 }
 
 /* Sets the coefficients and picks the integrator (rk8pd, or msbdf when stiff). */
@@ -541,11 +601,61 @@ static void jac_y(const gs_coeffs *c, const rg_gs_state *s, double Fy[RG_GS_DIM]
         }
 }
 
+/* Slowest first: largest real part first (insertion sort); conjugate pairs keep the positive
+ * imaginary part first. */
+static void sort_slowest_first(double *re, double *im, int n)
+{
+    for (int i = 1; i < n; i++)
+        for (int j = i; j > 0 && (re[j] > re[j - 1] || (re[j] == re[j - 1] && im[j] > im[j - 1]));
+             j--) {
+            double t = re[j]; re[j] = re[j - 1]; re[j - 1] = t;
+            t = im[j]; im[j] = im[j - 1]; im[j - 1] = t;
+        }
+}
+
+/* Smooth spheres: the cumulant subsystem's four eigenvalues. The a02 row and column of the
+ * Jacobian vanish identically (smooth_stationary checks it), so one eigenvalue is exactly 0 (a02
+ * is conserved) and the other three are those of the (a20, a11, a00_1) block. theta has no
+ * fixed point (ln theta grows at the constant rate (2/3) mu20): re[4] = im[4] = NAN. */
+static rg_status smooth_eigenvalues(rg_gs_work *w, const rg_gs_state *s, double re[RG_GS_DIM],
+                                    double im[RG_GS_DIM], rg_error *err)
+{
+    rg_gs_state t = *s;
+    t.theta = 1.0; /* not read: nothing depends on theta when beta~ = 0 */
+    double Fy[RG_GS_DIM][RG_GS_DIM];
+    jac_y(&w->c, &t, Fy);
+    for (int k = 0; k < RG_GS_DIM; k++)
+        if (Fy[2][k] != 0.0 || (k != 2 && Fy[k][2] != 0.0))
+            return rg_fail(err, RG_EINTERNAL, "beta", "smooth spheres: a02 is not decoupled");
+    static const int idx[3] = {1, 3, 4};
+    double dNdtau = 1.0 - s->a20 / 16.0;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            gsl_matrix_set(w->J3, i, j, Fy[idx[i]][idx[j]] / dNdtau);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            if (!isfinite(gsl_matrix_get(w->J3, i, j)))
+                return rg_fail(err, RG_ENUMERIC, "", "the GS Jacobian is not finite");
+    if (gsl_eigen_nonsymm(w->J3, w->eval3, w->eig3) != GSL_SUCCESS)
+        return rg_fail(err, RG_ENUMERIC, "", "the eigenvalue iteration did not converge");
+    re[0] = im[0] = 0.0;
+    for (int i = 0; i < 3; i++) {
+        gsl_complex z = gsl_vector_complex_get(w->eval3, i);
+        re[i + 1] = GSL_REAL(z);
+        im[i + 1] = GSL_IMAG(z);
+    }
+    sort_slowest_first(re, im, 4);
+    re[4] = im[4] = NAN;
+    return RG_OK;
+}
+
 rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kappa,
                             const rg_gs_state *s, double re[RG_GS_DIM], double im[RG_GS_DIM],
                             rg_error *err)
 {
     work_set(w, alpha, beta, kappa, 0);
+    if (rg_gs_is_smooth(beta))
+        return smooth_eigenvalues(w, s, re, im, err);
     /* At a fixed point the Jacobian in y is similar to the one in x (same eigenvalues), and
      * the one in N is the one in tau divided by dN/dtau = 1 - a20/16. */
     double Fy[RG_GS_DIM][RG_GS_DIM];
@@ -565,14 +675,7 @@ rg_status rg_gs_eigenvalues(rg_gs_work *w, double alpha, double beta, double kap
         re[i] = GSL_REAL(z);
         im[i] = GSL_IMAG(z);
     }
-    /* Slowest first: largest real part first (insertion sort, 5 entries); conjugate pairs
-     * keep the positive imaginary part first. */
-    for (int i = 1; i < RG_GS_DIM; i++)
-        for (int j = i; j > 0 && (re[j] > re[j - 1] || (re[j] == re[j - 1] && im[j] > im[j - 1]));
-             j--) {
-            double t = re[j]; re[j] = re[j - 1]; re[j - 1] = t;
-            t = im[j]; im[j] = im[j - 1]; im[j - 1] = t;
-        }
+    sort_slowest_first(re, im, RG_GS_DIM);
     return RG_OK;
 }
 
@@ -602,16 +705,36 @@ rg_status rg_gs_evolve(rg_gs_work *w, double alpha, double beta, double kappa, d
                        rg_gs_state *out, double *tau, const rg_hooks *hooks, double p0, double p1,
                        rg_error *err)
 {
-    work_set(w, alpha, beta, kappa, is_stiff(tau_slowest, theta0, stat));
+    return rg_gs_evolve_ln(w, alpha, beta, kappa, theta0, stat, tau_slowest, N, n, out, tau, NULL,
+                           hooks, p0, p1, err);
+}
+
+rg_status rg_gs_evolve_ln(rg_gs_work *w, double alpha, double beta, double kappa, double theta0,
+                          const rg_gs_state *stat, double tau_slowest, const double *N, int n,
+                          rg_gs_state *out, double *tau, double *ln_theta, const rg_hooks *hooks,
+                          double p0, double p1, rg_error *err)
+{
+    work_set(w, alpha, beta, kappa, is_stiff(beta, tau_slowest, theta0, stat));
     double y[ODE_DIM] = {log(theta0), 0.0, 0.0, 0.0, 0.0, 0.0};
     double ys[RG_GS_DIM];
-    int settled = 0, have_ys = stat != NULL && y_from_state(stat, ys) == 0;
-    double t = N[0];
+    /* Smooth spheres: the cumulants settle, theta does not (stat->theta is infinite, or NAN at
+     * alpha = 1): only the four cumulants are compared, and ln theta then keeps growing at its
+     * constant rate. */
+    const int smooth = rg_gs_is_smooth(beta), k0 = smooth ? 1 : 0;
+    int settled = 0, have_ys = 0;
+    if (stat != NULL) {
+        rg_gs_state st = *stat;
+        if (smooth)
+            st.theta = 1.0; /* not compared */
+        have_ys = y_from_state(&st, ys) == 0;
+    }
+    double t = N[0], lnrate = 0.0; /* d ln theta/dN once settled */
     for (int i = 0; i < n; i++) {
         double fraction = p0 + (p1 - p0) * i / n;
         if (settled) {
-            /* At the fixed point (to rounding) the state no longer changes and
-             * dtau/dN = 1/(1 - a20/16) is constant. */
+            /* At the fixed point (to rounding) the cumulants no longer change, and
+             * dtau/dN = 1/(1 - a20/16) and d ln theta/dN are constant. */
+            y[0] += lnrate * (N[i] - t);
             y[RG_GS_DIM] += (N[i] - t) / (1.0 - out[i - 1].a20 / 16.0);
             t = N[i];
         } else if (N[i] > t) {
@@ -622,11 +745,19 @@ rg_status rg_gs_evolve(rg_gs_work *w, double alpha, double beta, double kappa, d
         state_from_y(y, &out[i]);
         if (tau)
             tau[i] = y[RG_GS_DIM];
+        if (ln_theta)
+            ln_theta[i] = y[0];
         if (have_ys && !settled) {
             double dev = 0.0;
-            for (int k = 0; k < RG_GS_DIM; k++)
+            for (int k = k0; k < RG_GS_DIM; k++)
                 dev = fmax(dev, fabs(y[k] - ys[k]));
             settled = dev < GS_SETTLED;
+            if (settled && smooth) {
+                double dy[ODE_DIM];
+                if (ode_rhs(t, y, dy, &w->c) != GSL_SUCCESS)
+                    return ode_failed(GSL_EDOM, t, err);
+                lnrate = dy[0];
+            }
         }
         if ((i & 31) == 31 && rg_hooks_progress(hooks, fraction))
             return rg_fail(err, RG_ECANCELLED, "", "cancelled");
@@ -704,13 +835,17 @@ rg_status rg_gs_relax(rg_gs_work *w, double alpha, double beta, double kappa, do
                       const rg_gs_state *stat, double tau_slowest, rg_gs_relaxation *out,
                       const rg_hooks *hooks, double p0, double p1, rg_error *err)
 {
-    work_set(w, alpha, beta, kappa, is_stiff(tau_slowest, theta0, stat));
+    work_set(w, alpha, beta, kappa, is_stiff(beta, tau_slowest, theta0, stat));
     double Xs[RG_GS_DIM];
     for (int q = 0; q < RG_GS_DIM; q++) {
         Xs[q] = quantity(stat, q);
         if (q > 0 && fabs(Xs[q]) < GS_ZERO_CUMULANT)
             Xs[q] = 0.0; /* zero up to rounding: N_r undefined */
     }
+    if (!isfinite(Xs[0]))
+        Xs[0] = 0.0; /* smooth spheres: no stationary theta, N_r undefined */
+    if (!isfinite(tau_slowest))
+        tau_slowest = 0.0; /* only the cumulants' decaying modes matter then */
     /* Evolve step by step until every defined deviation is far under the tolerance (20x) and
      * N is past several slowest relaxation scales, so that no later excursion can cross it. */
     const double far = RG_RELAX_TOL / 20.0;
@@ -817,13 +952,17 @@ rg_status rg_gs_relaxation_periods(double alpha, double beta, double kappa, doub
         return rg_fail(err, RG_ENOMEM, "", "out of memory (GS workspace)");
     rg_gs_state s;
     double re[RG_GS_DIM], im[RG_GS_DIM];
+    const int smooth = rg_gs_is_smooth(beta);
     rg_status st = stationary_with(w->root, alpha, beta, kappa, &s, err);
+    if (st == RG_OK && isnan(s.theta))
+        s.theta = theta0; /* smooth and elastic: theta keeps theta0 */
     if (st == RG_OK)
         st = rg_gs_eigenvalues(w, alpha, beta, kappa, &s, re, im, err);
     if (st == RG_OK) {
-        *tau_slowest = -1.0 / re[0];
-        st = rg_gs_relax(w, alpha, beta, kappa, theta0, &s, *tau_slowest, out, NULL, 0.0, 1.0,
-                         err);
+        /* Smooth spheres: re[0] = 0 (a02 conserved), the run's scale is the slowest decay. */
+        *tau_slowest = smooth ? INFINITY : -1.0 / re[0];
+        st = rg_gs_relax(w, alpha, beta, kappa, theta0, &s, smooth ? -1.0 / re[1] : *tau_slowest,
+                         out, NULL, 0.0, 1.0, err);
     }
     rg_gs_work_free(w);
     return st;

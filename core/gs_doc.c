@@ -1,6 +1,12 @@
 /* gs_doc.c — the theory job's result document (DESIGN.md §3, the API contract):
  * theta_maxwell, stationary, eigenvalues, relaxation, curves and distributions, computed by the
- * GS theory of gs.c with one workspace per job. */
+ * GS theory of gs.c with one workspace per job.
+ *
+ * Smooth spheres (beta = -1, see gs.h) succeed with: "stationary" holding the cumulants' fixed
+ * point, "theta": null (it grows without bound; theta0 itself at alpha = 1, where it stays) and
+ * a "note"; "eigenvalues" the four of the cumulant subsystem (the first exactly 0: a02 is
+ * conserved); "relaxation": "tau_slowest" null, N_r of theta null, "max" over the defined ones
+ * (a20's), and a "note"; "curves" with "ln_theta" besides "theta" (null where exp overflows). */
 #include <math.h>
 #include <stdlib.h>
 
@@ -23,9 +29,10 @@ static json_t *state_obj(const rg_gs_state *s)
                      num(s->a02), "a11", num(s->a11), "a00_1", num(s->a00_1));
 }
 
-/* Builds the curves object from the evolution on the job's grid. NULL on OOM. */
-static json_t *curves_obj(const double *N, const double *tau, const rg_gs_state *s, int n,
-                          double *col)
+/* Builds the curves object from the evolution on the job's grid (with ln theta when ln_theta
+ * is given). NULL on OOM. */
+static json_t *curves_obj(const double *N, const double *tau, const double *ln_theta,
+                          const rg_gs_state *s, int n, double *col)
 {
     json_t *o = json_object();
     if (o == NULL)
@@ -39,6 +46,8 @@ static json_t *curves_obj(const double *N, const double *tau, const rg_gs_state 
                    : q == 3 ? s[i].a11 : s[i].a00_1;
         bad |= json_object_set_new(o, names[q], rg_json_array_of(col, n));
     }
+    if (ln_theta && !bad)
+        bad |= json_object_set_new(o, "ln_theta", rg_json_array_of(ln_theta, n));
     if (bad) {
         json_decref(o);
         return NULL;
@@ -52,11 +61,13 @@ rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
     const int n = p->samples;
     rg_status st = RG_OK;
     rg_gs_work *w = rg_gs_work_alloc();
+    const int smooth = rg_gs_is_smooth(be);
     double *N = malloc((size_t)n * sizeof *N), *tau = malloc((size_t)n * sizeof *tau);
+    double *lnth = malloc((size_t)n * sizeof *lnth);
     double *col = malloc((size_t)(n > DIST_POINTS ? n : DIST_POINTS) * sizeof *col);
     rg_gs_state *curve = malloc((size_t)n * sizeof *curve);
     double x[DIST_POINTS], phi_c[DIST_POINTS], phi_w[DIST_POINTS];
-    if (w == NULL || N == NULL || tau == NULL || col == NULL || curve == NULL) {
+    if (w == NULL || N == NULL || tau == NULL || lnth == NULL || col == NULL || curve == NULL) {
         st = rg_fail(err, RG_ENOMEM, "samples", "out of memory for a theory job of %d samples", n);
         goto done;
     }
@@ -67,10 +78,15 @@ rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
     rg_gs_relaxation nr;
     if ((st = rg_gs_stationary_work(w, al, be, ka, &stat, err)) != RG_OK)
         goto done;
+    if (isnan(stat.theta))
+        stat.theta = p->theta0; /* smooth and elastic: theta keeps theta0 */
     if ((st = rg_gs_eigenvalues(w, al, be, ka, &stat, re, im, err)) != RG_OK)
         goto done;
-    double tau_slowest = -1.0 / re[0];
-    if (!(re[0] < 0.0)) {
+    /* Smooth spheres: re[0] = 0 is the conserved a02 (no relaxation: tau_slowest infinite);
+     * the evolution's own scale is the slowest decaying mode, re[1]. */
+    double tau_slowest = smooth ? INFINITY : -1.0 / re[0];
+    double tau_run = smooth ? -1.0 / re[1] : tau_slowest;
+    if (!smooth && !(re[0] < 0.0)) {
         st = rg_fail(err, RG_ENUMERIC, "beta",
                      "the stationary state is not stable (eigenvalue with Re = %g >= 0)", re[0]);
         goto done;
@@ -79,14 +95,14 @@ rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
         st = rg_fail(err, RG_ECANCELLED, "", "cancelled");
         goto done;
     }
-    if ((st = rg_gs_relax(w, al, be, ka, p->theta0, &stat, tau_slowest, &nr, hooks, 0.05, 0.5,
+    if ((st = rg_gs_relax(w, al, be, ka, p->theta0, &stat, tau_run, &nr, hooks, 0.05, 0.5,
                           err)) != RG_OK)
         goto done;
 
     /* The evolution on the job's grid, and the GS marginals at the stationary state. */
     rg_grid_fill(p, N);
-    st = rg_gs_evolve(w, al, be, ka, p->theta0, &stat, tau_slowest, N, n, curve, tau, hooks, 0.5,
-                      0.95, err);
+    st = rg_gs_evolve_ln(w, al, be, ka, p->theta0, &stat, tau_run, N, n, curve, tau, lnth, hooks,
+                         0.5, 0.95, err);
     if (st != RG_OK)
         goto done;
     for (int i = 0; i < DIST_POINTS; i++)
@@ -94,21 +110,45 @@ rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
     rg_gs_marginals(&stat, x, DIST_POINTS, phi_c, phi_w);
 
     json_t *eig = json_array();
-    for (int i = 0; eig && i < RG_GS_DIM; i++)
+    for (int i = 0; eig && i < RG_GS_DIM && isfinite(re[i]); i++)
         if (json_array_append_new(eig, json_pack("{s:f,s:f}", "re", re[i], "im", im[i]))) {
             json_decref(eig);
             eig = NULL;
         }
     int bad = eig == NULL;
     bad |= json_object_set_new(doc, "theta_maxwell", num(rg_gs_theta_maxwell(al, be, ka)));
-    bad |= json_object_set_new(doc, "stationary", state_obj(&stat));
+    json_t *so = state_obj(&stat);
+    json_t *ro = json_pack("{s:o,s:{s:o,s:o,s:o,s:o,s:o,s:o}}", "tau_slowest", num(tau_slowest),
+                           "N_r", "theta", num(nr.theta), "a20", num(nr.a20), "a02", num(nr.a02),
+                           "a11", num(nr.a11), "a00_1", num(nr.a00_1), "max", num(nr.max));
+    bad |= so == NULL || ro == NULL;
+    if (smooth && !bad) {
+        bad |= json_object_set_new(
+            so, "note",
+            json_string(al < 1.0
+                            ? "smooth spheres (beta = -1): rotation decouples, T_r stays constant "
+                              "while T_t cools, so theta grows without bound (d ln theta/dtau = "
+                              "(2/3) mu20 > 0) and has no stationary value; a02 keeps its initial "
+                              "value 0; a20, a11, a00_1 are the fixed point of their own equations. "
+                              "Not the beta -> -1 limit of the rough-sphere stationary state, "
+                              "which has theta_s ~ (1+beta)^-2 and a02 != 0"
+                            : "elastic smooth spheres (alpha = 1, beta = -1): no energy exchange, "
+                              "theta keeps theta0 and the Maxwellian is stationary"));
+        bad |= json_object_set_new(
+            ro, "note",
+            json_string("smooth spheres: the eigenvalues are the four of the cumulant subsystem "
+                        "(theta is left out: no rate depends on it, and d ln theta/dtau = "
+                        "(2/3) mu20 is a constant drift, > 0 for alpha < 1); the first, exactly "
+                        "0, is a02, which is conserved, so tau_slowest is null (infinite); the "
+                        "other three are the decay rates of a20, a11, a00_1. N_r is null where "
+                        "the stationary value is undefined (theta for alpha < 1) or zero; max is "
+                        "over the defined ones"));
+    }
+    bad |= json_object_set_new(doc, "stationary", so);
     bad |= json_object_set_new(doc, "eigenvalues", eig);
-    bad |= json_object_set_new(
-        doc, "relaxation",
-        json_pack("{s:o,s:{s:o,s:o,s:o,s:o,s:o,s:o}}", "tau_slowest", num(tau_slowest), "N_r",
-                  "theta", num(nr.theta), "a20", num(nr.a20), "a02", num(nr.a02), "a11",
-                  num(nr.a11), "a00_1", num(nr.a00_1), "max", num(nr.max)));
-    bad |= json_object_set_new(doc, "curves", curves_obj(N, tau, curve, n, col));
+    bad |= json_object_set_new(doc, "relaxation", ro);
+    bad |= json_object_set_new(doc, "curves", curves_obj(N, tau, smooth ? lnth : NULL, curve, n,
+                                                         col));
     bad |= json_object_set_new(doc, "distributions",
                                json_pack("{s:o,s:o,s:o,s:o}", "c", rg_json_array_of(x, DIST_POINTS),
                                          "phi_c", rg_json_array_of(phi_c, DIST_POINTS), "w",
@@ -124,6 +164,7 @@ done:
     rg_gs_work_free(w);
     free(N);
     free(tau);
+    free(lnth);
     free(col);
     free(curve);
     return st;

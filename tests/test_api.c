@@ -672,18 +672,37 @@ static void t_sweeps(void)
     CHECK(s && strcmp(jstr(s, "state"), "succeeded") == 0, "partial sweep completes");
     json_decref(s);
     CHECK(db_int("SELECT count(*) FROM jobs") == rows + 3, "3 new job rows");
-    /* A point that fails (smooth spheres have no stationary theta) fails alone. */
+    /* Smooth spheres (beta = -1) succeed: the cumulants' stationary point, theta null (it grows
+     * without bound). */
     s = http_json("POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":[-1,0]}", &st);
+    sid = json_integer_value(json_object_get(s, "id"));
+    json_decref(s);
+    s = wait_sweep(sid, 120);
+    pts = json_object_get(s, "points");
+    const json_t *p0 = json_object_get(json_array_get(pts, 0), "stationary");
+    CHECK(s && !strcmp(jstr(s, "state"), "succeeded") &&
+              !strcmp(jstr(json_array_get(pts, 0), "state"), "succeeded") &&
+              json_is_null(json_object_get(p0, "theta")) &&
+              json_is_number(json_object_get(p0, "a20")) &&
+              json_number_value(json_object_get(p0, "a02")) == 0.0,
+          "a beta = -1 point succeeds with theta null and a02 = 0");
+    json_decref(s);
+    /* A point that fails fails alone. A genuinely failing theory job: theta0 = 1e-300 (valid,
+     * in (0, 1e6]) makes the first GS rates overflow at beta = 0 (the evolution fails at N = 0,
+     * RG_ENUMERIC), while at beta = -1 no rate depends on theta, so that point succeeds. If the
+     * evolution learns to start from such a theta0, this needs another failing job. */
+    s = http_json("POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":0.9,\"theta0\":1e-300,"
+                  "\"beta\":[-1,0]}", &st);
     sid = json_integer_value(json_object_get(s, "id"));
     json_decref(s);
     s = wait_sweep(sid, 120);
     pts = json_object_get(s, "points");
     CHECK(s && !strcmp(jstr(s, "state"), "finished_with_errors") &&
               json_integer_value(json_object_get(s, "failed")) == 1 &&
-              !strcmp(jstr(json_array_get(pts, 0), "state"), "failed") &&
-              json_is_null(json_object_get(json_array_get(pts, 0), "stationary")) &&
-              !strcmp(jstr(json_array_get(pts, 1), "state"), "succeeded"),
-          "a failed point (beta = -1) is reported as such, the others succeed");
+              !strcmp(jstr(json_array_get(pts, 1), "state"), "failed") &&
+              json_is_null(json_object_get(json_array_get(pts, 1), "stationary")) &&
+              !strcmp(jstr(json_array_get(pts, 0), "state"), "succeeded"),
+          "a failed point (theta0 = 1e-300 at beta = 0) is reported as such, the other succeeds");
     json_decref(s);
 }
 

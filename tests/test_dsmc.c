@@ -278,8 +278,9 @@ static void test_refusals(void)
     }
 }
 
-/* The averaging window's source through the job layer: the job's average_from, the GS N_r, or
- * the second half with a note when there is no GS stationary state (smooth spheres). */
+/* The averaging window's source through the job layer: the job's average_from, the GS N_r (for
+ * smooth spheres that of a20, the one quantity with a defined GS N_r there), or the second half
+ * with a note when the run is shorter than the GS N_r allows. */
 static void test_window_source(void)
 {
     static const struct {
@@ -290,6 +291,9 @@ static void test_window_source(void)
          "\"collisions\":20,\"samples\":11,\"spacing\":\"linear\",\"average_from\":6}",
          "job", 6},
         {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":-1,\"particles\":500,\"replicas\":2,"
+         "\"collisions\":20,\"samples\":11,\"spacing\":\"linear\"}",
+         "gs_N_r", NAN},
+        {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":-0.9,\"particles\":500,\"replicas\":2,"
          "\"collisions\":20,\"samples\":11,\"spacing\":\"linear\"}",
          "last_half", 10},
         {"{\"kind\":\"dsmc\",\"alpha\":0.7,\"beta\":0,\"particles\":500,\"replicas\":2,"

@@ -19,10 +19,11 @@ rc=$?
 check "bad alpha exits 2" '[ $rc -eq 2 ]'
 check "error names alpha" '[[ "$err" == *"\"field\":\"alpha\""* ]]'
 
-err=$(echo '{"kind":"theory","alpha":0.9,"beta":-1}' | "$B/roughgas" run --local - 2>&1 >/dev/null)
+out=$(echo '{"kind":"theory","alpha":0.9,"beta":-1}' | "$B/roughgas" run --local -)
 rc=$?
-check "smooth spheres fail (nonzero exit)" '[ $rc -ne 0 ]'
-check "smooth spheres error names beta" '[[ "$err" == *"\"field\":\"beta\""* ]]'
+check "smooth spheres succeed" '[ $rc -eq 0 ]'
+check "smooth spheres: stationary theta null" '[[ "$out" == *"\"stationary\":{\"theta\":null,\"a20\":-0.01477553695"* ]]'
+check "smooth spheres: a note" '[[ "$out" == *"\"note\":\"smooth spheres"* ]]'
 
 csv=$("$B/roughgas" run --local --alpha 0.7 --beta -0.575 --samples 20 --curves csv)
 check "csv header" '[[ "$(echo "$csv" | head -1)" == "N,tau,theta,a20,a02,a11,a00_1" ]]'

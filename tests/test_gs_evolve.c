@@ -228,12 +228,119 @@ int main(void)
         CHECK(prev > 1e3, "alpha 0.9, beta -0.99: N_r = %g > 10^3", prev);
     }
 
-    /* Smooth spheres: no stationary state, so no relaxation period. */
+    /* Smooth spheres (beta = -1): the cumulants relax, theta does not. For each (alpha, kappa):
+     * the evolution integrated all the way ends at the stationary cumulants, the stationary
+     * shortcut gives the same curves, a02 stays 0, ln theta grows at the constant late rate
+     * (2/3) mu20/(1 - a20/16) per collision; N_r is a20's alone, tau_slowest infinite. */
     {
-        double tau_s;
-        rg_gs_relaxation nr;
-        CHECK(rg_gs_relaxation_periods(0.9, -1.0, 0.4, 1.0, &nr, &tau_s, &err) == RG_ENOROOT,
-              "beta -1: RG_ENOROOT");
+        typedef struct { double alpha, kappa, theta0; } sm_case;
+        static const sm_case sm[] = {{0.9, 0.4, 1.0}, {0.7, 0.1, 1.0}, {0.0, 2.0 / 3, 1.0},
+                                     {0.5, 0.4, 1e-3}, {0.99, 0.05, 50.0}};
+        for (size_t i = 0; i < LEN(sm); i++) {
+            const sm_case *e = &sm[i];
+            rg_gs_state s, c2[NG];
+            double re[RG_GS_DIM], im[RG_GS_DIM], tau2[NG], lt[NG], lt2[NG];
+            if (!CHECK(rg_gs_stationary_work(w, e->alpha, -1.0, e->kappa, &s, &err) == RG_OK &&
+                           rg_gs_eigenvalues(w, e->alpha, -1.0, e->kappa, &s, re, im, &err) ==
+                               RG_OK,
+                       "smooth: %s", err.message))
+                continue;
+            log_grid(N, NG, 200.0);
+            CHECK(rg_gs_evolve_ln(w, e->alpha, -1.0, e->kappa, e->theta0, NULL, 0.0, N, NG, c,
+                                  tau, lt, NULL, 0, 1, &err) == RG_OK &&
+                      rg_gs_evolve_ln(w, e->alpha, -1.0, e->kappa, e->theta0, &s, INFINITY, N, NG,
+                                      c2, tau2, lt2, NULL, 0, 1, &err) == RG_OK,
+                  "smooth evolve: %s", err.message);
+            const rg_gs_state *f = &c[NG - 1];
+            CHECK(fabs(f->a20 - s.a20) < 1e-10 && fabs(f->a11) < 1e-12 && fabs(f->a00_1) < 1e-12,
+                  "smooth (%g, %g): ends at a20 %.12g a11 %g a00_1 %g vs %.12g", e->alpha,
+                  e->kappa, f->a20, f->a11, f->a00_1, s.a20);
+            double d = 0.0, a02max = 0.0;
+            for (int j = 0; j < NG; j++) {
+                a02max = fmax(a02max, fabs(c[j].a02));
+                for (int q = 1; q < 5; q++)
+                    d = fmax(d, fabs(q_of(&c[j], q) - q_of(&c2[j], q)));
+                d = fmax(d, fabs(lt[j] - lt2[j]) / fmax(1.0, fabs(lt[j])));
+                CHECK(c[j].theta == exp(lt[j]), "theta = exp(ln theta)");
+            }
+            CHECK(a02max == 0.0, "smooth: a02 stays 0 (max %g)", a02max);
+            CHECK(d < 1e-9, "smooth: shortcut curves differ by %g", d);
+            CHECK_NEAR(lt[0], log(e->theta0), 1e-15, "ln theta starts at ln theta0");
+            double M = 1.0 - e->alpha * e->alpha;
+            double slope = (lt[NG - 1] - lt[NG - 2]) / (N[NG - 1] - N[NG - 2]);
+            CHECK_NEAR(slope, 2.0 / 3 * M * (1.0 + 3.0 * s.a20 / 16.0) / (1.0 - s.a20 / 16.0),
+                       1e-9, "smooth: d ln theta/dN");
+            double tau_s;
+            rg_gs_relaxation nr;
+            if (CHECK(rg_gs_relaxation_periods(e->alpha, -1.0, e->kappa, e->theta0, &nr, &tau_s,
+                                               &err) == RG_OK,
+                      "smooth N_r: %s", err.message)) {
+                CHECK(isnan(nr.theta) && isnan(nr.a02) && isnan(nr.a11) && isnan(nr.a00_1),
+                      "smooth: N_r of theta and the zero cumulants undefined");
+                CHECK(nr.a20 > 0.0 && nr.a20 < 10.0 && nr.max == nr.a20,
+                      "smooth: N_r max = N_r a20 = %g", nr.a20);
+                CHECK(isinf(tau_s) && tau_s > 0, "smooth: tau_slowest infinite");
+                /* N_r of a20 against a fine uniform grid. */
+                enum { NF = 2001 };
+                double Nf[NF], X[NF];
+                static rg_gs_state cf[NF];
+                for (int j = 0; j < NF; j++)
+                    Nf[j] = 0.01 * j;
+                rg_gs_evolve(w, e->alpha, -1.0, e->kappa, e->theta0, NULL, 0.0, Nf, NF, cf, NULL,
+                             NULL, 0, 1, &err);
+                for (int j = 0; j < NF; j++)
+                    X[j] = cf[j].a20;
+                double fine = rg_relaxation_period(Nf, X, NF, s.a20, RG_RELAX_TOL);
+                CHECK(fabs(fine - nr.a20) < 0.01, "smooth N_r a20 %.6g vs fine grid %.6g", nr.a20,
+                      fine);
+            }
+        }
+        /* To N = 1e8: nothing overflows but theta itself (exp(ln theta) past ~709.78), which is
+         * +inf there while ln theta stays exact; the cumulants stay at their fixed point. */
+        double Nl[4] = {0.0, 1e3, 1e6, 1e8}, ltl[4];
+        rg_gs_state s, cl[4];
+        rg_gs_stationary_work(w, 0.9, -1.0, 0.4, &s, &err);
+        CHECK(rg_gs_evolve_ln(w, 0.9, -1.0, 0.4, 1.0, &s, INFINITY, Nl, 4, cl, NULL, ltl, NULL, 0,
+                              1, &err) == RG_OK,
+              "smooth to 1e8: %s", err.message);
+        double rate = 2.0 / 3 * 0.19 * (1.0 + 3.0 * s.a20 / 16.0) / (1.0 - s.a20 / 16.0);
+        CHECK(isfinite(cl[1].theta) && isinf(cl[3].theta) && isfinite(ltl[3]),
+              "theta finite at 1e3, +inf at 1e8; ln theta finite (%g)", ltl[3]);
+        CHECK(fabs((ltl[3] - ltl[2]) / (Nl[3] - Nl[2]) / rate - 1.0) < 1e-12,
+              "ln theta grows at the constant rate to 1e8");
+        CHECK(cl[3].a20 == cl[2].a20 && cl[3].a02 == 0.0, "cumulants fixed");
+    }
+
+    /* beta -> -1+: on a fixed horizon (N <= 30) the evolution tends to the smooth one, linearly
+     * in 1 + beta (alpha 0.9, kappa 0.4). It does not do so uniformly in N: the stationary
+     * state of beta = -1 + eps is another state (test_gs_stationary), reached after
+     * ~1/eps collisions. */
+    {
+        enum { NC = 61 };
+        double Nc[NC], l0[NC], l1[NC];
+        rg_gs_state c0[NC], c1[NC];
+        for (int j = 0; j < NC; j++)
+            Nc[j] = 0.5 * j;
+        rg_gs_evolve_ln(w, 0.9, -1.0, 0.4, 1.0, NULL, 0.0, Nc, NC, c0, NULL, l0, NULL, 0, 1,
+                        &err);
+        static const double eps[] = {1e-4, 1e-6};
+        double dev[2];
+        for (int k = 0; k < 2; k++) {
+            CHECK(rg_gs_evolve_ln(w, 0.9, -1.0 + eps[k], 0.4, 1.0, NULL, 0.0, Nc, NC, c1, NULL,
+                                  l1, NULL, 0, 1, &err) == RG_OK,
+                  "%s", err.message);
+            double d = 0.0;
+            for (int j = 0; j < NC; j++) {
+                for (int q = 1; q < 5; q++)
+                    d = fmax(d, fabs(q_of(&c0[j], q) - q_of(&c1[j], q)));
+                d = fmax(d, fabs(l0[j] - l1[j]) / fmax(1.0, fabs(l0[j])));
+            }
+            dev[k] = d;
+        }
+        printf("beta = -1 + 1e-4 / 1e-6 vs smooth, N <= 30: max deviation %.3g / %.3g\n", dev[0],
+               dev[1]);
+        CHECK(dev[0] < 1e-3 && dev[1] < dev[0] / 50.0,
+              "continuity at beta -> -1 on a fixed horizon: %g, %g", dev[0], dev[1]);
     }
     /* One long grid interval (N = 0 to 1e8, nearly smooth spheres) is still cancellable. */
     {

@@ -27,7 +27,8 @@ static const job_case cases[] = {
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"theta0\":1e-6}", RG_OK, ""},
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0.9,\"theta0\":1e6}", RG_OK, ""},
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":-0.99999,\"collisions\":1e8}", RG_OK, ""},
-    {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":-1}", RG_ENOROOT, "beta"},
+    /* smooth spheres: the cumulants' stationary point, theta null (checked below) */
+    {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":-1}", RG_OK, ""},
     {"{\"kind\":\"theory\",\"alpha\":1.2,\"beta\":0}", RG_EINVAL, "alpha"},
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":-1.5}", RG_EINVAL, "beta"},
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"kappa\":1}", RG_EINVAL, "kappa"},
@@ -58,6 +59,22 @@ static double get(const json_t *o, const char *path)
     return json_is_number(v) ? json_number_value(v) : NAN;
 }
 
+/* Whether a JSON text has a bare nan/inf/Infinity value (not inside a string, where the notes
+ * may say "infinite"): a value token starts after ':', ',', '[' or '-'. */
+static int bare_nonfinite(const char *t)
+{
+    int in_str = 0;
+    for (const char *p = t; *p; p++) {
+        if (*p == '"' && (p == t || p[-1] != '\\'))
+            in_str = !in_str;
+        else if (!in_str && strchr(":,[-", *p) &&
+                 (!strncmp(p + 1, "nan", 3) || !strncmp(p + 1, "inf", 3) ||
+                  !strncmp(p + 1, "Inf", 3) || !strncmp(p + 1, "NaN", 3)))
+            return 1;
+    }
+    return 0;
+}
+
 typedef struct { int calls, cancel_at; double last; int monotone; } prog;
 
 static int on_progress(void *ctx, double f)
@@ -77,7 +94,9 @@ int main(void)
         rg_status s = run(cases[i].body, NULL, &doc, &err);
         CHECK(s == cases[i].code, "%s: status %d, expected %d (%s)", cases[i].body, s,
               cases[i].code, err.message);
-        if (s == RG_OK) { /* the evolution reaches the stationary state */
+        if (s == RG_OK && json_is_number(json_object_get(json_object_get(doc, "stationary"),
+                                                         "theta"))) {
+            /* the evolution reaches the stationary state */
             const json_t *th = json_object_get(json_object_get(doc, "curves"), "theta");
             double end = json_number_value(json_array_get(th, json_array_size(th) - 1));
             double ths = json_number_value(
@@ -164,6 +183,77 @@ int main(void)
               "max ignores the undefined ones");
     }
     json_decref(doc);
+
+    /* Smooth spheres (beta = -1) for several alpha and kappa: the job succeeds with the
+     * cumulants' stationary point (a02 = 0, a11 = a00_1 = 0, a20 that of rg_gs_stationary),
+     * "theta": null and a note (theta0 at alpha = 1, where theta stays), the four eigenvalues
+     * of the cumulant subsystem (the first 0), tau_slowest null, N_r of theta null and max =
+     * N_r of a20, curves ending at the stationary cumulants with ln_theta beside theta (null
+     * where exp(ln theta) overflows), and a document that serializes without nan/inf. */
+    typedef struct { double alpha, kappa, collisions; } smooth_job;
+    static const smooth_job sj[] = {{0.9, 0.4, 1000}, {0.5, 0.1, 1e4}, {0.0, 2.0 / 3, 1e8},
+                                    {0.99, 0.05, 1e8}, {1.0, 0.4, 1000}};
+    for (size_t i = 0; i < LEN(sj); i++) {
+        char body[200];
+        snprintf(body, sizeof body,
+                 "{\"kind\":\"theory\",\"alpha\":%g,\"beta\":-1,\"kappa\":%.17g,"
+                 "\"collisions\":%g,\"theta0\":2,\"samples\":80}",
+                 sj[i].alpha, sj[i].kappa, sj[i].collisions);
+        s = run(body, NULL, &doc, &err);
+        if (!CHECK(s == RG_OK && doc, "%s: %s", body, err.message)) {
+            json_decref(doc);
+            continue;
+        }
+        rg_gs_state st;
+        rg_gs_stationary(sj[i].alpha, -1.0, sj[i].kappa, &st, &err);
+        const json_t *so = json_object_get(doc, "stationary");
+        const int elastic = sj[i].alpha == 1.0;
+        CHECK(elastic ? get(doc, "stationary.theta") == 2.0
+                      : json_is_null(json_object_get(so, "theta")),
+              "%s: stationary theta null (theta0 when elastic)", body);
+        CHECK(json_is_string(json_object_get(so, "note")) &&
+                  json_is_string(json_object_get(json_object_get(doc, "relaxation"), "note")),
+              "%s: notes present", body);
+        CHECK(get(doc, "stationary.a02") == 0.0 && get(doc, "stationary.a20") == st.a20 &&
+                  fabs(get(doc, "stationary.a11")) < 1e-15 &&
+                  fabs(get(doc, "stationary.a00_1")) < 1e-15,
+              "%s: stationary cumulants", body);
+        const json_t *eig = json_object_get(doc, "eigenvalues");
+        CHECK(json_array_size(eig) == 4 && get(json_array_get(eig, 0), "re") == 0.0 &&
+                  get(json_array_get(eig, 1), "re") < 0.0 &&
+                  get(json_array_get(eig, 3), "re") <= get(json_array_get(eig, 1), "re"),
+              "%s: four eigenvalues, the first 0", body);
+        const json_t *rel = json_object_get(doc, "relaxation"),
+                     *nr = json_object_get(rel, "N_r");
+        CHECK(json_is_null(json_object_get(rel, "tau_slowest")), "%s: tau_slowest null", body);
+        CHECK(elastic ? get(doc, "relaxation.N_r.theta") == 0.0 &&
+                            get(doc, "relaxation.N_r.max") == 0.0
+                      : json_is_null(json_object_get(nr, "theta")) &&
+                            get(doc, "relaxation.N_r.max") == get(doc, "relaxation.N_r.a20") &&
+                            get(doc, "relaxation.N_r.a20") > 0.0,
+              "%s: N_r theta null, max = N_r a20", body);
+        CHECK(json_is_null(json_object_get(nr, "a02")) && json_is_null(json_object_get(nr, "a11")),
+              "%s: N_r of zero cumulants null", body);
+        const json_t *cv = json_object_get(doc, "curves");
+        const json_t *lt = json_object_get(cv, "ln_theta"), *th = json_object_get(cv, "theta");
+        size_t n = json_array_size(lt);
+        CHECK(n == 80 && json_array_size(th) == 80, "%s: ln_theta curve", body);
+        int ok = 1;
+        for (size_t k = 0; k < n; k++) {
+            double l = json_number_value(json_array_get(lt, k));
+            const json_t *t = json_array_get(th, k);
+            ok &= json_is_number(json_array_get(lt, k));
+            ok &= l > 709.0 ? json_is_null(t) || json_number_value(t) > 1e307
+                            : fabs(json_number_value(t) / exp(l) - 1.0) < 1e-14;
+        }
+        CHECK(ok, "%s: theta = exp(ln_theta), null past overflow", body);
+        double a20end = json_number_value(json_array_get(json_object_get(cv, "a20"), n - 1));
+        CHECK(fabs(a20end - st.a20) < 1e-10, "%s: a20 ends at %.12g vs %.12g", body, a20end, st.a20);
+        char *text = rg_json_dump(doc);
+        CHECK(text && !bare_nonfinite(text), "%s: serializes", body);
+        free(text);
+        json_decref(doc);
+    }
 
     /* Cancellation: the job stops at the first progress call that asks it to, with no doc. */
     for (int at = 1; at <= 3; at++) {
