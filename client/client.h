@@ -3,6 +3,7 @@
 #define RG_CLIENT_H
 
 #include <jansson.h>
+#include <stdio.h>
 
 #include "rg_error.h"
 
@@ -25,5 +26,8 @@ int rg_client_run_local(int argc, char **argv);
 /* The commands over the HTTP API (submit, status, wait, cancel, result, curves, sweep):
  * argv[0] is the command. Returns an exit status. */
 int rg_client_remote(int argc, char **argv);
+
+/* The usage lines of the HTTP commands. */
+void rg_client_remote_usage(FILE *f);
 
 #endif

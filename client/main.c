@@ -7,12 +7,11 @@
 
 static void usage(FILE *f)
 {
-    fputs("usage:\n"
-          "  roughgas run --local -                  job JSON on stdin, result JSON on stdout\n"
-          "  roughgas run --local --kind theory --alpha 0.9 --beta 0 [--kappa 0.4] [--curves csv]\n"
-          "  roughgas submit|status|wait|cancel|result|curves|sweep … [--server URL]\n"
-          "  roughgas help\n",
+    fputs("usage: roughgas run --local -           job JSON on stdin, result JSON on stdout\n"
+          "       roughgas run --local --kind theory|dsmc --alpha A --beta B [--name value …]\n"
+          "                [--curves csv|json]     print only the curves (CSV for gnuplot)\n",
           f);
+    rg_client_remote_usage(f);
 }
 
 int main(int argc, char **argv)

@@ -67,6 +67,11 @@ static const char usage_text[] =
     "  health | metrics\n"
     "server: --server URL, else $ROUGHGAS_SERVER, else " RG_DEFAULT_SERVER "\n";
 
+void rg_client_remote_usage(FILE *f)
+{
+    fputs(usage_text, f);
+}
+
 static int usage_error(const char *msg, const char *field)
 {
     rg_client_print_error("usage", msg, field);
