@@ -171,6 +171,8 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
     bad |= !stat || !stat_se || !nr || !noise || !gsnr || !mom_st || !mom_se || !mom_nr;
     double nr_max = -INFINITY, nr_rel = -INFINITY;
     int points = 0, nr_unbounded = 0, rel_unbounded = 0;
+    /* rg_gs_is_smooth: β = −1, where θ grows without bound unless α = 1. */
+    int theta_grows = rg_gs_is_smooth(p->beta) && p->alpha < 1.0;
     json_t *limited = json_array();
     bad |= limited == NULL;
     for (int i = 0; i < 9 && !bad; i++) {
@@ -187,7 +189,14 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
             if (N[k] >= from && isfinite(se[k]))
                 ns += se[k], cnt++;
         double rel = cnt ? ns / cnt / fabs(xs) : NAN;
-        if (i < 5) {
+        if (i == 0 && theta_grows) {
+            /* Smooth spheres: T_r stays while T_t cools, so θ has no stationary value and its
+             * window average would mean nothing. */
+            bad |= json_object_set_new(stat, name, json_null());
+            bad |= json_object_set_new(stat_se, name, json_null());
+            bad |= json_object_set_new(nr, name, json_null());
+            bad |= json_object_set_new(noise, name, json_null());
+        } else if (i < 5) {
             bad |= json_object_set_new(stat, name, num(xs));
             bad |= json_object_set_new(stat_se, name, num(xse));
             bad |= json_object_set_new(nr, name, num(t));
@@ -224,6 +233,10 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
     if (window && note[0])
         bad |= json_object_set_new(window, "note", json_string(note));
     bad |= window == NULL;
+    if (theta_grows && stat)
+        bad |= json_object_set_new(stat, "note",
+                                   json_string("smooth spheres: theta = T_r/T_t grows without "
+                                               "bound (T_r is conserved); see curves.theta"));
     bad |= json_object_set_new(doc, "stationary", stat);
     bad |= json_object_set_new(doc, "stationary_se", stat_se);
     bad |= json_object_set_new(doc, "average_window", window);

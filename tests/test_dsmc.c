@@ -322,6 +322,16 @@ static void test_window_source(void)
             CHECK(json_is_string(json_object_get(w, "note")), "last_half comes with a note");
         const json_t *h = json_object_get(doc, "histograms");
         CHECK(json_number_value(json_object_get(h, "from")) == from, "histograms over the window");
+        /* Smooth spheres: θ grows without bound, so it has no stationary value (null + note),
+         * while the cumulants do. Elsewhere θ is a number. */
+        const json_t *st = json_object_get(doc, "stationary");
+        if (p.beta == -1.0)
+            CHECK(json_is_null(json_object_get(st, "theta")) &&
+                      json_is_string(json_object_get(st, "note")) &&
+                      json_is_number(json_object_get(st, "a20")),
+                  "window case %zu: smooth spheres have no stationary theta", i);
+        else
+            CHECK(json_is_number(json_object_get(st, "theta")), "window case %zu: theta", i);
         json_decref(doc);
     }
 }
