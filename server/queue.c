@@ -35,7 +35,7 @@ static int on_progress(void *ctx, double fraction)
     run_ctx *r = ctx;
     if (atomic_load(&r->srv->stopping))
         return 1;
-    if (atomic_load(&r->slot->cancel))
+    if (atomic_load(&r->slot->cancel_id) == (long long)r->id)
         r->cancelled = 1;
     double t = rg_now();
     if (t - r->last >= PROGRESS_EVERY) {
@@ -71,6 +71,31 @@ static int finish_ok_again(void *a)
 {
     ok_args *o = a;
     return rg_store_finish_ok(o->db, o->id, o->doc);
+}
+
+typedef struct {
+    sqlite3 *db;
+    int64_t id;
+    const rg_error *err;
+    int cancelled;
+} stopped_args;
+
+static int stopped_again(void *a)
+{
+    stopped_args *o = a;
+    return rg_store_stopped(o->db, o->id, o->err, &o->cancelled);
+}
+
+typedef struct {
+    sqlite3 *db;
+    int64_t id;
+    const rg_error *err;
+} fail_args;
+
+static int fail_again(void *a)
+{
+    fail_args *o = a;
+    return rg_store_finish_err(o->db, o->id, "failed", o->err);
 }
 
 static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, int attempt)
@@ -119,18 +144,24 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
         }
         atomic_fetch_add(&srv->jobs_finished, 1);
         json_decref(doc);
-    } else if (s == RG_ECANCELLED && !r.cancelled) {
-        /* Shutdown: the job goes back to the queue for the next start. */
-        rg_store_requeue(db, id);
-        atomic_fetch_add(&srv->jobs_requeued, 1);
-        rg_log("job %lld running -> queued (daemon stopping, %.3f s)", (long long)id, wall);
     } else if (s == RG_ECANCELLED) {
+        /* Stopped early, by a cancel or by the shutdown. The store decides from the row: a
+         * cancel still pending ends it cancelled; otherwise (shutdown, or a cancel withdrawn by
+         * a resubmission of the same job) it goes back to the queue. */
         rg_fail(&err, RG_ECANCELLED, "", "cancelled while running");
-        rg_store_finish_err(db, id, "cancelled", &err);
-        atomic_fetch_add(&srv->jobs_finished, 1);
-        rg_log("job %lld running -> cancelled (%.3f s)", (long long)id, wall);
+        stopped_args a = {db, id, &err, 0};
+        with_retry(stopped_again(&a), stopped_again, &a);
+        if (a.cancelled) {
+            atomic_fetch_add(&srv->jobs_finished, 1);
+            rg_log("job %lld running -> cancelled (%.3f s)", (long long)id, wall);
+        } else {
+            atomic_fetch_add(&srv->jobs_requeued, 1);
+            rg_log("job %lld running -> queued (%s, %.3f s)", (long long)id,
+                   r.cancelled ? "cancel withdrawn" : "daemon stopping", wall);
+        }
     } else {
-        rg_store_finish_err(db, id, "failed", &err);
+        fail_args a = {db, id, &err};
+        with_retry(fail_again(&a), fail_again, &a);
         atomic_fetch_add(&srv->jobs_finished, 1);
         rg_log("job %lld running -> failed (%s %s: %s)", (long long)id, rg_status_name(err.code),
                err.field, err.message);
@@ -158,7 +189,7 @@ static void *worker_main(void *arg)
         int rc = rg_store_claim(db, &id, &params, &attempts);
         if (rc == RG_STORE_OK) {
             atomic_fetch_add(&srv->jobs_claimed, 1);
-            atomic_store(&slot->cancel, 0);
+            atomic_store(&slot->cancel_id, 0);
             atomic_store(&slot->job, (long long)id);
             run_one(slot, db, id, params, attempts);
             atomic_store(&slot->job, 0);
@@ -222,5 +253,5 @@ void rg_workers_cancel(rg_server *srv, int64_t id)
 {
     for (int i = 0; i < srv->n_workers; i++)
         if (atomic_load(&srv->slots[i].job) == (long long)id)
-            atomic_store(&srv->slots[i].cancel, 1);
+            atomic_store(&srv->slots[i].cancel_id, (long long)id);
 }

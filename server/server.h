@@ -20,7 +20,8 @@ struct rg_server;
 typedef struct {
     struct rg_server *srv;
     _Atomic long long job; /* id of the running job, 0 when idle */
-    atomic_int cancel;     /* set by DELETE /v1/jobs/{job} */
+    _Atomic long long cancel_id; /* the job DELETE asked to stop: compared with the running
+                                  * id, so a late flag cannot hit the next job on this slot */
 } rg_slot;
 
 typedef struct rg_server {

@@ -294,7 +294,7 @@ static int submit_tx(sqlite3 *db, const rg_params *p, int64_t *id, int *outcome)
     }
     snprintf(key, klen, "%s %s", canon, ev);
     int rc = RG_STORE_ERROR;
-    sqlite3_stmt *s = prep(db, "SELECT id, state FROM jobs WHERE cache_key=?1");
+    sqlite3_stmt *s = prep(db, "SELECT id, state, cancel_requested FROM jobs WHERE cache_key=?1");
     if (s == NULL)
         goto out;
     sqlite3_bind_text(s, 1, key, -1, SQLITE_STATIC);
@@ -303,7 +303,19 @@ static int submit_tx(sqlite3 *db, const rg_params *p, int64_t *id, int *outcome)
         *id = sqlite3_column_int64(s, 0);
         const char *state = col_text(s, 1);
         int rerun = strcmp(state, "failed") == 0 || strcmp(state, "cancelled") == 0;
+        int cancelling = strcmp(state, "running") == 0 && sqlite3_column_int(s, 2) != 0;
         sqlite3_finalize(s);
+        if (cancelling) {
+            /* Asked for again while its cancel is pending: the cancel is withdrawn, and the
+             * worker, if it already stopped, puts the job back in the queue
+             * (rg_store_stopped) instead of ending it cancelled. */
+            s = prep(db, "UPDATE jobs SET cancel_requested=0 WHERE id=?1");
+            if (s)
+                sqlite3_bind_int64(s, 1, *id);
+            rc = run(db, s);
+            *outcome = RG_SUBMIT_CACHED;
+            goto out;
+        }
         if (!rerun) {
             *outcome = RG_SUBMIT_CACHED;
             rc = RG_STORE_OK;
@@ -852,6 +864,34 @@ int rg_store_requeue(sqlite3 *db, int64_t id)
         return RG_STORE_ERROR;
     sqlite3_bind_int64(s, 1, id);
     return run(db, s);
+}
+
+int rg_store_stopped(sqlite3 *db, int64_t id, const rg_error *err, int *cancelled)
+{
+    *cancelled = 0;
+    if (exec(db, "BEGIN IMMEDIATE") != RG_STORE_OK)
+        return RG_STORE_ERROR;
+    sqlite3_stmt *s = prep(db, "UPDATE jobs SET state='cancelled', finished_at=?2, "
+                               "eta_seconds=NULL, error_code=?3, error_field=?4, "
+                               "error_message=?5 WHERE id=?1 AND state='running' AND "
+                               "cancel_requested=1");
+    if (s) {
+        sqlite3_bind_int64(s, 1, id);
+        sqlite3_bind_double(s, 2, now_s());
+        sqlite3_bind_text(s, 3, rg_status_name(err->code), -1, SQLITE_STATIC);
+        sqlite3_bind_text(s, 4, err->field, -1, SQLITE_STATIC);
+        sqlite3_bind_text(s, 5, err->message, -1, SQLITE_STATIC);
+    }
+    int rc = run(db, s);
+    if (rc == RG_STORE_OK && sqlite3_changes(db) == 1)
+        *cancelled = 1;
+    else if (rc == RG_STORE_OK)
+        rc = rg_store_requeue(db, id);
+    if (rc == RG_STORE_OK && exec(db, "COMMIT") == RG_STORE_OK)
+        return RG_STORE_OK;
+    exec(db, "ROLLBACK");
+    *cancelled = 0;
+    return RG_STORE_ERROR;
 }
 
 /* ---- sweeps ---- */

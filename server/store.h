@@ -88,6 +88,10 @@ int rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc);
 int rg_store_finish_err(sqlite3 *db, int64_t id, const char *state, const rg_error *err);
 /* Puts a running job back in the queue (drain at shutdown), not counting the attempt. */
 int rg_store_requeue(sqlite3 *db, int64_t id);
+/* A running job whose engine stopped early (cancel or shutdown), in one transaction: cancelled
+ * with err when a cancel is pending (*cancelled = 1), else back in the queue without counting
+ * the attempt (*cancelled = 0). */
+int rg_store_stopped(sqlite3 *db, int64_t id, const rg_error *err, int *cancelled);
 
 /* Sweeps: creates the sweep and its points (each through rg_store_submit) in one transaction.
  * pts holds n parameter sets. *cached counts the cache hits. */

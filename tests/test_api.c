@@ -750,6 +750,28 @@ static void t_cancel(void)
     json_decref(j);
     wait_job(id, 30, state);
     CHECK(strcmp(state, "cancelled") == 0, "re-run cancelled (%s)", state);
+
+    /* Asked for again right after its DELETE, before the worker stopped: the resubmission
+     * withdraws the cancel, so the job is not lost (it runs on, or goes back to the queue). */
+    submit(LONG_DSMC, &st, NULL);
+    CHECK(wait_running(id, 0.0, 120), "the third run is running");
+    j = http_json("DELETE", path, NULL, &st);
+    CHECK(st == 202, "DELETE of the running job: 202 (%ld)", st);
+    json_decref(j);
+    long long id3 = submit(LONG_DSMC, &st, &cached);
+    CHECK(id3 == id && st == 200 && cached == 1, "resubmitted while cancelling: a cache hit (%ld)",
+          st);
+    nap(1.5);
+    j = job(id);
+    const char *s3 = jstr(j, "state");
+    CHECK(s3 && (strcmp(s3, "running") == 0 || strcmp(s3, "queued") == 0) &&
+              !json_is_true(json_object_get(j, "cancel_requested")),
+          "the withdrawn cancel does not end the job (%s)", s3 ? s3 : "(null)");
+    json_decref(j);
+    j = http_json("DELETE", path, NULL, &st);
+    json_decref(j);
+    wait_job(id, 30, state);
+    CHECK(strcmp(state, "cancelled") == 0, "and a later DELETE still cancels it (%s)", state);
 }
 
 static void t_kill9(void)
