@@ -102,9 +102,14 @@ static rg_status get_int(const json_t *body, const char *key, double lo, double 
 static rg_status check_range(const char *key, double x, double lo, double hi, int open_lo,
                              rg_error *err)
 {
-    if (x < lo || x > hi || (open_lo && x == lo))
-        return rg_fail(err, RG_EINVAL, key, "%s must be in %s%.17g, %.17g], got %.17g", key,
-                       open_lo ? "(" : "[", lo, hi, x);
+    if (x < lo || x > hi || (open_lo && x == lo)) {
+        char l[32], h[32], v[32];
+        rg_format_double(lo, l, sizeof l);
+        rg_format_double(hi, h, sizeof h);
+        rg_format_double(x, v, sizeof v);
+        return rg_fail(err, RG_EINVAL, key, "%s must be in %s%s, %s], got %s", key,
+                       open_lo ? "(" : "[", l, h, v);
+    }
     return RG_OK;
 }
 
@@ -161,7 +166,9 @@ rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_param
     TRY(get_real(body, "beta", 1, &p.beta, err));
     TRY(check_range("beta", p.beta, -1.0, 1.0, 0, err));
     TRY(get_real(body, "kappa", 0, &p.kappa, err));
-    TRY(check_range("kappa", p.kappa, 0.0, 2.0 / 3.0, 1, err));
+    /* κ → 0 puts all the mass at the centre: spins ~ 1/√κ overflow the estimators long before
+     * it, so the range stops at 1e-3 (hollow shells are 2/3, uniform spheres 2/5). */
+    TRY(check_range("kappa", p.kappa, RG_KAPPA_MIN, 2.0 / 3.0, 0, err));
     TRY(get_real(body, "theta0", 0, &p.theta0, err));
     if (!(p.theta0 > 0.0) || p.theta0 > 1e6)
         return rg_fail(err, RG_EINVAL, "theta0", "theta0 must be in (0, 1e6], got %.17g",
@@ -169,10 +176,10 @@ rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_param
 
     double nmax = kind == RG_KIND_DSMC ? lim->max_collisions : lim->max_theory_collisions;
     TRY(get_real(body, "collisions", 0, &p.collisions, err));
-    if (!(p.collisions > 0.0))
+    if (!(p.collisions >= RG_COLLISIONS_MIN))
         return rg_fail(err, RG_EINVAL, "collisions",
-                       "collisions (N_max, collisions per particle) must be > 0, got %.17g",
-                       p.collisions);
+                       "collisions (N_max, collisions per particle) must be at least %g, got %.17g",
+                       RG_COLLISIONS_MIN, p.collisions);
     if (p.collisions > nmax)
         return rg_fail(err, RG_ETOOBIG, "collisions", "collisions must be at most %.17g, got %.17g",
                        nmax, p.collisions);
@@ -210,10 +217,13 @@ rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_param
         p.threads = (int)threads;
         p.seed = (uint64_t)seed;
 
-        double mem = (double)particles * (double)replicas * RG_DSMC_BYTES_PER_PARTICLE;
+        /* The particles of the replicas running at once (at most all of them) and every
+         * replica's samples, kept until the replicas are combined. */
+        double mem = (double)replicas * ((double)particles * RG_DSMC_BYTES_PER_PARTICLE +
+                                         (double)p.samples * RG_DSMC_BYTES_PER_SAMPLE);
         if (mem > lim->max_memory_bytes)
             return rg_fail(err, RG_ETOOBIG, "particles",
-                           "particles x replicas needs %.3g GiB, over the cap of %.3g GiB", mem / 1073741824.0,
+                           "particles x replicas (and samples) need %.3g GiB, over the cap of %.3g GiB", mem / 1073741824.0,
                            lim->max_memory_bytes / 1073741824.0);
         double work = (double)particles * (double)replicas * p.collisions;
         if (work > lim->max_work)

@@ -48,8 +48,14 @@ typedef struct {
 
 void rg_limits_default(rg_limits *lim);
 
-/* Bytes of particle state per particle in the DSMC engine (for the memory cap). */
+/* Bytes of particle state per particle in the DSMC engine, and of recorded quantities per
+ * replica and grid point (12 doubles), for the memory cap. */
 #define RG_DSMC_BYTES_PER_PARTICLE 64.0
+#define RG_DSMC_BYTES_PER_SAMPLE 96.0
+
+/* The smallest kappa and N_max a job may ask for (see params.c). */
+#define RG_KAPPA_MIN 1e-3
+#define RG_COLLISIONS_MIN 1e-6
 
 /* Validates a job body (a JSON object) and fills *out with defaults. Unknown fields, wrong
  * types, NaN/Inf, out-of-range values and sizes over `lim` are refused with err->field naming

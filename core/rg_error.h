@@ -31,6 +31,11 @@ rg_status rg_fail(rg_error *err, rg_status code, const char *field, const char *
 /* Resets err to RG_OK with empty strings. */
 void rg_error_clear(rg_error *err);
 
+/* Makes s valid UTF-8 in place: each byte that does not start a complete, valid sequence
+ * becomes '?', and a sequence cut at the end (by truncation) is dropped. Messages echo user
+ * input (field names, paths), and JSON text must be valid UTF-8. */
+void rg_utf8_sanitize(char *s);
+
 /* A stable lowercase name for a code ("invalid_parameter", "too_big", …), for JSON errors. */
 const char *rg_status_name(rg_status code);
 

@@ -80,8 +80,12 @@ static void reply_error(reply *rp, int status, const char *code, const char *fie
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    char fld[128];
+    snprintf(fld, sizeof fld, "%s", field ? field : "");
+    rg_utf8_sanitize(msg); /* both may echo the request's bytes */
+    rg_utf8_sanitize(fld);
     reply_json(rp, status, json_pack("{s:{s:s,s:s,s:s}}", "error", "code", code, "message", msg,
-                                     "field", field ? field : ""));
+                                     "field", fld));
 }
 
 /* A core validation error: 400 naming the field (RG_ETOOBIG too: the request is what is wrong). */

@@ -396,6 +396,13 @@ static const bad_case bad_inputs[] = {
     {"GET", "/v1/curves?kappa=inf", NULL, 400, "kappa"},
     {"GET", "/v1/curves?kind=md", NULL, 400, "kind"},
     {"GET", "/v1/curves?quantity=zeta", NULL, 400, "quantity"},
+    /* bytes that are not UTF-8, echoed in the message: still a valid JSON 4xx */
+    {"GET", "/v1/%ff%fe", NULL, 404, "path"},
+    {"GET", "/v1/jobs/%ff%fe", NULL, 404, "id"},
+    {"GET", "/v1/curves?quantity=%ff%fe", NULL, 400, "quantity"},
+    {"POST", "/v1/jobs", "{\"kind\":\"\xff\xfe\",\"alpha\":0.9,\"beta\":0}", 400, "body"},
+    {"POST", "/v1/jobs", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"kappa\":1e-308}", 400, "kappa"},
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"collisions\":5e-324}", 400, "collisions"},
     /* bad sweeps: nothing of the sweep is written when one point is bad */
     {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":[0.9,\"x\"],\"beta\":0}", 400, "alpha"},
     {"POST", "/v1/sweeps", "{\"kind\":\"theory\",\"alpha\":[],\"beta\":0}", 400, "alpha"},

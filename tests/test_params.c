@@ -30,6 +30,14 @@ static const param_case cases[] = {
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":null}", RG_EINVAL, "beta"},
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"kappa\":0}", RG_EINVAL, "kappa"},
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"kappa\":0.7}", RG_EINVAL, "kappa"},
+    {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"kappa\":1e-308}", RG_EINVAL, "kappa"},
+    {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"collisions\":5e-324}", RG_EINVAL,
+     "collisions"},
+    {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":2,\"replicas\":256,"
+     "\"samples\":10000,\"collisions\":1}", RG_OK, ""},
+    /* 1.34e6 x 100 particles fit the 8 GiB cap alone; the 100 x 10^4 recorded samples do not. */
+    {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":1340000,\"replicas\":100,"
+     "\"samples\":10000,\"collisions\":1}", RG_ETOOBIG, "particles"},
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"theta0\":0}", RG_EINVAL, "theta0"},
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"collisions\":-1}", RG_EINVAL, "collisions"},
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"samples\":1}", RG_EINVAL, "samples"},
@@ -98,6 +106,21 @@ int main(void)
     char *cz = rg_params_canonical(&q);
     CHECK(cz && strstr(cz, "\"beta\":0,") != NULL, "beta -0 canonical: %s", cz ? cz : "(null)");
     free(cz);
+
+    /* A message that echoes user input stays valid UTF-8, even cut at its length limit. */
+    {
+        char body[2048] = "{\"kind\":\"";
+        for (int i = 0; i < 300; i++)
+            strcat(body, "\xc3\xa9"); /* é */
+        strcat(body, "\",\"alpha\":0.9,\"beta\":0}");
+        rg_status s = rg_params_from_text(body, strlen(body), NULL, &q, &err);
+        json_t *m = json_string(err.message);
+        CHECK(s == RG_EINVAL && m != NULL, "truncated message is valid UTF-8");
+        json_decref(m);
+        char bad[] = "a\xff\xfe b \xc3\xa9 \xe2\x82";
+        rg_utf8_sanitize(bad);
+        CHECK(strcmp(bad, "a?? b \xc3\xa9 ") == 0, "sanitize: %s", bad);
+    }
 
     /* Shortest round-trip formatting. */
     const double xs[] = {0.9, 0.1 + 0.2, 1.0 / 3.0, 1e-300, 2.0 / 3.0, 123456789.0, -0.575};
