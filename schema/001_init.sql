@@ -37,7 +37,7 @@ CREATE TABLE results (
     job_id          INTEGER PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
     document        TEXT NOT NULL,                  -- the result document, JSON
     theta_maxwell   REAL,                           -- Maxwellian estimate of the stationary theta
-    tau_slowest     REAL,                           -- -1/Re(s) of the slowest eigenvalue (theory), in tau
+    tau_slowest     REAL,                           -- -1/Re(s) of the slowest eigenvalue (theory), in N (collisions per particle)
     collisions      REAL,                           -- DSMC: binary collisions simulated in all replicas
     wall_seconds    REAL,                           -- DSMC: wall time of the run, s
     collisions_per_second REAL,                     -- DSMC: collisions / wall second
@@ -74,7 +74,7 @@ CREATE TABLE stationary (
     PRIMARY KEY (job_id, quantity)
 ) WITHOUT ROWID;
 
--- Eigenvalues of the linearized GS system at the stationary point, slowest first (in 1/tau).
+-- Eigenvalues of the linearized GS system at the stationary point, slowest first (per collision: in 1/N, i.e. the tau rates divided by dN/dtau = 1 - a20/16).
 CREATE TABLE eigenvalues (
     job_id INTEGER NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
     rank   INTEGER NOT NULL,     -- 0 = slowest (closest to the origin)

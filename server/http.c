@@ -582,7 +582,7 @@ static void find_curves(struct MHD_Connection *c, sqlite3 *db, reply *rp)
         reply_error(rp, 400, "invalid_parameter", "limit", "limit must be an integer in [1, 1000]");
         return;
     }
-    char bad[48];
+    char bad[48] = "";
     json_t *empty = json_object();
     json_t *probe = empty ? rg_curves_select(empty, arg(c, "quantity"), bad) : NULL;
     json_decref(empty);

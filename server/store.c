@@ -491,9 +491,9 @@ int rg_store_list_jobs(sqlite3 *db, const char *state, const char *kind, int lim
     json_t *o = json_object();
     if (bad || o == NULL || json_object_set_new(o, "jobs", jobs) ||
         json_object_set_new(o, "next", n > limit ? json_integer(last) : json_null())) {
-        json_decref(o);
-        if (bad)
+        if (bad || o == NULL) /* jobs was not handed to o */
             json_decref(jobs);
+        json_decref(o);
         return RG_STORE_ERROR;
     }
     *out = o;
@@ -1039,7 +1039,13 @@ int rg_store_sweep_json(sqlite3 *db, int64_t id, int n_workers, json_t **out)
                                             (n_workers > 0 ? n_workers : 1))
                                 : json_null();
     const char *state = done < (int)total ? "running" : failed ? "finished_with_errors" : "succeeded";
-    if (bad || json_object_set_new(o, "done", json_integer(done)) ||
+    if (bad) { /* the _new setters below take their values even on failure; these not yet */
+        json_decref(points);
+        json_decref(eta);
+        json_decref(o);
+        return RG_STORE_ERROR;
+    }
+    if (json_object_set_new(o, "done", json_integer(done)) ||
         json_object_set_new(o, "failed", json_integer(failed)) ||
         json_object_set_new(o, "progress", json_real(total ? progress / (double)total : 1.0)) ||
         json_object_set_new(o, "state", json_string(state)) ||
@@ -1145,10 +1151,17 @@ int rg_store_find_curves(sqlite3 *db, const char *kind, double alpha, double bet
         json_t *c = doc ? rg_curves_select(json_object_get(doc, "curves"), quantity, badq) : NULL;
         json_t *params = params_json(col_text(s, 1));
         json_t *item = json_object();
-        bad |= c == NULL || params == NULL || item == NULL ||
-               json_object_set_new(item, "job", json_integer(sqlite3_column_int64(s, 0))) ||
-               json_object_set_new(item, "params", params) ||
-               json_object_set_new(item, "curves", c) || json_array_append_new(list, item);
+        if (c == NULL || params == NULL || item == NULL) {
+            json_decref(c);
+            json_decref(params);
+            json_decref(item);
+            bad = 1;
+        } else { /* each _new call takes its value, success or not: no short circuit */
+            bad |= json_object_set_new(item, "job", json_integer(sqlite3_column_int64(s, 0)));
+            bad |= json_object_set_new(item, "params", params);
+            bad |= json_object_set_new(item, "curves", c);
+            bad |= json_array_append_new(list, item);
+        }
         json_decref(doc);
     }
     sqlite3_finalize(s);
