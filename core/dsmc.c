@@ -91,19 +91,19 @@ static inline void draw_pair(rg_dsmc_system *sys, int64_t *i, int64_t *j)
     *j = (int64_t)b;
 }
 
-/* Refills the buffer of unit vectors uniform on the sphere (Marsaglia 1972). Done in batches so
- * that the rejection loop's mispredicted branches stay out of the collision's dependency chain. */
+/* Refills the buffer of unit vectors uniform on the sphere (Marsaglia 1972). Branch-free: every
+ * trial point is written to the next free slot and the slot is kept only when the point falls in
+ * the disc (q < 1), so the rejections (21 % of the trials) cost no mispredicted branch. The kept
+ * points, and so the vectors and the random sequence, are those of the plain rejection loop. */
 static void fill_ebuf(rg_rng *rng, double *e)
 {
-    for (int k = 0; k < RG_DSMC_EBUF; k++) {
-        double x, y, q;
-        do {
-            x = rg_rng_sym(rng);
-            y = rg_rng_sym(rng);
-            q = x * x + y * y;
-        } while (q >= 1.0);
-        double f = 2.0 * sqrt(1.0 - q);
+    int k = 0;
+    while (k < RG_DSMC_EBUF) {
+        double x = rg_rng_sym(rng), y = rg_rng_sym(rng);
+        double q = x * x + y * y;
+        double f = 2.0 * sqrt(fabs(1.0 - q)); /* fabs: a rejected trial must not give a NaN */
         e[3 * k] = x * f, e[3 * k + 1] = y * f, e[3 * k + 2] = 1.0 - 2.0 * q;
+        k += q < 1.0;
     }
 }
 
