@@ -15,7 +15,7 @@ rg_status rg_collision_init(rg_collision_coeffs *c, double alpha, double beta, d
     c->kappa = kappa;
     c->alpha_t = 0.5 * (1.0 + alpha);
     c->beta_t = kappa / (1.0 + kappa) * 0.5 * (1.0 + beta);
-    c->two_over_kappa = 2.0 / kappa;
+    c->spin_factor = (1.0 + beta) / (1.0 + kappa);
     return RG_OK;
 }
 

@@ -19,7 +19,7 @@ typedef struct {
     double alpha, beta, kappa;
     double alpha_t;        /* α̃ = (1+α)/2 */
     double beta_t;         /* β̃ = κ/(1+κ) (1+β)/2 */
-    double two_over_kappa; /* 2/κ: the angular impulse per unit linear impulse (σ = 1) */
+    double spin_factor;    /* (2/κ) β̃ = (1+β)/(1+κ): the spin change per unit σ̂ × g_ct */
 } rg_collision_coeffs;
 
 /* Fills the coefficients; α ∈ [0,1], β ∈ [−1,1], κ ∈ (0, 2/3] or RG_EINVAL naming the field. */
@@ -43,10 +43,11 @@ static inline void rg_collide(const rg_collision_coeffs *c, const double *s, dou
     double d0 = an * s[0] + bt * ct0, d1 = an * s[1] + bt * ct1, d2 = an * s[2] + bt * ct2;
     v1[0] -= d0, v1[1] -= d1, v1[2] -= d2;
     v2[0] += d0, v2[1] += d1, v2[2] += d2;
-    /* (2/κ) σ̂ × Δ: only the tangential part of Δ contributes. */
-    double k = c->two_over_kappa;
-    double x0 = k * (s[1] * d2 - s[2] * d1), x1 = k * (s[2] * d0 - s[0] * d2),
-           x2 = k * (s[0] * d1 - s[1] * d0);
+    /* (2/κ) σ̂ × Δ = (2/κ) β̃ σ̂ × g_ct = ((1+β)/(1+κ)) σ̂ × g_ct: σ̂ × σ̂ = 0 exactly here,
+     * whereas σ̂ × Δ would leave the normal part's rounding, amplified by 2/κ. */
+    double k = c->spin_factor;
+    double x0 = k * (s[1] * ct2 - s[2] * ct1), x1 = k * (s[2] * ct0 - s[0] * ct2),
+           x2 = k * (s[0] * ct1 - s[1] * ct0);
     w1[0] -= x0, w1[1] -= x1, w1[2] -= x2;
     w2[0] -= x0, w2[1] -= x1, w2[2] -= x2;
 }

@@ -1,6 +1,7 @@
 /* dsmc.c — see dsmc.h. */
 #include "dsmc.h"
 
+#include <float.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
@@ -148,6 +149,7 @@ rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, do
             w[4 * i + d] *= fw;
         }
     sys->collisions = sys->candidates = 0;
+    sys->broken = 0;
     sys->inv_g_sum = 0.0;
     sys->tau = 0.0;
     sys->sqrtT_last = 0.0;
@@ -197,8 +199,14 @@ void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count)
         double gabs = sqrt(gg); /* before the branch: its latency overlaps the test */
         double r = rg_rng_uniform(&rng);
         /* Accept with probability |g|/g_max: |g| > r g_max. */
-        if (!(gg > r * r * gmax2))
+        if (!(gg > r * r * gmax2)) {
+            /* A non-finite pair is never accepted: stop rather than spin on it for ever. */
+            if (__builtin_expect(!(gg <= DBL_MAX), 0)) {
+                sys->broken = 1;
+                break;
+            }
             continue;
+        }
         /* σ̂ with density ∝ (ĝ·σ̂) on the hemisphere around ĝ: the direction of ĝ + e with e
          * uniform on the unit sphere (a sphere through the origin seen from the origin). */
         if (ebuf_pos == RG_DSMC_EBUF) {
@@ -215,6 +223,11 @@ void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count)
         double n2 = v2[0] * v2[0] + v2[1] * v2[1] + v2[2] * v2[2];
         double m = dmax(n1, n2);
         if (m > vmax2) { /* rare: keep g_max a strict bound */
+            if (__builtin_expect(!(m <= DBL_MAX), 0)) { /* an infinite g_max rejects all */
+                sys->broken = 1;
+                done++;
+                break;
+            }
             vmax2 = m;
             gmax2 = 4.0 * m;
             inv_gmax = 0.5 / sqrt(m);
@@ -248,6 +261,8 @@ void rg_dsmc_maintain(rg_dsmc_system *sys)
         sw2 += b[0] * b[0] + b[1] * b[1] + b[2] * b[2];
     }
     double T_t = sv2 / (3.0 * (double)n), T_r = sys->coeffs.kappa / 4.0 * sw2 / (3.0 * (double)n);
+    if (!isfinite(T_t) || !isfinite(T_r))
+        sys->broken = 1;
     double um = sqrt(u0 * u0 + u1 * u1 + u2 * u2) / sqrt(T_t);
     if (um > sys->max_mean_rel)
         sys->max_mean_rel = um;
@@ -373,6 +388,17 @@ static int run_replica(run_state *st, rg_dsmc_system *sys, int r)
             rg_dsmc_maintain(sys);
             next_maint += st->maint_step;
             maintained = 1;
+        }
+        if (sys->broken) {
+            pthread_mutex_lock(&st->lock);
+            if (st->status == RG_OK) {
+                st->status = rg_fail(&st->err, RG_ENUMERIC, "",
+                                     "replica %d: the velocities stopped being finite at N = %.6g",
+                                     r, (double)sys->collisions / (double)sys->n);
+                __atomic_store_n(&st->cancel, 1, __ATOMIC_RELAXED);
+            }
+            pthread_mutex_unlock(&st->lock);
+            return 1;
         }
         while (k < cfg->samples && st->targets[k] == sys->collisions) {
             if (!maintained) { /* keep g_max tight at every output point too */

@@ -65,6 +65,8 @@ typedef struct {
     int scale_exp;            /* v, ω have been multiplied by 2^scale_exp since the start */
     double rescale_below;     /* maintenance rescales when T = (T_t+T_r)/2 falls below this */
     double max_mean_rel;      /* largest |u|/√T_t removed by a maintenance pass */
+    int broken;               /* set when T_t or T_r stopped being finite, or the candidates
+                               * stopped being accepted: the run must fail, not loop */
     const int *cancel;        /* when not NULL and nonzero, rg_dsmc_system_init stops early */
 } rg_dsmc_system;
 

@@ -56,6 +56,24 @@ static void test_momentum(void)
     rg_dsmc_system_free(&sys);
 }
 
+/* A non-finite velocity (which validated parameters should never produce) stops the loop with
+ * the system flagged broken, instead of rejecting every candidate for ever. */
+static void test_non_finite(void)
+{
+    rg_dsmc_system sys;
+    rg_error err;
+    if (!CHECK(rg_dsmc_system_alloc(&sys, 500, &err) == RG_OK, "alloc"))
+        return;
+    rg_rng rng;
+    rg_rng_seed(&rng, 3);
+    CHECK(rg_dsmc_system_init(&sys, 0.9, 0.0, 0.4, 1.0, &rng, &err) == RG_OK, "init");
+    CHECK(!sys.broken, "a fresh system is not broken");
+    sys.v[0] = NAN;
+    rg_dsmc_collide(&sys, 1000000);
+    CHECK(sys.broken && sys.collisions < 1000000, "NaN velocity: loop stopped, broken flagged");
+    rg_dsmc_system_free(&sys);
+}
+
 /* Energy T_t + T_r conserved to 1e-12 relative over a whole run for α = 1, β = ±1. */
 static void test_energy(double beta)
 {
@@ -339,6 +357,7 @@ static void test_window_source(void)
 int main(void)
 {
     test_momentum();
+    test_non_finite();
     test_energy(-1.0);
     test_energy(1.0);
     test_threads();
