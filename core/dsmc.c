@@ -662,10 +662,11 @@ int rg_dsmc_time_average(const rg_dsmc_result *res, const double *N, int q, doub
         return used;
     }
     /* One replica: batch means over 5 consecutive stretches of the window (each needing ≥ 2
-     * grid points); the whole-window average is the estimate. */
+     * grid points); the whole-window average is the estimate. Fewer than 4 batches give too
+     * few degrees of freedom for an honest error: se stays NaN (null). */
     *mean = trap_average(res, N, 0, q, lo, hi);
     int B = used / 2 < 5 ? used / 2 : 5;
-    if (B >= 2) {
+    if (B >= 4) {
         double x[5];
         for (int b = 0; b < B; b++) {
             int a = lo + (used * b) / B, e = lo + (used * (b + 1)) / B - 1;
