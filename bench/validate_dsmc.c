@@ -278,6 +278,11 @@ int main(int argc, char **argv)
         g_particles = atoll(argv[1]);
     if (argc > 2)
         g_replicas = atoi(argv[2]);
+    if (g_particles < 2 || g_replicas < 1) {
+        fprintf(stderr, "usage: validate_dsmc [PARTICLES [REPLICAS [all|evolution|beta|peak|"
+                        "relax|tail]]]\n");
+        return 2;
+    }
     const char *part = argc > 3 ? argv[3] : "all";
     int all = strcmp(part, "all") == 0;
     if (all || strcmp(part, "evolution") == 0) {

@@ -73,28 +73,23 @@ static int finish_ok_again(void *a)
     return rg_store_finish_ok(o->db, o->id, o->doc);
 }
 
+/* The end of a job that did not succeed, as a retryable store write. */
 typedef struct {
     sqlite3 *db;
     int64_t id;
     const rg_error *err;
-    int cancelled;
-} stopped_args;
+    int cancelled; /* out, for stopped_again */
+} end_args;
 
 static int stopped_again(void *a)
 {
-    stopped_args *o = a;
+    end_args *o = a;
     return rg_store_stopped(o->db, o->id, o->err, &o->cancelled);
 }
 
-typedef struct {
-    sqlite3 *db;
-    int64_t id;
-    const rg_error *err;
-} fail_args;
-
 static int fail_again(void *a)
 {
-    fail_args *o = a;
+    end_args *o = a;
     return rg_store_finish_err(o->db, o->id, "failed", o->err);
 }
 
@@ -149,7 +144,7 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
          * cancel still pending ends it cancelled; otherwise (shutdown, or a cancel withdrawn by
          * a resubmission of the same job) it goes back to the queue. */
         rg_fail(&err, RG_ECANCELLED, "", "cancelled while running");
-        stopped_args a = {db, id, &err, 0};
+        end_args a = {db, id, &err, 0};
         with_retry(stopped_again(&a), stopped_again, &a);
         if (a.cancelled) {
             atomic_fetch_add(&srv->jobs_finished, 1);
@@ -160,7 +155,7 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
                    r.cancelled ? "cancel withdrawn" : "daemon stopping", wall);
         }
     } else {
-        fail_args a = {db, id, &err};
+        end_args a = {db, id, &err, 0};
         with_retry(fail_again(&a), fail_again, &a);
         atomic_fetch_add(&srv->jobs_finished, 1);
         rg_log("job %lld running -> failed (%s %s: %s)", (long long)id, rg_status_name(err.code),
