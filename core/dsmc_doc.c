@@ -271,7 +271,10 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
     bad |= moments == NULL || json_object_set_new(doc, "moments", moments);
 
     /* Histograms over the window. */
-    json_t *hist = json_pack("{s:f,s:i}", "from", from, "points", res.hist_points);
+    /* Snapshots at the grid points of the window, each counted once (unlike the stationary
+     * values, which are trapezoid averages in N): said in the document. */
+    json_t *hist = json_pack("{s:f,s:i,s:s}", "from", from, "points", res.hist_points,
+                             "weighting", "each grid point of the window counted once");
     bad |= hist == NULL;
     if (!bad) {
         json_t *hc = histogram(res.hist_c, R, res.hist_c_bins, res.hist_c_width, "c", "phi_c",
