@@ -14,109 +14,34 @@
  *   - a database newer than the daemon is refused.
  * Parts that need an engine are skipped (with a line saying so) while the engine is a stub. */
 #include <curl/curl.h>
-#include <errno.h>
-#include <fcntl.h>
 #include <jansson.h>
 #include <math.h>
-#include <netinet/in.h>
 #include <signal.h>
 #include <sqlite3.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/socket.h>
-#include <sys/stat.h>
-#include <sys/wait.h>
-#include <time.h>
-#include <unistd.h>
 
 #include "testlib.h"
+#include "testlib_http.h"
 
-static char g_build[1024], g_dir[256], g_db[512], g_base[64], g_listen[64];
-static pid_t g_pid = -1;
+static char g_build[1024];
+static rg_test_daemon g_d; /* the daemon under test, its directory and database */
 static CURL *g_curl;
 
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_REALTIME, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static void nap(double s)
-{
-    struct timespec t = {(time_t)s, (long)((s - floor(s)) * 1e9)};
-    nanosleep(&t, NULL);
-}
-
-static int free_port(void)
-{
-    int fd = socket(AF_INET, SOCK_STREAM, 0);
-    struct sockaddr_in a = {0};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t len = sizeof a;
-    if (fd < 0 || bind(fd, (struct sockaddr *)&a, sizeof a) || getsockname(fd, (struct sockaddr *)&a, &len)) {
-        perror("free_port");
-        exit(1);
-    }
-    close(fd);
-    return ntohs(a.sin_port);
-}
-
-/* ---- HTTP ---- */
-
-typedef struct {
-    char *data;
-    size_t len;
-} mem;
-
-static size_t on_data(char *p, size_t size, size_t n, void *ud)
-{
-    mem *m = ud;
-    char *d = realloc(m->data, m->len + size * n + 1);
-    if (d == NULL)
-        return 0;
-    memcpy(d + m->len, p, size * n);
-    m->data = d;
-    m->len += size * n;
-    d[m->len] = '\0';
-    return size * n;
-}
+/* ---- HTTP, on the test's one handle ---- */
 
 /* One request; returns the body (malloc'd, "" when none) and sets *status (0 on no answer). */
-static char *http(const char *method, const char *path, const char *body, size_t blen, long *status)
+static char *http(const char *method, const char *path, const char *body, long *status)
 {
-    char url[512];
-    snprintf(url, sizeof url, "%s%s", g_base, path);
-    mem m = {calloc(1, 1), 0};
-    curl_easy_reset(g_curl);
-    curl_easy_setopt(g_curl, CURLOPT_URL, url);
-    curl_easy_setopt(g_curl, CURLOPT_CUSTOMREQUEST, method);
-    curl_easy_setopt(g_curl, CURLOPT_WRITEFUNCTION, on_data);
-    curl_easy_setopt(g_curl, CURLOPT_WRITEDATA, &m);
-    curl_easy_setopt(g_curl, CURLOPT_TIMEOUT, 60L);
-    struct curl_slist *h = NULL;
-    if (body) {
-        h = curl_slist_append(h, "Content-Type: application/json");
-        h = curl_slist_append(h, "Expect:");
-        curl_easy_setopt(g_curl, CURLOPT_HTTPHEADER, h);
-        curl_easy_setopt(g_curl, CURLOPT_POSTFIELDS, body);
-        curl_easy_setopt(g_curl, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)blen);
-    }
-    *status = 0;
-    if (curl_easy_perform(g_curl) == CURLE_OK)
-        curl_easy_getinfo(g_curl, CURLINFO_RESPONSE_CODE, status);
-    curl_slist_free_all(h);
-    return m.data;
+    char *text;
+    *status = rg_test_http(g_curl, g_d.base, method, path, body, &text);
+    return text;
 }
 
 static json_t *http_json(const char *method, const char *path, const char *body, long *status)
 {
-    char *text = http(method, path, body, body ? strlen(body) : 0, status);
-    json_t *j = json_loads(text, 0, NULL);
-    free(text);
-    return j;
+    return rg_test_http_json(g_curl, g_d.base, method, path, body, status);
 }
 
 static const char *jstr(const json_t *o, const char *key)
@@ -133,64 +58,14 @@ static const char *err_field(const json_t *j)
 
 /* ---- the daemon ---- */
 
-static pid_t spawn_daemon(const char *db)
-{
-    char exe[1100], log[300];
-    snprintf(exe, sizeof exe, "%s/roughgasd", g_build);
-    snprintf(log, sizeof log, "%s/daemon.log", g_dir);
-    pid_t pid = fork();
-    if (pid == 0) {
-        int fd = open(log, O_WRONLY | O_CREAT | O_APPEND, 0644);
-        if (fd >= 0) {
-            dup2(fd, 2);
-            dup2(fd, 1);
-        }
-        execl(exe, "roughgasd", "--db", db, "--listen", g_listen, "--workers", "2", (char *)NULL);
-        _exit(127);
-    }
-    return pid;
-}
-
-static int exit_status(pid_t pid, double timeout)
-{
-    double t0 = now();
-    int st;
-    while (now() - t0 < timeout) {
-        pid_t r = waitpid(pid, &st, WNOHANG);
-        if (r == pid)
-            return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-        nap(0.02);
-    }
-    kill(pid, SIGKILL);
-    waitpid(pid, &st, 0);
-    return -1;
-}
-
 static int daemon_start(void)
 {
-    g_pid = spawn_daemon(g_db);
-    for (double t0 = now(); now() - t0 < 60;) {
-        long st;
-        free(http("GET", "/healthz", NULL, 0, &st));
-        if (st == 200)
-            return 1;
-        if (waitpid(g_pid, NULL, WNOHANG) == g_pid) {
-            g_pid = -1;
-            return 0;
-        }
-        nap(0.05);
-    }
-    return 0;
+    return rg_test_daemon_start(&g_d, g_curl, 60);
 }
 
 static int daemon_stop(int sig)
 {
-    if (g_pid <= 0)
-        return -1;
-    kill(g_pid, sig);
-    int rc = exit_status(g_pid, 60);
-    g_pid = -1;
-    return rc;
+    return rg_test_daemon_stop(&g_d, sig, 60);
 }
 
 /* ---- the database, read directly ---- */
@@ -199,7 +74,7 @@ static char *db_text(const char *sql)
 {
     sqlite3 *db;
     char *out = NULL;
-    if (sqlite3_open_v2(g_db, &db, SQLITE_OPEN_READONLY, NULL) == SQLITE_OK) {
+    if (sqlite3_open_v2(g_d.db, &db, SQLITE_OPEN_READONLY, NULL) == SQLITE_OK) {
         sqlite3_busy_timeout(db, 10000);
         sqlite3_stmt *s;
         if (sqlite3_prepare_v2(db, sql, -1, &s, NULL) == SQLITE_OK) {
@@ -263,7 +138,7 @@ static int finished(const char *s)
 static void wait_job(long long id, double timeout, char state[16])
 {
     state[0] = '\0';
-    for (double t0 = now(); now() - t0 < timeout; nap(0.05)) {
+    for (double t0 = rg_test_now(); rg_test_now() - t0 < timeout; rg_test_nap(0.05)) {
         json_t *j = job(id);
         const char *s = jstr(j, "state");
         if (finished(s)) {
@@ -278,7 +153,7 @@ static void wait_job(long long id, double timeout, char state[16])
 /* Polls until the job runs with progress > min_progress. */
 static int wait_running(long long id, double min_progress, double timeout)
 {
-    for (double t0 = now(); now() - t0 < timeout; nap(0.02)) {
+    for (double t0 = rg_test_now(); rg_test_now() - t0 < timeout; rg_test_nap(0.02)) {
         json_t *j = job(id);
         int ok = !strcmp(jstr(j, "state"), "running") &&
                  json_number_value(json_object_get(j, "progress")) > min_progress;
@@ -296,8 +171,8 @@ static int wait_running(long long id, double min_progress, double timeout)
 static json_t *run_local(const char *body)
 {
     char in[300], out[300], cmd[2000];
-    snprintf(in, sizeof in, "%s/job.json", g_dir);
-    snprintf(out, sizeof out, "%s/local.json", g_dir);
+    snprintf(in, sizeof in, "%s/job.json", g_d.dir);
+    snprintf(out, sizeof out, "%s/local.json", g_d.dir);
     FILE *f = fopen(in, "w");
     if (f == NULL)
         return NULL;
@@ -435,7 +310,7 @@ static void t_bad_inputs(void)
         const bad_case *c = &bad_inputs[i];
         long st;
         const char *body = c->body && strcmp(c->body, "@big") == 0 ? big : c->body;
-        char *text = http(c->method, c->path, body, body ? strlen(body) : 0, &st);
+        char *text = http(c->method, c->path, body, &st);
         json_t *j = json_loads(text, 0, NULL);
         const char *field = err_field(j);
         CHECK(st == c->status, "bad input %zu: %s %s %.60s: status %ld, expected %ld (%s)", i,
@@ -457,7 +332,7 @@ static void t_bad_inputs(void)
     free(big);
     /* The daemon is still fine. */
     long st;
-    free(http("GET", "/healthz", NULL, 0, &st));
+    free(http("GET", "/healthz", NULL, &st));
     CHECK(st == 200, "healthz after the bad inputs: %ld", st);
 }
 
@@ -511,7 +386,7 @@ static long long t_submit_cache(int theory_ok)
     /* HTTP result == roughgas run --local. */
     char path[64];
     snprintf(path, sizeof path, "/v1/jobs/%lld/result", id);
-    char *text = http("GET", path, NULL, 0, &st);
+    char *text = http("GET", path, NULL, &st);
     json_t *remote = json_loads(text, 0, NULL);
     json_t *local = run_local(THEORY_JOB);
     CHECK(st == 200 && remote && local, "result over HTTP and locally (status %ld)", st);
@@ -560,7 +435,7 @@ static void t_curves(long long id)
     CHECK(json_equal(json_object_get(c, "a02"), json_object_get(dc, "a02")), "a02 as in the document");
 
     snprintf(path, sizeof path, "/v1/jobs/%lld/curves?quantity=a02&format=csv", id);
-    char *csv = http("GET", path, NULL, 0, &st);
+    char *csv = http("GET", path, NULL, &st);
     CHECK(st == 200 && strncmp(csv, "N,a02\n", 6) == 0, "CSV header N,a02 (%ld: %.20s)", st, csv);
     size_t lines = 0;
     int same = 1;
@@ -610,7 +485,7 @@ static json_t *wait_sweep(long long sid, double timeout)
 {
     char path[64];
     snprintf(path, sizeof path, "/v1/sweeps/%lld", sid);
-    for (double t0 = now(); now() - t0 < timeout; nap(0.1)) {
+    for (double t0 = rg_test_now(); rg_test_now() - t0 < timeout; rg_test_nap(0.1)) {
         long st;
         json_t *s = http_json("GET", path, NULL, &st);
         if (strcmp(jstr(s, "state"), "running") != 0)
@@ -648,7 +523,7 @@ static void t_sweeps(void)
     json_decref(s);
     char path[64];
     snprintf(path, sizeof path, "/v1/sweeps/%lld?format=csv", sid);
-    char *csv = http("GET", path, NULL, 0, &st);
+    char *csv = http("GET", path, NULL, &st);
     int lines = 0;
     for (char *q = csv; *q; q++)
         lines += *q == '\n';
@@ -726,13 +601,13 @@ static void t_cancel(void)
     json_decref(j);
     char path[64];
     snprintf(path, sizeof path, "/v1/jobs/%lld", id);
-    double t0 = now();
+    double t0 = rg_test_now();
     j = http_json("DELETE", path, NULL, &st);
     CHECK(st == 202, "DELETE of a running job: 202 (%ld)", st);
     json_decref(j);
     char state[16];
     wait_job(id, 30, state);
-    double t1 = now();
+    double t1 = rg_test_now();
     CHECK(strcmp(state, "cancelled") == 0, "the job ends cancelled (%s)", state);
     j = job(id);
     double fin = json_number_value(json_object_get(j, "finished_at"));
@@ -768,7 +643,7 @@ static void t_cancel(void)
     long long id3 = submit(LONG_DSMC, &st, &cached);
     CHECK(id3 == id && st == 200 && cached == 1, "resubmitted while cancelling: a cache hit (%ld)",
           st);
-    nap(1.5);
+    rg_test_nap(1.5);
     j = job(id);
     const char *s3 = jstr(j, "state");
     CHECK(s3 && (strcmp(s3, "running") == 0 || strcmp(s3, "queued") == 0) &&
@@ -793,9 +668,7 @@ static void t_kill9(void)
                           "\"replicas\":2,\"collisions\":200,\"seed\":5,\"samples\":30}", &st, NULL);
     CHECK(st == 201, "DSMC job submitted (%ld)", st);
     CHECK(wait_running(id, 0.01, 120), "it is running");
-    kill(g_pid, SIGKILL);
-    exit_status(g_pid, 30);
-    g_pid = -1;
+    rg_test_daemon_stop(&g_d, SIGKILL, 30);
     char sql[128];
     snprintf(sql, sizeof sql, "SELECT state || ':' || attempts FROM jobs WHERE id=%lld", id);
     char *s = db_text(sql);
@@ -847,12 +720,12 @@ static void t_dsmc_results(void)
     json_decref(s);
     char path[128];
     snprintf(path, sizeof path, "/v1/sweeps/%lld?format=csv", sid);
-    char *csv = http("GET", path, NULL, 0, &st);
+    char *csv = http("GET", path, NULL, &st);
     CHECK(st == 200 && strstr(csv, "a00_1,theta_se,a20_se,a02_se,a11_se,a00_1_se\n") != NULL,
           "DSMC sweep CSV has the _se columns (%.80s)", csv);
     free(csv);
     snprintf(path, sizeof path, "/v1/jobs/%lld/curves?quantity=a02,T_t&format=csv", job);
-    csv = http("GET", path, NULL, 0, &st);
+    csv = http("GET", path, NULL, &st);
     CHECK(st == 200 && strncmp(csv, "N,a02,a02_se,T_t,T_t_se\n", 24) == 0, "DSMC curves CSV with errors (%.40s)", csv);
     free(csv);
     snprintf(path, sizeof path, "/v1/jobs/%lld/distributions", job);
@@ -897,7 +770,7 @@ static void db_exec(const char *sql)
 {
     sqlite3 *db;
     char *e = NULL;
-    if (sqlite3_open(g_db, &db) != SQLITE_OK || sqlite3_exec(db, sql, NULL, NULL, &e) != SQLITE_OK)
+    if (sqlite3_open(g_d.db, &db) != SQLITE_OK || sqlite3_exec(db, sql, NULL, NULL, &e) != SQLITE_OK)
         fprintf(stderr, "db_exec: %s\n", e ? e : sqlite3_errmsg(db));
     sqlite3_free(e);
     sqlite3_close(db);
@@ -980,35 +853,35 @@ static void t_pages(void)
 static void t_second_daemon(void)
 {
     /* A second daemon on a database in use is refused (its recovery would steal running jobs). */
-    pid_t pid = spawn_daemon(g_db);
-    int rc = exit_status(pid, 60);
+    pid_t pid = rg_test_daemon_spawn(&g_d, g_d.db);
+    int rc = rg_test_exit_status(pid, 60);
     CHECK(rc == 1, "a second daemon on the same database is refused (exit %d)", rc);
     char log[300], cmd[400];
-    snprintf(log, sizeof log, "%s/daemon.log", g_dir);
+    snprintf(log, sizeof log, "%s/daemon.log", g_d.dir);
     snprintf(cmd, sizeof cmd, "grep -q 'another roughgasd is using this database' '%s'", log);
     CHECK(system(cmd) == 0, "refused for the lock, before touching the database or the port");
     long st;
-    free(http("GET", "/healthz", NULL, 0, &st));
+    free(http("GET", "/healthz", NULL, &st));
     CHECK(st == 200, "the first one still answers (%ld)", st);
 }
 
 static void t_newer_schema(void)
 {
     char path[600];
-    snprintf(path, sizeof path, "%s/newer.db", g_dir);
+    snprintf(path, sizeof path, "%s/newer.db", g_d.dir);
     sqlite3 *db;
     sqlite3_open(path, &db);
     sqlite3_exec(db, "CREATE TABLE future (x); PRAGMA user_version = 99;", NULL, NULL, NULL);
     sqlite3_close(db);
-    pid_t pid = spawn_daemon(path);
-    int rc = exit_status(pid, 60);
+    pid_t pid = rg_test_daemon_spawn(&g_d, path);
+    int rc = rg_test_exit_status(pid, 60);
     CHECK(rc == 1, "a database newer than the daemon is refused (exit %d)", rc);
 }
 
 static void t_metrics(void)
 {
     long st;
-    char *m = http("GET", "/metrics", NULL, 0, &st);
+    char *m = http("GET", "/metrics", NULL, &st);
     CHECK(st == 200 && strstr(m, "roughgas_queue_depth ") && strstr(m, "roughgas_jobs{state=\"succeeded\"}") &&
               strstr(m, "roughgas_jobs_finished_total ") && strstr(m, "roughgas_dsmc_collisions_total "),
           "metrics in Prometheus text (%ld)", st);
@@ -1025,19 +898,19 @@ int main(int argc, char **argv)
         return 2;
     }
     snprintf(g_build, sizeof g_build, "%s", argv[1]);
-    snprintf(g_dir, sizeof g_dir, "/tmp/rg_test_api.XXXXXX");
-    if (mkdtemp(g_dir) == NULL) {
+    rg_test_daemon_init(&g_d, argv[1]);
+    if (!rg_test_daemon_mkdir(&g_d, "/tmp/rg_test_api.XXXXXX")) {
         perror("mkdtemp");
         return 1;
     }
-    snprintf(g_db, sizeof g_db, "%s/roughgas.db", g_dir);
-    int port = free_port();
-    snprintf(g_listen, sizeof g_listen, "127.0.0.1:%d", port);
-    snprintf(g_base, sizeof g_base, "http://127.0.0.1:%d", port);
+    if (!rg_test_daemon_pick_port(&g_d)) {
+        perror("free port");
+        exit(1);
+    }
     curl_global_init(CURL_GLOBAL_DEFAULT);
     g_curl = curl_easy_init();
 
-    if (!CHECK(daemon_start(), "the daemon starts (log in %s/daemon.log)", g_dir))
+    if (!CHECK(daemon_start(), "the daemon starts (log in %s/daemon.log)", g_d.dir))
         return rg_test_done();
     json_t *probe = run_local(THEORY_JOB);
     int theory_ok = probe != NULL;
@@ -1074,12 +947,9 @@ int main(int argc, char **argv)
     curl_easy_cleanup(g_curl);
     curl_global_cleanup();
     if (rg_test_failed == 0) {
-        char cmd[400];
-        snprintf(cmd, sizeof cmd, "rm -rf '%s'", g_dir);
-        if (system(cmd) != 0)
-            fprintf(stderr, "could not remove %s\n", g_dir);
+        rg_test_daemon_rmdir(&g_d);
     } else {
-        fprintf(stderr, "daemon log and database kept in %s\n", g_dir);
+        fprintf(stderr, "daemon log and database kept in %s\n", g_d.dir);
     }
     return rg_test_done();
 }

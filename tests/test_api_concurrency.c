@@ -9,79 +9,33 @@
  * and no job ran twice (attempts = 1, the job list and /metrics count 8 jobs). */
 #include <curl/curl.h>
 #include <errno.h>
-#include <fcntl.h>
 #include <jansson.h>
-#include <netinet/in.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/socket.h>
-#include <sys/stat.h>
-#include <sys/wait.h>
-#include <time.h>
 #include <unistd.h>
 
 #include "testlib.h"
+#include "testlib_http.h"
 
 enum { CLIENTS = 64, KEYS = 8 };
 
-static char base_url[64];
+static rg_test_daemon g_d; /* read only once the clients run */
 static pthread_barrier_t start_line;
 
-typedef struct {
-    char *data;
-    size_t len;
-} membuf;
-
-static size_t keep(char *p, size_t s, size_t n, void *u)
-{
-    membuf *b = u;
-    size_t k = s * n;
-    char *d = realloc(b->data, b->len + k + 1);
-    if (d == NULL)
-        return 0;
-    memcpy(d + b->len, p, k);
-    b->data = d;
-    b->len += k;
-    b->data[b->len] = '\0';
-    return k;
-}
-
 /* One request on handle h; returns the HTTP status (0 when no answer) and the body (malloc'd,
- * NUL-terminated, possibly NULL) in *body. */
+ * "" when none) in *body. */
 static long http(CURL *h, const char *method, const char *path, const char *json, char **body)
 {
-    char url[512];
-    snprintf(url, sizeof url, "%s%s", base_url, path);
-    membuf b = {NULL, 0};
-    curl_easy_reset(h);
-    curl_easy_setopt(h, CURLOPT_URL, url);
-    curl_easy_setopt(h, CURLOPT_NOSIGNAL, 1L);
-    curl_easy_setopt(h, CURLOPT_CONNECTTIMEOUT_MS, 5000L);
-    curl_easy_setopt(h, CURLOPT_TIMEOUT_MS, 30000L);
-    curl_easy_setopt(h, CURLOPT_WRITEFUNCTION, keep);
-    curl_easy_setopt(h, CURLOPT_WRITEDATA, &b);
-    if (strcmp(method, "GET") != 0)
-        curl_easy_setopt(h, CURLOPT_CUSTOMREQUEST, method);
-    if (json)
-        curl_easy_setopt(h, CURLOPT_POSTFIELDS, json);
-    long code = 0;
-    if (curl_easy_perform(h) == CURLE_OK)
-        curl_easy_getinfo(h, CURLINFO_RESPONSE_CODE, &code);
-    *body = b.data;
-    return code;
+    return rg_test_http(h, g_d.base, method, path, json, body);
 }
 
 static json_t *http_json(CURL *h, const char *method, const char *path, const char *json,
                          long *code)
 {
-    char *body = NULL;
-    *code = http(h, method, path, json, &body);
-    json_t *j = body ? json_loads(body, 0, NULL) : NULL;
-    free(body);
-    return j;
+    return rg_test_http_json(h, g_d.base, method, path, json, code);
 }
 
 static int state_rank(const char *s)
@@ -151,9 +105,8 @@ static void *client(void *arg)
     double progress[KEYS];
     for (int k = 0; k < KEYS; k++)
         rank[k] = -1, progress[k] = 0.0;
-    struct timespec pause = {0, 20 * 1000000L};
-    time_t t0 = time(NULL);
-    for (int open = KEYS; open > 0 && time(NULL) - t0 < 120;) {
+    double t0 = rg_test_now();
+    for (int open = KEYS; open > 0 && rg_test_now() - t0 < 120;) {
         open = 0;
         for (int k = 0; k < KEYS; k++) {
             if (rank[k] == 2 || lg->id[k] < 0)
@@ -183,12 +136,13 @@ static void *client(void *arg)
             open += rank[k] != 2;
         }
         if (open)
-            nanosleep(&pause, NULL);
+            rg_test_nap(0.02);
     }
     if (lg->id[0] >= 0) {
         char path[64];
         snprintf(path, sizeof path, "/v1/jobs/%lld/result", lg->id[0]);
-        if (http(h, "GET", path, NULL, &lg->result0) != 200) {
+        /* An empty answer counts as none. */
+        if (http(h, "GET", path, NULL, &lg->result0) != 200 || lg->result0[0] == '\0') {
             free(lg->result0);
             lg->result0 = NULL;
         }
@@ -197,69 +151,19 @@ static void *client(void *arg)
     return NULL;
 }
 
-/* A loopback port that was free a moment ago. */
-static int free_port(void)
+/* Starts roughgasd and waits for /healthz, on another port when it dies at once (the port was
+ * taken meanwhile). Returns 1 when it answers. */
+static int start_daemon(void)
 {
-    int s = socket(AF_INET, SOCK_STREAM, 0);
-    struct sockaddr_in a;
-    memset(&a, 0, sizeof a);
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t len = sizeof a;
-    int port = -1;
-    if (s >= 0 && bind(s, (struct sockaddr *)&a, sizeof a) == 0 &&
-        getsockname(s, (struct sockaddr *)&a, &len) == 0)
-        port = ntohs(a.sin_port);
-    if (s >= 0)
-        close(s);
-    return port;
-}
-
-/* Starts roughgasd and waits for /healthz; returns its pid, or -1. */
-static pid_t start_daemon(const char *bin, const char *dir, int *port_out)
-{
-    for (int attempt = 0; attempt < 3; attempt++) {
-        int port = free_port();
-        if (port < 0)
-            return -1;
-        char listen_at[64], db[512], log[512];
-        snprintf(listen_at, sizeof listen_at, "127.0.0.1:%d", port);
-        snprintf(db, sizeof db, "%s/rg.db", dir);
-        snprintf(log, sizeof log, "%s/daemon.log", dir);
-        pid_t pid = fork();
-        if (pid < 0)
-            return -1;
-        if (pid == 0) {
-            int fd = open(log, O_WRONLY | O_CREAT | O_APPEND, 0644);
-            if (fd >= 0) {
-                dup2(fd, 1);
-                dup2(fd, 2);
-            }
-            execl(bin, bin, "--db", db, "--listen", listen_at, "--workers", "2", (char *)NULL);
-            _exit(127);
-        }
-        snprintf(base_url, sizeof base_url, "http://127.0.0.1:%d", port);
-        CURL *h = curl_easy_init();
-        for (int i = 0; i < 200 && h; i++) {
-            char *body = NULL;
-            long code = http(h, "GET", "/healthz", NULL, &body);
-            free(body);
-            if (code == 200) {
-                curl_easy_cleanup(h);
-                *port_out = port;
-                return pid;
-            }
-            int st;
-            if (waitpid(pid, &st, WNOHANG) == pid)
-                break; /* it died (port taken?): try another port */
-            struct timespec ts = {0, 50 * 1000000L};
-            nanosleep(&ts, NULL);
-        }
-        curl_easy_cleanup(h);
-        kill(pid, SIGKILL);
-        waitpid(pid, NULL, 0);
+    CURL *h = curl_easy_init();
+    int up = 0;
+    for (int attempt = 0; attempt < 3 && h && !up; attempt++) {
+        if (!rg_test_daemon_pick_port(&g_d))
+            break;
+        up = rg_test_daemon_start(&g_d, h, 10);
     }
-    return -1;
+    curl_easy_cleanup(h);
+    return up;
 }
 
 static void print_log_tail(const char *dir)
@@ -274,21 +178,18 @@ int main(int argc, char **argv)
 {
     if (!CHECK(argc > 1, "usage: test_api_concurrency BUILD_DIR"))
         return rg_test_done();
-    char bin[512];
-    snprintf(bin, sizeof bin, "%s/roughgasd", argv[1]);
-    if (!CHECK(access(bin, X_OK) == 0, "the daemon %s is not built (merge the server branch)",
-               bin))
+    rg_test_daemon_init(&g_d, argv[1]);
+    if (!CHECK(access(g_d.bin, X_OK) == 0, "the daemon %s is not built (merge the server branch)",
+               g_d.bin))
         return rg_test_done();
-    char dir[] = "/tmp/rg_concurrency_XXXXXX";
-    if (!CHECK(mkdtemp(dir) != NULL, "mkdtemp: %s", strerror(errno)))
+    if (!CHECK(rg_test_daemon_mkdir(&g_d, "/tmp/rg_concurrency_XXXXXX"), "mkdtemp: %s",
+               strerror(errno)))
         return rg_test_done();
     curl_global_init(CURL_GLOBAL_DEFAULT);
     json_object_seed(0);
 
-    int port = 0;
-    pid_t pid = start_daemon(bin, dir, &port);
-    if (!CHECK(pid > 0, "roughgasd started and answered /healthz")) {
-        print_log_tail(dir);
+    if (!CHECK(start_daemon(), "roughgasd started and answered /healthz")) {
+        print_log_tail(g_d.dir);
         curl_global_cleanup();
         return rg_test_done();
     }
@@ -306,8 +207,7 @@ int main(int argc, char **argv)
     CHECK(started == CLIENTS, "started %d of %d client threads", started, CLIENTS);
     if (started < CLIENTS) {
         /* The barrier would never open; give up rather than hang. */
-        kill(pid, SIGKILL);
-        waitpid(pid, NULL, 0);
+        rg_test_daemon_stop(&g_d, SIGKILL, 60);
         return rg_test_done();
     }
     for (int i = 0; i < CLIENTS; i++)
@@ -379,18 +279,13 @@ int main(int argc, char **argv)
            running_seen);
 
     /* A graceful stop. */
-    kill(pid, SIGTERM);
-    int st = 0;
-    waitpid(pid, &st, 0);
-    CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 0, "roughgasd exits 0 on SIGTERM (status %d)", st);
+    int rc = rg_test_daemon_stop(&g_d, SIGTERM, 60);
+    CHECK(rc == 0, "roughgasd exits 0 on SIGTERM (status %d)", rc);
     if (rg_test_failed)
-        print_log_tail(dir);
+        print_log_tail(g_d.dir);
     for (int i = 0; i < CLIENTS; i++)
         free(logs[i].result0);
-    char cmd[600];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    if (system(cmd) != 0)
-        fprintf(stderr, "could not remove %s\n", dir);
+    rg_test_daemon_rmdir(&g_d);
     curl_global_cleanup();
     return rg_test_done();
 }

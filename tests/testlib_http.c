@@ -1,0 +1,206 @@
+/* testlib_http.c — see testlib_http.h. */
+#include "testlib_http.h"
+
+#include <fcntl.h>
+#include <math.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+double rg_test_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_REALTIME, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+void rg_test_nap(double s)
+{
+    struct timespec t = {(time_t)s, (long)((s - floor(s)) * 1e9)};
+    nanosleep(&t, NULL);
+}
+
+/* ---- HTTP ---- */
+
+typedef struct {
+    char *data; /* always NUL-terminated */
+    size_t len;
+} membuf;
+
+/* libcurl's write callback: appends to the membuf; returning short makes curl fail the request
+ * when the buffer cannot grow. */
+static size_t keep(char *p, size_t size, size_t n, void *ud)
+{
+    membuf *b = ud;
+    size_t k = size * n;
+    char *d = realloc(b->data, b->len + k + 1);
+    if (d == NULL)
+        return 0;
+    memcpy(d + b->len, p, k);
+    b->data = d;
+    b->len += k;
+    d[b->len] = '\0';
+    return k;
+}
+
+long rg_test_http(CURL *h, const char *base, const char *method, const char *path,
+                  const char *body, char **out)
+{
+    char url[512];
+    snprintf(url, sizeof url, "%s%s", base, path);
+    membuf b = {calloc(1, 1), 0};
+    if (b.data == NULL) {
+        perror("rg_test_http");
+        exit(1);
+    }
+    curl_easy_reset(h);
+    curl_easy_setopt(h, CURLOPT_URL, url);
+    curl_easy_setopt(h, CURLOPT_NOSIGNAL, 1L);
+    curl_easy_setopt(h, CURLOPT_CONNECTTIMEOUT_MS, 5000L);
+    curl_easy_setopt(h, CURLOPT_TIMEOUT, 60L);
+    curl_easy_setopt(h, CURLOPT_WRITEFUNCTION, keep);
+    curl_easy_setopt(h, CURLOPT_WRITEDATA, &b);
+    if (strcmp(method, "GET") != 0)
+        curl_easy_setopt(h, CURLOPT_CUSTOMREQUEST, method);
+    struct curl_slist *hdr = NULL;
+    if (body) {
+        hdr = curl_slist_append(hdr, "Content-Type: application/json");
+        hdr = curl_slist_append(hdr, "Expect:");
+        curl_easy_setopt(h, CURLOPT_HTTPHEADER, hdr);
+        curl_easy_setopt(h, CURLOPT_POSTFIELDS, body);
+        curl_easy_setopt(h, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)strlen(body));
+    }
+    long status = 0;
+    if (curl_easy_perform(h) == CURLE_OK)
+        curl_easy_getinfo(h, CURLINFO_RESPONSE_CODE, &status);
+    curl_slist_free_all(hdr);
+    *out = b.data;
+    return status;
+}
+
+json_t *rg_test_http_json(CURL *h, const char *base, const char *method, const char *path,
+                          const char *body, long *status)
+{
+    char *text;
+    *status = rg_test_http(h, base, method, path, body, &text);
+    json_t *j = json_loads(text, 0, NULL);
+    free(text);
+    return j;
+}
+
+/* ---- the daemon ---- */
+
+void rg_test_daemon_init(rg_test_daemon *d, const char *build_dir)
+{
+    memset(d, 0, sizeof *d);
+    snprintf(d->bin, sizeof d->bin, "%s/roughgasd", build_dir);
+    d->pid = -1;
+}
+
+int rg_test_daemon_mkdir(rg_test_daemon *d, const char *tmpl)
+{
+    snprintf(d->dir, sizeof d->dir, "%s", tmpl);
+    if (mkdtemp(d->dir) == NULL)
+        return 0;
+    snprintf(d->db, sizeof d->db, "%s/roughgas.db", d->dir);
+    return 1;
+}
+
+int rg_test_daemon_pick_port(rg_test_daemon *d)
+{
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    struct sockaddr_in a;
+    memset(&a, 0, sizeof a);
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof a;
+    int port = -1;
+    if (fd >= 0 && bind(fd, (struct sockaddr *)&a, sizeof a) == 0 &&
+        getsockname(fd, (struct sockaddr *)&a, &len) == 0)
+        port = ntohs(a.sin_port);
+    if (fd >= 0)
+        close(fd);
+    if (port < 0)
+        return 0;
+    snprintf(d->listen, sizeof d->listen, "127.0.0.1:%d", port);
+    snprintf(d->base, sizeof d->base, "http://127.0.0.1:%d", port);
+    return 1;
+}
+
+pid_t rg_test_daemon_spawn(const rg_test_daemon *d, const char *db)
+{
+    char log[300];
+    snprintf(log, sizeof log, "%s/daemon.log", d->dir);
+    pid_t pid = fork();
+    if (pid == 0) {
+        int fd = open(log, O_WRONLY | O_CREAT | O_APPEND, 0644);
+        if (fd >= 0) {
+            dup2(fd, 1);
+            dup2(fd, 2);
+        }
+        execl(d->bin, "roughgasd", "--db", db, "--listen", d->listen, "--workers", "2",
+              (char *)NULL);
+        _exit(127);
+    }
+    return pid;
+}
+
+int rg_test_daemon_start(rg_test_daemon *d, CURL *h, double timeout)
+{
+    d->pid = rg_test_daemon_spawn(d, d->db);
+    if (d->pid < 0)
+        return 0;
+    for (double t0 = rg_test_now(); rg_test_now() - t0 < timeout;) {
+        char *body;
+        long st = rg_test_http(h, d->base, "GET", "/healthz", NULL, &body);
+        free(body);
+        if (st == 200)
+            return 1;
+        if (waitpid(d->pid, NULL, WNOHANG) == d->pid) {
+            d->pid = -1; /* it died (port taken? database refused?) */
+            return 0;
+        }
+        rg_test_nap(0.05);
+    }
+    rg_test_daemon_stop(d, SIGKILL, 60);
+    return 0;
+}
+
+int rg_test_exit_status(pid_t pid, double timeout)
+{
+    double t0 = rg_test_now();
+    int st;
+    while (rg_test_now() - t0 < timeout) {
+        pid_t r = waitpid(pid, &st, WNOHANG);
+        if (r == pid)
+            return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+        rg_test_nap(0.02);
+    }
+    kill(pid, SIGKILL);
+    waitpid(pid, &st, 0);
+    return -1;
+}
+
+int rg_test_daemon_stop(rg_test_daemon *d, int sig, double timeout)
+{
+    if (d->pid <= 0)
+        return -1;
+    kill(d->pid, sig);
+    int rc = rg_test_exit_status(d->pid, timeout);
+    d->pid = -1;
+    return rc;
+}
+
+void rg_test_daemon_rmdir(const rg_test_daemon *d)
+{
+    char cmd[400];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", d->dir);
+    if (system(cmd) != 0)
+        fprintf(stderr, "could not remove %s\n", d->dir);
+}
