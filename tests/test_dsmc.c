@@ -79,14 +79,14 @@ static void test_energy(double beta)
 {
     double N[30];
     grid(N, 30, 30.0, RG_SPACING_LOG);
-    rg_dsmc_config c = config(1.0, beta, 1000, 2, N, 30);
+    rg_dsmc_config c = config(1.0, beta, 1000, 8, N, 30);
     c.theta0 = 0.5;
     rg_dsmc_result res;
     rg_error err;
     if (!CHECK(rg_dsmc_run(&c, NULL, &res, &err) == RG_OK, "run: %s", err.message))
         return;
     double worst = 0;
-    for (int r = 0; r < 2; r++) {
+    for (int r = 0; r < 8; r++) {
         double E0 = rg_dsmc_q(&res, r, 0, RG_DQ_T_T) + rg_dsmc_q(&res, r, 0, RG_DQ_T_R);
         for (int k = 0; k < 30; k++) {
             double E = rg_dsmc_q(&res, r, k, RG_DQ_T_T) + rg_dsmc_q(&res, r, k, RG_DQ_T_R);
@@ -95,12 +95,21 @@ static void test_energy(double beta)
     }
     CHECK(worst < 1e-12, "beta=%g: energy drift %.3g over N=30", beta, worst);
     CHECK(res.max_mean_rel < 1e-12, "momentum drift |u|/sqrt(T_t) = %.3g", res.max_mean_rel);
-    /* The rough elastic gas equilibrates θ towards 1 from θ0 = 0.5; the smooth one keeps θ0. */
-    double th = rg_dsmc_q(&res, 0, 29, RG_DQ_THETA);
-    if (beta > 0)
-        CHECK(fabs(th - 1.0) < 0.05, "beta=1: theta -> 1 (equipartition), got %.4g", th);
-    else
-        CHECK(fabs(th - 0.5) < 1e-12, "beta=-1: rotation untouched, theta %.17g", th);
+    /* The rough elastic gas equilibrates θ towards 1 from θ0 = 0.5; the smooth one keeps θ0.
+     * At equilibrium T_t and T_r of n particles each fluctuate by sqrt(2/(3n)) relative, so
+     * ln θ by sqrt(4/(3n)) = 0.037 at n = 1000: the mean of the 8 replicas is within
+     * 4 × 0.037/sqrt(8) = 0.052 of 1 (a seed-independent bound, unlike one replica's value). */
+    if (beta > 0) {
+        double th = 0;
+        for (int r = 0; r < 8; r++)
+            th += rg_dsmc_q(&res, r, 29, RG_DQ_THETA) / 8;
+        CHECK(fabs(th - 1.0) < 4 * sqrt(4.0 / 3000) / sqrt(8.0),
+              "beta=1: theta -> 1 (equipartition), replica mean %.4g", th);
+    } else {
+        for (int r = 0; r < 8; r++)
+            CHECK(fabs(rg_dsmc_q(&res, r, 29, RG_DQ_THETA) - 0.5) < 1e-12,
+                  "beta=-1: rotation untouched, theta %.17g", rg_dsmc_q(&res, r, 29, RG_DQ_THETA));
+    }
     rg_dsmc_result_free(&res);
 }
 
