@@ -9,6 +9,10 @@
 #include <time.h>
 #include <unistd.h>
 
+/* The memory cap in params.c counts the recorded samples with this size. */
+_Static_assert(RG_DSMC_NQ * sizeof(double) == (size_t)RG_DSMC_BYTES_PER_SAMPLE,
+               "RG_DSMC_BYTES_PER_SAMPLE must match the quantities recorded per sample");
+
 const char *const rg_dsmc_quantity_names[RG_DSMC_NQ] = {
     "theta", "a20", "a02", "a11", "a00_1", "T_t", "T_r", "c6", "w6", "c8", "w8", "tau"};
 

@@ -220,6 +220,17 @@ static int run(sqlite3 *db, sqlite3_stmt *s)
     return RG_STORE_OK;
 }
 
+/* Steps a reused INSERT once (the caller resets and binds it before); on failure logs `what`,
+ * finalizes the statement and returns RG_STORE_ERROR, so a row loop can simply return. */
+static int step_row(sqlite3 *db, sqlite3_stmt *s, const char *what)
+{
+    if (sqlite3_step(s) == SQLITE_DONE)
+        return RG_STORE_OK;
+    log_db(db, what);
+    sqlite3_finalize(s);
+    return RG_STORE_ERROR;
+}
+
 static void bind_real_or_null(sqlite3_stmt *s, int i, const json_t *v)
 {
     if (json_is_number(v))
@@ -661,11 +672,8 @@ static int store_curves(sqlite3 *db, int64_t id, const json_t *doc)
         sqlite3_bind_double(s, 3, json_number_value(x));
         for (int c = 0; curve_cols[c]; c++)
             bind_real_or_null(s, 4 + c, cols[c] ? json_array_get(cols[c], i) : NULL);
-        if (sqlite3_step(s) != SQLITE_DONE) {
-            log_db(db, "curves");
-            sqlite3_finalize(s);
+        if (step_row(db, s, "curves") != RG_STORE_OK)
             return RG_STORE_ERROR;
-        }
     }
     sqlite3_finalize(s);
     return RG_STORE_OK;
@@ -691,11 +699,8 @@ static int store_named(sqlite3 *db, const char *sql, int64_t id, const json_t *o
         bind_real_or_null(s, 3, v);
         if (sqlite3_bind_parameter_count(s) >= 4)
             bind_real_or_null(s, 4, json_object_get(se_obj, key));
-        if (sqlite3_step(s) != SQLITE_DONE) {
-            log_db(db, sql);
-            sqlite3_finalize(s);
+        if (step_row(db, s, sql) != RG_STORE_OK)
             return RG_STORE_ERROR;
-        }
     }
     sqlite3_finalize(s);
     return RG_STORE_OK;
@@ -719,11 +724,8 @@ static int store_eigen(sqlite3 *db, int64_t id, const json_t *eig)
         sqlite3_bind_int64(s, 2, (sqlite3_int64)i);
         sqlite3_bind_double(s, 3, json_number_value(re));
         sqlite3_bind_double(s, 4, json_is_number(im) ? json_number_value(im) : 0.0);
-        if (sqlite3_step(s) != SQLITE_DONE) {
-            log_db(db, "eigenvalues");
-            sqlite3_finalize(s);
+        if (step_row(db, s, "eigenvalues") != RG_STORE_OK)
             return RG_STORE_ERROR;
-        }
     }
     sqlite3_finalize(s);
     return RG_STORE_OK;
@@ -757,11 +759,8 @@ static int store_dist(sqlite3 *db, int64_t id, const char *source, const json_t 
             sqlite3_bind_int64(s, 4, (sqlite3_int64)i);
             sqlite3_bind_double(s, 5, json_number_value(xi));
             bind_real_or_null(s, 6, json_array_get(phi, i));
-            if (sqlite3_step(s) != SQLITE_DONE) {
-                log_db(db, "distributions");
-                sqlite3_finalize(s);
+            if (step_row(db, s, "distributions") != RG_STORE_OK)
                 return RG_STORE_ERROR;
-            }
         }
     }
     sqlite3_finalize(s);
@@ -932,11 +931,8 @@ int rg_store_sweep_create(sqlite3 *db, const char *body, const rg_params *pts, i
         sqlite3_bind_double(s, 3, pts[i].alpha);
         sqlite3_bind_double(s, 4, pts[i].beta);
         sqlite3_bind_int64(s, 5, jid);
-        if (sqlite3_step(s) != SQLITE_DONE) {
-            log_db(db, "sweep point");
-            sqlite3_finalize(s);
+        if (step_row(db, s, "sweep point") != RG_STORE_OK)
             goto fail;
-        }
     }
     sqlite3_finalize(s);
     if (exec(db, "COMMIT") == RG_STORE_OK)
