@@ -6,12 +6,17 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <time.h>
 #include <unistd.h>
 
 /* The memory cap in params.c counts the recorded samples with this size. */
 _Static_assert(RG_DSMC_NQ * sizeof(double) == (size_t)RG_DSMC_BYTES_PER_SAMPLE,
                "RG_DSMC_BYTES_PER_SAMPLE must match the quantities recorded per sample");
+/* ... and the particles with this size: the state plus the speed bound. */
+_Static_assert(RG_DSMC_STRIDE * sizeof(double) + sizeof(float) ==
+                   (size_t)RG_DSMC_BYTES_PER_PARTICLE,
+               "RG_DSMC_BYTES_PER_PARTICLE must match the particle layout");
 
 const char *const rg_dsmc_quantity_names[RG_DSMC_NQ] = {
     "theta", "a20", "a02", "a11", "a00_1", "T_t", "T_r", "c6", "w6", "c8", "w8", "tau"};
@@ -24,21 +29,52 @@ static inline double dmax(double a, double b)
     return a > b ? a : b;
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#define RG_HAVE_AVX512_PATH 1
+#endif
+
+/* The sums of a maintenance pass (Σv_x, Σv_y, Σv_z, Σ|v|², Σ|ω|²), each accumulated in 8 lanes
+ * (particle k in lane k mod 8) so that both paths add in the same order. */
+enum { SUM_VX, SUM_VY, SUM_VZ, SUM_V2, SUM_W2, SUM_N };
+
+int rg_dsmc_simd_available(void)
+{
+#ifdef RG_HAVE_AVX512_PATH
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+           __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("bmi") &&
+           __builtin_cpu_supports("bmi2");
+#else
+    return 0;
+#endif
+}
+
 rg_status rg_dsmc_system_alloc(rg_dsmc_system *sys, int64_t n, rg_error *err)
 {
     memset(sys, 0, sizeof *sys);
-    if (n < 2)
-        return rg_fail(err, RG_EINVAL, "particles", "particles must be at least 2, got %lld",
+    if (n < 2 || n > (int64_t)UINT32_MAX)
+        return rg_fail(err, RG_EINVAL, "particles", "particles must be in [2, 2^32), got %lld",
                        (long long)n);
-    size_t bytes = (size_t)n * 4 * sizeof(double);
-    bytes = (bytes + 63) / 64 * 64;
-    sys->mem = aligned_alloc(64, 2 * bytes);
+    /* 2 MiB alignment lets the kernel back large systems with huge pages (fewer TLB misses
+     * on the random accesses). The speed bounds follow the particles. */
+    size_t pbytes = ((size_t)n * RG_DSMC_STRIDE * sizeof(double) + 63) / 64 * 64;
+    size_t bytes = pbytes + (size_t)n * sizeof(float);
+    size_t align = bytes >= ((size_t)4 << 20) ? ((size_t)2 << 20) : 64;
+    bytes = (bytes + align - 1) / align * align;
+    sys->mem = aligned_alloc(align, bytes);
     if (sys->mem == NULL)
         return rg_fail(err, RG_ENOMEM, "particles", "out of memory for %lld particles",
                        (long long)n);
+#ifdef MADV_HUGEPAGE
+    if (align > 64)
+        madvise(sys->mem, bytes, MADV_HUGEPAGE); /* advice only: failure changes nothing */
+#endif
     sys->n = n;
-    sys->v = sys->mem;
-    sys->w = (double *)((char *)sys->mem + bytes);
+    sys->p = sys->mem;
+    sys->v = sys->p;
+    sys->w = sys->p + 3;
+    sys->s = (float *)((char *)sys->mem + pbytes);
+    sys->simd = rg_dsmc_simd_available();
     return RG_OK;
 }
 
@@ -46,7 +82,8 @@ void rg_dsmc_system_free(rg_dsmc_system *sys)
 {
     free(sys->mem);
     sys->mem = NULL;
-    sys->v = sys->w = NULL;
+    sys->p = sys->v = sys->w = NULL;
+    sys->s = NULL;
 }
 
 /* A pair of independent standard normal deviates (Marsaglia's polar method; setup only). */
@@ -63,60 +100,135 @@ static void gauss2(rg_rng *r, double *a, double *b)
     *b = y * f;
 }
 
-/* Two distinct uniform indices in [0, n) from one 64-bit draw when n < 2^32 (Lemire's exact
- * multiply-shift with rejection on each 32-bit half; the rejection has probability < n/2^32),
- * from two draws otherwise. b is uniform over the n−1 indices other than a. */
-static inline void pair32(rg_rng *r, uint64_t n, uint64_t *a, uint64_t *b)
+/* The speed bound of a particle with |v|² = v2: a float ≥ |v| for certain. √ of the rounded
+ * |v|² is within 2^-51 of |v|, the factor 1 + 2^-40 lifts it above, and the conversion rounds
+ * up. The SIMD path computes the same float with the conversion's round-up mode. */
+static inline float speed_bound(double v2)
 {
-    if (n > UINT32_MAX) {
-        *a = rg_rng_below(r, n);
-        *b = rg_rng_below(r, n - 1);
-    } else {
-        uint64_t x = rg_rng_next(r);
-        uint64_t m1 = (x >> 32) * n, m2 = (x & 0xffffffffu) * (n - 1);
-        while (__builtin_expect((uint32_t)m1 < n, 0) || __builtin_expect((uint32_t)m2 < n - 1, 0)) {
-            uint32_t t1 = (uint32_t)(-(uint32_t)n) % (uint32_t)n;
-            uint32_t t2 = (uint32_t)(-(uint32_t)(n - 1)) % (uint32_t)(n - 1);
-            if ((uint32_t)m1 >= t1 && (uint32_t)m2 >= t2)
-                break;
-            x = rg_rng_next(r);
-            m1 = (x >> 32) * n, m2 = (x & 0xffffffffu) * (n - 1);
-        }
-        *a = m1 >> 32;
-        *b = m2 >> 32;
+    double x = sqrt(v2) * (1.0 + 0x1p-40);
+    float f = (float)x;
+    uint32_t b; /* to the next float up when below: x ≥ 0, so its bit pattern plus one */
+    memcpy(&b, &f, sizeof b);
+    b += (uint32_t)((double)f < x);
+    memcpy(&f, &b, sizeof f);
+    return f;
+}
+
+/* Eight candidates from three lane draws: a gives the pair, i uniform in [0, n) and j uniform
+ * over the n−1 others by Lemire's exact multiply-shift on its two 32-bit halves (a rejected half,
+ * probability < n/2^32, is redrawn from sys->fix); u and r, uniform in [0, 1), are the two
+ * acceptance variates (r is kept squared). The SIMD draw computes the same values and calls this
+ * for a group with a rejected half, so the fix stream is consumed in the same order. */
+static void candidates_from_bits(rg_dsmc_system *sys, rg_dsmc_batch *b, int g, const uint64_t *a,
+                                 const uint64_t *u, const uint64_t *r)
+{
+    uint64_t n = (uint64_t)sys->n;
+    for (int l = 0; l < RG_RNG_LANES; l++) {
+        uint64_t m1 = (a[l] >> 32) * n, m2 = (a[l] & 0xffffffffu) * (n - 1);
+        while (__builtin_expect((uint32_t)m1 < sys->lemire_t1, 0))
+            m1 = (rg_rng_next(&sys->fix) >> 32) * n;
+        while (__builtin_expect((uint32_t)m2 < sys->lemire_t2, 0))
+            m2 = (rg_rng_next(&sys->fix) >> 32) * (n - 1);
+        uint32_t i = (uint32_t)(m1 >> 32), j = (uint32_t)(m2 >> 32);
+        j += j >= i;
+        b->i[g + l] = i, b->j[g + l] = j;
+        b->u[g + l] = rg_unit52(u[l]);
+        double x = rg_unit52(r[l]);
+        b->r2[g + l] = x * x;
     }
-    *b += *b >= *a;
 }
 
-static inline void draw_pair(rg_dsmc_system *sys, int64_t *i, int64_t *j)
+/* Starts loading what the batch will need: the speed bounds of all its particles, and the
+ * particles of the candidates whose first test passes with today's bounds (most still will). */
+static void prefetch_batch(const rg_dsmc_system *sys, const rg_dsmc_batch *b)
 {
-    uint64_t a, b;
-    pair32(&sys->rng, (uint64_t)sys->n, &a, &b);
-    *i = (int64_t)a;
-    *j = (int64_t)b;
+    for (int l = 0; l < RG_DSMC_BATCH; l++) {
+        __builtin_prefetch(sys->s + b->j[l]);
+        /* Branch-free (the guess is a coin flip for the predictor): a candidate not expected
+         * to pass prefetches particle 0, which is as good as nothing. */
+        size_t keep = (double)sys->s[b->i[l]] > b->u[l] * sys->smax;
+        const double *a = sys->p + keep * RG_DSMC_STRIDE * b->i[l],
+                     *c = sys->p + keep * RG_DSMC_STRIDE * b->j[l];
+        __builtin_prefetch(a), __builtin_prefetch(a + RG_DSMC_STRIDE - 1);
+        __builtin_prefetch(c), __builtin_prefetch(c + RG_DSMC_STRIDE - 1);
+    }
 }
 
-/* Refills the buffer of unit vectors uniform on the sphere (Marsaglia 1972). Branch-free: every
- * trial point is written to the next free slot and the slot is kept only when the point falls in
- * the disc (q < 1), so the rejections (21 % of the trials) cost no mispredicted branch. The kept
- * points, and so the vectors and the random sequence, are those of the plain rejection loop. */
-static void fill_ebuf(rg_rng *rng, double *e)
+/* A batch is RG_DSMC_BATCH / 8 groups of eight candidates, group by group. */
+static void draw_batch_scalar(rg_dsmc_system *sys, rg_dsmc_batch *b)
 {
-    int k = 0;
+    for (int g = 0; g < RG_DSMC_BATCH; g += RG_RNG_LANES) {
+        uint64_t a[RG_RNG_LANES], u[RG_RNG_LANES], r[RG_RNG_LANES];
+        rg_rng_lanes_next(&sys->cand, a);
+        rg_rng_lanes_next(&sys->cand, u);
+        rg_rng_lanes_next(&sys->cand, r);
+        candidates_from_bits(sys, b, g, a, u, r);
+    }
+    prefetch_batch(sys, b);
+}
+
+/* The unit vectors, uniform on the sphere (Marsaglia 1972), are one sequence consumed in order:
+ * each refill step turns two lane draws into 8 trial points of the square and appends, in lane
+ * order, those inside the disc. ensure_dirs keeps at least `need` (≤ RG_RNG_LANES) unused
+ * vectors; when and how often it refills does not change the sequence. */
+static void fill_dirs_scalar(rg_dsmc_system *sys)
+{
+    int k = sys->ebuf_len;
     while (k < RG_DSMC_EBUF) {
-        double x = rg_rng_sym(rng), y = rg_rng_sym(rng);
-        double q = x * x + y * y;
-        double f = 2.0 * sqrt(fabs(1.0 - q)); /* fabs: a rejected trial must not give a NaN */
-        e[3 * k] = x * f, e[3 * k + 1] = y * f, e[3 * k + 2] = 1.0 - 2.0 * q;
-        k += q < 1.0;
+        uint64_t X[RG_RNG_LANES], Y[RG_RNG_LANES];
+        rg_rng_lanes_next(&sys->dir, X);
+        rg_rng_lanes_next(&sys->dir, Y);
+        for (int l = 0; l < RG_RNG_LANES; l++) {
+            double x = rg_sym52(X[l]), y = rg_sym52(Y[l]);
+            double q = x * x + y * y;
+            double f = 2.0 * sqrt(fabs(1.0 - q)); /* fabs: a rejected trial must not give a NaN */
+            /* Branch-free: every trial is written and kept only when inside (q < 1). */
+            sys->ex[k] = x * f, sys->ey[k] = y * f, sys->ez[k] = 1.0 - 2.0 * q;
+            k += q < 1.0;
+        }
     }
+    sys->ebuf_len = k;
 }
 
-static void set_vmax(rg_dsmc_system *sys, double vmax2)
+static void set_smax(rg_dsmc_system *sys, double smax)
 {
-    sys->vmax2 = vmax2;
-    sys->gmax2 = 4.0 * vmax2;
-    sys->inv_gmax = vmax2 > 0.0 ? 0.5 / sqrt(vmax2) : 0.0;
+    sys->smax = smax;
+    sys->inv_gmax = smax > 0.0 ? 0.5 / smax : 0.0;
+}
+
+#ifdef RG_HAVE_AVX512_PATH
+static void draw_batch_simd(rg_dsmc_system *sys, rg_dsmc_batch *b);
+static void fill_dirs_simd(rg_dsmc_system *sys);
+#endif
+
+static void draw_batch(rg_dsmc_system *sys, rg_dsmc_batch *b)
+{
+#ifdef RG_HAVE_AVX512_PATH
+    if (sys->simd) {
+        draw_batch_simd(sys, b);
+        return;
+    }
+#endif
+    draw_batch_scalar(sys, b);
+}
+
+static void ensure_dirs(rg_dsmc_system *sys, int need)
+{
+    int left = sys->ebuf_len - sys->ebuf_pos;
+    if (left >= need)
+        return;
+    memmove(sys->ex, sys->ex + sys->ebuf_pos, (size_t)left * sizeof(double));
+    memmove(sys->ey, sys->ey + sys->ebuf_pos, (size_t)left * sizeof(double));
+    memmove(sys->ez, sys->ez + sys->ebuf_pos, (size_t)left * sizeof(double));
+    sys->ebuf_len = left;
+    sys->ebuf_pos = 0;
+#ifdef RG_HAVE_AVX512_PATH
+    if (sys->simd) {
+        fill_dirs_simd(sys);
+        return;
+    }
+#endif
+    fill_dirs_scalar(sys);
 }
 
 rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, double kappa,
@@ -129,7 +241,7 @@ rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, do
         return rg_fail(err, RG_EINVAL, "theta0", "theta0 must be > 0, got %.17g", theta0);
     sys->rng = *rng;
     int64_t n = sys->n;
-    double *v = sys->v, *w = sys->w;
+    double *p = sys->p;
     /* Two-temperature Maxwellian: v ~ N(0, T_t = 1), ω ~ N(0, T_r/I) with I = κ/4. */
     for (int64_t i = 0; i < n; i++) {
         /* Drawing 10^7 particles takes about a second: let a cancel through. */
@@ -139,19 +251,22 @@ rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, do
         gauss2(&sys->rng, &g[0], &g[1]);
         gauss2(&sys->rng, &g[2], &g[3]);
         gauss2(&sys->rng, &g[4], &g[5]);
-        v[4 * i] = g[0], v[4 * i + 1] = g[1], v[4 * i + 2] = g[2], v[4 * i + 3] = 0.0;
-        w[4 * i] = g[3], w[4 * i + 1] = g[4], w[4 * i + 2] = g[5], w[4 * i + 3] = 0.0;
+        double *a = p + RG_DSMC_STRIDE * i;
+        a[0] = g[0], a[1] = g[1], a[2] = g[2];
+        a[3] = g[3], a[4] = g[4], a[5] = g[5];
     }
     /* Remove the sample's mean velocity and scale to T_t = 1, T_r = θ0 exactly, so that the
      * initial state has the job's temperatures without sampling noise. */
     rg_moments m;
-    rg_moments_compute(v, w, 4, (size_t)n, kappa, &m, NULL, NULL);
+    rg_moments_compute(sys->v, sys->w, RG_DSMC_STRIDE, (size_t)n, kappa, &m, NULL, NULL);
     double fv = 1.0 / sqrt(m.T_t), fw = sqrt(theta0 / m.T_r);
-    for (int64_t i = 0; i < n; i++)
+    for (int64_t i = 0; i < n; i++) {
+        double *a = p + RG_DSMC_STRIDE * i;
         for (int d = 0; d < 3; d++) {
-            v[4 * i + d] = (v[4 * i + d] - m.u[d]) * fv;
-            w[4 * i + d] *= fw;
+            a[d] = (a[d] - m.u[d]) * fv;
+            a[3 + d] *= fw;
         }
+    }
     sys->collisions = sys->candidates = 0;
     sys->broken = 0;
     sys->inv_g_sum = 0.0;
@@ -163,117 +278,567 @@ rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, do
     sys->max_mean_rel = 0.0;
     rg_dsmc_maintain(sys);
     sys->max_mean_rel = 0.0; /* the initial subtraction above is not a momentum drift */
-    for (int k = 0; k < RG_DSMC_RING; k++)
-        draw_pair(sys, &sys->ring_i[k], &sys->ring_j[k]);
+    /* The collision streams: the initial state's generator jumped 1…8 times (candidates),
+     * 9…16 (unit vectors), 17 (index redraws); the initial draws above use far fewer than
+     * 2^128 of its own values. */
+    rg_rng_lanes_init(&sys->cand, rng, 1);
+    rg_rng_lanes_init(&sys->dir, rng, 1 + RG_RNG_LANES);
+    sys->fix = *rng;
+    for (int k = 0; k < 1 + 2 * RG_RNG_LANES; k++)
+        rg_rng_jump(&sys->fix);
+    uint32_t n32 = (uint32_t)n;
+    sys->lemire_t1 = (uint32_t)(-n32) % n32;
+    sys->lemire_t2 = (uint32_t)(-(n32 - 1)) % (n32 - 1);
+    for (int k = 0; k < RG_DSMC_AHEAD; k++)
+        draw_batch(sys, &sys->ring[k]);
+    sys->ring_cur = 0;
     sys->ring_pos = 0;
-    sys->ebuf_pos = RG_DSMC_EBUF; /* filled at the first accepted collision */
+    sys->ebuf_len = sys->ebuf_pos = 0;
+    ensure_dirs(sys, RG_RNG_LANES);
     return RG_OK;
 }
 
-void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count)
+/* The accepted collision of pair (i, j): σ̂ with density ∝ (ĝ·σ̂) on the hemisphere around ĝ is
+ * the direction of ĝ + e with e uniform on the unit sphere (a sphere through the origin seen
+ * from the origin). Updates the two speed bounds and returns the larger. The reference for the
+ * SIMD path's collide8. */
+static inline double collide_pair(rg_dsmc_system *sys, const rg_collision_coeffs *co, uint32_t i,
+                                  uint32_t j)
 {
-    double *restrict v = sys->v, *restrict w = sys->w;
-    rg_rng rng = sys->rng; /* in registers for the loop */
+    double *v1 = sys->p + (size_t)RG_DSMC_STRIDE * i, *v2 = sys->p + (size_t)RG_DSMC_STRIDE * j;
+    double g0 = v1[0] - v2[0], g1 = v1[1] - v2[1], g2 = v1[2] - v2[2];
+    double gabs = sqrt(g0 * g0 + g1 * g1 + g2 * g2);
+    ensure_dirs(sys, 1);
+    int k = sys->ebuf_pos++;
+    double s[3] = {g0 + gabs * sys->ex[k], g1 + gabs * sys->ey[k], g2 + gabs * sys->ez[k]};
+    double ss = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+    double is = 1.0 / sqrt(dmax(ss, 1e-300)); /* ss = 0 only for e = −ĝ exactly */
+    s[0] *= is, s[1] *= is, s[2] *= is;
+    rg_collide(co, s, v1, v1 + 3, v2, v2 + 3);
+    float b1 = speed_bound(v1[0] * v1[0] + v1[1] * v1[1] + v1[2] * v1[2]);
+    float b2 = speed_bound(v2[0] * v2[0] + v2[1] * v2[1] + v2[2] * v2[2]);
+    sys->s[i] = b1, sys->s[j] = b2;
+    return dmax((double)b1, (double)b2);
+}
+
+/* Moves to the next batch when the current one is used up, drawing a new one in its place. */
+static inline rg_dsmc_batch *current_batch(rg_dsmc_system *sys)
+{
+    if (sys->ring_pos == RG_DSMC_BATCH) {
+        draw_batch(sys, &sys->ring[sys->ring_cur]);
+        sys->ring_cur = (sys->ring_cur + 1) % RG_DSMC_AHEAD;
+        sys->ring_pos = 0;
+    }
+    return &sys->ring[sys->ring_cur];
+}
+
+/* Raises the bound s_max after a collision produced a larger speed bound (rare). *epoch
+ * candidates were drawn against the old one: their weight goes into the τ sum now. Returns 0
+ * when the new bound is not finite (the run is broken). */
+static inline int raise_smax(rg_dsmc_system *sys, double m, uint64_t *epoch)
+{
+    sys->inv_g_sum += (double)*epoch * sys->inv_gmax;
+    *epoch = 0;
+    if (!(m <= DBL_MAX)) { /* an infinite bound rejects all */
+        sys->broken = 1;
+        return 0;
+    }
+    set_smax(sys, m);
+    return 1;
+}
+
+/* The reference path: one candidate at a time. Candidate (i, j, u, r) is accepted when
+ * s_i > u s_max (i is drawn ∝ s_i by rejection) and |g|² > r² (s_i + s_j)² (the pair is then
+ * accepted with probability |g|/(s_i + s_j) ≤ 1), see dsmc.h. */
+static void collide_scalar(rg_dsmc_system *sys, uint64_t count)
+{
     const rg_collision_coeffs co = sys->coeffs;
-    const uint64_t n = (uint64_t)sys->n;
-    double vmax2 = sys->vmax2, gmax2 = sys->gmax2, inv_gmax = sys->inv_gmax;
-    double inv_g_sum = sys->inv_g_sum;
-    uint64_t cand = 0, done = 0;
-    int pos = sys->ring_pos, ebuf_pos = sys->ebuf_pos;
-    double *ebuf = sys->ebuf;
+    const double *p = sys->p;
+    const float *sb = sys->s;
+    uint64_t done = 0, cand = 0, epoch = 0;
     while (done < count) {
-        int64_t i = sys->ring_i[pos], j = sys->ring_j[pos];
-        /* Draw the pair for RG_DSMC_RING candidates from now and start loading it. */
-        {
-            uint64_t a, b;
-            pair32(&rng, n, &a, &b);
-            sys->ring_i[pos] = (int64_t)a;
-            sys->ring_j[pos] = (int64_t)b;
-            __builtin_prefetch(v + 4 * a);
-            __builtin_prefetch(v + 4 * b);
-            __builtin_prefetch(w + 4 * a);
-            __builtin_prefetch(w + 4 * b);
+        const rg_dsmc_batch *b = current_batch(sys);
+        int k = sys->ring_pos++;
+        cand++, epoch++;
+        double si = sb[b->i[k]], sj = sb[b->j[k]];
+        if (__builtin_expect(!(si <= FLT_MAX && sj <= FLT_MAX), 0)) {
+            sys->broken = 1; /* a non-finite speed: stop rather than spin on it for ever */
+            break;
         }
-        pos = (pos + 1) & (RG_DSMC_RING - 1);
-        cand++;
-        inv_g_sum += inv_gmax;
-        double *v1 = v + 4 * i, *v2 = v + 4 * j;
-        double g0 = v1[0] - v2[0], g1 = v1[1] - v2[1], g2 = v1[2] - v2[2];
-        double gg = g0 * g0 + g1 * g1 + g2 * g2;
-        double gabs = sqrt(gg); /* before the branch: its latency overlaps the test */
-        double r = rg_rng_uniform(&rng);
-        /* Accept with probability |g|/g_max: |g| > r g_max. */
-        if (!(gg > r * r * gmax2)) {
-            /* A non-finite pair is never accepted: stop rather than spin on it for ever. */
+        if (!(si > b->u[k] * sys->smax))
+            continue;
+        const double *a = p + (size_t)RG_DSMC_STRIDE * b->i[k],
+                     *c = p + (size_t)RG_DSMC_STRIDE * b->j[k];
+        double g0 = a[0] - c[0], g1 = a[1] - c[1], g2 = a[2] - c[2];
+        double gg = g0 * g0 + g1 * g1 + g2 * g2, lam = si + sj;
+        if (!(gg > b->r2[k] * (lam * lam))) {
             if (__builtin_expect(!(gg <= DBL_MAX), 0)) {
                 sys->broken = 1;
                 break;
             }
             continue;
         }
-        /* σ̂ with density ∝ (ĝ·σ̂) on the hemisphere around ĝ: the direction of ĝ + e with e
-         * uniform on the unit sphere (a sphere through the origin seen from the origin). */
-        if (ebuf_pos == RG_DSMC_EBUF) {
-            fill_ebuf(&rng, ebuf);
-            ebuf_pos = 0;
-        }
-        const double *e = ebuf + 3 * ebuf_pos++;
-        double s[3] = {g0 + gabs * e[0], g1 + gabs * e[1], g2 + gabs * e[2]};
-        double ss = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
-        double is = 1.0 / sqrt(dmax(ss, 1e-300)); /* ss = 0 only for e = −ĝ exactly */
-        s[0] *= is, s[1] *= is, s[2] *= is;
-        rg_collide(&co, s, v1, w + 4 * i, v2, w + 4 * j);
-        double n1 = v1[0] * v1[0] + v1[1] * v1[1] + v1[2] * v1[2];
-        double n2 = v2[0] * v2[0] + v2[1] * v2[1] + v2[2] * v2[2];
-        double m = dmax(n1, n2);
-        if (m > vmax2) { /* rare: keep g_max a strict bound */
-            if (__builtin_expect(!(m <= DBL_MAX), 0)) { /* an infinite g_max rejects all */
-                sys->broken = 1;
-                done++;
-                break;
-            }
-            vmax2 = m;
-            gmax2 = 4.0 * m;
-            inv_gmax = 0.5 / sqrt(m);
-        }
+        double m = collide_pair(sys, &co, b->i[k], b->j[k]);
         done++;
+        if (__builtin_expect(m > sys->smax, 0) && !raise_smax(sys, m, &epoch))
+            break;
     }
-    sys->rng = rng;
-    sys->ring_pos = pos;
-    sys->ebuf_pos = ebuf_pos;
-    sys->vmax2 = vmax2, sys->gmax2 = gmax2, sys->inv_gmax = inv_gmax;
-    sys->inv_g_sum = inv_g_sum;
+    sys->inv_g_sum += (double)epoch * sys->inv_gmax;
     sys->collisions += done;
     sys->candidates += cand;
+}
+
+#ifdef RG_HAVE_AVX512_PATH
+static void collide_simd(rg_dsmc_system *sys, uint64_t count);
+#endif
+
+void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count)
+{
+#ifdef RG_HAVE_AVX512_PATH
+    if (sys->simd) {
+        collide_simd(sys, count);
+        return;
+    }
+#endif
+    collide_scalar(sys, count);
+}
+
+/* ---------------------------------------------------------------- the AVX-512 path */
+#ifdef RG_HAVE_AVX512_PATH
+#include <immintrin.h>
+
+#define RG_AVX512 __attribute__((target("avx512f,avx512dq,avx512vl,bmi,bmi2")))
+
+/* xoshiro256++ on the 8 lanes of a generator, one lane per 64-bit element. */
+RG_AVX512 static inline __m512i lanes_next(__m512i *s0, __m512i *s1, __m512i *s2, __m512i *s3)
+{
+    __m512i r = _mm512_add_epi64(_mm512_rol_epi64(_mm512_add_epi64(*s0, *s3), 23), *s0);
+    __m512i t = _mm512_slli_epi64(*s1, 17);
+    *s2 = _mm512_xor_si512(*s2, *s0);
+    *s3 = _mm512_xor_si512(*s3, *s1);
+    *s1 = _mm512_xor_si512(*s1, *s2);
+    *s0 = _mm512_xor_si512(*s0, *s3);
+    *s2 = _mm512_xor_si512(*s2, t);
+    *s3 = _mm512_rol_epi64(*s3, 45);
+    return r;
+}
+
+/* rg_unit52 (exponent 0x3ff, minus 1) and rg_sym52 (exponent 0x400, minus 3) on 8 lanes. */
+RG_AVX512 static inline __m512d unit52(__m512i x, long long exponent_bits, double minus)
+{
+    __m512i m = _mm512_or_si512(_mm512_srli_epi64(x, 12), _mm512_set1_epi64(exponent_bits));
+    return _mm512_sub_pd(_mm512_castsi512_pd(m), _mm512_set1_pd(minus));
+}
+
+/* Lane offsets of particles in doubles: RG_DSMC_STRIDE = 6 times the index. */
+RG_AVX512 static inline __m512i offsets(__m256i idx)
+{
+    __m512i x = _mm512_cvtepu32_epi64(idx);
+    return _mm512_add_epi64(_mm512_slli_epi64(x, 2), _mm512_slli_epi64(x, 1));
+}
+
+RG_AVX512 static void draw_batch_simd(rg_dsmc_system *sys, rg_dsmc_batch *b)
+{
+    uint64_t n = (uint64_t)sys->n;
+    __m512i N = _mm512_set1_epi64((long long)n), N1 = _mm512_set1_epi64((long long)(n - 1));
+    __m512i lo = _mm512_set1_epi64(0xffffffffLL), one = _mm512_set1_epi64(1);
+    __m512i T1 = _mm512_set1_epi64(sys->lemire_t1), T2 = _mm512_set1_epi64(sys->lemire_t2);
+    rg_rng_lanes *gen = &sys->cand;
+    __m512i s0 = _mm512_loadu_si512(gen->s[0]), s1 = _mm512_loadu_si512(gen->s[1]),
+            s2 = _mm512_loadu_si512(gen->s[2]), s3 = _mm512_loadu_si512(gen->s[3]);
+    uint32_t pi[RG_DSMC_BATCH], pj[RG_DSMC_BATCH];
+    int np = 0;
+    for (int g = 0; g < RG_DSMC_BATCH; g += RG_RNG_LANES) {
+        __m512i a = lanes_next(&s0, &s1, &s2, &s3), u = lanes_next(&s0, &s1, &s2, &s3),
+                r = lanes_next(&s0, &s1, &s2, &s3);
+        __m512i m1 = _mm512_mul_epu32(_mm512_srli_epi64(a, 32), N), m2 = _mm512_mul_epu32(a, N1);
+        __mmask8 rej = _mm512_cmplt_epu64_mask(_mm512_and_si512(m1, lo), T1) |
+                       _mm512_cmplt_epu64_mask(_mm512_and_si512(m2, lo), T2);
+        if (__builtin_expect(rej != 0, 0)) {
+            uint64_t A[RG_RNG_LANES], U[RG_RNG_LANES], R[RG_RNG_LANES];
+            _mm512_storeu_si512(A, a), _mm512_storeu_si512(U, u), _mm512_storeu_si512(R, r);
+            candidates_from_bits(sys, b, g, A, U, R);
+            continue;
+        }
+        __m512i i = _mm512_srli_epi64(m1, 32), j = _mm512_srli_epi64(m2, 32);
+        j = _mm512_mask_add_epi64(j, _mm512_cmpge_epu64_mask(j, i), j, one);
+        __m256i i32 = _mm512_cvtepi64_epi32(i), j32 = _mm512_cvtepi64_epi32(j);
+        _mm256_storeu_si256((__m256i *)(b->i + g), i32);
+        _mm256_storeu_si256((__m256i *)(b->j + g), j32);
+        __m512d uu = unit52(u, 0x3ff0000000000000LL, 1.0);
+        _mm512_storeu_pd(b->u + g, uu);
+        __m512d x = unit52(r, 0x3ff0000000000000LL, 1.0);
+        _mm512_storeu_pd(b->r2 + g, _mm512_mul_pd(x, x));
+        /* Prefetch the particles of the candidates whose first test passes with today's
+         * bounds (most still will when the batch is used); the bounds stay in cache. */
+        __m512d si = _mm512_cvtps_pd(_mm256_i32gather_ps(sys->s, i32, 4));
+        __mmask8 guess = _mm512_cmp_pd_mask(si, _mm512_mul_pd(uu, _mm512_set1_pd(sys->smax)), _CMP_GT_OQ);
+        _mm256_mask_compressstoreu_epi32(pi + np, guess, i32);
+        _mm256_mask_compressstoreu_epi32(pj + np, guess, j32);
+        np += __builtin_popcount(guess);
+    }
+    _mm512_storeu_si512(gen->s[0], s0), _mm512_storeu_si512(gen->s[1], s1);
+    _mm512_storeu_si512(gen->s[2], s2), _mm512_storeu_si512(gen->s[3], s3);
+    for (int l = 0; l < np; l++) {
+        const double *a = sys->p + (size_t)RG_DSMC_STRIDE * pi[l], *c = sys->p + (size_t)RG_DSMC_STRIDE * pj[l];
+        __builtin_prefetch(a), __builtin_prefetch(a + RG_DSMC_STRIDE - 1);
+        __builtin_prefetch(c), __builtin_prefetch(c + RG_DSMC_STRIDE - 1);
+    }
+}
+
+RG_AVX512 static void fill_dirs_simd(rg_dsmc_system *sys)
+{
+    int k = sys->ebuf_len;
+    __m512d one = _mm512_set1_pd(1.0), two = _mm512_set1_pd(2.0);
+    rg_rng_lanes *gen = &sys->dir;
+    __m512i s0 = _mm512_loadu_si512(gen->s[0]), s1 = _mm512_loadu_si512(gen->s[1]),
+            s2 = _mm512_loadu_si512(gen->s[2]), s3 = _mm512_loadu_si512(gen->s[3]);
+    while (k < RG_DSMC_EBUF) {
+        __m512i X = lanes_next(&s0, &s1, &s2, &s3), Y = lanes_next(&s0, &s1, &s2, &s3);
+        __m512d x = unit52(X, 0x4000000000000000LL, 3.0), y = unit52(Y, 0x4000000000000000LL, 3.0);
+        __m512d q = _mm512_add_pd(_mm512_mul_pd(x, x), _mm512_mul_pd(y, y));
+        __m512d f = _mm512_mul_pd(two, _mm512_sqrt_pd(_mm512_abs_pd(_mm512_sub_pd(one, q))));
+        __mmask8 in = _mm512_cmp_pd_mask(q, one, _CMP_LT_OQ);
+        _mm512_mask_compressstoreu_pd(sys->ex + k, in, _mm512_mul_pd(x, f));
+        _mm512_mask_compressstoreu_pd(sys->ey + k, in, _mm512_mul_pd(y, f));
+        _mm512_mask_compressstoreu_pd(sys->ez + k, in, _mm512_sub_pd(one, _mm512_mul_pd(two, q)));
+        k += __builtin_popcount(in);
+    }
+    _mm512_storeu_si512(gen->s[0], s0), _mm512_storeu_si512(gen->s[1], s1);
+    _mm512_storeu_si512(gen->s[2], s2), _mm512_storeu_si512(gen->s[3], s3);
+    sys->ebuf_len = k;
+}
+
+/* a·b + c·d + e·f in the scalar code's order ((a·b + c·d) + e·f), without contraction. */
+RG_AVX512 static inline __m512d dot3(__m512d a, __m512d b, __m512d c, __m512d d, __m512d e,
+                                     __m512d f)
+{
+    return _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(a, b), _mm512_mul_pd(c, d)),
+                         _mm512_mul_pd(e, f));
+}
+
+/* speed_bound on 8 lanes: the conversion rounds towards +∞. */
+RG_AVX512 static inline __m256 speed_bound8(__m512d v2)
+{
+    __m512d x = _mm512_mul_pd(_mm512_sqrt_pd(v2), _mm512_set1_pd(1.0 + 0x1p-40));
+    return _mm512_cvt_roundpd_ps(x, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
+}
+
+/* Both tests of the 8 candidates g..g+7 of b (collide_scalar): bit l set when candidate g+l is
+ * accepted; *bad gets the lanes with a non-finite speed bound or |g|². Only the lanes that pass
+ * the first test load their particles. */
+RG_AVX512 static inline unsigned test8(const rg_dsmc_system *sys, const rg_dsmc_batch *b, int g,
+                                       unsigned *bad)
+{
+    const double *p = sys->p;
+    __m256i I = _mm256_loadu_si256((const __m256i *)(b->i + g)),
+            J = _mm256_loadu_si256((const __m256i *)(b->j + g));
+    __m512d si = _mm512_cvtps_pd(_mm256_i32gather_ps(sys->s, I, 4)),
+            sj = _mm512_cvtps_pd(_mm256_i32gather_ps(sys->s, J, 4));
+    __m512d big = _mm512_set1_pd(FLT_MAX);
+    unsigned bd = _mm512_cmp_pd_mask(si, big, _CMP_NLE_UQ) | _mm512_cmp_pd_mask(sj, big, _CMP_NLE_UQ);
+    __mmask8 first = _mm512_cmp_pd_mask(si, _mm512_mul_pd(_mm512_loadu_pd(b->u + g),
+                                                          _mm512_set1_pd(sys->smax)), _CMP_GT_OQ);
+    if (first == 0) {
+        *bad = bd;
+        return 0;
+    }
+    __m512i ii = offsets(I), jj = offsets(J);
+    __m512d z = _mm512_setzero_pd();
+    __m512d g0 = _mm512_sub_pd(_mm512_mask_i64gather_pd(z, first, ii, p, 8),
+                               _mm512_mask_i64gather_pd(z, first, jj, p, 8));
+    __m512d g1 = _mm512_sub_pd(_mm512_mask_i64gather_pd(z, first, ii, p + 1, 8),
+                               _mm512_mask_i64gather_pd(z, first, jj, p + 1, 8));
+    __m512d g2 = _mm512_sub_pd(_mm512_mask_i64gather_pd(z, first, ii, p + 2, 8),
+                               _mm512_mask_i64gather_pd(z, first, jj, p + 2, 8));
+    __m512d gg = dot3(g0, g0, g1, g1, g2, g2), lam = _mm512_add_pd(si, sj);
+    __m512d thr = _mm512_mul_pd(_mm512_loadu_pd(b->r2 + g), _mm512_mul_pd(lam, lam));
+    *bad = bd | _mm512_mask_cmp_pd_mask(first, gg, _mm512_set1_pd(DBL_MAX), _CMP_NLE_UQ);
+    return _mm512_mask_cmp_pd_mask(first, gg, thr, _CMP_GT_OQ);
+}
+
+/* The collisions of up to 8 pairs at once (lanes 0..np-1, distinct particles), lane by lane the
+ * arithmetic of collide_pair with the next unit vectors of the sequence; commits the lanes up to
+ * the first whose new speed bound exceeds s_max. Returns the lanes committed; when one raised
+ * s_max, *raised = 1 and *raise_m gets its bound. */
+RG_AVX512 static int collide8(rg_dsmc_system *sys, const rg_collision_coeffs *co, const uint32_t *li,
+                              const uint32_t *lj, int np, double *raise_m, int *raised)
+{
+    const double *p = sys->p;
+    __mmask8 pm = (__mmask8)((1u << np) - 1u);
+    __m512i ii = offsets(_mm256_maskz_loadu_epi32(pm, li)), jj = offsets(_mm256_maskz_loadu_epi32(pm, lj));
+    __m512d z = _mm512_setzero_pd();
+#define RG_G(base, idx) _mm512_mask_i64gather_pd(z, pm, idx, base, 8)
+    __m512d vi0 = RG_G(p, ii), vi1 = RG_G(p + 1, ii), vi2 = RG_G(p + 2, ii);
+    __m512d vj0 = RG_G(p, jj), vj1 = RG_G(p + 1, jj), vj2 = RG_G(p + 2, jj);
+    __m512d wi0 = RG_G(p + 3, ii), wi1 = RG_G(p + 4, ii), wi2 = RG_G(p + 5, ii);
+    __m512d wj0 = RG_G(p + 3, jj), wj1 = RG_G(p + 4, jj), wj2 = RG_G(p + 5, jj);
+#undef RG_G
+    __m512d g0 = _mm512_sub_pd(vi0, vj0), g1 = _mm512_sub_pd(vi1, vj1), g2 = _mm512_sub_pd(vi2, vj2);
+    __m512d gabs = _mm512_sqrt_pd(dot3(g0, g0, g1, g1, g2, g2));
+    ensure_dirs(sys, RG_RNG_LANES);
+    const int ep = sys->ebuf_pos;
+    __m512d ex = _mm512_loadu_pd(sys->ex + ep), ey = _mm512_loadu_pd(sys->ey + ep),
+            ez = _mm512_loadu_pd(sys->ez + ep);
+    __m512d s0 = _mm512_add_pd(g0, _mm512_mul_pd(gabs, ex)),
+            s1 = _mm512_add_pd(g1, _mm512_mul_pd(gabs, ey)),
+            s2 = _mm512_add_pd(g2, _mm512_mul_pd(gabs, ez));
+    __m512d ss = _mm512_max_pd(dot3(s0, s0, s1, s1, s2, s2), _mm512_set1_pd(1e-300));
+    __m512d is = _mm512_div_pd(_mm512_set1_pd(1.0), _mm512_sqrt_pd(ss));
+    s0 = _mm512_mul_pd(s0, is), s1 = _mm512_mul_pd(s1, is), s2 = _mm512_mul_pd(s2, is);
+    /* rg_collide, lane-wise in its order of operations. */
+    __m512d W0 = _mm512_add_pd(wi0, wj0), W1 = _mm512_add_pd(wi1, wj1), W2 = _mm512_add_pd(wi2, wj2);
+    __m512d gn = dot3(g0, s0, g1, s1, g2, s2);
+    __m512d half = _mm512_set1_pd(0.5);
+    __m512d ct0 = _mm512_sub_pd(_mm512_sub_pd(g0, _mm512_mul_pd(gn, s0)),
+                                _mm512_mul_pd(half, _mm512_sub_pd(_mm512_mul_pd(s1, W2), _mm512_mul_pd(s2, W1))));
+    __m512d ct1 = _mm512_sub_pd(_mm512_sub_pd(g1, _mm512_mul_pd(gn, s1)),
+                                _mm512_mul_pd(half, _mm512_sub_pd(_mm512_mul_pd(s2, W0), _mm512_mul_pd(s0, W2))));
+    __m512d ct2 = _mm512_sub_pd(_mm512_sub_pd(g2, _mm512_mul_pd(gn, s2)),
+                                _mm512_mul_pd(half, _mm512_sub_pd(_mm512_mul_pd(s0, W1), _mm512_mul_pd(s1, W0))));
+    __m512d an = _mm512_mul_pd(_mm512_set1_pd(co->alpha_t), gn), bt = _mm512_set1_pd(co->beta_t);
+    __m512d d0 = _mm512_add_pd(_mm512_mul_pd(an, s0), _mm512_mul_pd(bt, ct0));
+    __m512d d1 = _mm512_add_pd(_mm512_mul_pd(an, s1), _mm512_mul_pd(bt, ct1));
+    __m512d d2 = _mm512_add_pd(_mm512_mul_pd(an, s2), _mm512_mul_pd(bt, ct2));
+    __m512d k = _mm512_set1_pd(co->spin_factor);
+    __m512d x0 = _mm512_mul_pd(k, _mm512_sub_pd(_mm512_mul_pd(s1, ct2), _mm512_mul_pd(s2, ct1)));
+    __m512d x1 = _mm512_mul_pd(k, _mm512_sub_pd(_mm512_mul_pd(s2, ct0), _mm512_mul_pd(s0, ct2)));
+    __m512d x2 = _mm512_mul_pd(k, _mm512_sub_pd(_mm512_mul_pd(s0, ct1), _mm512_mul_pd(s1, ct0)));
+    __m512d r[12] = {_mm512_sub_pd(vi0, d0), _mm512_sub_pd(vi1, d1), _mm512_sub_pd(vi2, d2),
+                     _mm512_sub_pd(wi0, x0), _mm512_sub_pd(wi1, x1), _mm512_sub_pd(wi2, x2),
+                     _mm512_add_pd(vj0, d0), _mm512_add_pd(vj1, d1), _mm512_add_pd(vj2, d2),
+                     _mm512_sub_pd(wj0, x0), _mm512_sub_pd(wj1, x1), _mm512_sub_pd(wj2, x2)};
+    __m256 bi = speed_bound8(dot3(r[0], r[0], r[1], r[1], r[2], r[2])),
+           bj = speed_bound8(dot3(r[6], r[6], r[7], r[7], r[8], r[8]));
+    __m512d m = _mm512_max_pd(_mm512_cvtps_pd(bi), _mm512_cvtps_pd(bj));
+    unsigned raise = _mm512_mask_cmp_pd_mask(pm, m, _mm512_set1_pd(sys->smax), _CMP_GT_OQ);
+    int nc = raise ? __builtin_ctz(raise) + 1 : np;
+    double out[12][RG_RNG_LANES];
+    float fbi[RG_RNG_LANES], fbj[RG_RNG_LANES];
+    for (int q = 0; q < 12; q++)
+        _mm512_storeu_pd(out[q], r[q]);
+    _mm256_storeu_ps(fbi, bi), _mm256_storeu_ps(fbj, bj);
+    for (int l = 0; l < nc; l++) {
+        double *a = sys->p + (size_t)RG_DSMC_STRIDE * li[l], *e = sys->p + (size_t)RG_DSMC_STRIDE * lj[l];
+        a[0] = out[0][l], a[1] = out[1][l], a[2] = out[2][l];
+        a[3] = out[3][l], a[4] = out[4][l], a[5] = out[5][l];
+        e[0] = out[6][l], e[1] = out[7][l], e[2] = out[8][l];
+        e[3] = out[9][l], e[4] = out[10][l], e[5] = out[11][l];
+        sys->s[li[l]] = fbi[l], sys->s[lj[l]] = fbj[l];
+    }
+    if (raise) {
+        double mv[RG_RNG_LANES];
+        _mm512_storeu_pd(mv, m);
+        *raise_m = mv[nc - 1];
+        *raised = 1;
+    }
+    sys->ebuf_pos += nc;
+    return nc;
+}
+
+/* One pass over the unused candidates pos..RG_DSMC_BATCH−1 of the current batch, all tested
+ * against the current state. The accepted ones before the first candidate that shares a particle
+ * with an earlier accepted one (it must see that collision first) are independent: up to 8 of
+ * them collide together (collide8). Returns the collisions done; *pos_out is where the next
+ * pass starts, and *epoch counts the candidates consumed against the current s_max. */
+RG_AVX512 static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co,
+                               const rg_dsmc_batch *b, int pos, uint64_t room, int *pos_out,
+                               uint64_t *epoch)
+{
+    const uint32_t live = 0xffffffffu << pos;
+    uint32_t acc = 0, bad = 0;
+    for (int g = pos & ~(RG_RNG_LANES - 1); g < RG_DSMC_BATCH; g += RG_RNG_LANES) {
+        unsigned bd, a = test8(sys, b, g, &bd);
+        acc |= (uint32_t)a << g, bad |= (uint32_t)bd << g;
+    }
+    acc &= live;
+    if (__builtin_expect((bad & live) != 0, 0)) {
+        sys->broken = 1; /* a non-finite pair: stop rather than reject it for ever */
+        *pos_out = pos;
+        return 0;
+    }
+    if (acc == 0) {
+        *epoch += (uint64_t)(RG_DSMC_BATCH - pos);
+        *pos_out = RG_DSMC_BATCH;
+        return 0;
+    }
+    /* Walk the accepted candidates in order; each one's particles make the later candidates
+     * that touch them wait. Stop at the first waiting one, at 8 lanes, or at `room`. */
+    __m512i Ilo = _mm512_loadu_si512(b->i), Ihi = _mm512_loadu_si512(b->i + 16);
+    __m512i Jlo = _mm512_loadu_si512(b->j), Jhi = _mm512_loadu_si512(b->j + 16);
+    uint32_t li[RG_RNG_LANES], lj[RG_RNG_LANES];
+    int lk[RG_RNG_LANES], np = 0;
+    uint32_t wait = 0;
+    uint64_t cap = room < RG_RNG_LANES ? room : RG_RNG_LANES;
+    for (uint32_t a = acc; a; a &= a - 1) {
+        int k = __builtin_ctz(a);
+        /* k waits, or a candidate before it does (it must be tested again first) */
+        if ((uint64_t)np == cap || (wait & ((2u << k) - 1u)) != 0)
+            break;
+        uint32_t x = b->i[k], y = b->j[k];
+        li[np] = x, lj[np] = y, lk[np] = k, np++;
+        __m512i X = _mm512_set1_epi32((int)x), Y = _mm512_set1_epi32((int)y);
+        uint32_t tlo = _mm512_cmpeq_epi32_mask(Ilo, X) | _mm512_cmpeq_epi32_mask(Ilo, Y) |
+                       _mm512_cmpeq_epi32_mask(Jlo, X) | _mm512_cmpeq_epi32_mask(Jlo, Y);
+        uint32_t thi = _mm512_cmpeq_epi32_mask(Ihi, X) | _mm512_cmpeq_epi32_mask(Ihi, Y) |
+                       _mm512_cmpeq_epi32_mask(Jhi, X) | _mm512_cmpeq_epi32_mask(Jhi, Y);
+        wait |= (tlo | thi << 16) & (0xfffffffeu << k);
+    }
+    double m = 0.0;
+    int raised = 0;
+    int nc = collide8(sys, co, li, lj, np, &m, &raised);
+    int last = lk[nc - 1], stop;
+    if (raised) { /* lane nc−1 raised s_max: candidates pos..last saw the old one */
+        *epoch += (uint64_t)(last + 1 - pos);
+        raise_smax(sys, m, epoch);
+        *pos_out = last + 1;
+        return nc;
+    }
+    if ((uint64_t)nc == room) {
+        stop = last + 1; /* the call is complete: what follows is tested in the next one */
+    } else {
+        /* the first candidate to test again: a waiting one, or an accepted one left out */
+        uint32_t again = wait | (acc & (0xfffffffeu << last));
+        stop = again ? __builtin_ctz(again) : RG_DSMC_BATCH;
+    }
+    *epoch += (uint64_t)(stop - pos);
+    *pos_out = stop;
+    return nc;
+}
+
+RG_AVX512 static double pass_simd(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LANES])
+{
+    const double *p = sys->p;
+    __m512d acc[SUM_N], smax = _mm512_setzero_pd();
+    for (int q = 0; q < SUM_N; q++)
+        acc[q] = _mm512_setzero_pd();
+    __m512i off = _mm512_set_epi64(42, 36, 30, 24, 18, 12, 6, 0);
+    __m512d z = _mm512_setzero_pd();
+    for (int64_t i = 0; i < sys->n; i += RG_RNG_LANES) {
+        int64_t left = sys->n - i;
+        __mmask8 m = left >= RG_RNG_LANES ? 0xff : (__mmask8)((1u << left) - 1u);
+        const double *a = p + RG_DSMC_STRIDE * i;
+        __m512d v0 = _mm512_mask_i64gather_pd(z, m, off, a, 8),
+                v1 = _mm512_mask_i64gather_pd(z, m, off, a + 1, 8),
+                v2 = _mm512_mask_i64gather_pd(z, m, off, a + 2, 8),
+                w0 = _mm512_mask_i64gather_pd(z, m, off, a + 3, 8),
+                w1 = _mm512_mask_i64gather_pd(z, m, off, a + 4, 8),
+                w2 = _mm512_mask_i64gather_pd(z, m, off, a + 5, 8);
+        __m512d x = dot3(v0, v0, v1, v1, v2, v2);
+        acc[SUM_VX] = _mm512_add_pd(acc[SUM_VX], v0);
+        acc[SUM_VY] = _mm512_add_pd(acc[SUM_VY], v1);
+        acc[SUM_VZ] = _mm512_add_pd(acc[SUM_VZ], v2);
+        acc[SUM_V2] = _mm512_add_pd(acc[SUM_V2], x);
+        acc[SUM_W2] = _mm512_add_pd(acc[SUM_W2], dot3(w0, w0, w1, w1, w2, w2));
+        __m256 b = speed_bound8(x);
+        _mm256_mask_storeu_ps(sys->s + i, m, b);
+        smax = _mm512_max_pd(smax, _mm512_maskz_mov_pd(m, _mm512_cvtps_pd(b)));
+    }
+    for (int q = 0; q < SUM_N; q++)
+        _mm512_storeu_pd(sums[q], acc[q]);
+    return _mm512_reduce_max_pd(smax);
+}
+
+RG_AVX512 static void collide_simd(rg_dsmc_system *sys, uint64_t count)
+{
+    const rg_collision_coeffs co = sys->coeffs;
+    uint64_t done = 0, cand = 0, epoch = 0;
+    while (done < count && !sys->broken) {
+        const rg_dsmc_batch *b = current_batch(sys);
+        int pos = sys->ring_pos, next;
+        done += (uint64_t)simd_pass(sys, &co, b, pos, count - done, &next, &epoch);
+        cand += (uint64_t)(next - pos);
+        sys->ring_pos = next;
+    }
+    sys->inv_g_sum += (double)epoch * sys->inv_gmax;
+    sys->collisions += done;
+    sys->candidates += cand;
+}
+#endif
+
+/* The speed bounds of all particles from their current velocities; returns their maximum. */
+static double bound_all(rg_dsmc_system *sys)
+{
+    const double *p = sys->p;
+    double smax = 0.0;
+    for (int64_t i = 0; i < sys->n; i++) {
+        const double *c = p + RG_DSMC_STRIDE * i;
+        float b = speed_bound(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+        sys->s[i] = b;
+        smax = dmax(smax, (double)b);
+    }
+    return smax;
+}
+
+/* The sums of a maintenance pass in 8 lanes, with the speed bounds and their maximum. */
+static double pass_scalar(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LANES])
+{
+    const double *p = sys->p;
+    double smax = 0.0;
+    memset(sums, 0, SUM_N * RG_RNG_LANES * sizeof(double));
+    for (int64_t i = 0; i < sys->n; i++) {
+        const double *a = p + RG_DSMC_STRIDE * i, *b = a + 3;
+        int l = (int)(i & (RG_RNG_LANES - 1));
+        double x = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+        sums[SUM_VX][l] += a[0], sums[SUM_VY][l] += a[1], sums[SUM_VZ][l] += a[2];
+        sums[SUM_V2][l] += x;
+        sums[SUM_W2][l] += b[0] * b[0] + b[1] * b[1] + b[2] * b[2];
+        float sb = speed_bound(x);
+        sys->s[i] = sb;
+        smax = dmax(smax, (double)sb);
+    }
+    return smax;
+}
+
+#ifdef RG_HAVE_AVX512_PATH
+static double pass_simd(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LANES]);
+#endif
+
+/* Σ over the 8 lanes in a fixed tree order. */
+static double lane_total(const double x[RG_RNG_LANES])
+{
+    return ((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (x[6] + x[7]));
 }
 
 void rg_dsmc_maintain(rg_dsmc_system *sys)
 {
     int64_t n = sys->n;
-    double *v = sys->v, *w = sys->w;
-    double s0 = 0, s1 = 0, s2 = 0;
-    for (int64_t i = 0; i < n; i++)
-        s0 += v[4 * i], s1 += v[4 * i + 1], s2 += v[4 * i + 2];
+    double *p = sys->p;
+    /* One pass: the sums for u, T_t, T_r and the speed bounds. */
+    double sums[SUM_N][RG_RNG_LANES], smax;
+#ifdef RG_HAVE_AVX512_PATH
+    smax = sys->simd ? pass_simd(sys, sums) : pass_scalar(sys, sums);
+#else
+    smax = pass_scalar(sys, sums);
+#endif
+    double s0 = lane_total(sums[SUM_VX]), s1 = lane_total(sums[SUM_VY]),
+           s2 = lane_total(sums[SUM_VZ]), sv2 = lane_total(sums[SUM_V2]),
+           sw2 = lane_total(sums[SUM_W2]);
     double u0 = s0 / (double)n, u1 = s1 / (double)n, u2 = s2 / (double)n;
-    double sv2 = 0, sw2 = 0, vmax2 = 0;
-    for (int64_t i = 0; i < n; i++) {
-        double *a = v + 4 * i, *b = w + 4 * i;
-        a[0] -= u0, a[1] -= u1, a[2] -= u2;
-        double x = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-        sv2 += x;
-        vmax2 = dmax(vmax2, x);
-        sw2 += b[0] * b[0] + b[1] * b[1] + b[2] * b[2];
-    }
-    double T_t = sv2 / (3.0 * (double)n), T_r = sys->coeffs.kappa / 4.0 * sw2 / (3.0 * (double)n);
+    double uu = u0 * u0 + u1 * u1 + u2 * u2;
+    double T_t = (sv2 / (double)n - uu) / 3.0;
+    double T_r = sys->coeffs.kappa / 4.0 * sw2 / (3.0 * (double)n);
     if (!isfinite(T_t) || !isfinite(T_r))
         sys->broken = 1;
-    double um = sqrt(u0 * u0 + u1 * u1 + u2 * u2) / sqrt(T_t);
+    double um = sqrt(uu) / sqrt(T_t);
     if (um > sys->max_mean_rel)
         sys->max_mean_rel = um;
-    /* τ over the stretch since the last pass: dτ per candidate = (4/√π) √T_t / (n g_max)
-     * (the candidates form a Poisson process of rate n²πσ²χ g_max/(2V), against
-     * ν = 2nσ²χ√(πT_t), DESIGN.md §2 "Time"); √T_t is taken as the logarithmic mean of its
-     * values at the two passes, exact for an exponential decay. */
+    /* Collisions conserve momentum to rounding, so the mean velocity stays negligible; it is
+     * removed (which needs the bounds again) only if it ever becomes noticeable. The majorant
+     * does not need it: |g| ≤ s_i + s_j in any frame. */
+    int rebound = 0;
+    if (um > 1e-9) {
+        for (int64_t i = 0; i < n; i++) {
+            double *a = p + RG_DSMC_STRIDE * i;
+            a[0] -= u0, a[1] -= u1, a[2] -= u2;
+        }
+        rebound = 1;
+    }
+    /* τ over the stretch since the last pass: each candidate adds 1/g_max with g_max = 2 s_max,
+     * the majorant of the uniform-pair scheme with the same acceptance per candidate (dsmc.h);
+     * dτ per unit of that sum is (4/√π) √T_t / n (the candidates form a Poisson process of rate
+     * n²πσ²χ g_max/(2V), against ν = 2nσ²χ√(πT_t), DESIGN.md §2 "Time"); √T_t is taken as the
+     * logarithmic mean of its values at the two passes, exact for an exponential decay. */
     double sT = sqrt(T_t), a = sys->sqrtT_last;
     if (a > 0.0) {
         double lm = fabs(a - sT) < 1e-9 * a ? 0.5 * (a + sT) : (a - sT) / log(a / sT);
@@ -285,23 +850,21 @@ void rg_dsmc_maintain(rg_dsmc_system *sys)
     if (T < sys->rescale_below && T > 0.0) {
         /* Multiply by 2^k with 4^k T ≈ 1: exact, so nothing but the exponent changes. */
         int k = (int)floor(-0.5 * log2(T));
-        double f = ldexp(1.0, k), f2 = ldexp(1.0, 2 * k);
-        for (int64_t i = 0; i < 4 * n; i++) {
-            v[i] *= f;
-            w[i] *= f;
-        }
-        sv2 *= f2;
-        vmax2 *= f2;
+        double f = ldexp(1.0, k);
+        for (int64_t i = 0; i < RG_DSMC_STRIDE * n; i++)
+            p[i] *= f;
         sys->sqrtT_last *= f;
         sys->scale_exp += k;
+        rebound = 1;
     }
-    set_vmax(sys, vmax2);
+    set_smax(sys, rebound ? bound_all(sys) : smax);
 }
 
 void rg_dsmc_measure(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
                      rg_histogram *hw)
 {
-    rg_moments_compute(sys->v, sys->w, 4, (size_t)sys->n, sys->coeffs.kappa, m, hc, hw);
+    rg_moments_compute(sys->v, sys->w, RG_DSMC_STRIDE, (size_t)sys->n, sys->coeffs.kappa, m, hc,
+                       hw);
     m->T_t = ldexp(m->T_t, -2 * sys->scale_exp);
     m->T_r = ldexp(m->T_r, -2 * sys->scale_exp);
 }
@@ -366,7 +929,7 @@ static int run_replica(run_state *st, rg_dsmc_system *sys, int r)
     const rg_dsmc_config *cfg = st->cfg;
     rg_rng rng = st->base;
     for (int i = 0; i < r; i++)
-        rg_rng_jump(&rng);
+        rg_rng_long_jump(&rng);
     sys->rescale_below = cfg->rescale_below;
     sys->cancel = &st->cancel;
     rg_error e;
@@ -468,8 +1031,8 @@ static rg_status check_config(const rg_dsmc_config *cfg, rg_error *err)
         return s;
     if (!(cfg->theta0 > 0.0 && isfinite(cfg->theta0)))
         return rg_fail(err, RG_EINVAL, "theta0", "theta0 must be > 0, got %.17g", cfg->theta0);
-    if (cfg->particles < 2 || cfg->particles > ((int64_t)1 << 40))
-        return rg_fail(err, RG_EINVAL, "particles", "particles must be in [2, 2^40], got %lld",
+    if (cfg->particles < 2 || cfg->particles > (int64_t)UINT32_MAX)
+        return rg_fail(err, RG_EINVAL, "particles", "particles must be in [2, 2^32), got %lld",
                        (long long)cfg->particles);
     if (cfg->replicas < 1)
         return rg_fail(err, RG_EINVAL, "replicas", "replicas must be at least 1, got %d",

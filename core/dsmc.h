@@ -1,23 +1,29 @@
 /* dsmc.h — direct simulation Monte Carlo of the homogeneous Boltzmann–Enskog equation for
  * inelastic rough hard spheres (DESIGN.md §2, issue 3).
  *
- * One homogeneous cell of n particles in which every pair is a candidate. A candidate pair is
- * accepted with probability |g|/g_max, with the strict majorant g_max = 2 max_i |v_i| (the mean
- * velocity is kept at zero), and σ̂ is then drawn from the (ĝ·σ̂)-weighted hemisphere, so the
- * accepted collisions follow the kernel Θ(g·σ̂)(g·σ̂) exactly. g_max is recomputed from the
- * particles at every maintenance pass, so it follows the cooling (falls as √T) and the
- * acceptance does not decay. Time is N = accepted binary collisions / n.
+ * One homogeneous cell of n particles in which every pair can collide at the rate of the kernel
+ * Θ(g·σ̂)(g·σ̂), i.e. at a rate ∝ |g| once σ̂ is drawn from the (ĝ·σ̂)-weighted hemisphere. The
+ * collisions are the exact thinning of a majorant process: each particle carries a speed bound
+ * s_k ≥ |v_k| (a float rounded up, kept current at every collision), so |g_ij| ≤ s_i + s_j.
+ * A candidate draws i uniformly and keeps it with probability s_i/s_max (i ∝ s_i), draws j
+ * uniformly among the others, and accepts the pair with probability |g|/(s_i + s_j): per
+ * candidate, pair {a, b} then collides with probability |g_ab|/(n(n−1) s_max), the same as the
+ * uniform-pair scheme with g_max = 2 s_max, but only ≈ 1.4 pair tests per collision read the
+ * particles (the rest read the 4-byte bounds, which stay in cache). s_max = max s_k is exact at
+ * every maintenance pass and raised by a collision that exceeds it, so it follows the cooling
+ * and the acceptance does not decay. Time is N = accepted binary collisions / n.
  *
- * Particle state: v and ω in two arrays of 4 doubles per particle (xyz + pad, 32-byte slots):
- * 64 bytes per particle (RG_DSMC_BYTES_PER_PARTICLE), and a rejected candidate touches only v.
- * Every ~N/2 (and at every output point) a maintenance pass subtracts the mean velocity, resets
- * g_max and the running energy, and, when the temperature has fallen below a threshold,
- * multiplies all v and ω by a power of two (exact in floating point, so the reduced quantities
- * are bit-identical with or without it); the accumulated exponent gives absolute T_t, T_r.
+ * Memory: v and ω as 6 doubles (48 bytes) plus the 4-byte bound: 52 bytes per particle
+ * (RG_DSMC_BYTES_PER_PARTICLE). Every ~N/2 (and at every output point) a maintenance pass
+ * subtracts the mean velocity, recomputes the bounds and s_max and, when the temperature has
+ * fallen below a threshold, multiplies all v and ω by a power of two (exact in floating point,
+ * so the reduced quantities are bit-identical with or without it); the accumulated exponent
+ * gives absolute T_t, T_r.
  *
- * R replicas run on independent xoshiro256++ streams (replica r: the seed's state jumped r
- * times) in parallel threads; each replica's numbers depend only on (seed, r, parameters), and
- * replicas are combined in index order, so results are bit-identical for any thread count. */
+ * R replicas run on independent xoshiro256++ streams (replica r: the seed's state long-jumped
+ * r times, 2^192 steps each; its generators are that state jumped 0…17 times) in parallel
+ * threads; each replica's numbers depend only on (seed, r, parameters), and replicas are
+ * combined in index order, so results are bit-identical for any thread count. */
 #ifndef RG_DSMC_H
 #define RG_DSMC_H
 
@@ -41,25 +47,46 @@ enum {
 /* Names of the quantities as they appear in the result document. */
 extern const char *const rg_dsmc_quantity_names[RG_DSMC_NQ];
 
-#define RG_DSMC_RING 16 /* candidate pairs drawn ahead, so their particles can be prefetched */
-#define RG_DSMC_EBUF 64 /* random unit vectors drawn ahead in one batch */
+#define RG_DSMC_BATCH 32 /* candidates drawn and tested together (4 groups of 8) */
+#define RG_DSMC_AHEAD 4  /* batches drawn ahead of use, their particles prefetched */
+#define RG_DSMC_EBUF 64  /* random unit vectors drawn ahead (at least this many per refill) */
+#define RG_DSMC_STRIDE 6 /* doubles per particle: v xyz, ω xyz (48 bytes) */
 
-/* One replica's particles and generator. */
+/* A batch of candidates: pairs i ≠ j, and the two acceptance variates u and r (kept as r²). */
+typedef struct {
+    uint32_t i[RG_DSMC_BATCH], j[RG_DSMC_BATCH];
+    double u[RG_DSMC_BATCH], r2[RG_DSMC_BATCH];
+} rg_dsmc_batch;
+
+/* One replica's particles and generators.
+ *
+ * The candidates are one fixed sequence, drawn from `cand` in batches that do not depend on the
+ * state (so they can be drawn ahead and their particles prefetched); candidate k is tested
+ * against the state left by candidates 0..k−1, exactly as in a one-at-a-time loop. The SIMD
+ * path tests a batch at once, collides the independent accepted ones together, and tests again
+ * whatever a collision could have changed, so both paths give the same bits. */
 typedef struct {
     rg_collision_coeffs coeffs;
     int64_t n;
-    double *v, *w;            /* 4 doubles per particle */
+    double *p;                /* RG_DSMC_STRIDE doubles per particle */
+    double *v, *w;            /* p and p + 3: particle k's v at v + RG_DSMC_STRIDE k */
+    float *s;                 /* s[k] ≥ |v_k|: the speed bounds of the majorant */
     void *mem;
-    rg_rng rng;
-    int64_t ring_i[RG_DSMC_RING], ring_j[RG_DSMC_RING];
-    int ring_pos;
-    double ebuf[3 * RG_DSMC_EBUF];
-    int ebuf_pos;
-    double vmax2;             /* ≥ max |v_i|² (exact at maintenance, raised by collisions) */
-    double gmax2, inv_gmax;   /* g_max² = 4 vmax2, 1/g_max */
+    rg_rng rng;               /* the initial state */
+    rg_rng_lanes cand, dir;   /* candidate pairs and variates; unit vectors */
+    rg_rng fix;               /* redraws of the rare rejected index draws (exact Lemire) */
+    uint32_t lemire_t1, lemire_t2; /* 2^32 mod n and 2^32 mod (n−1) */
+    rg_dsmc_batch ring[RG_DSMC_AHEAD];
+    int ring_cur, ring_pos;   /* the batch in use and its next candidate */
+    double ex[RG_DSMC_EBUF + RG_RNG_LANES], ey[RG_DSMC_EBUF + RG_RNG_LANES],
+        ez[RG_DSMC_EBUF + RG_RNG_LANES];
+    int ebuf_len, ebuf_pos;
+    int simd;                 /* 1: the AVX-512 path (set by alloc when the CPU has it) */
+    double smax;              /* ≥ max s_k (exact at maintenance, raised by collisions) */
+    double inv_gmax;          /* 1/(2 s_max): the τ weight of one candidate */
     uint64_t collisions;      /* accepted binary collisions */
     uint64_t candidates;
-    double inv_g_sum;         /* Σ of 1/g_max over the candidates since the last maintenance */
+    double inv_g_sum;         /* Σ of the candidates' τ weights since the last maintenance */
     double tau;               /* τ at the last maintenance pass */
     double sqrtT_last;        /* √T_t at the last maintenance pass */
     int scale_exp;            /* v, ω have been multiplied by 2^scale_exp since the start */
@@ -70,7 +97,11 @@ typedef struct {
     const int *cancel;        /* when not NULL and nonzero, rg_dsmc_system_init stops early */
 } rg_dsmc_system;
 
-/* Allocates the particles of n ≥ 2 (the only allocation; reuse the system for many replicas). */
+/* 1 when this CPU can run the AVX-512 path. */
+int rg_dsmc_simd_available(void);
+
+/* Allocates the particles of 2 ≤ n < 2^32 (the only allocation; reuse the system for many
+ * replicas). */
 rg_status rg_dsmc_system_alloc(rg_dsmc_system *sys, int64_t n, rg_error *err);
 void rg_dsmc_system_free(rg_dsmc_system *sys);
 

@@ -8,6 +8,7 @@
 #define RG_RNG_H
 
 #include <stdint.h>
+#include <string.h>
 
 typedef struct {
     uint64_t s[4];
@@ -70,15 +71,13 @@ static inline uint64_t rg_rng_below(rg_rng *r, uint64_t n)
     return (uint64_t)(((u128)rg_rng_next(r) * (u128)n) >> 64);
 }
 
-/* Advances the state by 2^128 steps (the authors' jump polynomial). */
-static inline void rg_rng_jump(rg_rng *r)
+/* Advances the state by the jump polynomial poly (the authors' jump functions). */
+static inline void rg_rng_jump_by(rg_rng *r, const uint64_t poly[4])
 {
-    static const uint64_t JUMP[] = {0x180ec6d33cfd0abaULL, 0xd5a61266f0c9392cULL,
-                                    0xa9582618e03fc9aaULL, 0x39abdc4529b1661cULL};
     uint64_t s0 = 0, s1 = 0, s2 = 0, s3 = 0;
     for (int i = 0; i < 4; i++)
         for (int b = 0; b < 64; b++) {
-            if (JUMP[i] & (UINT64_C(1) << b)) {
+            if (poly[i] & (UINT64_C(1) << b)) {
                 s0 ^= r->s[0];
                 s1 ^= r->s[1];
                 s2 ^= r->s[2];
@@ -90,6 +89,75 @@ static inline void rg_rng_jump(rg_rng *r)
     r->s[1] = s1;
     r->s[2] = s2;
     r->s[3] = s3;
+}
+
+/* Advances the state by 2^128 steps. */
+static inline void rg_rng_jump(rg_rng *r)
+{
+    static const uint64_t JUMP[] = {0x180ec6d33cfd0abaULL, 0xd5a61266f0c9392cULL,
+                                    0xa9582618e03fc9aaULL, 0x39abdc4529b1661cULL};
+    rg_rng_jump_by(r, JUMP);
+}
+
+/* Advances the state by 2^192 steps: 2^64 starting points, each with room for 2^64 jumps. */
+static inline void rg_rng_long_jump(rg_rng *r)
+{
+    static const uint64_t LONG_JUMP[] = {0x76e15d3efefdcbbfULL, 0xc5004e441c522fb3ULL,
+                                         0x77710069854ee241ULL, 0x39109bb02acbe635ULL};
+    rg_rng_jump_by(r, LONG_JUMP);
+}
+
+/* Doubles from the top 52 bits of a 64-bit draw, by placing them in the mantissa: exact, with
+ * no integer-to-float conversion, so a SIMD lane computes the same value as scalar code. */
+static inline double rg_bits_to_double(uint64_t bits)
+{
+    double d;
+    memcpy(&d, &bits, sizeof d);
+    return d;
+}
+
+/* Uniform in [0, 1) on the grid of 2^-52. */
+static inline double rg_unit52(uint64_t x)
+{
+    return rg_bits_to_double((x >> 12) | UINT64_C(0x3ff0000000000000)) - 1.0;
+}
+
+/* Uniform in [-1, 1) on the grid of 2^-51. */
+static inline double rg_sym52(uint64_t x)
+{
+    return rg_bits_to_double((x >> 12) | UINT64_C(0x4000000000000000)) - 3.0;
+}
+
+/* RG_RNG_LANES xoshiro256++ generators advanced together (lane l: a generator's state jumped l
+ * times), so that one call yields RG_RNG_LANES outputs and vector code can run the lanes in
+ * one register each. Output k of a call is lane k's next value. */
+#define RG_RNG_LANES 8
+
+typedef struct {
+    uint64_t s[4][RG_RNG_LANES];
+} rg_rng_lanes;
+
+/* Lane l starts at *r jumped `first + l` times; *r is not changed. */
+static inline void rg_rng_lanes_init(rg_rng_lanes *g, const rg_rng *r, int first)
+{
+    rg_rng t = *r;
+    for (int k = 0; k < first; k++)
+        rg_rng_jump(&t);
+    for (int l = 0; l < RG_RNG_LANES; l++) {
+        for (int q = 0; q < 4; q++)
+            g->s[q][l] = t.s[q];
+        rg_rng_jump(&t);
+    }
+}
+
+static inline void rg_rng_lanes_next(rg_rng_lanes *g, uint64_t out[RG_RNG_LANES])
+{
+    for (int l = 0; l < RG_RNG_LANES; l++) {
+        rg_rng r = {{g->s[0][l], g->s[1][l], g->s[2][l], g->s[3][l]}};
+        out[l] = rg_rng_next(&r);
+        for (int q = 0; q < 4; q++)
+            g->s[q][l] = r.s[q];
+    }
 }
 
 #endif

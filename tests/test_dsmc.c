@@ -42,12 +42,12 @@ static void test_momentum(void)
     double P0[3] = {0, 0, 0}, P1[3] = {0, 0, 0}, sabs = 0;
     for (int64_t i = 0; i < sys.n; i++)
         for (int d = 0; d < 3; d++)
-            P0[d] += sys.v[4 * i + d], sabs += fabs(sys.v[4 * i + d]);
+            P0[d] += sys.v[RG_DSMC_STRIDE * i + d], sabs += fabs(sys.v[RG_DSMC_STRIDE * i + d]);
     rg_dsmc_collide(&sys, 20000); /* N = 40 */
     double sabs1 = 0;
     for (int64_t i = 0; i < sys.n; i++)
         for (int d = 0; d < 3; d++)
-            P1[d] += sys.v[4 * i + d], sabs1 += fabs(sys.v[4 * i + d]);
+            P1[d] += sys.v[RG_DSMC_STRIDE * i + d], sabs1 += fabs(sys.v[RG_DSMC_STRIDE * i + d]);
     CHECK(sys.collisions == 20000, "collisions counted: %llu", (unsigned long long)sys.collisions);
     for (int d = 0; d < 3; d++)
         CHECK(fabs(P1[d] - P0[d]) < 1e-12 * sabs1, "momentum component %d: %.3g -> %.3g (scale %.3g)",
