@@ -23,6 +23,10 @@ const char *const rg_dsmc_quantity_names[RG_DSMC_NQ] = {
 
 /* ---------------------------------------------------------------- one replica */
 
+/* Systems from this size on prefetch the particles of the batches drawn ahead (measured with
+ * bench_dsmc: a 25 % gain at 10^6 particles, a small loss at 10^5). */
+#define RG_DSMC_PREFETCH_FROM ((int64_t)1 << 18)
+
 /* max without a libm call (fmax is an out-of-line call at -O2, and NaN cannot occur here). */
 static inline double dmax(double a, double b)
 {
@@ -142,6 +146,8 @@ static void candidates_from_bits(rg_dsmc_system *sys, rg_dsmc_batch *b, int g, c
  * particles of the candidates whose first test passes with today's bounds (most still will). */
 static void prefetch_batch(const rg_dsmc_system *sys, const rg_dsmc_batch *b)
 {
+    if (sys->n < RG_DSMC_PREFETCH_FROM)
+        return;
     for (int l = 0; l < RG_DSMC_BATCH; l++) {
         __builtin_prefetch(sys->s + b->j[l]);
         /* Branch-free (the guess is a coin flip for the predictor): a candidate not expected
@@ -446,7 +452,8 @@ RG_AVX512 static void draw_batch_simd(rg_dsmc_system *sys, rg_dsmc_batch *b)
     rg_rng_lanes *gen = &sys->cand;
     __m512i s0 = _mm512_loadu_si512(gen->s[0]), s1 = _mm512_loadu_si512(gen->s[1]),
             s2 = _mm512_loadu_si512(gen->s[2]), s3 = _mm512_loadu_si512(gen->s[3]);
-    uint32_t pi[RG_DSMC_BATCH], pj[RG_DSMC_BATCH];
+    /* compress in registers, then a full store: the memory form of vcompress is slow */
+    uint32_t pi[RG_DSMC_BATCH + RG_RNG_LANES], pj[RG_DSMC_BATCH + RG_RNG_LANES];
     int np = 0;
     for (int g = 0; g < RG_DSMC_BATCH; g += RG_RNG_LANES) {
         __m512i a = lanes_next(&s0, &s1, &s2, &s3), u = lanes_next(&s0, &s1, &s2, &s3),
@@ -469,12 +476,15 @@ RG_AVX512 static void draw_batch_simd(rg_dsmc_system *sys, rg_dsmc_batch *b)
         _mm512_storeu_pd(b->u + g, uu);
         __m512d x = unit52(r, 0x3ff0000000000000LL, 1.0);
         _mm512_storeu_pd(b->r2 + g, _mm512_mul_pd(x, x));
-        /* Prefetch the particles of the candidates whose first test passes with today's
-         * bounds (most still will when the batch is used); the bounds stay in cache. */
+        /* Large systems: prefetch the particles of the candidates whose first test passes
+         * with today's bounds (most still will when the batch is used). Below a few MB the
+         * particles are near enough that this costs more than it saves. */
+        if (sys->n < RG_DSMC_PREFETCH_FROM)
+            continue;
         __m512d si = _mm512_cvtps_pd(_mm256_i32gather_ps(sys->s, i32, 4));
         __mmask8 guess = _mm512_cmp_pd_mask(si, _mm512_mul_pd(uu, _mm512_set1_pd(sys->smax)), _CMP_GT_OQ);
-        _mm256_mask_compressstoreu_epi32(pi + np, guess, i32);
-        _mm256_mask_compressstoreu_epi32(pj + np, guess, j32);
+        _mm256_storeu_si256((__m256i *)(pi + np), _mm256_maskz_compress_epi32(guess, i32));
+        _mm256_storeu_si256((__m256i *)(pj + np), _mm256_maskz_compress_epi32(guess, j32));
         np += __builtin_popcount(guess);
     }
     _mm512_storeu_si512(gen->s[0], s0), _mm512_storeu_si512(gen->s[1], s1);
@@ -499,9 +509,9 @@ RG_AVX512 static void fill_dirs_simd(rg_dsmc_system *sys)
         __m512d q = _mm512_add_pd(_mm512_mul_pd(x, x), _mm512_mul_pd(y, y));
         __m512d f = _mm512_mul_pd(two, _mm512_sqrt_pd(_mm512_abs_pd(_mm512_sub_pd(one, q))));
         __mmask8 in = _mm512_cmp_pd_mask(q, one, _CMP_LT_OQ);
-        _mm512_mask_compressstoreu_pd(sys->ex + k, in, _mm512_mul_pd(x, f));
-        _mm512_mask_compressstoreu_pd(sys->ey + k, in, _mm512_mul_pd(y, f));
-        _mm512_mask_compressstoreu_pd(sys->ez + k, in, _mm512_sub_pd(one, _mm512_mul_pd(two, q)));
+        _mm512_storeu_pd(sys->ex + k, _mm512_maskz_compress_pd(in, _mm512_mul_pd(x, f)));
+        _mm512_storeu_pd(sys->ey + k, _mm512_maskz_compress_pd(in, _mm512_mul_pd(y, f)));
+        _mm512_storeu_pd(sys->ez + k, _mm512_maskz_compress_pd(in, _mm512_sub_pd(one, _mm512_mul_pd(two, q))));
         k += __builtin_popcount(in);
     }
     _mm512_storeu_si512(gen->s[0], s0), _mm512_storeu_si512(gen->s[1], s1);
@@ -524,37 +534,57 @@ RG_AVX512 static inline __m256 speed_bound8(__m512d v2)
     return _mm512_cvt_roundpd_ps(x, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
 }
 
-/* Both tests of the 8 candidates g..g+7 of b (collide_scalar): bit l set when candidate g+l is
- * accepted; *bad gets the lanes with a non-finite speed bound or |g|². Only the lanes that pass
- * the first test load their particles. */
-RG_AVX512 static inline unsigned test8(const rg_dsmc_system *sys, const rg_dsmc_batch *b, int g,
-                                       unsigned *bad)
+/* Both tests of candidates pos..RG_DSMC_BATCH−1 of b (collide_scalar): bit k of *acc set when
+ * candidate k is accepted, of *bad when it met a non-finite bound or |g|². The first test reads
+ * only the bounds s_i; the ≈ 30 % that pass are packed into lanes for the pair test, so that
+ * only they load particles. */
+RG_AVX512 static inline void test_batch(const rg_dsmc_system *sys, const rg_dsmc_batch *b, int pos,
+                                        uint32_t *acc, uint32_t *bad)
 {
     const double *p = sys->p;
-    __m256i I = _mm256_loadu_si256((const __m256i *)(b->i + g)),
-            J = _mm256_loadu_si256((const __m256i *)(b->j + g));
-    __m512d si = _mm512_cvtps_pd(_mm256_i32gather_ps(sys->s, I, 4)),
-            sj = _mm512_cvtps_pd(_mm256_i32gather_ps(sys->s, J, 4));
-    __m512d big = _mm512_set1_pd(FLT_MAX);
-    unsigned bd = _mm512_cmp_pd_mask(si, big, _CMP_NLE_UQ) | _mm512_cmp_pd_mask(sj, big, _CMP_NLE_UQ);
-    __mmask8 first = _mm512_cmp_pd_mask(si, _mm512_mul_pd(_mm512_loadu_pd(b->u + g),
-                                                          _mm512_set1_pd(sys->smax)), _CMP_GT_OQ);
-    if (first == 0) {
-        *bad = bd;
-        return 0;
+    uint32_t first = 0, bd = 0;
+    int c = 0;
+    uint32_t ci[RG_DSMC_BATCH + RG_RNG_LANES], cj[RG_DSMC_BATCH + RG_RNG_LANES];
+    double csi[RG_DSMC_BATCH + RG_RNG_LANES], cr2[RG_DSMC_BATCH + RG_RNG_LANES];
+    __m512d smax = _mm512_set1_pd(sys->smax), big = _mm512_set1_pd(FLT_MAX);
+    for (int g = pos & ~(RG_RNG_LANES - 1); g < RG_DSMC_BATCH; g += RG_RNG_LANES) {
+        __m256i I = _mm256_loadu_si256((const __m256i *)(b->i + g)),
+                J = _mm256_loadu_si256((const __m256i *)(b->j + g));
+        __m512d si = _mm512_cvtps_pd(_mm256_i32gather_ps(sys->s, I, 4));
+        bd |= (uint32_t)_mm512_cmp_pd_mask(si, big, _CMP_NLE_UQ) << g;
+        __mmask8 f = _mm512_cmp_pd_mask(si, _mm512_mul_pd(_mm512_loadu_pd(b->u + g), smax),
+                                        _CMP_GT_OQ);
+        f &= (__mmask8)(0xffu << (pos > g ? pos - g : 0));
+        first |= (uint32_t)f << g;
+        _mm256_storeu_si256((__m256i *)(ci + c), _mm256_maskz_compress_epi32(f, I));
+        _mm256_storeu_si256((__m256i *)(cj + c), _mm256_maskz_compress_epi32(f, J));
+        _mm512_storeu_pd(csi + c, _mm512_maskz_compress_pd(f, si));
+        _mm512_storeu_pd(cr2 + c, _mm512_maskz_compress_pd(f, _mm512_loadu_pd(b->r2 + g)));
+        c += __builtin_popcount(f);
     }
-    __m512i ii = offsets(I), jj = offsets(J);
+    uint32_t pass = 0;
     __m512d z = _mm512_setzero_pd();
-    __m512d g0 = _mm512_sub_pd(_mm512_mask_i64gather_pd(z, first, ii, p, 8),
-                               _mm512_mask_i64gather_pd(z, first, jj, p, 8));
-    __m512d g1 = _mm512_sub_pd(_mm512_mask_i64gather_pd(z, first, ii, p + 1, 8),
-                               _mm512_mask_i64gather_pd(z, first, jj, p + 1, 8));
-    __m512d g2 = _mm512_sub_pd(_mm512_mask_i64gather_pd(z, first, ii, p + 2, 8),
-                               _mm512_mask_i64gather_pd(z, first, jj, p + 2, 8));
-    __m512d gg = dot3(g0, g0, g1, g1, g2, g2), lam = _mm512_add_pd(si, sj);
-    __m512d thr = _mm512_mul_pd(_mm512_loadu_pd(b->r2 + g), _mm512_mul_pd(lam, lam));
-    *bad = bd | _mm512_mask_cmp_pd_mask(first, gg, _mm512_set1_pd(DBL_MAX), _CMP_NLE_UQ);
-    return _mm512_mask_cmp_pd_mask(first, gg, thr, _CMP_GT_OQ);
+    for (int h = 0; h < c; h += RG_RNG_LANES) {
+        __mmask8 m = c - h >= RG_RNG_LANES ? 0xff : (__mmask8)((1u << (c - h)) - 1u);
+        __m256i I = _mm256_maskz_loadu_epi32(m, ci + h), J = _mm256_maskz_loadu_epi32(m, cj + h);
+        __m512d sj = _mm512_cvtps_pd(_mm256_mmask_i32gather_ps(_mm256_setzero_ps(), m, J, sys->s, 4));
+        __m512i ii = offsets(I), jj = offsets(J);
+        __m512d g0 = _mm512_sub_pd(_mm512_mask_i64gather_pd(z, m, ii, p, 8),
+                                   _mm512_mask_i64gather_pd(z, m, jj, p, 8));
+        __m512d g1 = _mm512_sub_pd(_mm512_mask_i64gather_pd(z, m, ii, p + 1, 8),
+                                   _mm512_mask_i64gather_pd(z, m, jj, p + 1, 8));
+        __m512d g2 = _mm512_sub_pd(_mm512_mask_i64gather_pd(z, m, ii, p + 2, 8),
+                                   _mm512_mask_i64gather_pd(z, m, jj, p + 2, 8));
+        __m512d gg = dot3(g0, g0, g1, g1, g2, g2);
+        __m512d lam = _mm512_add_pd(_mm512_maskz_loadu_pd(m, csi + h), sj);
+        __m512d thr = _mm512_mul_pd(_mm512_maskz_loadu_pd(m, cr2 + h), _mm512_mul_pd(lam, lam));
+        uint32_t nb = _mm512_mask_cmp_pd_mask(m, gg, _mm512_set1_pd(DBL_MAX), _CMP_NLE_UQ) |
+                      _mm512_mask_cmp_pd_mask(m, sj, big, _CMP_NLE_UQ);
+        bd |= _pdep_u32(nb << h, first);
+        pass |= (uint32_t)_mm512_mask_cmp_pd_mask(m, gg, thr, _CMP_GT_OQ) << h;
+    }
+    *acc = _pdep_u32(pass, first);
+    *bad = bd;
 }
 
 /* The collisions of up to 8 pairs at once (lanes 0..np-1, distinct particles), lane by lane the
@@ -613,19 +643,15 @@ RG_AVX512 static int collide8(rg_dsmc_system *sys, const rg_collision_coeffs *co
     __m512d m = _mm512_max_pd(_mm512_cvtps_pd(bi), _mm512_cvtps_pd(bj));
     unsigned raise = _mm512_mask_cmp_pd_mask(pm, m, _mm512_set1_pd(sys->smax), _CMP_GT_OQ);
     int nc = raise ? __builtin_ctz(raise) + 1 : np;
-    double out[12][RG_RNG_LANES];
-    float fbi[RG_RNG_LANES], fbj[RG_RNG_LANES];
-    for (int q = 0; q < 12; q++)
-        _mm512_storeu_pd(out[q], r[q]);
-    _mm256_storeu_ps(fbi, bi), _mm256_storeu_ps(fbj, bj);
-    for (int l = 0; l < nc; l++) {
-        double *a = sys->p + (size_t)RG_DSMC_STRIDE * li[l], *e = sys->p + (size_t)RG_DSMC_STRIDE * lj[l];
-        a[0] = out[0][l], a[1] = out[1][l], a[2] = out[2][l];
-        a[3] = out[3][l], a[4] = out[4][l], a[5] = out[5][l];
-        e[0] = out[6][l], e[1] = out[7][l], e[2] = out[8][l];
-        e[3] = out[9][l], e[4] = out[10][l], e[5] = out[11][l];
-        sys->s[li[l]] = fbi[l], sys->s[lj[l]] = fbj[l];
+    /* Commit lanes 0..nc−1 (their particles are all distinct). */
+    __mmask8 cm = (__mmask8)((1u << nc) - 1u);
+    double *q = sys->p;
+    for (int c = 0; c < 6; c++) {
+        _mm512_mask_i64scatter_pd(q + c, cm, ii, r[c], 8);
+        _mm512_mask_i64scatter_pd(q + c, cm, jj, r[6 + c], 8);
     }
+    _mm256_mask_i32scatter_ps(sys->s, cm, _mm256_maskz_loadu_epi32(pm, li), bi, 4);
+    _mm256_mask_i32scatter_ps(sys->s, cm, _mm256_maskz_loadu_epi32(pm, lj), bj, 4);
     if (raise) {
         double mv[RG_RNG_LANES];
         _mm512_storeu_pd(mv, m);
@@ -647,10 +673,7 @@ RG_AVX512 static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *c
 {
     const uint32_t live = 0xffffffffu << pos;
     uint32_t acc = 0, bad = 0;
-    for (int g = pos & ~(RG_RNG_LANES - 1); g < RG_DSMC_BATCH; g += RG_RNG_LANES) {
-        unsigned bd, a = test8(sys, b, g, &bd);
-        acc |= (uint32_t)a << g, bad |= (uint32_t)bd << g;
-    }
+    test_batch(sys, b, pos, &acc, &bad);
     acc &= live;
     if (__builtin_expect((bad & live) != 0, 0)) {
         sys->broken = 1; /* a non-finite pair: stop rather than reject it for ever */

@@ -150,6 +150,26 @@ static inline void rg_rng_lanes_init(rg_rng_lanes *g, const rg_rng *r, int first
     }
 }
 
+#if defined(__GNUC__)
+/* All lanes at once with the compiler's vector extensions (SSE2 or wider, whatever the target
+ * has); the same integer operations as rg_rng_next, so the same values. */
+typedef uint64_t rg_u64_lanes __attribute__((vector_size(8 * RG_RNG_LANES)));
+
+static inline void rg_rng_lanes_next(rg_rng_lanes *g, uint64_t out[RG_RNG_LANES])
+{
+    rg_u64_lanes s0, s1, s2, s3;
+    memcpy(&s0, g->s[0], sizeof s0), memcpy(&s1, g->s[1], sizeof s1);
+    memcpy(&s2, g->s[2], sizeof s2), memcpy(&s3, g->s[3], sizeof s3);
+    rg_u64_lanes a = s0 + s3;
+    rg_u64_lanes r = ((a << 23) | (a >> 41)) + s0;
+    rg_u64_lanes t = s1 << 17;
+    s2 ^= s0, s3 ^= s1, s1 ^= s2, s0 ^= s3, s2 ^= t;
+    s3 = (s3 << 45) | (s3 >> 19);
+    memcpy(out, &r, sizeof r);
+    memcpy(g->s[0], &s0, sizeof s0), memcpy(g->s[1], &s1, sizeof s1);
+    memcpy(g->s[2], &s2, sizeof s2), memcpy(g->s[3], &s3, sizeof s3);
+}
+#else
 static inline void rg_rng_lanes_next(rg_rng_lanes *g, uint64_t out[RG_RNG_LANES])
 {
     for (int l = 0; l < RG_RNG_LANES; l++) {
@@ -159,5 +179,6 @@ static inline void rg_rng_lanes_next(rg_rng_lanes *g, uint64_t out[RG_RNG_LANES]
             g->s[q][l] = r.s[q];
     }
 }
+#endif
 
 #endif

@@ -363,10 +363,115 @@ static void test_window_source(void)
     }
 }
 
+/* The speed bounds hold: s_k ≥ |v_k| for every particle and s_max ≥ every s_k, after many
+ * collisions (which raise the bounds one by one) and after maintenance. */
+static int bounds_hold(const rg_dsmc_system *sys, double *worst)
+{
+    int ok = 1;
+    *worst = INFINITY;
+    for (int64_t k = 0; k < sys->n; k++) {
+        const double *v = sys->v + RG_DSMC_STRIDE * k;
+        double speed = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        double b = (double)sys->s[k];
+        ok &= b >= speed && b <= sys->smax;
+        if (speed > 0)
+            *worst = fmin(*worst, b / speed - 1.0);
+    }
+    return ok;
+}
+
+static void test_bounds(int simd)
+{
+    rg_dsmc_system sys;
+    rg_error err;
+    if (!CHECK(rg_dsmc_system_alloc(&sys, 3000, &err) == RG_OK, "alloc"))
+        return;
+    sys.simd = simd && sys.simd;
+    rg_rng rng;
+    rg_rng_seed(&rng, 21);
+    CHECK(rg_dsmc_system_init(&sys, 0.8, -0.4, 0.4, 0.5, &rng, &err) == RG_OK, "init");
+    int ok = 1;
+    double worst = INFINITY, w;
+    for (int k = 0; k < 20; k++) {
+        rg_dsmc_collide(&sys, 777); /* not a multiple of the batch: calls end mid-batch */
+        ok &= bounds_hold(&sys, &w);
+        worst = fmin(worst, w);
+        if (k % 4 == 3) {
+            rg_dsmc_maintain(&sys);
+            ok &= bounds_hold(&sys, &w);
+        }
+    }
+    CHECK(ok, "%s path: s_k >= |v_k| and s_max >= s_k for all particles (tightest margin %.3g)",
+          sys.simd ? "SIMD" : "scalar", worst);
+    /* The bounds are tight: a float rounded up, so within 2^-23 relative (not just valid). */
+    CHECK(worst >= 0 && worst < 0x1p-22, "bounds within 2^-22 of the speeds after maintenance "
+          "(smallest excess %.3g)", worst);
+    rg_dsmc_system_free(&sys);
+}
+
+/* The AVX-512 path is a faster evaluation of the same sequence of candidates: it must give the
+ * scalar path's bits (particles, bounds, counters, τ) after collide calls that end anywhere in a
+ * batch, maintenance passes and power-of-two rescaling, for systems small enough that batches
+ * are full of shared particles (n = 2, 3, 17) and for larger ones. */
+static void test_simd_matches_scalar(void)
+{
+    if (!rg_dsmc_simd_available()) {
+        printf("note: this CPU has no AVX-512; only the scalar path runs here\n");
+        return;
+    }
+    const int64_t sizes[] = {2, 3, 17, 400, 20000};
+    const double params[][3] = {{0.9, 0.0, 1.0}, {0.5, 0.5, 0.3}, {1.0, 1.0, 2.0},
+                                {0.9, -1.0, 1.0}, {0.2, -0.8, 1.0}};
+    for (int q = 0; q < 5; q++) {
+        rg_dsmc_system s[2];
+        rg_error err;
+        int ok = 1;
+        for (int k = 0; k < 2; k++) {
+            ok &= rg_dsmc_system_alloc(&s[k], sizes[q], &err) == RG_OK;
+            s[k].simd = k;
+            s[k].rescale_below = 1e-2; /* rescale often */
+            rg_rng rng;
+            rg_rng_seed(&rng, 100 + (uint64_t)q);
+            ok &= rg_dsmc_system_init(&s[k], params[q][0], params[q][1], 0.4, params[q][2], &rng,
+                                      &err) == RG_OK;
+        }
+        if (!CHECK(ok, "n=%lld: alloc/init", (long long)sizes[q]))
+            continue;
+        uint64_t x = 12345 + (uint64_t)q;
+        int same = 1, cycle = 0;
+        uint64_t total = (uint64_t)(40.0 * (double)sizes[q]) + 200;
+        while (s[0].collisions < total && same) {
+            x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+            uint64_t m = (x >> 33) % (uint64_t)(sizes[q] + 40) + 1;
+            for (int k = 0; k < 2; k++) {
+                rg_dsmc_collide(&s[k], m);
+                if (cycle % 3 == 2)
+                    rg_dsmc_maintain(&s[k]);
+            }
+            size_t n = (size_t)sizes[q];
+            same = memcmp(s[0].p, s[1].p, n * RG_DSMC_STRIDE * sizeof(double)) == 0 &&
+                   memcmp(s[0].s, s[1].s, n * sizeof(float)) == 0 &&
+                   s[0].collisions == s[1].collisions && s[0].candidates == s[1].candidates &&
+                   s[0].inv_g_sum == s[1].inv_g_sum && s[0].tau == s[1].tau &&
+                   s[0].smax == s[1].smax && s[0].scale_exp == s[1].scale_exp &&
+                   s[0].broken == s[1].broken;
+            cycle++;
+        }
+        CHECK(same && !s[0].broken, "n=%lld alpha=%g beta=%g: SIMD and scalar paths identical "
+              "(%d calls, %llu collisions, %d rescales)", (long long)sizes[q], params[q][0],
+              params[q][1], cycle, (unsigned long long)s[0].collisions, s[0].scale_exp);
+        rg_dsmc_system_free(&s[0]);
+        rg_dsmc_system_free(&s[1]);
+    }
+}
+
 int main(void)
 {
     test_momentum();
     test_non_finite();
+    test_bounds(0);
+    test_bounds(1);
+    test_simd_matches_scalar();
     test_energy(-1.0);
     test_energy(1.0);
     test_threads();
