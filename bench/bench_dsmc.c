@@ -1,7 +1,8 @@
 /* bench_dsmc.c — DSMC throughput: accepted collisions per second per core at 10^5 and 10^6
  * particles, memory per particle, and the speed-up from 1 to 2 threads (two replicas).
- * Prints one JSON object. Timings are wall clock on a possibly shared machine, so every figure
- * is the best of three runs (noise only ever slows a run down).
+ * Prints one JSON object (and the scalar path's loop rate when the AVX-512 path is in use).
+ * Timings are wall clock on a possibly shared machine, so every figure is the best of three runs
+ * (noise only ever slows a run down).
  *   build/bench_dsmc [collisions_per_particle]   (default 20; the 10^6 loop runs half of it) */
 #include <math.h>
 #include <stdio.h>
@@ -17,13 +18,15 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* Collisions per second of one replica in the bare loop (no measurement). */
-static double loop_rate(int64_t n, double Nmax, double *accept)
+/* Collisions per second of one replica in the bare loop (collisions and the maintenance passes,
+ * no measurement), on the AVX-512 path when simd and the CPU has it, else the scalar one. */
+static double loop_rate(int64_t n, double Nmax, int simd, double *accept)
 {
     rg_dsmc_system sys;
     rg_error err;
     if (rg_dsmc_system_alloc(&sys, n, &err) != RG_OK)
         return NAN;
+    sys.simd = simd && sys.simd;
     rg_rng rng;
     rg_rng_seed(&rng, 7);
     rg_dsmc_system_init(&sys, 0.9, 0.0, 0.4, 1.0, &rng, &err);
@@ -65,11 +68,15 @@ static double run_rate(int64_t n, double Nmax, int threads, double *wall)
 int main(int argc, char **argv)
 {
     double Nmax = argc > 1 ? atof(argv[1]) : 20.0;
-    double acc5, acc6, r5 = 0, r6 = 0, t1 = 0, t2 = 0, w1 = INFINITY, w2 = INFINITY;
+    int simd = rg_dsmc_simd_available();
+    double acc5 = NAN, acc6 = NAN, r5 = 0, r6 = 0, s5 = 0, t1 = 0, t2 = 0, w1 = INFINITY,
+           w2 = INFINITY;
     for (int rep = 0; rep < 3; rep++) {
         double a, b, w;
-        r5 = fmax(r5, loop_rate(100000, Nmax, &acc5));
-        r6 = fmax(r6, loop_rate(1000000, Nmax / 2, &acc6));
+        r5 = fmax(r5, loop_rate(100000, Nmax, 1, &acc5));
+        r6 = fmax(r6, loop_rate(1000000, Nmax / 2, 1, &acc6));
+        if (simd)
+            s5 = fmax(s5, loop_rate(100000, Nmax / 4, 0, &a));
         a = run_rate(100000, Nmax, 1, &w);
         if (w < w1)
             w1 = w, t1 = a;
@@ -77,13 +84,16 @@ int main(int argc, char **argv)
         if (w < w2)
             w2 = w, t2 = b;
     }
-    printf("{\"collisions_per_particle\":%g,"
-           "\"per_core_loop\":{\"1e5\":%.4g,\"1e6\":%.4g},"
-           "\"acceptance\":{\"1e5\":%.4f,\"1e6\":%.4f},"
-           "\"bytes_per_particle\":%d,"
+    printf("{\"collisions_per_particle\":%g,\"simd\":%s,"
+           "\"per_core_loop\":{\"1e5\":%.4g,\"1e6\":%.4g},",
+           Nmax, simd ? "\"avx512\"" : "null", r5, r6);
+    if (simd)
+        printf("\"per_core_loop_scalar_path\":{\"1e5\":%.4g},", s5);
+    printf("\"acceptance_per_candidate\":{\"1e5\":%.4f,\"1e6\":%.4f},"
+           "\"bytes_per_particle\":%g,"
            "\"run_2_replicas_1e5\":{\"threads_1\":{\"collisions_per_second\":%.4g,\"wall\":%.3f},"
            "\"threads_2\":{\"collisions_per_second\":%.4g,\"wall\":%.3f},\"speedup\":%.3f},"
            "\"note\":\"best of 3, wall clock on a shared 2-core machine: noisy\"}\n",
-           Nmax, r5, r6, acc5, acc6, (int)(2 * 4 * sizeof(double)), t1, w1, t2, w2, w1 / w2);
+           acc5, acc6, RG_DSMC_BYTES_PER_PARTICLE, t1, w1, t2, w2, w1 / w2);
     return 0;
 }

@@ -353,41 +353,110 @@ static inline int raise_smax(rg_dsmc_system *sys, double m, uint64_t *epoch)
     return 1;
 }
 
-/* The reference path: one candidate at a time. Candidate (i, j, u, r) is accepted when
- * s_i > u s_max (i is drawn ∝ s_i by rejection) and |g|² > r² (s_i + s_j)² (the pair is then
- * accepted with probability |g|/(s_i + s_j) ≤ 1), see dsmc.h. */
+/* The scalar path. Candidate (i, j, u, r) is accepted when s_i > u s_max (i is drawn ∝ s_i by
+ * rejection) and |g|² > r² (s_i + s_j)² (the pair is then accepted with probability
+ * |g|/(s_i + s_j) ≤ 1), see dsmc.h, each candidate against the state the earlier ones left.
+ * The first test of a batch's candidates is done for all of them without branches (it reads
+ * only the bounds), and redone for the later ones whenever a collision changes what it reads:
+ * the bound of their i, or s_max. */
+static uint32_t first_tests(const rg_dsmc_system *sys, const rg_dsmc_batch *b, int from,
+                            uint32_t *bad)
+{
+    uint32_t f = 0, bd = 0;
+    for (int k = from; k < RG_DSMC_BATCH; k++) {
+        double si = sys->s[b->i[k]];
+        f |= (uint32_t)(si > b->u[k] * sys->smax) << k;
+        bd |= (uint32_t)!(si <= FLT_MAX) << k;
+    }
+    *bad = bd;
+    return f;
+}
+
+/* Whether particle x may be in the signature (no false negatives). */
+#define RG_SIG_WORDS 16 /* 1024 bits: a random particle is in it with probability ≈ 6 % */
+
+static inline int sig_has(const uint64_t sig[RG_SIG_WORDS], uint32_t x)
+{
+    return (int)((sig[(x >> 6) & (RG_SIG_WORDS - 1)] >> (x & 63)) & 1u);
+}
+
+/* One pass over candidates pos..RG_DSMC_BATCH−1 of b, the same decisions as simd_pass: both
+ * tests for all of them without branches, then the accepted ones in order until one (or a
+ * candidate before it) touches a particle that an earlier collision of the pass changed. */
+static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const rg_dsmc_batch *b,
+                       int pos, uint64_t room, int *pos_out, uint64_t *epoch)
+{
+    const double *p = sys->p;
+    uint32_t bad, first = first_tests(sys, b, pos, &bad), acc = 0;
+    for (uint32_t f = first; f; f &= f - 1) {
+        int k = __builtin_ctz(f);
+        uint32_t i = b->i[k], j = b->j[k];
+        double si = sys->s[i], sj = sys->s[j];
+        const double *a = p + (size_t)RG_DSMC_STRIDE * i, *c = p + (size_t)RG_DSMC_STRIDE * j;
+        double g0 = a[0] - c[0], g1 = a[1] - c[1], g2 = a[2] - c[2];
+        double gg = g0 * g0 + g1 * g1 + g2 * g2, lam = si + sj;
+        acc |= (uint32_t)(gg > b->r2[k] * (lam * lam)) << k;
+        bad |= (uint32_t)!(gg <= DBL_MAX && sj <= FLT_MAX) << k;
+    }
+    if (__builtin_expect(bad != 0, 0)) {
+        sys->broken = 1; /* a non-finite speed or pair: stop rather than spin on it for ever */
+        *pos_out = pos;
+        return 0;
+    }
+    if (acc == 0) {
+        *epoch += (uint64_t)(RG_DSMC_BATCH - pos);
+        *pos_out = RG_DSMC_BATCH;
+        return 0;
+    }
+    uint64_t sig[RG_SIG_WORDS] = {0}; /* the particles of the pass's candidates, hashed */
+    for (int q = pos; q < RG_DSMC_BATCH; q++) {
+        sig[(b->i[q] >> 6) & (RG_SIG_WORDS - 1)] |= UINT64_C(1) << (b->i[q] & 63);
+        sig[(b->j[q] >> 6) & (RG_SIG_WORDS - 1)] |= UINT64_C(1) << (b->j[q] & 63);
+    }
+    int nc = 0, last = pos;
+    uint32_t wait = 0;
+    for (uint32_t m = acc; m; m &= m - 1) {
+        int k = __builtin_ctz(m);
+        if ((wait & ((2u << k) - 1u)) != 0)
+            break; /* k waits, or a candidate before it does */
+        uint32_t i = b->i[k], j = b->j[k];
+        double smax_new = collide_pair(sys, co, i, j);
+        nc++, last = k;
+        if (__builtin_expect(smax_new > sys->smax, 0)) { /* candidates pos..k saw the old one */
+            *epoch += (uint64_t)(k + 1 - pos);
+            raise_smax(sys, smax_new, epoch);
+            *pos_out = k + 1;
+            return nc;
+        }
+        if ((uint64_t)nc == room)
+            break;
+        if (sig_has(sig, i) || sig_has(sig, j))
+            for (int q = k + 1; q < RG_DSMC_BATCH; q++)
+                wait |= (uint32_t)((b->i[q] == i) | (b->i[q] == j) | (b->j[q] == i) |
+                                   (b->j[q] == j)) << q;
+    }
+    int stop;
+    if ((uint64_t)nc == room) {
+        stop = last + 1;
+    } else {
+        uint32_t again = wait | (acc & (0xfffffffeu << last));
+        stop = again ? __builtin_ctz(again) : RG_DSMC_BATCH;
+    }
+    *epoch += (uint64_t)(stop - pos);
+    *pos_out = stop;
+    return nc;
+}
+
 static void collide_scalar(rg_dsmc_system *sys, uint64_t count)
 {
     const rg_collision_coeffs co = sys->coeffs;
-    const double *p = sys->p;
-    const float *sb = sys->s;
     uint64_t done = 0, cand = 0, epoch = 0;
-    while (done < count) {
+    while (done < count && !sys->broken) {
         const rg_dsmc_batch *b = current_batch(sys);
-        int k = sys->ring_pos++;
-        cand++, epoch++;
-        double si = sb[b->i[k]], sj = sb[b->j[k]];
-        if (__builtin_expect(!(si <= FLT_MAX && sj <= FLT_MAX), 0)) {
-            sys->broken = 1; /* a non-finite speed: stop rather than spin on it for ever */
-            break;
-        }
-        if (!(si > b->u[k] * sys->smax))
-            continue;
-        const double *a = p + (size_t)RG_DSMC_STRIDE * b->i[k],
-                     *c = p + (size_t)RG_DSMC_STRIDE * b->j[k];
-        double g0 = a[0] - c[0], g1 = a[1] - c[1], g2 = a[2] - c[2];
-        double gg = g0 * g0 + g1 * g1 + g2 * g2, lam = si + sj;
-        if (!(gg > b->r2[k] * (lam * lam))) {
-            if (__builtin_expect(!(gg <= DBL_MAX), 0)) {
-                sys->broken = 1;
-                break;
-            }
-            continue;
-        }
-        double m = collide_pair(sys, &co, b->i[k], b->j[k]);
-        done++;
-        if (__builtin_expect(m > sys->smax, 0) && !raise_smax(sys, m, &epoch))
-            break;
+        int pos = sys->ring_pos, next;
+        done += (uint64_t)scalar_pass(sys, &co, b, pos, count - done, &next, &epoch);
+        cand += (uint64_t)(next - pos);
+        sys->ring_pos = next;
     }
     sys->inv_g_sum += (double)epoch * sys->inv_gmax;
     sys->collisions += done;
