@@ -8,7 +8,7 @@
  * A candidate draws i uniformly and keeps it with probability s_i/s_max (i ∝ s_i), draws j
  * uniformly among the others, and accepts the pair with probability |g|/(s_i + s_j): per
  * candidate, pair {a, b} then collides with probability |g_ab|/(n(n−1) s_max), the same as the
- * uniform-pair scheme with g_max = 2 s_max, but only ≈ 1.4 pair tests per collision read the
+ * uniform-pair scheme with g_max = 2 s_max, but only ≈ 1.5 pair tests per collision read the
  * particles (the rest read the 4-byte bounds, which stay in cache). s_max = max s_k is exact at
  * every maintenance pass and raised by a collision that exceeds it, so it follows the cooling
  * and the acceptance does not decay. Time is N = accepted binary collisions / n.

@@ -364,18 +364,18 @@ static void test_window_source(void)
 }
 
 /* The speed bounds hold: s_k ≥ |v_k| for every particle and s_max ≥ every s_k, after many
- * collisions (which raise the bounds one by one) and after maintenance. */
-static int bounds_hold(const rg_dsmc_system *sys, double *worst)
+ * collisions (which raise the bounds one by one) and after maintenance; and they are tight (a
+ * float rounded up: at most 2^-23 relative above the speed, so the acceptance is not wasted). */
+static int bounds_hold(const rg_dsmc_system *sys, double *loosest)
 {
     int ok = 1;
-    *worst = INFINITY;
     for (int64_t k = 0; k < sys->n; k++) {
         const double *v = sys->v + RG_DSMC_STRIDE * k;
         double speed = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
         double b = (double)sys->s[k];
         ok &= b >= speed && b <= sys->smax;
-        if (speed > 0)
-            *worst = fmin(*worst, b / speed - 1.0);
+        if (speed > 1e-30)
+            *loosest = fmax(*loosest, b / speed - 1.0);
     }
     return ok;
 }
@@ -391,21 +391,19 @@ static void test_bounds(int simd)
     rg_rng_seed(&rng, 21);
     CHECK(rg_dsmc_system_init(&sys, 0.8, -0.4, 0.4, 0.5, &rng, &err) == RG_OK, "init");
     int ok = 1;
-    double worst = INFINITY, w;
+    double loosest = 0.0;
     for (int k = 0; k < 20; k++) {
         rg_dsmc_collide(&sys, 777); /* not a multiple of the batch: calls end mid-batch */
-        ok &= bounds_hold(&sys, &w);
-        worst = fmin(worst, w);
+        ok &= bounds_hold(&sys, &loosest);
         if (k % 4 == 3) {
             rg_dsmc_maintain(&sys);
-            ok &= bounds_hold(&sys, &w);
+            ok &= bounds_hold(&sys, &loosest);
         }
     }
-    CHECK(ok, "%s path: s_k >= |v_k| and s_max >= s_k for all particles (tightest margin %.3g)",
-          sys.simd ? "SIMD" : "scalar", worst);
-    /* The bounds are tight: a float rounded up, so within 2^-23 relative (not just valid). */
-    CHECK(worst >= 0 && worst < 0x1p-22, "bounds within 2^-22 of the speeds after maintenance "
-          "(smallest excess %.3g)", worst);
+    CHECK(ok, "%s path: s_k >= |v_k| and s_max >= s_k for all particles",
+          sys.simd ? "SIMD" : "scalar");
+    CHECK(loosest > 0 && loosest < 0x1p-22, "%s path: bounds at most %.3g above the speeds",
+          sys.simd ? "SIMD" : "scalar", loosest);
     rg_dsmc_system_free(&sys);
 }
 
