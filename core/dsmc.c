@@ -1076,6 +1076,8 @@ static void *worker(void *arg)
     rg_dsmc_system sys;
     rg_error e;
     rg_status s = rg_dsmc_system_alloc(&sys, st->cfg->particles, &e);
+    if (st->cfg->portable)
+        sys.simd = 0;
     uint64_t cand = 0;
     double mm = 0.0;
     for (;;) {

@@ -135,6 +135,7 @@ typedef struct {
     double hist_c_width, hist_w_width;
     double maintain_every; /* N between maintenance passes; 0: 0.5 */
     double rescale_below;  /* 0: 1e-60 */
+    int portable;          /* 1: the scalar path even where AVX-512 runs (same numbers) */
 } rg_dsmc_config;
 
 typedef struct {

@@ -143,6 +143,14 @@ static void test_threads(void)
           r3.threads_used);
     CHECK(same_result(&r1, &r2), "1 and 2 threads give bit-identical results");
     CHECK(same_result(&r1, &r3), "1 and 3 threads give bit-identical results");
+    /* ... and for either path of the engine: a result does not depend on the CPU it ran on. */
+    rg_dsmc_result r5;
+    c.portable = 1;
+    CHECK(rg_dsmc_run(&c, NULL, &r5, &err) == RG_OK, "portable path");
+    CHECK(same_result(&r1, &r5), "the portable (scalar) path gives the same bits%s",
+          rg_dsmc_simd_available() ? " as the AVX-512 one" : " (no AVX-512 here: same path)");
+    rg_dsmc_result_free(&r5);
+    c.portable = 0;
     c.seed = 43;
     CHECK(rg_dsmc_run(&c, NULL, &r4, &err) == RG_OK, "seed 43");
     CHECK(!same_result(&r1, &r4), "another seed gives other numbers");
