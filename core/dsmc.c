@@ -373,7 +373,7 @@ static uint32_t first_tests(const rg_dsmc_system *sys, const rg_dsmc_batch *b, i
 }
 
 /* Whether particle x may be in the signature (no false negatives). */
-#define RG_SIG_WORDS 16 /* 1024 bits: a random particle is in it with probability ≈ 6 % */
+#define RG_SIG_WORDS 16 /* 1024 bits of a hash of the particle index */
 
 static inline int sig_has(const uint64_t sig[RG_SIG_WORDS], uint32_t x)
 {
@@ -408,10 +408,17 @@ static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const
         *pos_out = RG_DSMC_BATCH;
         return 0;
     }
-    uint64_t sig[RG_SIG_WORDS] = {0}; /* the particles of the pass's candidates, hashed */
+    /* Which particles occur more than once among the pass's candidates (hashed, so a few
+     * false alarms): only those can make a later candidate wait. */
+    uint64_t once[RG_SIG_WORDS] = {0}, twice[RG_SIG_WORDS] = {0};
     for (int q = pos; q < RG_DSMC_BATCH; q++) {
-        sig[(b->i[q] >> 6) & (RG_SIG_WORDS - 1)] |= UINT64_C(1) << (b->i[q] & 63);
-        sig[(b->j[q] >> 6) & (RG_SIG_WORDS - 1)] |= UINT64_C(1) << (b->j[q] & 63);
+        uint32_t x[2] = {b->i[q], b->j[q]};
+        for (int e = 0; e < 2; e++) {
+            int w = (int)((x[e] >> 6) & (RG_SIG_WORDS - 1));
+            uint64_t bit = UINT64_C(1) << (x[e] & 63);
+            twice[w] |= once[w] & bit;
+            once[w] |= bit;
+        }
     }
     int nc = 0, last = pos;
     uint32_t wait = 0;
@@ -430,7 +437,7 @@ static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const
         }
         if ((uint64_t)nc == room)
             break;
-        if (sig_has(sig, i) || sig_has(sig, j))
+        if (sig_has(twice, i) || sig_has(twice, j))
             for (int q = k + 1; q < RG_DSMC_BATCH; q++)
                 wait |= (uint32_t)((b->i[q] == i) | (b->i[q] == j) | (b->j[q] == i) |
                                    (b->j[q] == j)) << q;
