@@ -44,7 +44,8 @@ enum { SUM_VX, SUM_VY, SUM_VZ, SUM_V2, SUM_W2, SUM_N };
 int rg_dsmc_simd_available(void)
 {
 #ifdef RG_HAVE_AVX512_PATH
-    __builtin_cpu_init();
+    /* (libgcc's constructor has filled in the CPU model before main: no __builtin_cpu_init,
+     * which would write it again from every worker thread) */
     return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
            __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("bmi") &&
            __builtin_cpu_supports("bmi2");
