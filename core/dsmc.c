@@ -176,7 +176,7 @@ static void draw_batch_scalar(rg_dsmc_system *sys, rg_dsmc_batch *b)
 
 /* The unit vectors, uniform on the sphere (Marsaglia 1972), are one sequence consumed in order:
  * each refill step turns two lane draws into 8 trial points of the square and appends, in lane
- * order, those inside the disc. ensure_dirs keeps at least `need` (≤ RG_RNG_LANES) unused
+ * order, those inside the disc. ensure_dirs keeps at least `need` (≤ 2 RG_RNG_LANES) unused
  * vectors; when and how often it refills does not change the sequence. */
 static void fill_dirs_scalar(rg_dsmc_system *sys)
 {
@@ -354,20 +354,37 @@ static inline int raise_smax(rg_dsmc_system *sys, double m, uint64_t *epoch)
     return 1;
 }
 
+/* Bits 0..k−1. */
+static inline uint64_t below(int k)
+{
+    return k >= 64 ? ~UINT64_C(0) : (UINT64_C(1) << k) - 1;
+}
+
+/* Where a pass starting at candidate pos ends: the whole batch, except in small systems, where
+ * most passes end early at a shared particle and testing far ahead would be wasted. */
+#define RG_DSMC_SMALL 8192
+static inline int pass_end(const rg_dsmc_system *sys, int pos)
+{
+    int end = RG_DSMC_BATCH;
+    if (sys->n < RG_DSMC_SMALL && (pos & ~(RG_RNG_LANES - 1)) + 32 < end)
+        end = (pos & ~(RG_RNG_LANES - 1)) + 32;
+    return end;
+}
+
 /* The scalar path. Candidate (i, j, u, r) is accepted when s_i > u s_max (i is drawn ∝ s_i by
  * rejection) and |g|² > r² (s_i + s_j)² (the pair is then accepted with probability
  * |g|/(s_i + s_j) ≤ 1), see dsmc.h, each candidate against the state the earlier ones left.
  * The first test of a batch's candidates is done for all of them without branches (it reads
  * only the bounds), and redone for the later ones whenever a collision changes what it reads:
  * the bound of their i, or s_max. */
-static uint32_t first_tests(const rg_dsmc_system *sys, const rg_dsmc_batch *b, int from,
-                            uint32_t *bad)
+static uint64_t first_tests(const rg_dsmc_system *sys, const rg_dsmc_batch *b, int from, int end,
+                            uint64_t *bad)
 {
-    uint32_t f = 0, bd = 0;
-    for (int k = from; k < RG_DSMC_BATCH; k++) {
+    uint64_t f = 0, bd = 0;
+    for (int k = from; k < end; k++) {
         double si = sys->s[b->i[k]];
-        f |= (uint32_t)(si > b->u[k] * sys->smax) << k;
-        bd |= (uint32_t)!(si <= FLT_MAX) << k;
+        f |= (uint64_t)(si > b->u[k] * sys->smax) << k;
+        bd |= (uint64_t)!(si <= FLT_MAX) << k;
     }
     *bad = bd;
     return f;
@@ -388,16 +405,17 @@ static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const
                        int pos, uint64_t room, int *pos_out, uint64_t *epoch)
 {
     const double *p = sys->p;
-    uint32_t bad, first = first_tests(sys, b, pos, &bad), acc = 0;
-    for (uint32_t f = first; f; f &= f - 1) {
-        int k = __builtin_ctz(f);
+    const int end = pass_end(sys, pos);
+    uint64_t bad, first = first_tests(sys, b, pos, end, &bad), acc = 0;
+    for (uint64_t f = first; f; f &= f - 1) {
+        int k = __builtin_ctzll(f);
         uint32_t i = b->i[k], j = b->j[k];
         double si = sys->s[i], sj = sys->s[j];
         const double *a = p + (size_t)RG_DSMC_STRIDE * i, *c = p + (size_t)RG_DSMC_STRIDE * j;
         double g0 = a[0] - c[0], g1 = a[1] - c[1], g2 = a[2] - c[2];
         double gg = g0 * g0 + g1 * g1 + g2 * g2, lam = si + sj;
-        acc |= (uint32_t)(gg > b->r2[k] * (lam * lam)) << k;
-        bad |= (uint32_t)!(gg <= DBL_MAX && sj <= FLT_MAX) << k;
+        acc |= (uint64_t)(gg > b->r2[k] * (lam * lam)) << k;
+        bad |= (uint64_t)!(gg <= DBL_MAX && sj <= FLT_MAX) << k;
     }
     if (__builtin_expect(bad != 0, 0)) {
         sys->broken = 1; /* a non-finite speed or pair: stop rather than spin on it for ever */
@@ -405,14 +423,14 @@ static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const
         return 0;
     }
     if (acc == 0) {
-        *epoch += (uint64_t)(RG_DSMC_BATCH - pos);
-        *pos_out = RG_DSMC_BATCH;
+        *epoch += (uint64_t)(end - pos);
+        *pos_out = end;
         return 0;
     }
     /* Which particles occur more than once among the pass's candidates (hashed, so a few
      * false alarms): only those can make a later candidate wait. */
     uint64_t once[RG_SIG_WORDS] = {0}, twice[RG_SIG_WORDS] = {0};
-    for (int q = pos; q < RG_DSMC_BATCH; q++) {
+    for (int q = pos; q < end; q++) {
         uint32_t x[2] = {b->i[q], b->j[q]};
         for (int e = 0; e < 2; e++) {
             int w = (int)((x[e] >> 6) & (RG_SIG_WORDS - 1));
@@ -422,10 +440,10 @@ static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const
         }
     }
     int nc = 0, last = pos;
-    uint32_t wait = 0;
-    for (uint32_t m = acc; m; m &= m - 1) {
-        int k = __builtin_ctz(m);
-        if ((wait & ((2u << k) - 1u)) != 0)
+    uint64_t wait = 0;
+    for (uint64_t m = acc; m; m &= m - 1) {
+        int k = __builtin_ctzll(m);
+        if ((wait & ((UINT64_C(2) << k) - 1)) != 0)
             break; /* k waits, or a candidate before it does */
         uint32_t i = b->i[k], j = b->j[k];
         double smax_new = collide_pair(sys, co, i, j);
@@ -439,16 +457,16 @@ static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const
         if ((uint64_t)nc == room)
             break;
         if (sig_has(twice, i) || sig_has(twice, j))
-            for (int q = k + 1; q < RG_DSMC_BATCH; q++)
-                wait |= (uint32_t)((b->i[q] == i) | (b->i[q] == j) | (b->j[q] == i) |
+            for (int q = k + 1; q < end; q++)
+                wait |= (uint64_t)((b->i[q] == i) | (b->i[q] == j) | (b->j[q] == i) |
                                    (b->j[q] == j)) << q;
     }
     int stop;
     if ((uint64_t)nc == room) {
         stop = last + 1;
     } else {
-        uint32_t again = wait | (acc & (0xfffffffeu << last));
-        stop = again ? __builtin_ctz(again) : RG_DSMC_BATCH;
+        uint64_t again = wait | (acc & (~UINT64_C(1) << last));
+        stop = again ? __builtin_ctzll(again) : end;
     }
     *epoch += (uint64_t)(stop - pos);
     *pos_out = stop;
@@ -611,35 +629,35 @@ RG_AVX512 static inline __m256 speed_bound8(__m512d v2)
     return _mm512_cvt_roundpd_ps(x, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
 }
 
-/* Both tests of candidates pos..RG_DSMC_BATCH−1 of b (collide_scalar): bit k of *acc set when
+/* Both tests of candidates pos..end−1 of b (collide_scalar): bit k of *acc set when
  * candidate k is accepted, of *bad when it met a non-finite bound or |g|². The first test reads
  * only the bounds s_i; the ≈ 30 % that pass are packed into lanes for the pair test, so that
  * only they load particles. */
 RG_AVX512 static inline void test_batch(const rg_dsmc_system *sys, const rg_dsmc_batch *b, int pos,
-                                        uint32_t *acc, uint32_t *bad)
+                                        int end, uint64_t *acc, uint64_t *bad)
 {
     const double *p = sys->p;
-    uint32_t first = 0, bd = 0;
+    uint64_t first = 0, bd = 0;
     int c = 0;
     uint32_t ci[RG_DSMC_BATCH + RG_RNG_LANES], cj[RG_DSMC_BATCH + RG_RNG_LANES];
     double csi[RG_DSMC_BATCH + RG_RNG_LANES], cr2[RG_DSMC_BATCH + RG_RNG_LANES];
     __m512d smax = _mm512_set1_pd(sys->smax), big = _mm512_set1_pd(FLT_MAX);
-    for (int g = pos & ~(RG_RNG_LANES - 1); g < RG_DSMC_BATCH; g += RG_RNG_LANES) {
+    for (int g = pos & ~(RG_RNG_LANES - 1); g < end; g += RG_RNG_LANES) {
         __m256i I = _mm256_loadu_si256((const __m256i *)(b->i + g)),
                 J = _mm256_loadu_si256((const __m256i *)(b->j + g));
         __m512d si = _mm512_cvtps_pd(_mm256_i32gather_ps(sys->s, I, 4));
-        bd |= (uint32_t)_mm512_cmp_pd_mask(si, big, _CMP_NLE_UQ) << g;
+        bd |= (uint64_t)_mm512_cmp_pd_mask(si, big, _CMP_NLE_UQ) << g;
         __mmask8 f = _mm512_cmp_pd_mask(si, _mm512_mul_pd(_mm512_loadu_pd(b->u + g), smax),
                                         _CMP_GT_OQ);
         f &= (__mmask8)(0xffu << (pos > g ? pos - g : 0));
-        first |= (uint32_t)f << g;
+        first |= (uint64_t)f << g;
         _mm256_storeu_si256((__m256i *)(ci + c), _mm256_maskz_compress_epi32(f, I));
         _mm256_storeu_si256((__m256i *)(cj + c), _mm256_maskz_compress_epi32(f, J));
         _mm512_storeu_pd(csi + c, _mm512_maskz_compress_pd(f, si));
         _mm512_storeu_pd(cr2 + c, _mm512_maskz_compress_pd(f, _mm512_loadu_pd(b->r2 + g)));
         c += __builtin_popcount(f);
     }
-    uint32_t pass = 0;
+    uint64_t pass = 0;
     __m512d z = _mm512_setzero_pd();
     for (int h = 0; h < c; h += RG_RNG_LANES) {
         __mmask8 m = c - h >= RG_RNG_LANES ? 0xff : (__mmask8)((1u << (c - h)) - 1u);
@@ -655,24 +673,23 @@ RG_AVX512 static inline void test_batch(const rg_dsmc_system *sys, const rg_dsmc
         __m512d gg = dot3(g0, g0, g1, g1, g2, g2);
         __m512d lam = _mm512_add_pd(_mm512_maskz_loadu_pd(m, csi + h), sj);
         __m512d thr = _mm512_mul_pd(_mm512_maskz_loadu_pd(m, cr2 + h), _mm512_mul_pd(lam, lam));
-        uint32_t nb = _mm512_mask_cmp_pd_mask(m, gg, _mm512_set1_pd(DBL_MAX), _CMP_NLE_UQ) |
+        uint64_t nb = _mm512_mask_cmp_pd_mask(m, gg, _mm512_set1_pd(DBL_MAX), _CMP_NLE_UQ) |
                       _mm512_mask_cmp_pd_mask(m, sj, big, _CMP_NLE_UQ);
-        bd |= _pdep_u32(nb << h, first);
-        pass |= (uint32_t)_mm512_mask_cmp_pd_mask(m, gg, thr, _CMP_GT_OQ) << h;
+        bd |= _pdep_u64(nb << h, first);
+        pass |= (uint64_t)_mm512_mask_cmp_pd_mask(m, gg, thr, _CMP_GT_OQ) << h;
     }
-    *acc = _pdep_u32(pass, first);
+    *acc = _pdep_u64(pass, first);
     *bad = bd;
 }
 
-/* The collisions of up to 8 pairs at once (lanes 0..np-1, distinct particles), lane by lane the
- * arithmetic of collide_pair with the next unit vectors of the sequence; commits the lanes up to
- * the first whose new speed bound exceeds s_max. Returns the lanes committed; when one raised
- * s_max, *raised = 1 and *raise_m gets its bound. */
-RG_AVX512 static int collide8(rg_dsmc_system *sys, const rg_collision_coeffs *co, const uint32_t *li,
-                              const uint32_t *lj, int np, double *raise_m, int *raised)
+/* The collisions of the 8 pairs li[l], lj[l] of the lanes in pm (distinct particles), lane by
+ * lane the arithmetic of collide_pair with the unit vectors ex..ez[ep + l]: the new v, ω of both
+ * particles in r[0..5] and r[6..11], their speed bounds in *bi, *bj. Nothing is stored. */
+RG_AVX512 static inline __attribute__((always_inline)) void
+collide8(const rg_dsmc_system *sys, const rg_collision_coeffs *co, const uint32_t *li,
+         const uint32_t *lj, __mmask8 pm, int ep, __m512d r[12], __m256 *bi, __m256 *bj)
 {
     const double *p = sys->p;
-    __mmask8 pm = (__mmask8)((1u << np) - 1u);
     __m512i ii = offsets(_mm256_maskz_loadu_epi32(pm, li)), jj = offsets(_mm256_maskz_loadu_epi32(pm, lj));
     __m512d z = _mm512_setzero_pd();
 #define RG_G(base, idx) _mm512_mask_i64gather_pd(z, pm, idx, base, 8)
@@ -683,8 +700,6 @@ RG_AVX512 static int collide8(rg_dsmc_system *sys, const rg_collision_coeffs *co
 #undef RG_G
     __m512d g0 = _mm512_sub_pd(vi0, vj0), g1 = _mm512_sub_pd(vi1, vj1), g2 = _mm512_sub_pd(vi2, vj2);
     __m512d gabs = _mm512_sqrt_pd(dot3(g0, g0, g1, g1, g2, g2));
-    ensure_dirs(sys, RG_RNG_LANES);
-    const int ep = sys->ebuf_pos;
     __m512d ex = _mm512_loadu_pd(sys->ex + ep), ey = _mm512_loadu_pd(sys->ey + ep),
             ez = _mm512_loadu_pd(sys->ez + ep);
     __m512d s0 = _mm512_add_pd(g0, _mm512_mul_pd(gabs, ex)),
@@ -711,46 +726,85 @@ RG_AVX512 static int collide8(rg_dsmc_system *sys, const rg_collision_coeffs *co
     __m512d x0 = _mm512_mul_pd(k, _mm512_sub_pd(_mm512_mul_pd(s1, ct2), _mm512_mul_pd(s2, ct1)));
     __m512d x1 = _mm512_mul_pd(k, _mm512_sub_pd(_mm512_mul_pd(s2, ct0), _mm512_mul_pd(s0, ct2)));
     __m512d x2 = _mm512_mul_pd(k, _mm512_sub_pd(_mm512_mul_pd(s0, ct1), _mm512_mul_pd(s1, ct0)));
-    __m512d r[12] = {_mm512_sub_pd(vi0, d0), _mm512_sub_pd(vi1, d1), _mm512_sub_pd(vi2, d2),
-                     _mm512_sub_pd(wi0, x0), _mm512_sub_pd(wi1, x1), _mm512_sub_pd(wi2, x2),
-                     _mm512_add_pd(vj0, d0), _mm512_add_pd(vj1, d1), _mm512_add_pd(vj2, d2),
-                     _mm512_sub_pd(wj0, x0), _mm512_sub_pd(wj1, x1), _mm512_sub_pd(wj2, x2)};
-    __m256 bi = speed_bound8(dot3(r[0], r[0], r[1], r[1], r[2], r[2])),
-           bj = speed_bound8(dot3(r[6], r[6], r[7], r[7], r[8], r[8]));
-    __m512d m = _mm512_max_pd(_mm512_cvtps_pd(bi), _mm512_cvtps_pd(bj));
-    unsigned raise = _mm512_mask_cmp_pd_mask(pm, m, _mm512_set1_pd(sys->smax), _CMP_GT_OQ);
-    int nc = raise ? __builtin_ctz(raise) + 1 : np;
-    /* Commit lanes 0..nc−1 (their particles are all distinct). */
-    __mmask8 cm = (__mmask8)((1u << nc) - 1u);
-    double *q = sys->p;
+    r[0] = _mm512_sub_pd(vi0, d0), r[1] = _mm512_sub_pd(vi1, d1), r[2] = _mm512_sub_pd(vi2, d2);
+    r[3] = _mm512_sub_pd(wi0, x0), r[4] = _mm512_sub_pd(wi1, x1), r[5] = _mm512_sub_pd(wi2, x2);
+    r[6] = _mm512_add_pd(vj0, d0), r[7] = _mm512_add_pd(vj1, d1), r[8] = _mm512_add_pd(vj2, d2);
+    r[9] = _mm512_sub_pd(wj0, x0), r[10] = _mm512_sub_pd(wj1, x1), r[11] = _mm512_sub_pd(wj2, x2);
+    *bi = speed_bound8(dot3(r[0], r[0], r[1], r[1], r[2], r[2]));
+    *bj = speed_bound8(dot3(r[6], r[6], r[7], r[7], r[8], r[8]));
+}
+
+/* Stores the lanes of cm of one collide8 result. */
+RG_AVX512 static inline __attribute__((always_inline)) void
+commit8(rg_dsmc_system *sys, const uint32_t *li, const uint32_t *lj, __mmask8 cm, const __m512d r[12],
+        __m256 bi, __m256 bj)
+{
+    __m512i ii = offsets(_mm256_maskz_loadu_epi32(cm, li)), jj = offsets(_mm256_maskz_loadu_epi32(cm, lj));
     for (int c = 0; c < 6; c++) {
-        _mm512_mask_i64scatter_pd(q + c, cm, ii, r[c], 8);
-        _mm512_mask_i64scatter_pd(q + c, cm, jj, r[6 + c], 8);
+        _mm512_mask_i64scatter_pd(sys->p + c, cm, ii, r[c], 8);
+        _mm512_mask_i64scatter_pd(sys->p + c, cm, jj, r[6 + c], 8);
     }
-    _mm256_mask_i32scatter_ps(sys->s, cm, _mm256_maskz_loadu_epi32(pm, li), bi, 4);
-    _mm256_mask_i32scatter_ps(sys->s, cm, _mm256_maskz_loadu_epi32(pm, lj), bj, 4);
-    if (raise) {
-        double mv[RG_RNG_LANES];
-        _mm512_storeu_pd(mv, m);
+    _mm256_mask_i32scatter_ps(sys->s, cm, _mm256_maskz_loadu_epi32(cm, li), bi, 4);
+    _mm256_mask_i32scatter_ps(sys->s, cm, _mm256_maskz_loadu_epi32(cm, lj), bj, 4);
+}
+
+/* The collisions of up to 16 pairs (lanes 0..np−1, distinct particles): two independent 8-lane
+ * chains, so that the processor overlaps their latency. Commits the lanes up to the first whose
+ * new speed bound exceeds s_max. Returns the lanes committed; when one raised s_max,
+ * *raised = 1 and *raise_m gets its bound. */
+RG_AVX512 static int collide16(rg_dsmc_system *sys, const rg_collision_coeffs *co, const uint32_t *li,
+                               const uint32_t *lj, int np, double *raise_m, int *raised)
+{
+    ensure_dirs(sys, 2 * RG_RNG_LANES);
+    const int ep = sys->ebuf_pos;
+    int n0 = np < RG_RNG_LANES ? np : RG_RNG_LANES, n1 = np - n0;
+    __mmask8 m0 = (__mmask8)((1u << n0) - 1u), m1 = (__mmask8)((1u << n1) - 1u);
+    __m512d r0[12], r1[12];
+    __m256 bi0, bj0, bi1, bj1;
+    collide8(sys, co, li, lj, m0, ep, r0, &bi0, &bj0);
+    if (n1 > 0) /* (the processor runs it alongside the first: independent data) */
+        collide8(sys, co, li + RG_RNG_LANES, lj + RG_RNG_LANES, m1, ep + RG_RNG_LANES, r1, &bi1,
+                 &bj1);
+    else
+        bi1 = bj1 = _mm256_setzero_ps();
+    __m512d smax = _mm512_set1_pd(sys->smax);
+    __m512d mx0 = _mm512_max_pd(_mm512_cvtps_pd(bi0), _mm512_cvtps_pd(bj0)),
+            mx1 = _mm512_max_pd(_mm512_cvtps_pd(bi1), _mm512_cvtps_pd(bj1));
+    unsigned raise = (unsigned)_mm512_mask_cmp_pd_mask(m0, mx0, smax, _CMP_GT_OQ) |
+                     (unsigned)_mm512_mask_cmp_pd_mask(m1, mx1, smax, _CMP_GT_OQ) << 8;
+    /* The usual case commits all lanes, decided by a branch rather than by data, so that the
+     * next pass need not wait for these chains of square roots (a raise is rare). */
+    int nc = np;
+    if (__builtin_expect(raise != 0, 0)) {
+        nc = __builtin_ctz(raise) + 1;
+        double mv[2 * RG_RNG_LANES];
+        _mm512_storeu_pd(mv, mx0), _mm512_storeu_pd(mv + RG_RNG_LANES, mx1);
         *raise_m = mv[nc - 1];
         *raised = 1;
+        m0 = (__mmask8)(nc >= RG_RNG_LANES ? 0xffu : (1u << nc) - 1u);
+        m1 = (__mmask8)(nc > RG_RNG_LANES ? (1u << (nc - RG_RNG_LANES)) - 1u : 0u);
+        __asm__ volatile("" ::: "memory"); /* keep this a branch */
     }
+    commit8(sys, li, lj, m0, r0, bi0, bj0);
+    if (m1)
+        commit8(sys, li + RG_RNG_LANES, lj + RG_RNG_LANES, m1, r1, bi1, bj1);
     sys->ebuf_pos += nc;
     return nc;
 }
 
 /* One pass over the unused candidates pos..RG_DSMC_BATCH−1 of the current batch, all tested
  * against the current state. The accepted ones before the first candidate that shares a particle
- * with an earlier accepted one (it must see that collision first) are independent: up to 8 of
- * them collide together (collide8). Returns the collisions done; *pos_out is where the next
+ * with an earlier accepted one (it must see that collision first) are independent: up to 16 of
+ * them collide together (collide16). Returns the collisions done; *pos_out is where the next
  * pass starts, and *epoch counts the candidates consumed against the current s_max. */
 RG_AVX512 static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co,
                                const rg_dsmc_batch *b, int pos, uint64_t room, int *pos_out,
                                uint64_t *epoch)
 {
-    const uint32_t live = 0xffffffffu << pos;
-    uint32_t acc = 0, bad = 0;
-    test_batch(sys, b, pos, &acc, &bad);
+    const int end = pass_end(sys, pos);
+    const uint64_t live = (~UINT64_C(0) << pos) & below(end);
+    uint64_t acc = 0, bad = 0;
+    test_batch(sys, b, pos, end, &acc, &bad);
     acc &= live;
     if (__builtin_expect((bad & live) != 0, 0)) {
         sys->broken = 1; /* a non-finite pair: stop rather than reject it for ever */
@@ -758,35 +812,44 @@ RG_AVX512 static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *c
         return 0;
     }
     if (acc == 0) {
-        *epoch += (uint64_t)(RG_DSMC_BATCH - pos);
-        *pos_out = RG_DSMC_BATCH;
+        *epoch += (uint64_t)(end - pos);
+        *pos_out = end;
         return 0;
     }
     /* Walk the accepted candidates in order; each one's particles make the later candidates
-     * that touch them wait. Stop at the first waiting one, at 8 lanes, or at `room`. */
-    __m512i Ilo = _mm512_loadu_si512(b->i), Ihi = _mm512_loadu_si512(b->i + 16);
-    __m512i Jlo = _mm512_loadu_si512(b->j), Jhi = _mm512_loadu_si512(b->j + 16);
-    uint32_t li[RG_RNG_LANES], lj[RG_RNG_LANES];
-    int lk[RG_RNG_LANES], np = 0;
-    uint32_t wait = 0;
-    uint64_t cap = room < RG_RNG_LANES ? room : RG_RNG_LANES;
-    for (uint32_t a = acc; a; a &= a - 1) {
-        int k = __builtin_ctz(a);
+     * that touch them wait. Stop at the first waiting one, at 16 lanes, or at `room`. */
+    enum { NV = RG_DSMC_BATCH / 16 };
+    __m512i I[NV], J[NV];
+    for (int v = 0; v < NV; v++)
+        I[v] = _mm512_loadu_si512(b->i + 16 * v), J[v] = _mm512_loadu_si512(b->j + 16 * v);
+    uint32_t li[2 * RG_RNG_LANES], lj[2 * RG_RNG_LANES];
+    int lk[2 * RG_RNG_LANES], np = 0;
+    uint64_t wait = 0;
+    uint64_t cap = 2 * RG_RNG_LANES;
+    if (__builtin_expect(room < cap, 0)) { /* a branch: the usual cap is a constant */
+        cap = room;
+        __asm__ volatile("" ::: "memory");
+    }
+    for (uint64_t a = acc; a; a &= a - 1) {
+        int k = __builtin_ctzll(a);
         /* k waits, or a candidate before it does (it must be tested again first) */
-        if ((uint64_t)np == cap || (wait & ((2u << k) - 1u)) != 0)
+        if ((uint64_t)np == cap || (wait & ((UINT64_C(2) << k) - 1)) != 0)
             break;
         uint32_t x = b->i[k], y = b->j[k];
         li[np] = x, lj[np] = y, lk[np] = k, np++;
         __m512i X = _mm512_set1_epi32((int)x), Y = _mm512_set1_epi32((int)y);
-        uint32_t tlo = _mm512_cmpeq_epi32_mask(Ilo, X) | _mm512_cmpeq_epi32_mask(Ilo, Y) |
-                       _mm512_cmpeq_epi32_mask(Jlo, X) | _mm512_cmpeq_epi32_mask(Jlo, Y);
-        uint32_t thi = _mm512_cmpeq_epi32_mask(Ihi, X) | _mm512_cmpeq_epi32_mask(Ihi, Y) |
-                       _mm512_cmpeq_epi32_mask(Jhi, X) | _mm512_cmpeq_epi32_mask(Jhi, Y);
-        wait |= (tlo | thi << 16) & (0xfffffffeu << k);
+        uint64_t t = 0;
+        for (int v = 0; v < NV; v++)
+            t |= (uint64_t)(_mm512_cmpeq_epi32_mask(I[v], X) | _mm512_cmpeq_epi32_mask(I[v], Y) |
+                            _mm512_cmpeq_epi32_mask(J[v], X) | _mm512_cmpeq_epi32_mask(J[v], Y))
+                 << (16 * v);
+        wait |= t & (~UINT64_C(1) << k);
     }
+    for (int l = np; l < 2 * RG_RNG_LANES; l++)
+        li[l] = lj[l] = 0; /* masked off, but loaded */
     double m = 0.0;
     int raised = 0;
-    int nc = collide8(sys, co, li, lj, np, &m, &raised);
+    int nc = collide16(sys, co, li, lj, np, &m, &raised);
     int last = lk[nc - 1], stop;
     if (raised) { /* lane nc−1 raised s_max: candidates pos..last saw the old one */
         *epoch += (uint64_t)(last + 1 - pos);
@@ -798,8 +861,8 @@ RG_AVX512 static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *c
         stop = last + 1; /* the call is complete: what follows is tested in the next one */
     } else {
         /* the first candidate to test again: a waiting one, or an accepted one left out */
-        uint32_t again = wait | (acc & (0xfffffffeu << last));
-        stop = again ? __builtin_ctz(again) : RG_DSMC_BATCH;
+        uint64_t again = (wait | (acc & (~UINT64_C(1) << last))) & live;
+        stop = again ? __builtin_ctzll(again) : end;
     }
     *epoch += (uint64_t)(stop - pos);
     *pos_out = stop;

@@ -47,7 +47,7 @@ enum {
 /* Names of the quantities as they appear in the result document. */
 extern const char *const rg_dsmc_quantity_names[RG_DSMC_NQ];
 
-#define RG_DSMC_BATCH 32 /* candidates drawn and tested together (4 groups of 8) */
+#define RG_DSMC_BATCH 64 /* candidates drawn and tested together (8 groups of 8) */
 #define RG_DSMC_AHEAD 4  /* batches drawn ahead of use, their particles prefetched */
 #define RG_DSMC_EBUF 64  /* random unit vectors drawn ahead (at least this many per refill) */
 #define RG_DSMC_STRIDE 6 /* doubles per particle: v xyz, ω xyz (48 bytes) */
@@ -78,8 +78,8 @@ typedef struct {
     uint32_t lemire_t1, lemire_t2; /* 2^32 mod n and 2^32 mod (n−1) */
     rg_dsmc_batch ring[RG_DSMC_AHEAD];
     int ring_cur, ring_pos;   /* the batch in use and its next candidate */
-    double ex[RG_DSMC_EBUF + RG_RNG_LANES], ey[RG_DSMC_EBUF + RG_RNG_LANES],
-        ez[RG_DSMC_EBUF + RG_RNG_LANES];
+    double ex[RG_DSMC_EBUF + 2 * RG_RNG_LANES], ey[RG_DSMC_EBUF + 2 * RG_RNG_LANES],
+        ez[RG_DSMC_EBUF + 2 * RG_RNG_LANES];
     int ebuf_len, ebuf_pos;
     int simd;                 /* 1: the AVX-512 path (set by alloc when the CPU has it) */
     double smax;              /* ≥ max s_k (exact at maintenance, raised by collisions) */
