@@ -471,12 +471,78 @@ static void test_simd_matches_scalar(void)
     }
 }
 
+/* The thinning is exact: from a fixed state, the first collision picks pair (a, b) with
+ * probability |g_ab| / Σ|g| whatever the speed bounds are. Five particles with very different
+ * speeds (one 30 times faster than another), 20000 first collisions, a chi-square test on the
+ * 10 pairs (9 degrees of freedom; 30 is exceeded with probability 4e-4). So few particles make
+ * every batch full of shared particles, which also exercises the waiting of later candidates. */
+static void test_pair_rates(int simd)
+{
+    enum { NP = 5, PAIRS = NP * (NP - 1) / 2, TRIALS = 20000 };
+    const double v0[NP][3] = {
+        {3.0, 0.0, 0.0}, {-0.5, 0.2, 0.0}, {0.0, 0.1, 0.0}, {0.2, -1.0, 0.3}, {0.0, 0.0, 0.1}};
+    rg_dsmc_system sys;
+    rg_error err;
+    if (!CHECK(rg_dsmc_system_alloc(&sys, NP, &err) == RG_OK, "alloc"))
+        return;
+    sys.simd = simd && sys.simd;
+    rg_rng rng;
+    rg_rng_seed(&rng, 77);
+    CHECK(rg_dsmc_system_init(&sys, 0.7, 0.3, 0.4, 1.0, &rng, &err) == RG_OK, "init");
+    double g[PAIRS], gsum = 0.0;
+    int count[PAIRS] = {0}, unclear = 0;
+    for (int a = 0, q = 0; a < NP; a++)
+        for (int b = a + 1; b < NP; b++, q++) {
+            double d0 = v0[a][0] - v0[b][0], d1 = v0[a][1] - v0[b][1], d2 = v0[a][2] - v0[b][2];
+            g[q] = sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+            gsum += g[q];
+        }
+    for (int t = 0; t < TRIALS; t++) {
+        for (int k = 0; k < NP; k++)
+            for (int d = 0; d < 3; d++)
+                sys.v[RG_DSMC_STRIDE * k + d] = v0[k][d], sys.w[RG_DSMC_STRIDE * k + d] = 0.0;
+        rg_dsmc_maintain(&sys); /* the bounds of this state (it also removes the mean velocity,
+                                 * which changes no relative velocity) */
+        double before[NP][3];
+        for (int k = 0; k < NP; k++)
+            for (int d = 0; d < 3; d++)
+                before[k][d] = sys.v[RG_DSMC_STRIDE * k + d];
+        rg_dsmc_collide(&sys, 1);
+        int moved[NP], nm = 0;
+        for (int k = 0; k < NP; k++) {
+            int m = 0;
+            for (int d = 0; d < 3; d++)
+                m |= sys.v[RG_DSMC_STRIDE * k + d] != before[k][d];
+            if (m)
+                moved[nm++] = k;
+        }
+        if (nm != 2) {
+            unclear++;
+            continue;
+        }
+        for (int a = 0, q = 0; a < NP; a++)
+            for (int b = a + 1; b < NP; b++, q++)
+                count[q] += moved[0] == a && moved[1] == b;
+    }
+    double chi2 = 0.0;
+    for (int q = 0; q < PAIRS; q++) {
+        double e = TRIALS * g[q] / gsum;
+        chi2 += (count[q] - e) * (count[q] - e) / e;
+    }
+    CHECK(unclear == 0, "every first collision moved exactly two particles (%d did not)", unclear);
+    CHECK(chi2 < 30.0, "%s path: pair frequencies match |g_ab|/sum|g| (chi2 = %.2f, 9 dof)",
+          sys.simd ? "SIMD" : "scalar", chi2);
+    rg_dsmc_system_free(&sys);
+}
+
 int main(void)
 {
     test_momentum();
     test_non_finite();
     test_bounds(0);
     test_bounds(1);
+    test_pair_rates(0);
+    test_pair_rates(1);
     test_simd_matches_scalar();
     test_energy(-1.0);
     test_energy(1.0);
