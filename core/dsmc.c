@@ -398,7 +398,7 @@ static inline int sig_has(const uint64_t sig[RG_SIG_WORDS], uint32_t x)
     return (int)((sig[(x >> 6) & (RG_SIG_WORDS - 1)] >> (x & 63)) & 1u);
 }
 
-/* One pass over candidates pos..RG_DSMC_BATCH−1 of b, the same decisions as simd_pass: both
+/* One pass over candidates pos..end−1 of b (pass_end), the same decisions as simd_pass: both
  * tests for all of them without branches, then the accepted ones in order until one (or a
  * candidate before it) touches a particle that an earlier collision of the pass changed. */
 static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const rg_dsmc_batch *b,
@@ -792,7 +792,7 @@ RG_AVX512 static int collide16(rg_dsmc_system *sys, const rg_collision_coeffs *c
     return nc;
 }
 
-/* One pass over the unused candidates pos..RG_DSMC_BATCH−1 of the current batch, all tested
+/* One pass over the unused candidates pos..end−1 of the current batch (pass_end), all tested
  * against the current state. The accepted ones before the first candidate that shares a particle
  * with an earlier accepted one (it must see that collision first) are independent: up to 16 of
  * them collide together (collide16). Returns the collisions done; *pos_out is where the next
