@@ -1,9 +1,10 @@
 /* rng.h — xoshiro256++ (Blackman & Vigna 2019), the DSMC engine's generator.
  *
- * One generator per replica: rg_rng_seed fills the state from the job's seed with splitmix64,
- * and replica r starts from that state advanced by r calls of rg_rng_jump (2^128 steps each),
- * so the replicas' streams never overlap and do not depend on the number of threads. Everything
- * is inline: the collision loop calls these tens of millions of times per second. */
+ * rg_rng_seed fills the state from the job's seed with splitmix64; replica r starts from that
+ * state advanced by r calls of rg_rng_long_jump (2^192 steps each), and its own generators (the
+ * lanes of rg_rng_lanes and the rest, dsmc.h) are that state advanced by rg_rng_jump (2^128
+ * steps each), so no two streams overlap and none depends on the number of threads. Everything
+ * is inline: the collision loop draws tens of millions of values per second. */
 #ifndef RG_RNG_H
 #define RG_RNG_H
 
