@@ -473,35 +473,34 @@ static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const
     return nc;
 }
 
-static void collide_scalar(rg_dsmc_system *sys, uint64_t count)
+/* A pass of either path (scalar_pass, simd_pass): same arguments, same decisions. */
+typedef int (*pass_fn)(rg_dsmc_system *sys, const rg_collision_coeffs *co, const rg_dsmc_batch *b,
+                       int pos, uint64_t room, int *pos_out, uint64_t *epoch);
+
+#ifdef RG_HAVE_AVX512_PATH
+static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const rg_dsmc_batch *b,
+                     int pos, uint64_t room, int *pos_out, uint64_t *epoch);
+#endif
+
+void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count)
 {
+    pass_fn pass = scalar_pass;
+#ifdef RG_HAVE_AVX512_PATH
+    if (sys->simd)
+        pass = simd_pass;
+#endif
     const rg_collision_coeffs co = sys->coeffs;
     uint64_t done = 0, cand = 0, epoch = 0;
     while (done < count && !sys->broken) {
         const rg_dsmc_batch *b = current_batch(sys);
         int pos = sys->ring_pos, next;
-        done += (uint64_t)scalar_pass(sys, &co, b, pos, count - done, &next, &epoch);
+        done += (uint64_t)pass(sys, &co, b, pos, count - done, &next, &epoch);
         cand += (uint64_t)(next - pos);
         sys->ring_pos = next;
     }
     sys->inv_g_sum += (double)epoch * sys->inv_gmax;
     sys->collisions += done;
     sys->candidates += cand;
-}
-
-#ifdef RG_HAVE_AVX512_PATH
-static void collide_simd(rg_dsmc_system *sys, uint64_t count);
-#endif
-
-void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count)
-{
-#ifdef RG_HAVE_AVX512_PATH
-    if (sys->simd) {
-        collide_simd(sys, count);
-        return;
-    }
-#endif
-    collide_scalar(sys, count);
 }
 
 /* ---------------------------------------------------------------- the AVX-512 path */
@@ -902,36 +901,7 @@ RG_AVX512 static double pass_simd(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG
     return _mm512_reduce_max_pd(smax);
 }
 
-RG_AVX512 static void collide_simd(rg_dsmc_system *sys, uint64_t count)
-{
-    const rg_collision_coeffs co = sys->coeffs;
-    uint64_t done = 0, cand = 0, epoch = 0;
-    while (done < count && !sys->broken) {
-        const rg_dsmc_batch *b = current_batch(sys);
-        int pos = sys->ring_pos, next;
-        done += (uint64_t)simd_pass(sys, &co, b, pos, count - done, &next, &epoch);
-        cand += (uint64_t)(next - pos);
-        sys->ring_pos = next;
-    }
-    sys->inv_g_sum += (double)epoch * sys->inv_gmax;
-    sys->collisions += done;
-    sys->candidates += cand;
-}
 #endif
-
-/* The speed bounds of all particles from their current velocities; returns their maximum. */
-static double bound_all(rg_dsmc_system *sys)
-{
-    const double *p = sys->p;
-    double smax = 0.0;
-    for (int64_t i = 0; i < sys->n; i++) {
-        const double *c = p + RG_DSMC_STRIDE * i;
-        float b = speed_bound(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
-        sys->s[i] = b;
-        smax = dmax(smax, (double)b);
-    }
-    return smax;
-}
 
 /* The sums of a maintenance pass in 8 lanes, with the speed bounds and their maximum. */
 static double pass_scalar(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LANES])
@@ -957,6 +927,16 @@ static double pass_scalar(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LANES])
 static double pass_simd(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LANES]);
 #endif
 
+/* The maintenance sums and the speed bounds on either path; returns max s_k. */
+static double sums_and_bounds(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LANES])
+{
+#ifdef RG_HAVE_AVX512_PATH
+    if (sys->simd)
+        return pass_simd(sys, sums);
+#endif
+    return pass_scalar(sys, sums);
+}
+
 /* Σ over the 8 lanes in a fixed tree order. */
 static double lane_total(const double x[RG_RNG_LANES])
 {
@@ -968,12 +948,8 @@ void rg_dsmc_maintain(rg_dsmc_system *sys)
     int64_t n = sys->n;
     double *p = sys->p;
     /* One pass: the sums for u, T_t, T_r and the speed bounds. */
-    double sums[SUM_N][RG_RNG_LANES], smax;
-#ifdef RG_HAVE_AVX512_PATH
-    smax = sys->simd ? pass_simd(sys, sums) : pass_scalar(sys, sums);
-#else
-    smax = pass_scalar(sys, sums);
-#endif
+    double sums[SUM_N][RG_RNG_LANES];
+    double smax = sums_and_bounds(sys, sums);
     double s0 = lane_total(sums[SUM_VX]), s1 = lane_total(sums[SUM_VY]),
            s2 = lane_total(sums[SUM_VZ]), sv2 = lane_total(sums[SUM_V2]),
            sw2 = lane_total(sums[SUM_W2]);
@@ -1020,7 +996,9 @@ void rg_dsmc_maintain(rg_dsmc_system *sys)
         sys->scale_exp += k;
         rebound = 1;
     }
-    set_smax(sys, rebound ? bound_all(sys) : smax);
+    if (rebound) /* the velocities changed: their bounds again (the sums are not needed) */
+        smax = sums_and_bounds(sys, sums);
+    set_smax(sys, smax);
 }
 
 void rg_dsmc_measure(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
