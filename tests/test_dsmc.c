@@ -29,16 +29,31 @@ static rg_dsmc_config config(double alpha, double beta, int64_t n, int R, const 
     return c;
 }
 
+/* A system of n particles (κ = 0.4) drawn from seed, on the AVX-512 path when simd and the CPU
+ * has it; 0 (and a failed check) when it could not be set up. */
+static int new_system(rg_dsmc_system *sys, int64_t n, uint64_t seed, double alpha, double beta,
+                      double theta0, int simd)
+{
+    rg_error err;
+    if (!CHECK(rg_dsmc_system_alloc(sys, n, &err) == RG_OK, "alloc: %s", err.message))
+        return 0;
+    sys->simd = simd && sys->simd;
+    rg_rng rng;
+    rg_rng_seed(&rng, seed);
+    if (!CHECK(rg_dsmc_system_init(sys, alpha, beta, 0.4, theta0, &rng, &err) == RG_OK,
+               "init: %s", err.message)) {
+        rg_dsmc_system_free(sys);
+        return 0;
+    }
+    return 1;
+}
+
 /* Momentum: the bare collision loop, with no maintenance pass, keeps Σv to rounding. */
 static void test_momentum(void)
 {
     rg_dsmc_system sys;
-    rg_error err;
-    if (!CHECK(rg_dsmc_system_alloc(&sys, 500, &err) == RG_OK, "alloc"))
+    if (!new_system(&sys, 500, 9, 0.7, 0.3, 2.0, 1))
         return;
-    rg_rng rng;
-    rg_rng_seed(&rng, 9);
-    CHECK(rg_dsmc_system_init(&sys, 0.7, 0.3, 0.4, 2.0, &rng, &err) == RG_OK, "init");
     double P0[3] = {0, 0, 0}, P1[3] = {0, 0, 0}, sabs = 0;
     for (int64_t i = 0; i < sys.n; i++)
         for (int d = 0; d < 3; d++)
@@ -61,12 +76,8 @@ static void test_momentum(void)
 static void test_non_finite(void)
 {
     rg_dsmc_system sys;
-    rg_error err;
-    if (!CHECK(rg_dsmc_system_alloc(&sys, 500, &err) == RG_OK, "alloc"))
+    if (!new_system(&sys, 500, 3, 0.9, 0.0, 1.0, 1))
         return;
-    rg_rng rng;
-    rg_rng_seed(&rng, 3);
-    CHECK(rg_dsmc_system_init(&sys, 0.9, 0.0, 0.4, 1.0, &rng, &err) == RG_OK, "init");
     CHECK(!sys.broken, "a fresh system is not broken");
     sys.v[0] = NAN;
     rg_dsmc_collide(&sys, 1000000);
@@ -184,12 +195,8 @@ static void test_rescale(void)
 static void test_acceptance(void)
 {
     rg_dsmc_system sys;
-    rg_error err;
-    if (!CHECK(rg_dsmc_system_alloc(&sys, 2000, &err) == RG_OK, "alloc"))
+    if (!new_system(&sys, 2000, 5, 0.2, 0.0, 1.0, 1))
         return;
-    rg_rng rng;
-    rg_rng_seed(&rng, 5);
-    rg_dsmc_system_init(&sys, 0.2, 0.0, 0.4, 1.0, &rng, &err);
     double first = 0, last = 0;
     for (int k = 0; k < 120; k++) { /* N = 60 */
         uint64_t c0 = sys.candidates;
@@ -391,13 +398,8 @@ static int bounds_hold(const rg_dsmc_system *sys, double *loosest)
 static void test_bounds(int simd)
 {
     rg_dsmc_system sys;
-    rg_error err;
-    if (!CHECK(rg_dsmc_system_alloc(&sys, 3000, &err) == RG_OK, "alloc"))
+    if (!new_system(&sys, 3000, 21, 0.8, -0.4, 0.5, simd))
         return;
-    sys.simd = simd && sys.simd;
-    rg_rng rng;
-    rg_rng_seed(&rng, 21);
-    CHECK(rg_dsmc_system_init(&sys, 0.8, -0.4, 0.4, 0.5, &rng, &err) == RG_OK, "init");
     int ok = 1;
     double loosest = 0.0;
     for (int k = 0; k < 20; k++) {
@@ -482,13 +484,8 @@ static void test_pair_rates(int simd)
     const double v0[NP][3] = {
         {3.0, 0.0, 0.0}, {-0.5, 0.2, 0.0}, {0.0, 0.1, 0.0}, {0.2, -1.0, 0.3}, {0.0, 0.0, 0.1}};
     rg_dsmc_system sys;
-    rg_error err;
-    if (!CHECK(rg_dsmc_system_alloc(&sys, NP, &err) == RG_OK, "alloc"))
+    if (!new_system(&sys, NP, 77, 0.7, 0.3, 1.0, simd))
         return;
-    sys.simd = simd && sys.simd;
-    rg_rng rng;
-    rg_rng_seed(&rng, 77);
-    CHECK(rg_dsmc_system_init(&sys, 0.7, 0.3, 0.4, 1.0, &rng, &err) == RG_OK, "init");
     double g[PAIRS], gsum = 0.0;
     int count[PAIRS] = {0}, unclear = 0;
     for (int a = 0, q = 0; a < NP; a++)
