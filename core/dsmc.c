@@ -13,8 +13,10 @@
 /* The memory cap in params.c counts the recorded samples with this size. */
 _Static_assert(RG_DSMC_NQ * sizeof(double) == (size_t)RG_DSMC_BYTES_PER_SAMPLE,
                "RG_DSMC_BYTES_PER_SAMPLE must match the quantities recorded per sample");
-/* ... and the particles with this size: the state plus the speed bound. */
-_Static_assert(RG_DSMC_STRIDE * sizeof(double) + sizeof(float) ==
+/* ... and the particles with this size: the state, the speed bound, a slot of the fast list and
+ * its flag. */
+_Static_assert(RG_DSMC_STRIDE * sizeof(double) + sizeof(float) + sizeof(uint32_t) +
+                       sizeof(uint8_t) ==
                    (size_t)RG_DSMC_BYTES_PER_PARTICLE,
                "RG_DSMC_BYTES_PER_PARTICLE must match the particle layout");
 
@@ -26,6 +28,11 @@ const char *const rg_dsmc_quantity_names[RG_DSMC_NQ] = {
 /* Systems from this size on prefetch the particles of the batches drawn ahead (measured with
  * bench_dsmc: a 25 % gain at 10^6 particles, a small loss at 10^5). */
 #define RG_DSMC_PREFETCH_FROM ((int64_t)1 << 18)
+
+/* T₀ in units of √T_t, set at every maintenance pass. For a Maxwellian, W/n = T₀ + C₁/n (s_max −
+ * T₀) is near its minimum here (≈ 10 % of the particles are above T₀); it only has to be
+ * reasonable, the scheme is exact for any T₀. */
+#define RG_DSMC_T0_SPEEDS 2.5
 
 /* max without a libm call (fmax is an out-of-line call at -O2, and NaN cannot occur here). */
 static inline double dmax(double a, double b)
@@ -63,7 +70,9 @@ rg_status rg_dsmc_system_alloc(rg_dsmc_system *sys, int64_t n, rg_error *err)
     /* 2 MiB alignment lets the kernel back large systems with huge pages (fewer TLB misses
      * on the random accesses). The speed bounds follow the particles. */
     size_t pbytes = ((size_t)n * RG_DSMC_STRIDE * sizeof(double) + 63) / 64 * 64;
-    size_t bytes = pbytes + (size_t)n * sizeof(float);
+    size_t sbytes = ((size_t)n * sizeof(float) + 63) / 64 * 64;
+    size_t fbytes = ((size_t)n * sizeof(uint32_t) + 63) / 64 * 64;
+    size_t bytes = pbytes + sbytes + fbytes + (size_t)n + 3;
     size_t align = bytes >= ((size_t)4 << 20) ? ((size_t)2 << 20) : 64;
     bytes = (bytes + align - 1) / align * align;
     sys->mem = aligned_alloc(align, bytes);
@@ -79,6 +88,9 @@ rg_status rg_dsmc_system_alloc(rg_dsmc_system *sys, int64_t n, rg_error *err)
     sys->v = sys->p;
     sys->w = sys->p + 3;
     sys->s = (float *)((char *)sys->mem + pbytes);
+    sys->fast = (uint32_t *)((char *)sys->mem + pbytes + sbytes);
+    sys->in_fast = (uint8_t *)sys->mem + pbytes + sbytes + fbytes;
+    memset(sys->in_fast, 0, (size_t)n + 3);
     sys->simd = rg_dsmc_simd_available();
     return RG_OK;
 }
@@ -89,6 +101,8 @@ void rg_dsmc_system_free(rg_dsmc_system *sys)
     sys->mem = NULL;
     sys->p = sys->v = sys->w = NULL;
     sys->s = NULL;
+    sys->fast = NULL;
+    sys->in_fast = NULL;
 }
 
 /* A pair of independent standard normal deviates (Marsaglia's polar method; setup only). */
@@ -119,10 +133,10 @@ static inline float speed_bound(double v2)
     return f;
 }
 
-/* Eight candidates from three lane draws: a gives the pair, i uniform in [0, n) and j uniform
- * over the n−1 others by Lemire's exact multiply-shift on its two 32-bit halves (a rejected half,
- * probability < n/2^32, is redrawn from sys->fix); u and r, uniform in [0, 1), are the two
- * acceptance variates (r is kept squared). The SIMD draw computes the same values and calls this
+/* Eight candidates from three lane draws: a gives i uniform in [0, n) and j uniform in [0, n−1)
+ * by Lemire's exact multiply-shift on its two 32-bit halves (a rejected half, probability
+ * < n/2^32, is redrawn from sys->fix); u and r, uniform in [0, 1), are the two acceptance
+ * variates (r is kept squared). The SIMD draw computes the same values and calls this
  * for a group with a rejected half, so the fix stream is consumed in the same order. */
 static void candidates_from_bits(rg_dsmc_system *sys, rg_dsmc_batch *b, int g, const uint64_t *a,
                                  const uint64_t *u, const uint64_t *r)
@@ -134,9 +148,7 @@ static void candidates_from_bits(rg_dsmc_system *sys, rg_dsmc_batch *b, int g, c
             m1 = (rg_rng_next(&sys->fix) >> 32) * n;
         while (__builtin_expect((uint32_t)m2 < sys->lemire_t2, 0))
             m2 = (rg_rng_next(&sys->fix) >> 32) * (n - 1);
-        uint32_t i = (uint32_t)(m1 >> 32), j = (uint32_t)(m2 >> 32);
-        j += j >= i;
-        b->i[g + l] = i, b->j[g + l] = j;
+        b->i[g + l] = (uint32_t)(m1 >> 32), b->j[g + l] = (uint32_t)(m2 >> 32);
         b->u[g + l] = rg_unit52(u[l]);
         double x = rg_unit52(r[l]);
         b->r2[g + l] = x * x;
@@ -150,12 +162,13 @@ static void prefetch_batch(const rg_dsmc_system *sys, const rg_dsmc_batch *b)
     if (sys->n < RG_DSMC_PREFETCH_FROM)
         return;
     for (int l = 0; l < RG_DSMC_BATCH; l++) {
-        __builtin_prefetch(sys->s + b->j[l]);
+        uint32_t i = b->i[l], j = b->j[l] + (b->j[l] >= i);
+        __builtin_prefetch(sys->s + j);
         /* Branch-free (the guess is a coin flip for the predictor): a candidate not expected
-         * to pass prefetches particle 0, which is as good as nothing. */
-        size_t keep = (double)sys->s[b->i[l]] > b->u[l] * sys->smax;
-        const double *a = sys->p + keep * RG_DSMC_STRIDE * b->i[l],
-                     *c = sys->p + keep * RG_DSMC_STRIDE * b->j[l];
+         * to pass level 0's test prefetches particle 0, which is as good as nothing. */
+        size_t keep = b->u[l] * sys->wtot - sys->w1 < (double)sys->n * (double)sys->s[i];
+        const double *a = sys->p + keep * RG_DSMC_STRIDE * i,
+                     *c = sys->p + keep * RG_DSMC_STRIDE * j;
         __builtin_prefetch(a), __builtin_prefetch(a + RG_DSMC_STRIDE - 1);
         __builtin_prefetch(c), __builtin_prefetch(c + RG_DSMC_STRIDE - 1);
     }
@@ -176,7 +189,7 @@ static void draw_batch_scalar(rg_dsmc_system *sys, rg_dsmc_batch *b)
 
 /* The unit vectors, uniform on the sphere (Marsaglia 1972), are one sequence consumed in order:
  * each refill step turns two lane draws into 8 trial points of the square and appends, in lane
- * order, those inside the disc. ensure_dirs keeps at least `need` (≤ 2 RG_RNG_LANES) unused
+ * order, those inside the disc. ensure_dirs keeps at least `need` (≤ RG_DSMC_EBUF) unused
  * vectors; when and how often it refills does not change the sequence. */
 static void fill_dirs_scalar(rg_dsmc_system *sys)
 {
@@ -197,10 +210,15 @@ static void fill_dirs_scalar(rg_dsmc_system *sys)
     sys->ebuf_len = k;
 }
 
-static void set_smax(rg_dsmc_system *sys, double smax)
+/* W and what follows from it, for the current s_max, T₀ and C₁. */
+static void set_majorant(rg_dsmc_system *sys)
 {
-    sys->smax = smax;
-    sys->inv_gmax = smax > 0.0 ? 0.5 / smax : 0.0;
+    double n = (double)sys->n;
+    sys->d1 = sys->smax - (double)sys->t0; /* ≥ 0: T₀ ≤ s_max when set, and s_max only grows */
+    sys->inv_d1 = sys->d1 > 0.0 ? 1.0 / sys->d1 : 0.0;
+    sys->w1 = (double)sys->fast_cap * sys->d1;
+    sys->wtot = n * (double)sys->t0 + sys->w1;
+    sys->inv_gmax = sys->wtot > 0.0 ? 0.5 * n / sys->wtot : 0.0;
 }
 
 #ifdef RG_HAVE_AVX512_PATH
@@ -305,6 +323,23 @@ rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, do
     return RG_OK;
 }
 
+/* A particle whose new bound b exceeds T₀ must be in the fast list (level 1 covers its rate above
+ * T₀); one that slows down stays in it until the next maintenance pass, kept with probability 0. */
+static inline void note_fast(rg_dsmc_system *sys, uint32_t k, float b)
+{
+    if (b > sys->t0 && !sys->in_fast[k]) {
+        sys->in_fast[k] = 1;
+        sys->fast[sys->nfast++] = k;
+    }
+}
+
+/* After a collision: 1 when the list has fewer than 2 free slots (the next collision could need
+ * them) and may still grow. */
+static inline int fast_list_full(const rg_dsmc_system *sys)
+{
+    return sys->nfast + 2 > sys->fast_cap && (int64_t)sys->fast_cap < sys->n;
+}
+
 /* The accepted collision of pair (i, j): σ̂ with density ∝ (ĝ·σ̂) on the hemisphere around ĝ is
  * the direction of ĝ + e with e uniform on the unit sphere (a sphere through the origin seen
  * from the origin). Updates the two speed bounds and returns the larger. The reference for the
@@ -325,6 +360,8 @@ static inline double collide_pair(rg_dsmc_system *sys, const rg_collision_coeffs
     float b1 = speed_bound(v1[0] * v1[0] + v1[1] * v1[1] + v1[2] * v1[2]);
     float b2 = speed_bound(v2[0] * v2[0] + v2[1] * v2[1] + v2[2] * v2[2]);
     sys->s[i] = b1, sys->s[j] = b2;
+    note_fast(sys, i, b1);
+    note_fast(sys, j, b2);
     return dmax((double)b1, (double)b2);
 }
 
@@ -339,10 +376,10 @@ static inline rg_dsmc_batch *current_batch(rg_dsmc_system *sys)
     return &sys->ring[sys->ring_cur];
 }
 
-/* Raises the bound s_max after a collision produced a larger speed bound (rare). *epoch
- * candidates were drawn against the old one: their weight goes into the τ sum now. Returns 0
- * when the new bound is not finite (the run is broken). */
-static inline int raise_smax(rg_dsmc_system *sys, double m, uint64_t *epoch)
+/* Changes W after a collision (rare): raises s_max to the new bound m when above it, and adds
+ * slots to a full fast list. *epoch candidates were drawn against the old W: their weight goes
+ * into the τ sum now. Returns 0 when the new bound is not finite (the run is broken). */
+static int change_majorant(rg_dsmc_system *sys, double m, uint64_t *epoch)
 {
     sys->inv_g_sum += (double)*epoch * sys->inv_gmax;
     *epoch = 0;
@@ -350,8 +387,21 @@ static inline int raise_smax(rg_dsmc_system *sys, double m, uint64_t *epoch)
         sys->broken = 1;
         return 0;
     }
-    set_smax(sys, m);
+    if (m > sys->smax)
+        sys->smax = m;
+    if (fast_list_full(sys)) {
+        uint64_t grow = sys->fast_cap / 2 > 64 ? sys->fast_cap / 2 : 64,
+                 cap = (uint64_t)sys->fast_cap + grow;
+        sys->fast_cap = (uint32_t)(cap < (uint64_t)sys->n ? cap : (uint64_t)sys->n);
+    }
+    set_majorant(sys);
     return 1;
+}
+
+/* Whether a collision ended with W to change. */
+static inline int majorant_changes(const rg_dsmc_system *sys, double m)
+{
+    return m > sys->smax || fast_list_full(sys);
 }
 
 /* Bits 0..k−1. */
@@ -363,6 +413,9 @@ static inline uint64_t below(int k)
 /* Where a pass starting at candidate pos ends: the whole batch, except in small systems, where
  * most passes end early at a shared particle and testing far ahead would be wasted. */
 #define RG_DSMC_SMALL 8192
+
+/* The SIMD path collides up to this many independent pairs at once (chains of 8). */
+#define RG_DSMC_LANES 32
 static inline int pass_end(const rg_dsmc_system *sys, int pos)
 {
     int end = RG_DSMC_BATCH;
@@ -371,22 +424,72 @@ static inline int pass_end(const rg_dsmc_system *sys, int pos)
     return end;
 }
 
-/* The scalar path. Candidate (i, j, u, r) is accepted when s_i > u s_max (i is drawn ∝ s_i by
- * rejection) and |g|² > r² (s_i + s_j)² (the pair is then accepted with probability
- * |g|/(s_i + s_j) ≤ 1), see dsmc.h, each candidate against the state the earlier ones left.
- * The first test of a batch's candidates is done for all of them without branches (it reads
- * only the bounds), and redone for the later ones whenever a collision changes what it reads:
- * the bound of their i, or s_max. */
+/* The first test of candidate k (dsmc.h): y = u W chooses level 1 when below W₁, and then the
+ * slot ⌊y/d1⌋, whose particle is kept when the rest y − slot d1 is below s_i − T₀ (empty slots
+ * keep nothing); level 0 keeps particle b->i[k] when y − W₁ < n s_i. Returns whether i is kept;
+ * sets the pair it settled on, and for an empty slot *slot (else UINT32_MAX). The SIMD path's
+ * test_batch does the same arithmetic lane by lane. */
+static inline int first_test(const rg_dsmc_system *sys, const rg_dsmc_batch *b, int k,
+                             uint32_t *ri, uint32_t *rj, uint32_t *slot_out, int *bad)
+{
+    double y = b->u[k] * sys->wtot, si = 0.0;
+    uint32_t i = b->i[k];
+    int keep = 0;
+    *slot_out = UINT32_MAX;
+    if (y < sys->w1) {
+        uint32_t slot = (uint32_t)(y * sys->inv_d1);
+        if (slot > sys->fast_cap - 1)
+            slot = sys->fast_cap - 1; /* y just below W₁, rounded up */
+        if (slot < sys->nfast) {
+            i = sys->fast[slot];
+            si = (double)sys->s[i];
+            keep = dmax(y - (double)slot * sys->d1, 0.0) < si - (double)sys->t0;
+        } else {
+            *slot_out = slot;
+        }
+    } else {
+        si = (double)sys->s[i];
+        keep = y - sys->w1 < (double)sys->n * si;
+    }
+    *bad = !(si <= FLT_MAX);
+    uint32_t j = b->j[k];
+    *ri = i, *rj = j + (j >= i);
+    return keep;
+}
+
+/* A candidate that drew an empty slot is tested again after any collision that could have
+ * filled its slot: each collision adds at most two particles to the list, so slot σ at position
+ * q is safe when σ ≥ nfast + 2 × (accepted candidates before q). Returns those to wait. */
+static inline uint64_t empty_slot_waits(const rg_dsmc_system *sys, uint64_t empty,
+                                        const uint32_t *slot, uint64_t acc)
+{
+    uint64_t wait = 0;
+    for (; empty; empty &= empty - 1) {
+        int q = __builtin_ctzll(empty);
+        uint64_t before = (uint64_t)__builtin_popcountll(acc & ((UINT64_C(1) << q) - 1));
+        wait |= (uint64_t)((uint64_t)slot[q] < (uint64_t)sys->nfast + 2 * before) << q;
+    }
+    return wait;
+}
+
+/* The scalar path: for each candidate, the first test above, then the pair test |g|² > r²
+ * (s_i + s_j)² (the pair is then accepted with probability |g|/(s_i + s_j) ≤ 1), see dsmc.h,
+ * each candidate against the state the earlier ones left. The first test of a pass's
+ * candidates is done for all of them without branches on its outcome (it reads only the bounds
+ * and the list), and redone for the later ones whenever a collision changes what it reads. */
 static uint64_t first_tests(const rg_dsmc_system *sys, const rg_dsmc_batch *b, int from, int end,
+                            uint32_t *ri, uint32_t *rj, uint32_t *slot, uint64_t *empty,
                             uint64_t *bad)
 {
-    uint64_t f = 0, bd = 0;
+    uint64_t f = 0, bd = 0, em = 0;
     for (int k = from; k < end; k++) {
-        double si = sys->s[b->i[k]];
-        f |= (uint64_t)(si > b->u[k] * sys->smax) << k;
-        bd |= (uint64_t)!(si <= FLT_MAX) << k;
+        int bk;
+        f |= (uint64_t)first_test(sys, b, k, ri + k, rj + k, slot + k, &bk) << k;
+        bd |= (uint64_t)bk << k;
+        em |= (uint64_t)(slot[k] != UINT32_MAX) << k;
     }
     *bad = bd;
+    *empty = em;
     return f;
 }
 
@@ -406,10 +509,12 @@ static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const
 {
     const double *p = sys->p;
     const int end = pass_end(sys, pos);
-    uint64_t bad, first = first_tests(sys, b, pos, end, &bad), acc = 0;
+    uint32_t ri[RG_DSMC_BATCH], rj[RG_DSMC_BATCH], slot[RG_DSMC_BATCH];
+    uint64_t bad, empty, acc = 0;
+    uint64_t first = first_tests(sys, b, pos, end, ri, rj, slot, &empty, &bad);
     for (uint64_t f = first; f; f &= f - 1) {
         int k = __builtin_ctzll(f);
-        uint32_t i = b->i[k], j = b->j[k];
+        uint32_t i = ri[k], j = rj[k];
         double si = sys->s[i], sj = sys->s[j];
         const double *a = p + (size_t)RG_DSMC_STRIDE * i, *c = p + (size_t)RG_DSMC_STRIDE * j;
         double g0 = a[0] - c[0], g1 = a[1] - c[1], g2 = a[2] - c[2];
@@ -431,7 +536,7 @@ static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const
      * false alarms): only those can make a later candidate wait. */
     uint64_t once[RG_SIG_WORDS] = {0}, twice[RG_SIG_WORDS] = {0};
     for (int q = pos; q < end; q++) {
-        uint32_t x[2] = {b->i[q], b->j[q]};
+        uint32_t x[2] = {ri[q], rj[q]};
         for (int e = 0; e < 2; e++) {
             int w = (int)((x[e] >> 6) & (RG_SIG_WORDS - 1));
             uint64_t bit = UINT64_C(1) << (x[e] & 63);
@@ -440,17 +545,17 @@ static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const
         }
     }
     int nc = 0, last = pos;
-    uint64_t wait = 0;
+    uint64_t wait = empty_slot_waits(sys, empty, slot, acc);
     for (uint64_t m = acc; m; m &= m - 1) {
         int k = __builtin_ctzll(m);
         if ((wait & ((UINT64_C(2) << k) - 1)) != 0)
             break; /* k waits, or a candidate before it does */
-        uint32_t i = b->i[k], j = b->j[k];
+        uint32_t i = ri[k], j = rj[k];
         double smax_new = collide_pair(sys, co, i, j);
         nc++, last = k;
-        if (__builtin_expect(smax_new > sys->smax, 0)) { /* candidates pos..k saw the old one */
-            *epoch += (uint64_t)(k + 1 - pos);
-            raise_smax(sys, smax_new, epoch);
+        if (__builtin_expect(majorant_changes(sys, smax_new), 0)) {
+            *epoch += (uint64_t)(k + 1 - pos); /* candidates pos..k saw the old W */
+            change_majorant(sys, smax_new, epoch);
             *pos_out = k + 1;
             return nc;
         }
@@ -458,8 +563,8 @@ static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const
             break;
         if (sig_has(twice, i) || sig_has(twice, j))
             for (int q = k + 1; q < end; q++)
-                wait |= (uint64_t)((b->i[q] == i) | (b->i[q] == j) | (b->j[q] == i) |
-                                   (b->j[q] == j)) << q;
+                wait |= (uint64_t)((ri[q] == i) | (ri[q] == j) | (rj[q] == i) | (rj[q] == j))
+                        << q;
     }
     int stop;
     if ((uint64_t)nc == room) {
@@ -541,7 +646,7 @@ RG_AVX512 static void draw_batch_simd(rg_dsmc_system *sys, rg_dsmc_batch *b)
 {
     uint64_t n = (uint64_t)sys->n;
     __m512i N = _mm512_set1_epi64((long long)n), N1 = _mm512_set1_epi64((long long)(n - 1));
-    __m512i lo = _mm512_set1_epi64(0xffffffffLL), one = _mm512_set1_epi64(1);
+    __m512i lo = _mm512_set1_epi64(0xffffffffLL);
     __m512i T1 = _mm512_set1_epi64(sys->lemire_t1), T2 = _mm512_set1_epi64(sys->lemire_t2);
     rg_rng_lanes *gen = &sys->cand;
     __m512i s0 = _mm512_loadu_si512(gen->s[0]), s1 = _mm512_loadu_si512(gen->s[1]),
@@ -562,7 +667,6 @@ RG_AVX512 static void draw_batch_simd(rg_dsmc_system *sys, rg_dsmc_batch *b)
             continue;
         }
         __m512i i = _mm512_srli_epi64(m1, 32), j = _mm512_srli_epi64(m2, 32);
-        j = _mm512_mask_add_epi64(j, _mm512_cmpge_epu64_mask(j, i), j, one);
         __m256i i32 = _mm512_cvtepi64_epi32(i), j32 = _mm512_cvtepi64_epi32(j);
         _mm256_storeu_si256((__m256i *)(b->i + g), i32);
         _mm256_storeu_si256((__m256i *)(b->j + g), j32);
@@ -570,15 +674,17 @@ RG_AVX512 static void draw_batch_simd(rg_dsmc_system *sys, rg_dsmc_batch *b)
         _mm512_storeu_pd(b->u + g, uu);
         __m512d x = unit52(r, 0x3ff0000000000000LL, 1.0);
         _mm512_storeu_pd(b->r2 + g, _mm512_mul_pd(x, x));
-        /* Large systems: prefetch the particles of the candidates whose first test passes
+        /* Large systems: prefetch the particles of the candidates whose level-0 test passes
          * with today's bounds (most still will when the batch is used). Below a few MB the
          * particles are near enough that this costs more than it saves. */
         if (sys->n < RG_DSMC_PREFETCH_FROM)
             continue;
         __m512d si = _mm512_cvtps_pd(_mm256_i32gather_ps(sys->s, i32, 4));
-        __mmask8 guess = _mm512_cmp_pd_mask(si, _mm512_mul_pd(uu, _mm512_set1_pd(sys->smax)), _CMP_GT_OQ);
+        __m512d y0 = _mm512_sub_pd(_mm512_mul_pd(uu, _mm512_set1_pd(sys->wtot)), _mm512_set1_pd(sys->w1));
+        __mmask8 guess = _mm512_cmp_pd_mask(y0, _mm512_mul_pd(_mm512_set1_pd((double)n), si), _CMP_LT_OQ);
+        __m256i jj = _mm256_mask_add_epi32(j32, _mm256_cmpge_epu32_mask(j32, i32), j32, _mm256_set1_epi32(1));
         _mm256_storeu_si256((__m256i *)(pi + np), _mm256_maskz_compress_epi32(guess, i32));
-        _mm256_storeu_si256((__m256i *)(pj + np), _mm256_maskz_compress_epi32(guess, j32));
+        _mm256_storeu_si256((__m256i *)(pj + np), _mm256_maskz_compress_epi32(guess, jj));
         np += __builtin_popcount(guess);
     }
     _mm512_storeu_si512(gen->s[0], s0), _mm512_storeu_si512(gen->s[1], s1);
@@ -628,27 +734,47 @@ RG_AVX512 static inline __m256 speed_bound8(__m512d v2)
     return _mm512_cvt_roundpd_ps(x, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
 }
 
-/* Both tests of candidates pos..end−1 of b (collide_scalar): bit k of *acc set when
- * candidate k is accepted, of *bad when it met a non-finite bound or |g|². The first test reads
- * only the bounds s_i; the ≈ 30 % that pass are packed into lanes for the pair test, so that
- * only they load particles. */
+/* Both tests of candidates pos..end−1 of b, lane by lane first_test's arithmetic and then the
+ * pair test: bit k of *acc set when candidate k is accepted, of *bad when it met a non-finite
+ * bound or |g|², of *empty when it drew an empty slot (slot[k]); ri, rj get the pairs. The first
+ * test reads only the bounds and the list; the ≈ 50 % that pass are packed into lanes for the
+ * pair test, so that only they load particles. */
 RG_AVX512 static inline void test_batch(const rg_dsmc_system *sys, const rg_dsmc_batch *b, int pos,
-                                        int end, uint64_t *acc, uint64_t *bad)
+                                        int end, uint64_t *acc, uint64_t *bad, uint32_t *ri,
+                                        uint32_t *rj, uint32_t *slot, uint64_t *empty)
 {
     const double *p = sys->p;
-    uint64_t first = 0, bd = 0;
+    uint64_t first = 0, bd = 0, em = 0;
     int c = 0;
     uint32_t ci[RG_DSMC_BATCH + RG_RNG_LANES], cj[RG_DSMC_BATCH + RG_RNG_LANES];
     double csi[RG_DSMC_BATCH + RG_RNG_LANES], cr2[RG_DSMC_BATCH + RG_RNG_LANES];
-    __m512d smax = _mm512_set1_pd(sys->smax), big = _mm512_set1_pd(FLT_MAX);
+    const __m512d W = _mm512_set1_pd(sys->wtot), W1 = _mm512_set1_pd(sys->w1),
+                  ID1 = _mm512_set1_pd(sys->inv_d1), D1 = _mm512_set1_pd(sys->d1),
+                  ND = _mm512_set1_pd((double)sys->n), T0 = _mm512_set1_pd((double)sys->t0),
+                  big = _mm512_set1_pd(FLT_MAX), zd = _mm512_setzero_pd();
+    const __m256i CAP1 = _mm256_set1_epi32((int)(sys->fast_cap - 1)),
+                  NF = _mm256_set1_epi32((int)sys->nfast), one = _mm256_set1_epi32(1);
     for (int g = pos & ~(RG_RNG_LANES - 1); g < end; g += RG_RNG_LANES) {
         __m256i I = _mm256_loadu_si256((const __m256i *)(b->i + g)),
                 J = _mm256_loadu_si256((const __m256i *)(b->j + g));
-        __m512d si = _mm512_cvtps_pd(_mm256_i32gather_ps(sys->s, I, 4));
+        __m512d y = _mm512_mul_pd(_mm512_loadu_pd(b->u + g), W);
+        __mmask8 lv1 = _mm512_cmp_pd_mask(y, W1, _CMP_LT_OQ);
+        __m256i sl = _mm256_min_epu32(_mm512_cvttpd_epu32(_mm512_mul_pd(y, ID1)), CAP1);
+        __mmask8 used = lv1 & _mm256_cmplt_epu32_mask(sl, NF), e = lv1 & (__mmask8)~used;
+        I = _mm256_mmask_i32gather_epi32(I, used, sl, (const int *)sys->fast, 4);
+        __m512d si = _mm512_cvtps_pd(_mm256_mmask_i32gather_ps(_mm256_setzero_ps(), (__mmask8)~e, I, sys->s, 4));
+        __m512d rest = _mm512_max_pd(_mm512_sub_pd(y, _mm512_mul_pd(_mm512_cvtepu32_pd(sl), D1)), zd);
+        __mmask8 k1 = _mm512_cmp_pd_mask(rest, _mm512_sub_pd(si, T0), _CMP_LT_OQ),
+                 k0 = _mm512_cmp_pd_mask(_mm512_sub_pd(y, W1), _mm512_mul_pd(ND, si), _CMP_LT_OQ);
+        __mmask8 f = (used & k1) | ((__mmask8)~lv1 & k0);
+        J = _mm256_mask_add_epi32(J, _mm256_cmpge_epu32_mask(J, I), J, one);
+        _mm256_storeu_si256((__m256i *)(ri + g), I);
+        _mm256_storeu_si256((__m256i *)(rj + g), J);
+        _mm256_storeu_si256((__m256i *)(slot + g), sl);
         bd |= (uint64_t)_mm512_cmp_pd_mask(si, big, _CMP_NLE_UQ) << g;
-        __mmask8 f = _mm512_cmp_pd_mask(si, _mm512_mul_pd(_mm512_loadu_pd(b->u + g), smax),
-                                        _CMP_GT_OQ);
-        f &= (__mmask8)(0xffu << (pos > g ? pos - g : 0));
+        __mmask8 live = (__mmask8)(0xffu << (pos > g ? pos - g : 0));
+        f &= live;
+        em |= (uint64_t)(e & live) << g;
         first |= (uint64_t)f << g;
         _mm256_storeu_si256((__m256i *)(ci + c), _mm256_maskz_compress_epi32(f, I));
         _mm256_storeu_si256((__m256i *)(cj + c), _mm256_maskz_compress_epi32(f, J));
@@ -679,6 +805,7 @@ RG_AVX512 static inline void test_batch(const rg_dsmc_system *sys, const rg_dsmc
     }
     *acc = _pdep_u64(pass, first);
     *bad = bd;
+    *empty = em;
 }
 
 /* The collisions of the 8 pairs li[l], lj[l] of the lanes in pm (distinct particles), lane by
@@ -747,54 +874,100 @@ commit8(rg_dsmc_system *sys, const uint32_t *li, const uint32_t *lj, __mmask8 cm
     _mm256_mask_i32scatter_ps(sys->s, cm, _mm256_maskz_loadu_epi32(cm, lj), bj, 4);
 }
 
-/* The collisions of up to 16 pairs (lanes 0..np−1, distinct particles): two independent 8-lane
- * chains, so that the processor overlaps their latency. Commits the lanes up to the first whose
- * new speed bound exceeds s_max. Returns the lanes committed; when one raised s_max,
- * *raised = 1 and *raise_m gets its bound. */
-RG_AVX512 static int collide16(rg_dsmc_system *sys, const rg_collision_coeffs *co, const uint32_t *li,
-                               const uint32_t *lj, int np, double *raise_m, int *raised)
+/* The lanes of cm (bits of a 16-lane mask) whose particle x gets a bound b above T₀ and is not
+ * in the fast list yet: they will add it (the flags are bytes, read 4 at a time). */
+RG_AVX512 static inline unsigned fast_adds8(const rg_dsmc_system *sys, const uint32_t *x,
+                                            __mmask8 cm, __m256 b)
 {
-    ensure_dirs(sys, 2 * RG_RNG_LANES);
+    __m256i f = _mm256_mmask_i32gather_epi32(_mm256_setzero_si256(), cm,
+                                             _mm256_maskz_loadu_epi32(cm, x),
+                                             (const int *)sys->in_fast, 1);
+    __mmask8 out = _mm256_testn_epi32_mask(f, _mm256_set1_epi32(0xff));
+    return (unsigned)(cm & out & _mm256_cmp_ps_mask(b, _mm256_set1_ps(sys->t0), _CMP_GT_OQ));
+}
+
+/* The collisions of up to RG_DSMC_LANES pairs (lanes 0..np−1, distinct particles): independent
+ * 8-lane chains, so that the processor overlaps their latency. Commits the lanes up to the first
+ * after which W must change (its new speed bound exceeds s_max, or the fast list has fewer than
+ * two free slots: collide_pair and majorant_changes, lane by lane), and adds the particles to
+ * the fast list in the scalar order. Returns the lanes committed; when W must change,
+ * *changed = 1 and *raise_m gets the last lane's larger bound. */
+RG_AVX512 static int collide_lanes(rg_dsmc_system *sys, const rg_collision_coeffs *co,
+                                   const uint32_t *li, const uint32_t *lj, int np, double *raise_m,
+                                   int *changed)
+{
+    enum { NCH = RG_DSMC_LANES / RG_RNG_LANES };
+    ensure_dirs(sys, RG_DSMC_LANES);
     const int ep = sys->ebuf_pos;
-    int n0 = np < RG_RNG_LANES ? np : RG_RNG_LANES, n1 = np - n0;
-    __mmask8 m0 = (__mmask8)((1u << n0) - 1u), m1 = (__mmask8)((1u << n1) - 1u);
-    __m512d r0[12], r1[12];
-    __m256 bi0, bj0, bi1, bj1;
-    collide8(sys, co, li, lj, m0, ep, r0, &bi0, &bj0);
-    if (n1 > 0) /* (the processor runs it alongside the first: independent data) */
-        collide8(sys, co, li + RG_RNG_LANES, lj + RG_RNG_LANES, m1, ep + RG_RNG_LANES, r1, &bi1,
-                 &bj1);
-    else
-        bi1 = bj1 = _mm256_setzero_ps();
-    __m512d smax = _mm512_set1_pd(sys->smax);
-    __m512d mx0 = _mm512_max_pd(_mm512_cvtps_pd(bi0), _mm512_cvtps_pd(bj0)),
-            mx1 = _mm512_max_pd(_mm512_cvtps_pd(bi1), _mm512_cvtps_pd(bj1));
-    unsigned raise = (unsigned)_mm512_mask_cmp_pd_mask(m0, mx0, smax, _CMP_GT_OQ) |
-                     (unsigned)_mm512_mask_cmp_pd_mask(m1, mx1, smax, _CMP_GT_OQ) << 8;
+    __mmask8 m[NCH];
+    __m512d r[NCH][12];
+    __m256 bi[NCH], bj[NCH];
+    for (int c = 0; c < NCH; c++) {
+        int left = np - RG_RNG_LANES * c;
+        m[c] = left >= RG_RNG_LANES ? 0xff : left > 0 ? (__mmask8)((1u << left) - 1u) : 0;
+        if (m[c]) /* (the processor runs the chains alongside each other: independent data) */
+            collide8(sys, co, li + RG_RNG_LANES * c, lj + RG_RNG_LANES * c, m[c],
+                     ep + RG_RNG_LANES * c, r[c], &bi[c], &bj[c]);
+        else
+            bi[c] = bj[c] = _mm256_setzero_ps();
+    }
+    const __m512d smax = _mm512_set1_pd(sys->smax);
+    __m512d mx[NCH];
+    uint64_t raise = 0, ai = 0, aj = 0;
+    for (int c = 0; c < NCH; c++) {
+        mx[c] = _mm512_max_pd(_mm512_cvtps_pd(bi[c]), _mm512_cvtps_pd(bj[c]));
+        int sh = RG_RNG_LANES * c;
+        raise |= (uint64_t)_mm512_mask_cmp_pd_mask(m[c], mx[c], smax, _CMP_GT_OQ) << sh;
+        ai |= (uint64_t)fast_adds8(sys, li + sh, m[c], bi[c]) << sh;
+        aj |= (uint64_t)fast_adds8(sys, lj + sh, m[c], bj[c]) << sh;
+    }
+    /* The lane after which the list would be full (rare: it has ≥ 64 free slots after a
+     * maintenance pass or a growth, and about one collision in five adds a particle). */
+    uint64_t full = 0;
+    if ((int64_t)sys->fast_cap < sys->n && sys->nfast + 2 * (uint32_t)np + 2 > sys->fast_cap) {
+        uint32_t nf = sys->nfast;
+        for (int l = 0; l < np; l++) {
+            nf += (uint32_t)((ai >> l & 1u) + (aj >> l & 1u));
+            if (nf + 2 > sys->fast_cap) {
+                full = UINT64_C(1) << l;
+                break;
+            }
+        }
+    }
     /* The usual case commits all lanes, decided by a branch rather than by data, so that the
-     * next pass need not wait for these chains of square roots (a raise is rare). */
+     * next pass need not wait for these chains of square roots (a change is rare). */
     int nc = np;
-    if (__builtin_expect(raise != 0, 0)) {
-        nc = __builtin_ctz(raise) + 1;
-        double mv[2 * RG_RNG_LANES];
-        _mm512_storeu_pd(mv, mx0), _mm512_storeu_pd(mv + RG_RNG_LANES, mx1);
+    if (__builtin_expect((raise | full) != 0, 0)) {
+        nc = __builtin_ctzll(raise | full) + 1;
+        double mv[RG_DSMC_LANES];
+        for (int c = 0; c < NCH; c++) {
+            _mm512_storeu_pd(mv + RG_RNG_LANES * c, mx[c]);
+            int left = nc - RG_RNG_LANES * c;
+            m[c] = left >= RG_RNG_LANES ? 0xff : left > 0 ? (__mmask8)((1u << left) - 1u) : 0;
+        }
         *raise_m = mv[nc - 1];
-        *raised = 1;
-        m0 = (__mmask8)(nc >= RG_RNG_LANES ? 0xffu : (1u << nc) - 1u);
-        m1 = (__mmask8)(nc > RG_RNG_LANES ? (1u << (nc - RG_RNG_LANES)) - 1u : 0u);
+        *changed = 1;
+        ai &= below(nc), aj &= below(nc);
         __asm__ volatile("" ::: "memory"); /* keep this a branch */
     }
-    commit8(sys, li, lj, m0, r0, bi0, bj0);
-    if (m1)
-        commit8(sys, li + RG_RNG_LANES, lj + RG_RNG_LANES, m1, r1, bi1, bj1);
+    for (int c = 0; c < NCH; c++)
+        if (m[c])
+            commit8(sys, li + RG_RNG_LANES * c, lj + RG_RNG_LANES * c, m[c], r[c], bi[c], bj[c]);
+    for (uint64_t a = ai | aj; a; a &= a - 1) { /* in lane order, i before j, as collide_pair */
+        int l = __builtin_ctzll(a);
+        if (ai >> l & 1u)
+            sys->in_fast[li[l]] = 1, sys->fast[sys->nfast++] = li[l];
+        if (aj >> l & 1u)
+            sys->in_fast[lj[l]] = 1, sys->fast[sys->nfast++] = lj[l];
+    }
     sys->ebuf_pos += nc;
     return nc;
 }
 
 /* One pass over the unused candidates pos..end−1 of the current batch (pass_end), all tested
  * against the current state. The accepted ones before the first candidate that shares a particle
- * with an earlier accepted one (it must see that collision first) are independent: up to 16 of
- * them collide together (collide16). Returns the collisions done; *pos_out is where the next
+ * with an earlier accepted one (it must see that collision first) are independent: up to RG_DSMC_LANES of
+ * them collide together (collide_lanes). Returns the collisions done; *pos_out is where the next
  * pass starts, and *epoch counts the candidates consumed against the current s_max. */
 RG_AVX512 static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co,
                                const rg_dsmc_batch *b, int pos, uint64_t room, int *pos_out,
@@ -802,8 +975,9 @@ RG_AVX512 static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *c
 {
     const int end = pass_end(sys, pos);
     const uint64_t live = (~UINT64_C(0) << pos) & below(end);
-    uint64_t acc = 0, bad = 0;
-    test_batch(sys, b, pos, end, &acc, &bad);
+    uint64_t acc = 0, bad = 0, empty = 0;
+    uint32_t ri[RG_DSMC_BATCH] = {0}, rj[RG_DSMC_BATCH] = {0}, slot[RG_DSMC_BATCH];
+    test_batch(sys, b, pos, end, &acc, &bad, ri, rj, slot, &empty);
     acc &= live;
     if (__builtin_expect((bad & live) != 0, 0)) {
         sys->broken = 1; /* a non-finite pair: stop rather than reject it for ever */
@@ -816,15 +990,15 @@ RG_AVX512 static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *c
         return 0;
     }
     /* Walk the accepted candidates in order; each one's particles make the later candidates
-     * that touch them wait. Stop at the first waiting one, at 16 lanes, or at `room`. */
+     * that touch them wait. Stop at the first waiting one, at RG_DSMC_LANES lanes, or at `room`. */
     enum { NV = RG_DSMC_BATCH / 16 };
     __m512i I[NV], J[NV];
     for (int v = 0; v < NV; v++)
-        I[v] = _mm512_loadu_si512(b->i + 16 * v), J[v] = _mm512_loadu_si512(b->j + 16 * v);
-    uint32_t li[2 * RG_RNG_LANES], lj[2 * RG_RNG_LANES];
-    int lk[2 * RG_RNG_LANES], np = 0;
-    uint64_t wait = 0;
-    uint64_t cap = 2 * RG_RNG_LANES;
+        I[v] = _mm512_loadu_si512(ri + 16 * v), J[v] = _mm512_loadu_si512(rj + 16 * v);
+    uint32_t li[RG_DSMC_LANES], lj[RG_DSMC_LANES];
+    int lk[RG_DSMC_LANES], np = 0;
+    uint64_t wait = empty_slot_waits(sys, empty & live, slot, acc);
+    uint64_t cap = RG_DSMC_LANES;
     if (__builtin_expect(room < cap, 0)) { /* a branch: the usual cap is a constant */
         cap = room;
         __asm__ volatile("" ::: "memory");
@@ -834,7 +1008,7 @@ RG_AVX512 static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *c
         /* k waits, or a candidate before it does (it must be tested again first) */
         if ((uint64_t)np == cap || (wait & ((UINT64_C(2) << k) - 1)) != 0)
             break;
-        uint32_t x = b->i[k], y = b->j[k];
+        uint32_t x = ri[k], y = rj[k];
         li[np] = x, lj[np] = y, lk[np] = k, np++;
         __m512i X = _mm512_set1_epi32((int)x), Y = _mm512_set1_epi32((int)y);
         uint64_t t = 0;
@@ -844,15 +1018,15 @@ RG_AVX512 static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *c
                  << (16 * v);
         wait |= t & (~UINT64_C(1) << k);
     }
-    for (int l = np; l < 2 * RG_RNG_LANES; l++)
+    for (int l = np; l < RG_DSMC_LANES; l++)
         li[l] = lj[l] = 0; /* masked off, but loaded */
     double m = 0.0;
-    int raised = 0;
-    int nc = collide16(sys, co, li, lj, np, &m, &raised);
+    int changed = 0;
+    int nc = collide_lanes(sys, co, li, lj, np, &m, &changed);
     int last = lk[nc - 1], stop;
-    if (raised) { /* lane nc−1 raised s_max: candidates pos..last saw the old one */
+    if (changed) { /* after lane nc−1, W changes: candidates pos..last saw the old one */
         *epoch += (uint64_t)(last + 1 - pos);
-        raise_smax(sys, m, epoch);
+        change_majorant(sys, m, epoch);
         *pos_out = last + 1;
         return nc;
     }
@@ -937,6 +1111,55 @@ static double sums_and_bounds(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LAN
     return pass_scalar(sys, sums);
 }
 
+/* The fast list of the current bounds: the particles with s_k > T₀ in index order, and their
+ * flags. Returns how many. */
+static uint32_t fast_list_scalar(rg_dsmc_system *sys)
+{
+    uint32_t c = 0;
+    const float t0 = sys->t0;
+    for (int64_t k = 0; k < sys->n; k++) {
+        uint8_t in = sys->s[k] > t0;
+        sys->fast[c] = (uint32_t)k; /* branch-free: kept when in */
+        c += in;
+        sys->in_fast[k] = in;
+    }
+    return c;
+}
+
+#ifdef RG_HAVE_AVX512_PATH
+/* The same, 16 particles at a time. */
+RG_AVX512 static uint32_t fast_list_simd(rg_dsmc_system *sys)
+{
+    uint32_t c = 0;
+    const __m512 t0 = _mm512_set1_ps(sys->t0);
+    __m512i k = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+    const __m512i step = _mm512_set1_epi32(16);
+    for (int64_t i = 0; i < sys->n; i += 16, k = _mm512_add_epi32(k, step)) {
+        int64_t left = sys->n - i;
+        __mmask16 m = left >= 16 ? 0xffff : (__mmask16)((1u << left) - 1u);
+        __mmask16 in = _mm512_mask_cmp_ps_mask(m, _mm512_maskz_loadu_ps(m, sys->s + i), t0, _CMP_GT_OQ);
+        _mm512_mask_storeu_epi32(sys->fast + c, (__mmask16)((1u << __builtin_popcount(in)) - 1u),
+                                 _mm512_maskz_compress_epi32(in, k));
+        c += (uint32_t)__builtin_popcount(in);
+        uint64_t lo = _pdep_u64(in & 0xffu, UINT64_C(0x0101010101010101)),
+                 hi = _pdep_u64(in >> 8, UINT64_C(0x0101010101010101));
+        uint8_t bytes[16];
+        memcpy(bytes, &lo, 8), memcpy(bytes + 8, &hi, 8);
+        memcpy(sys->in_fast + i, bytes, (size_t)(left >= 16 ? 16 : left));
+    }
+    return c;
+}
+#endif
+
+static uint32_t fast_list(rg_dsmc_system *sys)
+{
+#ifdef RG_HAVE_AVX512_PATH
+    if (sys->simd)
+        return fast_list_simd(sys);
+#endif
+    return fast_list_scalar(sys);
+}
+
 /* Σ over the 8 lanes in a fixed tree order. */
 static double lane_total(const double x[RG_RNG_LANES])
 {
@@ -998,7 +1221,15 @@ void rg_dsmc_maintain(rg_dsmc_system *sys)
     }
     if (rebound) /* the velocities changed: their bounds again (the sums are not needed) */
         smax = sums_and_bounds(sys, sums);
-    set_smax(sys, smax);
+    sys->smax = smax;
+    /* The fast list from scratch: T₀ ≤ s_max, and free slots for the collisions to come. */
+    float t0 = (float)(RG_DSMC_T0_SPEEDS * sys->sqrtT_last);
+    sys->t0 = t0 < (float)smax ? t0 : (float)smax; /* (also when √T_t is not finite) */
+    uint32_t nf = fast_list(sys);
+    uint64_t cap = (uint64_t)nf + (nf / 4 > 64 ? nf / 4 : 64);
+    sys->nfast = nf;
+    sys->fast_cap = (uint32_t)(cap < (uint64_t)n ? cap : (uint64_t)n);
+    set_majorant(sys);
 }
 
 void rg_dsmc_measure(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,

@@ -2,23 +2,32 @@
  * inelastic rough hard spheres (DESIGN.md §2, issue 3).
  *
  * One homogeneous cell of n particles in which every pair can collide at the rate of the kernel
- * Θ(g·σ̂)(g·σ̂), i.e. at a rate ∝ |g| once σ̂ is drawn from the (ĝ·σ̂)-weighted hemisphere. The
- * collisions are the exact thinning of a majorant process: each particle carries a speed bound
+ * Θ(g·σ̂)(g·σ̂), i.e. at a rate ∝ |g| once σ̂ is drawn from the (ĝ·σ̂)-weighted hemisphere.
+ * The collisions are the exact thinning of a majorant process: each particle carries a speed bound
  * s_k ≥ |v_k| (a float rounded up, kept current at every collision), so |g_ij| ≤ s_i + s_j.
- * A candidate draws i uniformly and keeps it with probability s_i/s_max (i ∝ s_i), draws j
- * uniformly among the others, and accepts the pair with probability |g|/(s_i + s_j): per
- * candidate, pair {a, b} then collides with probability |g_ab|/(n(n−1) s_max), the same as the
- * uniform-pair scheme with g_max = 2 s_max, but only ≈ 1.5 pair tests per collision read the
- * particles (the rest read the 4-byte bounds, which stay in cache). s_max = max s_k is exact at
- * every maintenance pass and raised by a collision that exceeds it, so it follows the cooling
- * and the acceptance does not decay. Time is N = accepted binary collisions / n.
+ * A candidate picks i with probability ∝ s_i and j uniformly among the others, and accepts the
+ * pair with probability |g|/(s_i + s_j): per candidate, pair {a, b} then collides with
+ * probability ∝ |g_ab|. i ∝ s_i is drawn in two levels split at a speed T₀ (≈ 2.5 √T_t), as
+ * s_i = min(s_i, T₀) + max(s_i − T₀, 0): level 0 draws i uniformly among all particles and keeps
+ * it with probability min(s_i, T₀)/T₀; level 1 draws a slot of the list of fast particles (every
+ * particle whose bound exceeded T₀ since the last maintenance pass, C₁ slots of which the last
+ * ones may still be empty) and keeps its particle with probability max(s_i − T₀, 0)/(s_max − T₀).
+ * With the weights W₀ = n T₀ and W₁ = C₁ (s_max − T₀) of the two levels (one variate u chooses
+ * the level and the slot: y = u (W₀ + W₁)), every particle is kept with probability s_i/W.
+ * That is the uniform-pair scheme with g_max = 2W/n, so τ keeps its formula with the weight
+ * n/(2W) per candidate. Only ≈ 2.6 candidates are drawn per collision (the single level, i.e.
+ * T₀ = s_max, needs ≈ 5), and only ≈ 1.5 pair tests per collision read the particles (the rest
+ * read the 4-byte bounds, which stay in cache). s_max = max s_k and the list are exact at every
+ * maintenance pass; a collision that exceeds s_max raises it, one that needs the last free slots
+ * of the list adds slots (both change W for the candidates after it), so the acceptance follows
+ * the cooling and does not decay. Time is N = accepted binary collisions / n.
  *
- * Memory: v and ω as 6 doubles (48 bytes) plus the 4-byte bound: 52 bytes per particle
- * (RG_DSMC_BYTES_PER_PARTICLE). Every ~N/2 (and at every output point) a maintenance pass
- * subtracts the mean velocity, recomputes the bounds and s_max and, when the temperature has
- * fallen below a threshold, multiplies all v and ω by a power of two (exact in floating point,
- * so the reduced quantities are bit-identical with or without it); the accumulated exponent
- * gives absolute T_t, T_r.
+ * Memory: v and ω as 6 doubles (48 bytes), the 4-byte bound, a 4-byte slot of the fast list and
+ * a 1-byte flag: 57 bytes per particle (RG_DSMC_BYTES_PER_PARTICLE). Every ~N/2 (and at every
+ * output point) a maintenance pass subtracts the mean velocity, recomputes the bounds, s_max, T₀
+ * and the fast list and, when the temperature has fallen below a threshold, multiplies all v and
+ * ω by a power of two (exact in floating point, so the reduced quantities are bit-identical with
+ * or without it); the accumulated exponent gives absolute T_t, T_r.
  *
  * R replicas run on independent xoshiro256++ streams (replica r: the seed's state long-jumped
  * r times, 2^192 steps each; its generators are that state jumped 0…17 times) in parallel
@@ -52,7 +61,9 @@ extern const char *const rg_dsmc_quantity_names[RG_DSMC_NQ];
 #define RG_DSMC_EBUF 64  /* random unit vectors drawn ahead (at least this many per refill) */
 #define RG_DSMC_STRIDE 6 /* doubles per particle: v xyz, ω xyz (48 bytes) */
 
-/* A batch of candidates: pairs i ≠ j, and the two acceptance variates u and r (kept as r²). */
+/* A batch of candidates: i uniform in [0, n) (level 0's particle), j uniform in [0, n − 1) (the
+ * other particle is j + (j ≥ i) for the i the test settles on), the variate u that chooses the
+ * level, the slot and keeps i, and the pair variate r (kept as r²). */
 typedef struct {
     uint32_t i[RG_DSMC_BATCH], j[RG_DSMC_BATCH];
     double u[RG_DSMC_BATCH], r2[RG_DSMC_BATCH];
@@ -83,7 +94,14 @@ typedef struct {
     int ebuf_len, ebuf_pos;
     int simd;                 /* 1: the AVX-512 path (set by alloc when the CPU has it) */
     double smax;              /* ≥ max s_k (exact at maintenance, raised by collisions) */
-    double inv_gmax;          /* 1/(2 s_max): the τ weight of one candidate */
+    uint32_t *fast;           /* level 1: the particles whose bound exceeded t0 since the last
+                               * maintenance pass, in the order they did (no repeats) */
+    uint8_t *in_fast;         /* 1 for the particles in `fast` (n + 3 bytes: read 4 at a time) */
+    uint32_t nfast, fast_cap; /* used slots, and C₁ (slots nfast..C₁−1 are empty) */
+    float t0;                 /* T₀: level 0 keeps i with probability min(s_i, T₀)/T₀ */
+    double d1, inv_d1;        /* a slot's width s_max − T₀ and its inverse (0 when no width) */
+    double w1, wtot;          /* W₁ = C₁ d1 and W = n T₀ + W₁ */
+    double inv_gmax;          /* n/(2W): the τ weight of one candidate (1/g_max) */
     uint64_t collisions;      /* accepted binary collisions */
     uint64_t candidates;
     double inv_g_sum;         /* Σ of the candidates' τ weights since the last maintenance */

@@ -50,7 +50,7 @@ void rg_limits_default(rg_limits *lim);
 
 /* Bytes of particle state per particle in the DSMC engine, and of recorded quantities per
  * replica and grid point (12 doubles), for the memory cap. */
-#define RG_DSMC_BYTES_PER_PARTICLE 52.0
+#define RG_DSMC_BYTES_PER_PARTICLE 57.0
 #define RG_DSMC_BYTES_PER_SAMPLE 96.0
 
 /* The smallest kappa and N_max a job may ask for (see params.c). */

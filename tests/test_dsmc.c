@@ -378,12 +378,36 @@ static void test_window_source(void)
     }
 }
 
+/* The fast list is what the majorant needs: every particle with s_k > T₀ is in it, each at most
+ * once and flagged, T₀ ≤ s_max, and nfast ≤ C₁ ≤ n. */
+static int fast_list_holds(const rg_dsmc_system *sys)
+{
+    int ok = sys->nfast <= sys->fast_cap && (int64_t)sys->fast_cap <= sys->n &&
+             (double)sys->t0 <= sys->smax;
+    int64_t flagged = 0;
+    unsigned char *seen = calloc((size_t)sys->n, 1);
+    if (seen == NULL)
+        return 0;
+    for (uint32_t q = 0; q < sys->nfast && ok; q++) {
+        uint32_t k = sys->fast[q];
+        ok &= (int64_t)k < sys->n && !seen[k] && sys->in_fast[k] == 1;
+        if ((int64_t)k < sys->n)
+            seen[k] = 1;
+    }
+    for (int64_t k = 0; k < sys->n && ok; k++) {
+        ok &= sys->in_fast[k] == seen[k] && (sys->s[k] <= sys->t0 || seen[k]);
+        flagged += seen[k];
+    }
+    free(seen);
+    return ok && flagged == (int64_t)sys->nfast;
+}
+
 /* The speed bounds hold: s_k ≥ |v_k| for every particle and s_max ≥ every s_k, after many
  * collisions (which raise the bounds one by one) and after maintenance; and they are tight (a
  * float rounded up: at most 2^-23 relative above the speed, so the acceptance is not wasted). */
 static int bounds_hold(const rg_dsmc_system *sys, double *loosest)
 {
-    int ok = 1;
+    int ok = fast_list_holds(sys);
     for (int64_t k = 0; k < sys->n; k++) {
         const double *v = sys->v + RG_DSMC_STRIDE * k;
         double speed = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
@@ -410,10 +434,31 @@ static void test_bounds(int simd)
             ok &= bounds_hold(&sys, &loosest);
         }
     }
-    CHECK(ok, "%s path: s_k >= |v_k| and s_max >= s_k for all particles",
-          sys.simd ? "SIMD" : "scalar");
+    CHECK(ok, "%s path: s_k >= |v_k|, s_max >= s_k for all particles, and the fast list holds "
+          "every s_k > T0 once", sys.simd ? "SIMD" : "scalar");
     CHECK(loosest > 0 && loosest < 0x1p-22, "%s path: bounds at most %.3g above the speeds",
           sys.simd ? "SIMD" : "scalar", loosest);
+    rg_dsmc_system_free(&sys);
+}
+
+/* A gas heated by its rotation (θ0 = 50, α = β = 1: energy flows from ω to v) puts ever more
+ * particles above the T₀ of the last maintenance pass: the list must grow between passes (W
+ * changes after the collision that needs it), and stay complete. */
+static void test_fast_list_grows(int simd)
+{
+    rg_dsmc_system sys;
+    if (!new_system(&sys, 3000, 5, 1.0, 1.0, 50.0, simd))
+        return;
+    uint32_t cap0 = sys.fast_cap;
+    int ok = 1;
+    double loosest = 0.0;
+    for (int k = 0; k < 10; k++) {
+        rg_dsmc_collide(&sys, 150);
+        ok &= bounds_hold(&sys, &loosest);
+    }
+    CHECK(ok && sys.fast_cap > 2 * cap0 && !sys.broken,
+          "%s path: the fast list grew from %u to %u slots (%u used) and holds every fast particle",
+          sys.simd ? "SIMD" : "scalar", cap0, sys.fast_cap, sys.nfast);
     rg_dsmc_system_free(&sys);
 }
 
@@ -427,10 +472,10 @@ static void test_simd_matches_scalar(void)
         printf("note: this CPU has no AVX-512; only the scalar path runs here\n");
         return;
     }
-    const int64_t sizes[] = {2, 3, 17, 400, 20000};
+    const int64_t sizes[] = {2, 3, 17, 400, 20000, 3000};
     const double params[][3] = {{0.9, 0.0, 1.0}, {0.5, 0.5, 0.3}, {1.0, 1.0, 2.0},
-                                {0.9, -1.0, 1.0}, {0.2, -0.8, 1.0}};
-    for (int q = 0; q < 5; q++) {
+                                {0.9, -1.0, 1.0}, {0.2, -0.8, 1.0}, {1.0, 1.0, 50.0}};
+    for (int q = 0; q < 6; q++) {
         rg_dsmc_system s[2];
         rg_error err;
         int ok = 1;
@@ -462,7 +507,10 @@ static void test_simd_matches_scalar(void)
                    s[0].collisions == s[1].collisions && s[0].candidates == s[1].candidates &&
                    s[0].inv_g_sum == s[1].inv_g_sum && s[0].tau == s[1].tau &&
                    s[0].smax == s[1].smax && s[0].scale_exp == s[1].scale_exp &&
-                   s[0].broken == s[1].broken;
+                   s[0].broken == s[1].broken && s[0].t0 == s[1].t0 &&
+                   s[0].nfast == s[1].nfast && s[0].fast_cap == s[1].fast_cap &&
+                   memcmp(s[0].fast, s[1].fast, s[0].nfast * sizeof(uint32_t)) == 0 &&
+                   memcmp(s[0].in_fast, s[1].in_fast, n) == 0;
             cycle++;
         }
         CHECK(same && !s[0].broken, "n=%lld alpha=%g beta=%g: SIMD and scalar paths identical "
@@ -477,8 +525,12 @@ static void test_simd_matches_scalar(void)
  * probability |g_ab| / Σ|g| whatever the speed bounds are. Five particles with very different
  * speeds (one 30 times faster than another), 20000 first collisions, a chi-square test on the
  * 10 pairs (9 degrees of freedom; 30 is exceeded with probability 4e-4). So few particles make
- * every batch full of shared particles, which also exercises the waiting of later candidates. */
-static void test_pair_rates(int simd)
+ * every batch full of shared particles, which also exercises the waiting of later candidates.
+ * The fast particle is in the fast list (level 1). With `stale`, the particles are relabelled
+ * k → k+1 mod 5 after the maintenance pass, as collisions would leave them: the list then holds
+ * a particle that is no longer fast (it must be kept with probability 0 at level 1) and, after
+ * it, the new fast one, and empty slots (C₁ = n here). */
+static void test_pair_rates(int simd, int stale)
 {
     enum { NP = 5, PAIRS = NP * (NP - 1) / 2, TRIALS = 20000 };
     const double v0[NP][3] = {
@@ -487,10 +539,14 @@ static void test_pair_rates(int simd)
     if (!new_system(&sys, NP, 77, 0.7, 0.3, 1.0, simd))
         return;
     double g[PAIRS], gsum = 0.0;
-    int count[PAIRS] = {0}, unclear = 0;
+    int count[PAIRS] = {0}, unclear = 0, levels = 1;
+    int from[NP]; /* particle k of the tested state is v0[from[k]] */
+    for (int k = 0; k < NP; k++)
+        from[k] = stale ? (k + NP - 1) % NP : k;
     for (int a = 0, q = 0; a < NP; a++)
         for (int b = a + 1; b < NP; b++, q++) {
-            double d0 = v0[a][0] - v0[b][0], d1 = v0[a][1] - v0[b][1], d2 = v0[a][2] - v0[b][2];
+            const double *x = v0[from[a]], *y = v0[from[b]];
+            double d0 = x[0] - y[0], d1 = x[1] - y[1], d2 = x[2] - y[2];
             g[q] = sqrt(d0 * d0 + d1 * d1 + d2 * d2);
             gsum += g[q];
         }
@@ -500,6 +556,25 @@ static void test_pair_rates(int simd)
                 sys.v[RG_DSMC_STRIDE * k + d] = v0[k][d], sys.w[RG_DSMC_STRIDE * k + d] = 0.0;
         rg_dsmc_maintain(&sys); /* the bounds of this state (it also removes the mean velocity,
                                  * which changes no relative velocity) */
+        levels &= sys.nfast >= 1 && sys.fast_cap == NP;
+        if (stale) {
+            double p[NP * RG_DSMC_STRIDE];
+            float b[NP];
+            memcpy(p, sys.p, sizeof p);
+            memcpy(b, sys.s, sizeof b);
+            for (int k = 0; k < NP; k++) {
+                memcpy(sys.p + RG_DSMC_STRIDE * k, p + RG_DSMC_STRIDE * from[k],
+                       RG_DSMC_STRIDE * sizeof(double));
+                sys.s[k] = b[from[k]];
+            }
+            int stale_seen = 0;
+            for (int k = 0; k < NP; k++) {
+                stale_seen |= sys.in_fast[k] && sys.s[k] <= sys.t0;
+                if (sys.s[k] > sys.t0 && !sys.in_fast[k])
+                    sys.in_fast[k] = 1, sys.fast[sys.nfast++] = (uint32_t)k;
+            }
+            levels &= stale_seen && sys.nfast < sys.fast_cap;
+        }
         double before[NP][3];
         for (int k = 0; k < NP; k++)
             for (int d = 0; d < 3; d++)
@@ -527,8 +602,9 @@ static void test_pair_rates(int simd)
         chi2 += (count[q] - e) * (count[q] - e) / e;
     }
     CHECK(unclear == 0, "every first collision moved exactly two particles (%d did not)", unclear);
-    CHECK(chi2 < 30.0, "%s path: pair frequencies match |g_ab|/sum|g| (chi2 = %.2f, 9 dof)",
-          sys.simd ? "SIMD" : "scalar", chi2);
+    CHECK(levels, "the fast list is in use%s", stale ? ", with a stale entry and empty slots" : "");
+    CHECK(chi2 < 30.0, "%s path%s: pair frequencies match |g_ab|/sum|g| (chi2 = %.2f, 9 dof)",
+          sys.simd ? "SIMD" : "scalar", stale ? ", stale list" : "", chi2);
     rg_dsmc_system_free(&sys);
 }
 
@@ -538,8 +614,12 @@ int main(void)
     test_non_finite();
     test_bounds(0);
     test_bounds(1);
-    test_pair_rates(0);
-    test_pair_rates(1);
+    test_pair_rates(0, 0);
+    test_pair_rates(1, 0);
+    test_pair_rates(0, 1);
+    test_pair_rates(1, 1);
+    test_fast_list_grows(0);
+    test_fast_list_grows(1);
     test_simd_matches_scalar();
     test_energy(-1.0);
     test_energy(1.0);

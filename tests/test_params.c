@@ -35,9 +35,9 @@ static const param_case cases[] = {
      "collisions"},
     {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":2,\"replicas\":256,"
      "\"samples\":10000,\"collisions\":1}", RG_OK, ""},
-    /* 1.65e6 x 100 particles (52 bytes each) fit the 8 GiB cap alone; the 100 x 10^4 recorded
+    /* 1.5e6 x 100 particles (57 bytes each) fit the 8 GiB cap alone; the 100 x 10^4 recorded
      * samples do not. */
-    {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":1650000,\"replicas\":100,"
+    {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":1500000,\"replicas\":100,"
      "\"samples\":10000,\"collisions\":1}", RG_ETOOBIG, "particles"},
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"theta0\":0}", RG_EINVAL, "theta0"},
     {"{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"collisions\":-1}", RG_EINVAL, "collisions"},
