@@ -54,8 +54,8 @@ int rg_dsmc_simd_available(void)
     /* (libgcc's constructor has filled in the CPU model before main: no __builtin_cpu_init,
      * which would write it again from every worker thread) */
     return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
-           __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("bmi") &&
-           __builtin_cpu_supports("bmi2");
+           __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw") &&
+           __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2");
 #else
     return 0;
 #endif
@@ -612,7 +612,7 @@ void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count)
 #ifdef RG_HAVE_AVX512_PATH
 #include <immintrin.h>
 
-#define RG_AVX512 __attribute__((target("avx512f,avx512dq,avx512vl,bmi,bmi2")))
+#define RG_AVX512 __attribute__((target("avx512f,avx512dq,avx512vl,avx512bw,bmi,bmi2")))
 
 /* xoshiro256++ on the 8 lanes of a generator, one lane per 64-bit element. */
 RG_AVX512 static inline __m512i lanes_next(__m512i *s0, __m512i *s1, __m512i *s2, __m512i *s3)
@@ -991,10 +991,18 @@ RG_AVX512 static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *c
     }
     /* Walk the accepted candidates in order; each one's particles make the later candidates
      * that touch them wait. Stop at the first waiting one, at RG_DSMC_LANES lanes, or at `room`. */
-    enum { NV = RG_DSMC_BATCH / 16 };
+    /* The low 16 bits of the pass's particles, 32 candidates per vector: a later candidate that
+     * shares a particle with an accepted one matches there (compared 32 at a time), and the rare
+     * matches are checked on the full indices. */
+    enum { NV = RG_DSMC_BATCH / 32 };
     __m512i I[NV], J[NV];
-    for (int v = 0; v < NV; v++)
-        I[v] = _mm512_loadu_si512(ri + 16 * v), J[v] = _mm512_loadu_si512(rj + 16 * v);
+    for (int v = 0; v < NV; v++) {
+        const uint32_t *a = ri + 32 * v, *c = rj + 32 * v;
+        I[v] = _mm512_inserti64x4(_mm512_castsi256_si512(_mm512_cvtepi32_epi16(_mm512_loadu_si512(a))),
+                                  _mm512_cvtepi32_epi16(_mm512_loadu_si512(a + 16)), 1);
+        J[v] = _mm512_inserti64x4(_mm512_castsi256_si512(_mm512_cvtepi32_epi16(_mm512_loadu_si512(c))),
+                                  _mm512_cvtepi32_epi16(_mm512_loadu_si512(c + 16)), 1);
+    }
     uint32_t li[RG_DSMC_LANES], lj[RG_DSMC_LANES];
     int lk[RG_DSMC_LANES], np = 0;
     uint64_t wait = empty_slot_waits(sys, empty & live, slot, acc);
@@ -1010,13 +1018,19 @@ RG_AVX512 static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *c
             break;
         uint32_t x = ri[k], y = rj[k];
         li[np] = x, lj[np] = y, lk[np] = k, np++;
-        __m512i X = _mm512_set1_epi32((int)x), Y = _mm512_set1_epi32((int)y);
-        uint64_t t = 0;
+        __m512i X = _mm512_set1_epi16((short)x), Y = _mm512_set1_epi16((short)y);
+        __mmask32 t[NV];
         for (int v = 0; v < NV; v++)
-            t |= (uint64_t)(_mm512_cmpeq_epi32_mask(I[v], X) | _mm512_cmpeq_epi32_mask(I[v], Y) |
-                            _mm512_cmpeq_epi32_mask(J[v], X) | _mm512_cmpeq_epi32_mask(J[v], Y))
-                 << (16 * v);
-        wait |= t & (~UINT64_C(1) << k);
+            t[v] = _kor_mask32(_kor_mask32(_mm512_cmpeq_epi16_mask(I[v], X),
+                                           _mm512_cmpeq_epi16_mask(I[v], Y)),
+                               _kor_mask32(_mm512_cmpeq_epi16_mask(J[v], X),
+                                           _mm512_cmpeq_epi16_mask(J[v], Y)));
+        uint64_t hit = _cvtmask64_u64(_mm512_kunpackd((__mmask64)t[1], (__mmask64)t[0])) &
+                       (~UINT64_C(1) << k);
+        for (; hit; hit &= hit - 1) { /* rare: a shared particle, or equal low bits */
+            int q = __builtin_ctzll(hit);
+            wait |= (uint64_t)((ri[q] == x) | (ri[q] == y) | (rj[q] == x) | (rj[q] == y)) << q;
+        }
     }
     for (int l = np; l < RG_DSMC_LANES; l++)
         li[l] = lj[l] = 0; /* masked off, but loaded */
