@@ -754,23 +754,36 @@ RG_AVX512 static inline void test_batch(const rg_dsmc_system *sys, const rg_dsmc
                   big = _mm512_set1_pd(FLT_MAX), zd = _mm512_setzero_pd();
     const __m256i CAP1 = _mm256_set1_epi32((int)(sys->fast_cap - 1)),
                   NF = _mm256_set1_epi32((int)sys->nfast), one = _mm256_set1_epi32(1);
-    for (int g = pos & ~(RG_RNG_LANES - 1); g < end; g += RG_RNG_LANES) {
-        __m256i I = _mm256_loadu_si256((const __m256i *)(b->i + g)),
-                J = _mm256_loadu_si256((const __m256i *)(b->j + g));
+    /* Two loops, so that the gathers of one do not wait for those of the other: the levels, the
+     * list's particles and level 0's bounds first, then level 1's bounds and the tests. */
+    const int g0 = pos & ~(RG_RNG_LANES - 1);
+    float sb[RG_DSMC_BATCH];
+    __mmask8 lv1m[RG_DSMC_BATCH / RG_RNG_LANES], usedm[RG_DSMC_BATCH / RG_RNG_LANES];
+    for (int g = g0; g < end; g += RG_RNG_LANES) {
+        __m256i I = _mm256_loadu_si256((const __m256i *)(b->i + g));
         __m512d y = _mm512_mul_pd(_mm512_loadu_pd(b->u + g), W);
         __mmask8 lv1 = _mm512_cmp_pd_mask(y, W1, _CMP_LT_OQ);
         __m256i sl = _mm256_min_epu32(_mm512_cvttpd_epu32(_mm512_mul_pd(y, ID1)), CAP1);
-        __mmask8 used = lv1 & _mm256_cmplt_epu32_mask(sl, NF), e = lv1 & (__mmask8)~used;
-        I = _mm256_mmask_i32gather_epi32(I, used, sl, (const int *)sys->fast, 4);
-        __m512d si = _mm512_cvtps_pd(_mm256_mmask_i32gather_ps(_mm256_setzero_ps(), (__mmask8)~e, I, sys->s, 4));
+        __mmask8 used = lv1 & _mm256_cmplt_epu32_mask(sl, NF);
+        _mm256_storeu_ps(sb + g, _mm256_mmask_i32gather_ps(_mm256_setzero_ps(), (__mmask8)~lv1, I, sys->s, 4));
+        _mm256_storeu_si256((__m256i *)(ri + g), _mm256_mmask_i32gather_epi32(I, used, sl, (const int *)sys->fast, 4));
+        _mm256_storeu_si256((__m256i *)(slot + g), sl);
+        lv1m[g / RG_RNG_LANES] = lv1, usedm[g / RG_RNG_LANES] = used;
+    }
+    for (int g = g0; g < end; g += RG_RNG_LANES) {
+        __mmask8 lv1 = lv1m[g / RG_RNG_LANES], used = usedm[g / RG_RNG_LANES],
+                 e = lv1 & (__mmask8)~used;
+        __m256i I = _mm256_loadu_si256((const __m256i *)(ri + g)),
+                J = _mm256_loadu_si256((const __m256i *)(b->j + g)),
+                sl = _mm256_loadu_si256((const __m256i *)(slot + g));
+        __m512d y = _mm512_mul_pd(_mm512_loadu_pd(b->u + g), W);
+        __m512d si = _mm512_cvtps_pd(_mm256_mmask_i32gather_ps(_mm256_loadu_ps(sb + g), used, I, sys->s, 4));
         __m512d rest = _mm512_max_pd(_mm512_sub_pd(y, _mm512_mul_pd(_mm512_cvtepu32_pd(sl), D1)), zd);
         __mmask8 k1 = _mm512_cmp_pd_mask(rest, _mm512_sub_pd(si, T0), _CMP_LT_OQ),
                  k0 = _mm512_cmp_pd_mask(_mm512_sub_pd(y, W1), _mm512_mul_pd(ND, si), _CMP_LT_OQ);
         __mmask8 f = (used & k1) | ((__mmask8)~lv1 & k0);
         J = _mm256_mask_add_epi32(J, _mm256_cmpge_epu32_mask(J, I), J, one);
-        _mm256_storeu_si256((__m256i *)(ri + g), I);
         _mm256_storeu_si256((__m256i *)(rj + g), J);
-        _mm256_storeu_si256((__m256i *)(slot + g), sl);
         bd |= (uint64_t)_mm512_cmp_pd_mask(si, big, _CMP_NLE_UQ) << g;
         __mmask8 live = (__mmask8)(0xffu << (pos > g ? pos - g : 0));
         f &= live;
