@@ -873,16 +873,35 @@ collide8(const rg_dsmc_system *sys, const rg_collision_coeffs *co, const uint32_
     *bj = speed_bound8(dot3(r[6], r[6], r[7], r[7], r[8], r[8]));
 }
 
+/* Stores lane l of the six vectors a[0..5] (one component each) as the 48-byte row of particle
+ * x[l], for the lanes of cm: three 16-byte pieces per row, after one unpack per pair of
+ * components (far fewer stores than six scatters of 8 doubles). */
+RG_AVX512 static inline __attribute__((always_inline)) void
+store_rows8(double *p, const uint32_t *x, __mmask8 cm, const __m512d a[6])
+{
+    /* e[c]: components 2c, 2c+1 of the even lanes, in lane order; o[c]: of the odd lanes */
+    const __m512d e[3] = {_mm512_unpacklo_pd(a[0], a[1]), _mm512_unpacklo_pd(a[2], a[3]),
+                          _mm512_unpacklo_pd(a[4], a[5])},
+                  o[3] = {_mm512_unpackhi_pd(a[0], a[1]), _mm512_unpackhi_pd(a[2], a[3]),
+                          _mm512_unpackhi_pd(a[4], a[5])};
+#define RG_ROW(l, src, q)                                                                          \
+    if (cm & (1u << (l))) {                                                                        \
+        double *row = p + (size_t)RG_DSMC_STRIDE * x[l];                                           \
+        for (int c = 0; c < 3; c++)                                                                \
+            _mm_storeu_pd(row + 2 * c, _mm512_extractf64x2_pd(src[c], q));                         \
+    }
+    RG_ROW(0, e, 0) RG_ROW(1, o, 0) RG_ROW(2, e, 1) RG_ROW(3, o, 1)
+    RG_ROW(4, e, 2) RG_ROW(5, o, 2) RG_ROW(6, e, 3) RG_ROW(7, o, 3)
+#undef RG_ROW
+}
+
 /* Stores the lanes of cm of one collide8 result. */
 RG_AVX512 static inline __attribute__((always_inline)) void
 commit8(rg_dsmc_system *sys, const uint32_t *li, const uint32_t *lj, __mmask8 cm, const __m512d r[12],
         __m256 bi, __m256 bj)
 {
-    __m512i ii = offsets(_mm256_maskz_loadu_epi32(cm, li)), jj = offsets(_mm256_maskz_loadu_epi32(cm, lj));
-    for (int c = 0; c < 6; c++) {
-        _mm512_mask_i64scatter_pd(sys->p + c, cm, ii, r[c], 8);
-        _mm512_mask_i64scatter_pd(sys->p + c, cm, jj, r[6 + c], 8);
-    }
+    store_rows8(sys->p, li, cm, r);
+    store_rows8(sys->p, lj, cm, r + 6);
     _mm256_mask_i32scatter_ps(sys->s, cm, _mm256_maskz_loadu_epi32(cm, li), bi, 4);
     _mm256_mask_i32scatter_ps(sys->s, cm, _mm256_maskz_loadu_epi32(cm, lj), bj, 4);
 }
