@@ -119,16 +119,22 @@ static void gauss2(rg_rng *r, double *a, double *b)
     *b = y * f;
 }
 
-/* The speed bound of a particle with |v|² = v2: a float ≥ |v| for certain. √ of the rounded
- * |v|² is within 2^-51 of |v|, the factor 1 + 2^-40 lifts it above, and the conversion rounds
- * up. The SIMD path computes the same float with the conversion's round-up mode. */
+/* The speed bound of a particle with |v|² = v2: a float ≥ |v| for certain. v2 is within 2^-51
+ * of |v|², the factor 1 + 2^-40 lifts it above, the conversion to float rounds up, and the
+ * float square root (correctly rounded, so at most half an ulp below) is raised by one ulp: at
+ * most 2^-22 above |v|. Single precision, because its square root is cheaper; the SIMD path
+ * computes the same float 16 at a time. */
 static inline float speed_bound(double v2)
 {
-    double x = sqrt(v2) * (1.0 + 0x1p-40);
+    double x = v2 * (1.0 + 0x1p-40);
     float f = (float)x;
     uint32_t b; /* to the next float up when below: x ≥ 0, so its bit pattern plus one */
     memcpy(&b, &f, sizeof b);
     b += (uint32_t)((double)f < x);
+    memcpy(&f, &b, sizeof f);
+    f = sqrtf(f);
+    memcpy(&b, &f, sizeof b);
+    b += 1;
     memcpy(&f, &b, sizeof f);
     return f;
 }
@@ -652,11 +658,16 @@ RG_AVX512 static inline __m512d dot3(__m512d a, __m512d b, __m512d c, __m512d d,
                          _mm512_mul_pd(e, f));
 }
 
-/* speed_bound on 8 lanes: the conversion rounds towards +∞. */
-RG_AVX512 static inline __m256 speed_bound8(__m512d v2)
+/* speed_bound of two sets of 8 lanes at once: the conversion rounds towards +∞. */
+RG_AVX512 static inline void speed_bound16(__m512d va, __m512d vb, __m256 *ba, __m256 *bb)
 {
-    __m512d x = _mm512_mul_pd(_mm512_sqrt_pd(v2), _mm512_set1_pd(1.0 + 0x1p-40));
-    return _mm512_cvt_roundpd_ps(x, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
+    const __m512d lift = _mm512_set1_pd(1.0 + 0x1p-40);
+    __m256 fa = _mm512_cvt_roundpd_ps(_mm512_mul_pd(va, lift), _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC),
+           fb = _mm512_cvt_roundpd_ps(_mm512_mul_pd(vb, lift), _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
+    __m512 r = _mm512_sqrt_ps(_mm512_insertf32x8(_mm512_castps256_ps512(fa), fb, 1));
+    r = _mm512_castsi512_ps(_mm512_add_epi32(_mm512_castps_si512(r), _mm512_set1_epi32(1)));
+    *ba = _mm512_castps512_ps256(r);
+    *bb = _mm512_extractf32x8_ps(r, 1);
 }
 
 /* Both tests of candidates pos..end−1 of b, lane by lane first_test's arithmetic and then the
@@ -794,8 +805,8 @@ collide8(const rg_dsmc_system *sys, const rg_collision_coeffs *co, const uint32_
     r[3] = _mm512_sub_pd(wi0, x0), r[4] = _mm512_sub_pd(wi1, x1), r[5] = _mm512_sub_pd(wi2, x2);
     r[6] = _mm512_add_pd(vj0, d0), r[7] = _mm512_add_pd(vj1, d1), r[8] = _mm512_add_pd(vj2, d2);
     r[9] = _mm512_sub_pd(wj0, x0), r[10] = _mm512_sub_pd(wj1, x1), r[11] = _mm512_sub_pd(wj2, x2);
-    *bi = speed_bound8(dot3(r[0], r[0], r[1], r[1], r[2], r[2]));
-    *bj = speed_bound8(dot3(r[6], r[6], r[7], r[7], r[8], r[8]));
+    speed_bound16(dot3(r[0], r[0], r[1], r[1], r[2], r[2]), dot3(r[6], r[6], r[7], r[7], r[8], r[8]),
+                  bi, bj);
 }
 
 /* Stores lane l of the six vectors a[0..5] (one component each) as the 48-byte row of particle
@@ -1052,7 +1063,8 @@ RG_AVX512 static double pass_simd(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG
         acc[SUM_VZ] = _mm512_add_pd(acc[SUM_VZ], v2);
         acc[SUM_V2] = _mm512_add_pd(acc[SUM_V2], x);
         acc[SUM_W2] = _mm512_add_pd(acc[SUM_W2], dot3(w0, w0, w1, w1, w2, w2));
-        __m256 b = speed_bound8(x);
+        __m256 b, unused;
+        speed_bound16(x, x, &b, &unused);
         _mm256_mask_storeu_ps(sys->s + i, m, b);
         smax = _mm512_max_pd(smax, _mm512_maskz_mov_pd(m, _mm512_cvtps_pd(b)));
     }

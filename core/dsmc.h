@@ -4,7 +4,7 @@
  * One homogeneous cell of n particles in which every pair can collide at the rate of the kernel
  * Θ(g·σ̂)(g·σ̂), i.e. at a rate ∝ |g| once σ̂ is drawn from the (ĝ·σ̂)-weighted hemisphere.
  * The collisions are the exact thinning of a majorant process: each particle carries a speed bound
- * s_k ≥ |v_k| (a float rounded up, kept current at every collision), so |g_ij| ≤ s_i + s_j.
+ * s_k ≥ |v_k| (a float at most ≈ 2^-22 above, kept current at every collision), so |g_ij| ≤ s_i + s_j.
  * A candidate picks i with probability ∝ s_i and j uniformly among the others, and accepts the
  * pair with probability |g|/(s_i + s_j): per candidate, pair {a, b} then collides with
  * probability ∝ |g_ab|. i ∝ s_i is drawn in two levels split at a speed T₀ (≈ 2.5 √T_t), as

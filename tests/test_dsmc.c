@@ -404,7 +404,8 @@ static int fast_list_holds(const rg_dsmc_system *sys)
 
 /* The speed bounds hold: s_k ≥ |v_k| for every particle and s_max ≥ every s_k, after many
  * collisions (which raise the bounds one by one) and after maintenance; and they are tight (a
- * float rounded up: at most 2^-23 relative above the speed, so the acceptance is not wasted). */
+ * float square root raised by one ulp: at most ≈ 2^-22 relative above the speed, so the
+ * acceptance is not wasted). */
 static int bounds_hold(const rg_dsmc_system *sys, double *loosest)
 {
     int ok = fast_list_holds(sys);
@@ -436,7 +437,7 @@ static void test_bounds(int simd)
     }
     CHECK(ok, "%s path: s_k >= |v_k|, s_max >= s_k for all particles, and the fast list holds "
           "every s_k > T0 once", sys.simd ? "SIMD" : "scalar");
-    CHECK(loosest > 0 && loosest < 0x1p-22, "%s path: bounds at most %.3g above the speeds",
+    CHECK(loosest > 0 && loosest < 0x1p-21, "%s path: bounds at most %.3g above the speeds",
           sys.simd ? "SIMD" : "scalar", loosest);
     rg_dsmc_system_free(&sys);
 }
