@@ -3,8 +3,9 @@
  *
  * One homogeneous cell of n particles in which every pair can collide at the rate of the kernel
  * Θ(g·σ̂)(g·σ̂), i.e. at a rate ∝ |g| once σ̂ is drawn from the (ĝ·σ̂)-weighted hemisphere.
- * The collisions are the exact thinning of a majorant process: each particle carries a speed bound
- * s_k ≥ |v_k| (a float at most ≈ 2^-22 above, kept current at every collision), so |g_ij| ≤ s_i + s_j.
+ * The collisions are the exact thinning of a majorant process: each particle carries a speed
+ * bound s_k ≥ |v_k| (a float at most ≈ 2^-22 above, kept current at every collision), so
+ * |g_ij| ≤ s_i + s_j.
  * A candidate picks i with probability ∝ s_i and j uniformly among the others, and accepts the
  * pair with probability |g|/(s_i + s_j): per candidate, pair {a, b} then collides with
  * probability ∝ |g_ab|. i ∝ s_i is drawn in two levels split at a speed T₀ (≈ 2.5 √T_t), as
@@ -15,7 +16,7 @@
  * With the weights W₀ = n T₀ and W₁ = C₁ (s_max − T₀) of the two levels (one variate u chooses
  * the level and the slot: y = u (W₀ + W₁)), every particle is kept with probability s_i/W.
  * That is the uniform-pair scheme with g_max = 2W/n, so τ keeps its formula with the weight
- * n/(2W) per candidate. Only ≈ 2.6 candidates are drawn per collision (the single level, i.e.
+ * n/(2W) per candidate. Only ≈ 2.7 candidates are drawn per collision (the single level, i.e.
  * T₀ = s_max, needs ≈ 5), and only ≈ 1.5 pair tests per collision read the particles (the rest
  * read the 4-byte bounds, which stay in cache). s_max = max s_k and the list are exact at every
  * maintenance pass; a collision that exceeds s_max raises it, one that needs the last free slots
