@@ -161,6 +161,13 @@ static void candidates_from_bits(rg_dsmc_system *sys, rg_dsmc_batch *b, int g, c
     }
 }
 
+/* Starts loading a particle's row (both lines it may straddle) into L2, not L1: the batches
+ * drawn ahead would crowd L1 (bench_dsmc at 10^6: -9 % per collision against a prefetch to L1). */
+static inline void prefetch_row(const double *a)
+{
+    __builtin_prefetch(a, 0, 2), __builtin_prefetch(a + RG_DSMC_STRIDE - 1, 0, 2);
+}
+
 /* Starts loading what the batch will need: the speed bounds of all its particles, and the
  * particles of the candidates whose first test passes with today's bounds (most still will). */
 static void prefetch_batch(const rg_dsmc_system *sys, const rg_dsmc_batch *b)
@@ -175,8 +182,7 @@ static void prefetch_batch(const rg_dsmc_system *sys, const rg_dsmc_batch *b)
         size_t keep = b->u[l] * sys->wtot - sys->w1 < (double)sys->n * (double)sys->s[i];
         const double *a = sys->p + keep * RG_DSMC_STRIDE * i,
                      *c = sys->p + keep * RG_DSMC_STRIDE * j;
-        __builtin_prefetch(a), __builtin_prefetch(a + RG_DSMC_STRIDE - 1);
-        __builtin_prefetch(c), __builtin_prefetch(c + RG_DSMC_STRIDE - 1);
+        prefetch_row(a), prefetch_row(c);
     }
 }
 
@@ -622,8 +628,7 @@ RG_AVX512 static void draw_batch_simd(rg_dsmc_system *sys, rg_dsmc_batch *b)
     _mm512_storeu_si512(gen->s[2], s2), _mm512_storeu_si512(gen->s[3], s3);
     for (int l = 0; l < np; l++) {
         const double *a = sys->p + (size_t)RG_DSMC_STRIDE * pi[l], *c = sys->p + (size_t)RG_DSMC_STRIDE * pj[l];
-        __builtin_prefetch(a), __builtin_prefetch(a + RG_DSMC_STRIDE - 1);
-        __builtin_prefetch(c), __builtin_prefetch(c + RG_DSMC_STRIDE - 1);
+        prefetch_row(a), prefetch_row(c);
     }
 }
 
