@@ -438,15 +438,16 @@ static inline int pass_end(const rg_dsmc_system *sys, int pos)
 
 /* The first test of candidate k (dsmc.h): y = u W chooses level 1 when below W₁, and then the
  * slot ⌊y/d1⌋, whose particle is kept when the rest y − slot d1 is below s_i − T₀ (empty slots
- * keep nothing); level 0 keeps particle b->i[k] when y − W₁ < n s_i. Returns whether i is kept,
- * sets the pair it settled on and *bad when s_i is not finite. The SIMD path's test_batch does
- * the same arithmetic lane by lane. */
+ * keep nothing); level 0 keeps particle b->i[k] when y − W₁ < n s_i. Returns whether i is kept;
+ * sets the pair it settled on, and for an empty slot *slot (else UINT32_MAX). The SIMD path's
+ * test_batch does the same arithmetic lane by lane. */
 static inline int first_test(const rg_dsmc_system *sys, const rg_dsmc_batch *b, int k,
-                             uint32_t *ri, uint32_t *rj, int *bad)
+                             uint32_t *ri, uint32_t *rj, uint32_t *slot_out, int *bad)
 {
     double y = b->u[k] * sys->wtot, si = 0.0;
     uint32_t i = b->i[k];
     int keep = 0;
+    *slot_out = UINT32_MAX;
     if (y < sys->w1) {
         uint32_t slot = (uint32_t)(y * sys->inv_d1);
         if (slot > sys->fast_cap - 1)
@@ -455,6 +456,8 @@ static inline int first_test(const rg_dsmc_system *sys, const rg_dsmc_batch *b, 
             i = sys->fast[slot];
             si = (double)sys->s[i];
             keep = dmax(y - (double)slot * sys->d1, 0.0) < si - (double)sys->t0;
+        } else {
+            *slot_out = slot;
         }
     } else {
         si = (double)sys->s[i];
@@ -466,52 +469,124 @@ static inline int first_test(const rg_dsmc_system *sys, const rg_dsmc_batch *b, 
     return keep;
 }
 
-/* The scalar path: candidate by candidate, the first test above, then the pair test |g|² > r²
+/* A candidate that drew an empty slot is tested again after any collision that could have
+ * filled its slot: each collision adds at most two particles to the list, so slot σ at position
+ * q is safe when σ ≥ nfast + 2 × (accepted candidates before q). Returns those to wait. */
+static inline uint64_t empty_slot_waits(const rg_dsmc_system *sys, uint64_t empty,
+                                        const uint32_t *slot, uint64_t acc)
+{
+    uint64_t wait = 0;
+    for (; empty; empty &= empty - 1) {
+        int q = __builtin_ctzll(empty);
+        uint64_t before = (uint64_t)__builtin_popcountll(acc & ((UINT64_C(1) << q) - 1));
+        wait |= (uint64_t)((uint64_t)slot[q] < (uint64_t)sys->nfast + 2 * before) << q;
+    }
+    return wait;
+}
+
+/* The scalar path: for each candidate, the first test above, then the pair test |g|² > r²
  * (s_i + s_j)² (the pair is then accepted with probability |g|/(s_i + s_j) ≤ 1), see dsmc.h,
- * each against the state the earlier ones left; the pass ends at the end of the batch, after
- * `room` collisions, or after a collision that changes W. simd_pass makes the same decisions. */
+ * each candidate against the state the earlier ones left. The first test of a pass's
+ * candidates is done for all of them without branches on its outcome (it reads only the bounds
+ * and the list), and redone for the later ones whenever a collision changes what it reads. */
+static uint64_t first_tests(const rg_dsmc_system *sys, const rg_dsmc_batch *b, int from, int end,
+                            uint32_t *ri, uint32_t *rj, uint32_t *slot, uint64_t *empty,
+                            uint64_t *bad)
+{
+    uint64_t f = 0, bd = 0, em = 0;
+    for (int k = from; k < end; k++) {
+        int bk;
+        f |= (uint64_t)first_test(sys, b, k, ri + k, rj + k, slot + k, &bk) << k;
+        bd |= (uint64_t)bk << k;
+        em |= (uint64_t)(slot[k] != UINT32_MAX) << k;
+    }
+    *bad = bd;
+    *empty = em;
+    return f;
+}
+
+/* Whether particle x may be in the signature (no false negatives). */
+#define RG_SIG_WORDS 64 /* 4096 bits of a hash of the particle index */
+
+static inline int sig_has(const uint64_t sig[RG_SIG_WORDS], uint32_t x)
+{
+    return (int)((sig[(x >> 6) & (RG_SIG_WORDS - 1)] >> (x & 63)) & 1u);
+}
+
+/* One pass over candidates pos..end−1 of b (pass_end), the same decisions as simd_pass: both
+ * tests for all of them without branches, then the accepted ones in order until one (or a
+ * candidate before it) touches a particle that an earlier collision of the pass changed. */
 static int scalar_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co, const rg_dsmc_batch *b,
                        int pos, uint64_t room, int *pos_out, uint64_t *epoch)
 {
     const double *p = sys->p;
-    int nc = 0, k = pos;
-    for (; k < RG_DSMC_BATCH; k++) {
-        uint32_t i, j;
-        int bad;
-        int keep = first_test(sys, b, k, &i, &j, &bad);
-        double sj = sys->s[j];
-        if (__builtin_expect(bad || !(sj <= FLT_MAX), 0))
-            break; /* a non-finite bound: stop rather than spin on it for ever */
-        if (!keep)
-            continue;
+    const int end = pass_end(sys, pos);
+    uint32_t ri[RG_DSMC_BATCH], rj[RG_DSMC_BATCH], slot[RG_DSMC_BATCH];
+    uint64_t bad, empty, acc = 0;
+    uint64_t first = first_tests(sys, b, pos, end, ri, rj, slot, &empty, &bad);
+    for (uint64_t f = first; f; f &= f - 1) {
+        int k = __builtin_ctzll(f);
+        uint32_t i = ri[k], j = rj[k];
+        double si = sys->s[i], sj = sys->s[j];
         const double *a = p + (size_t)RG_DSMC_STRIDE * i, *c = p + (size_t)RG_DSMC_STRIDE * j;
         double g0 = a[0] - c[0], g1 = a[1] - c[1], g2 = a[2] - c[2];
-        double gg = g0 * g0 + g1 * g1 + g2 * g2, lam = (double)sys->s[i] + sj;
-        if (__builtin_expect(!(gg <= DBL_MAX), 0))
-            break;
-        if (!(gg > b->r2[k] * (lam * lam)))
-            continue;
+        double gg = g0 * g0 + g1 * g1 + g2 * g2, lam = si + sj;
+        acc |= (uint64_t)(gg > b->r2[k] * (lam * lam)) << k;
+        bad |= (uint64_t)!(gg <= DBL_MAX && sj <= FLT_MAX) << k;
+    }
+    if (__builtin_expect(bad != 0, 0)) {
+        sys->broken = 1; /* a non-finite speed or pair: stop rather than spin on it for ever */
+        *pos_out = pos;
+        return 0;
+    }
+    if (acc == 0) {
+        *epoch += (uint64_t)(end - pos);
+        *pos_out = end;
+        return 0;
+    }
+    /* Which particles occur more than once among the pass's candidates (hashed, so a few
+     * false alarms): only those can make a later candidate wait. */
+    uint64_t once[RG_SIG_WORDS] = {0}, twice[RG_SIG_WORDS] = {0};
+    for (int q = pos; q < end; q++) {
+        uint32_t x[2] = {ri[q], rj[q]};
+        for (int e = 0; e < 2; e++) {
+            int w = (int)((x[e] >> 6) & (RG_SIG_WORDS - 1));
+            uint64_t bit = UINT64_C(1) << (x[e] & 63);
+            twice[w] |= once[w] & bit;
+            once[w] |= bit;
+        }
+    }
+    int nc = 0, last = pos;
+    uint64_t wait = empty_slot_waits(sys, empty, slot, acc);
+    for (uint64_t m = acc; m; m &= m - 1) {
+        int k = __builtin_ctzll(m);
+        if ((wait & ((UINT64_C(2) << k) - 1)) != 0)
+            break; /* k waits, or a candidate before it does */
+        uint32_t i = ri[k], j = rj[k];
         double smax_new = collide_pair(sys, co, i, j);
-        nc++;
+        nc++, last = k;
         if (__builtin_expect(majorant_changes(sys, smax_new), 0)) {
             *epoch += (uint64_t)(k + 1 - pos); /* candidates pos..k saw the old W */
             change_majorant(sys, smax_new, epoch);
             *pos_out = k + 1;
             return nc;
         }
-        if ((uint64_t)nc == room) {
-            k++;
+        if ((uint64_t)nc == room)
             break;
-        }
+        if (sig_has(twice, i) || sig_has(twice, j))
+            for (int q = k + 1; q < end; q++)
+                wait |= (uint64_t)((ri[q] == i) | (ri[q] == j) | (rj[q] == i) | (rj[q] == j))
+                        << q;
     }
-    if (k < RG_DSMC_BATCH && (uint64_t)nc < room) { /* stopped at a non-finite candidate */
-        sys->broken = 1;
-        *epoch += (uint64_t)(k - pos);
-        *pos_out = k;
-        return nc;
+    int stop;
+    if ((uint64_t)nc == room) {
+        stop = last + 1;
+    } else {
+        uint64_t again = wait | (acc & (~UINT64_C(1) << last));
+        stop = again ? __builtin_ctzll(again) : end;
     }
-    *epoch += (uint64_t)(k - pos);
-    *pos_out = k;
+    *epoch += (uint64_t)(stop - pos);
+    *pos_out = stop;
     return nc;
 }
 
@@ -935,21 +1010,6 @@ RG_AVX512 static int collide_lanes(rg_dsmc_system *sys, const rg_collision_coeff
     }
     sys->ebuf_pos += nc;
     return nc;
-}
-
-/* A candidate that drew an empty slot is tested again after any collision that could have
- * filled its slot: each collision adds at most two particles to the list, so slot σ at position
- * q is safe when σ ≥ nfast + 2 × (accepted candidates before q). Returns those to wait. */
-static inline uint64_t empty_slot_waits(const rg_dsmc_system *sys, uint64_t empty,
-                                        const uint32_t *slot, uint64_t acc)
-{
-    uint64_t wait = 0;
-    for (; empty; empty &= empty - 1) {
-        int q = __builtin_ctzll(empty);
-        uint64_t before = (uint64_t)__builtin_popcountll(acc & ((UINT64_C(1) << q) - 1));
-        wait |= (uint64_t)((uint64_t)slot[q] < (uint64_t)sys->nfast + 2 * before) << q;
-    }
-    return wait;
 }
 
 /* One pass over the unused candidates pos..end−1 of the current batch (pass_end), all tested
