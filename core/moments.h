@@ -36,6 +36,11 @@ typedef struct {
 void rg_moments_compute(const double *v, const double *w, size_t stride, size_t n, double kappa,
                         rg_moments *m, rg_histogram *hc, rg_histogram *hw);
 
+/* The same without the AVX-512 evaluation that rg_moments_compute uses where the CPU has it:
+ * the same bits (the tests compare them). */
+void rg_moments_compute_portable(const double *v, const double *w, size_t stride, size_t n,
+                                 double kappa, rg_moments *m, rg_histogram *hc, rg_histogram *hw);
+
 /* φ(x) from counts: counts[i] / (total · width) at bin centres x_i = (i + ½) width, so that
  * Σ φ_i width = 1 over all samples (the overflow counts in the total). x and phi have `bins`
  * entries. */
