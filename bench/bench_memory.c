@@ -8,6 +8,8 @@
 #include <stdlib.h>
 #include <time.h>
 
+#include "params.h"
+
 static double now(void)
 {
     struct timespec ts;
@@ -32,11 +34,11 @@ static double ns_per_read(const double *p, const uint32_t *idx, long reads, int 
 
 int main(void)
 {
-    const long sizes[] = {1000, 100000, 1000000}; /* particles, 52 bytes each */
+    const long sizes[] = {1000, 100000, 1000000}; /* particles, RG_DSMC_BYTES_PER_PARTICLE each */
     double sink = 0.0;
     printf("{\"what\":\"ns per random 64-byte line read\"");
     for (int q = 0; q < 3; q++) {
-        size_t lines = (size_t)(sizes[q] * 52 / 64) + 1;
+        size_t lines = (size_t)((double)sizes[q] * RG_DSMC_BYTES_PER_PARTICLE / 64) + 1;
         double *p = malloc(lines * 64);
         uint32_t *idx = malloc(NIDX * sizeof *idx);
         if (!p || !idx)
