@@ -122,7 +122,7 @@ static void gauss2(rg_rng *r, double *a, double *b)
 /* The speed bound of a particle with |v|² = v2: a float ≥ |v| for certain. v2 is within 2^-51
  * of |v|², the factor 1 + 2^-40 lifts it above, the conversion to float rounds up, and the
  * float square root (correctly rounded, so at most half an ulp below) is raised by one ulp: at
- * most 2^-22 above |v|. Single precision, because its square root is cheaper; the SIMD path
+ * most ≈ 2^-22 above |v|. Single precision, because its square root is cheaper; the SIMD path
  * computes the same float 16 at a time. */
 static inline float speed_bound(double v2)
 {
@@ -922,8 +922,8 @@ commit8(rg_dsmc_system *sys, const uint32_t *li, const uint32_t *lj, __mmask8 cm
     _mm256_mask_i32scatter_ps(sys->s, cm, _mm256_maskz_loadu_epi32(cm, lj), bj, 4);
 }
 
-/* The lanes of cm (bits of a 16-lane mask) whose particle x gets a bound b above T₀ and is not
- * in the fast list yet: they will add it (the flags are bytes, read 4 at a time). */
+/* The lanes of cm whose particle x gets a bound b above T₀ and is not in the fast list yet:
+ * they will add it (the flags are bytes, read 4 at a time). */
 RG_AVX512 static inline unsigned fast_adds8(const rg_dsmc_system *sys, const uint32_t *x,
                                             __mmask8 cm, __m256 b)
 {
@@ -1014,9 +1014,10 @@ RG_AVX512 static int collide_lanes(rg_dsmc_system *sys, const rg_collision_coeff
 
 /* One pass over the unused candidates pos..end−1 of the current batch (pass_end), all tested
  * against the current state. The accepted ones before the first candidate that shares a particle
- * with an earlier accepted one (it must see that collision first) are independent: up to RG_DSMC_LANES of
- * them collide together (collide_lanes). Returns the collisions done; *pos_out is where the next
- * pass starts, and *epoch counts the candidates consumed against the current s_max. */
+ * with an earlier accepted one (it must see that collision first) are independent: up to
+ * RG_DSMC_LANES of them collide together (collide_lanes). Returns the collisions done; *pos_out
+ * is where the next pass starts, and *epoch counts the candidates consumed against the current
+ * W. */
 RG_AVX512 static int simd_pass(rg_dsmc_system *sys, const rg_collision_coeffs *co,
                                const rg_dsmc_batch *b, int pos, uint64_t room, int *pos_out,
                                uint64_t *epoch)
