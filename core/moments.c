@@ -168,6 +168,7 @@ RG_MOMENTS_AVX512 static void pass2_simd(const double *v, const double *w, size_
 static void compute(const double *v, const double *w, size_t stride, size_t n, double kappa,
                     rg_moments *m, rg_histogram *hc, rg_histogram *hw, int simd)
 {
+    (void)simd; /* (only x86-64 has the AVX-512 evaluation) */
     /* Pass 1: mean velocity and the two temperatures. */
     double s1[S1_N][LANES], s2[S2_N][LANES];
     memset(s1, 0, sizeof s1);
