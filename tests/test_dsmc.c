@@ -473,10 +473,12 @@ static void test_simd_matches_scalar(void)
         printf("note: this CPU has no AVX-512; only the scalar path runs here\n");
         return;
     }
-    const int64_t sizes[] = {2, 3, 17, 400, 20000, 3000};
+    /* (300000: large enough for the prefetching of the batches drawn ahead; one N only) */
+    const int64_t sizes[] = {2, 3, 17, 400, 20000, 3000, 300000};
     const double params[][3] = {{0.9, 0.0, 1.0}, {0.5, 0.5, 0.3}, {1.0, 1.0, 2.0},
-                                {0.9, -1.0, 1.0}, {0.2, -0.8, 1.0}, {1.0, 1.0, 50.0}};
-    for (int q = 0; q < 6; q++) {
+                                {0.9, -1.0, 1.0}, {0.2, -0.8, 1.0}, {1.0, 1.0, 50.0},
+                                {0.9, 0.5, 1.0}};
+    for (int q = 0; q < 7; q++) {
         rg_dsmc_system s[2];
         rg_error err;
         int ok = 1;
@@ -493,7 +495,8 @@ static void test_simd_matches_scalar(void)
             continue;
         uint64_t x = 12345 + (uint64_t)q;
         int same = 1, cycle = 0;
-        uint64_t total = (uint64_t)(40.0 * (double)sizes[q]) + 200;
+        uint64_t total = sizes[q] > 100000 ? (uint64_t)sizes[q]
+                                           : (uint64_t)(40.0 * (double)sizes[q]) + 200;
         while (s[0].collisions < total && same) {
             x = x * 6364136223846793005ULL + 1442695040888963407ULL;
             uint64_t m = (x >> 33) % (uint64_t)(sizes[q] + 40) + 1;
