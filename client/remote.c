@@ -174,6 +174,22 @@ static int reply_status(int rc, const rg_reply *r)
     return r->status >= 400 && r->status < 500 ? RG_EXIT_USAGE : RG_EXIT_FAIL;
 }
 
+/* POSTs the JSON document body (taken: freed here) to path. Returns the exit code; on
+ * RG_EXIT_OK *r holds the answer (rg_reply_free), else nothing is left to free. */
+static int post_json(rg_conn *c, const char *path, json_t *body, rg_reply *r)
+{
+    char *text = rg_json_dump(body);
+    json_decref(body);
+    if (text == NULL)
+        return RG_EXIT_FAIL;
+    int rc = rg_conn_request(c, "POST", path, text, r);
+    free(text);
+    int ex = reply_status(rc, r);
+    if (ex != RG_EXIT_OK)
+        rg_reply_free(r);
+    return ex;
+}
+
 /* One request whose answer is printed as it came (on success) — status, result, cancel, … */
 static int request_and_print(rg_conn *c, const char *method, const char *path, const char *body)
 {
@@ -497,18 +513,10 @@ static int cmd_sweep(rg_conn *c, opts *o)
             sweep_axis(body, "alpha");
             sweep_axis(body, "beta");
         }
-        char *text = rg_json_dump(body);
-        json_decref(body);
-        if (text == NULL)
-            return RG_EXIT_FAIL;
         rg_reply r;
-        int rc = rg_conn_request(c, "POST", "/v1/sweeps", text, &r);
-        free(text);
-        int ex = reply_status(rc, &r);
-        if (ex != RG_EXIT_OK) {
-            rg_reply_free(&r);
+        int ex = post_json(c, "/v1/sweeps", body, &r);
+        if (ex != RG_EXIT_OK)
             return ex;
-        }
         json_t *sw = json_loadb(r.body, r.len, 0, NULL);
         if (id_text(json_object_get(sw, "id"), id, sizeof id) != 0) {
             rg_client_print_error("bad_response", "the sweep answer has no id", "id");
@@ -555,18 +563,10 @@ static int cmd_submit(rg_conn *c, opts *o)
     json_t *body = rg_client_job_body(o->nrest, o->rest, NULL);
     if (body == NULL)
         return RG_EXIT_USAGE;
-    char *text = rg_json_dump(body);
-    json_decref(body);
-    if (text == NULL)
-        return RG_EXIT_FAIL;
     rg_reply r;
-    int rc = rg_conn_request(c, "POST", "/v1/jobs", text, &r);
-    free(text);
-    int ex = reply_status(rc, &r);
-    if (ex != RG_EXIT_OK) {
-        rg_reply_free(&r);
+    int ex = post_json(c, "/v1/jobs", body, &r);
+    if (ex != RG_EXIT_OK)
         return ex;
-    }
     if (!o->wait) {
         print_text(stdout, r.body, r.len);
         rg_reply_free(&r);
