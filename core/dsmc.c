@@ -934,6 +934,13 @@ RG_AVX512 static inline unsigned fast_adds8(const rg_dsmc_system *sys, const uin
     return (unsigned)(cm & out & _mm256_cmp_ps_mask(b, _mm256_set1_ps(sys->t0), _CMP_GT_OQ));
 }
 
+/* The lanes of chain c (lanes 8c..8c+7) among the first np. */
+static inline __mmask8 chain_mask(int np, int c)
+{
+    int left = np - RG_RNG_LANES * c;
+    return left >= RG_RNG_LANES ? 0xff : left > 0 ? (__mmask8)((1u << left) - 1u) : 0;
+}
+
 /* The collisions of up to RG_DSMC_LANES pairs (lanes 0..np−1, distinct particles): independent
  * 8-lane chains, so that the processor overlaps their latency. Commits the lanes up to the first
  * after which W must change (its new speed bound exceeds s_max, or the fast list has fewer than
@@ -951,8 +958,7 @@ RG_AVX512 static int collide_lanes(rg_dsmc_system *sys, const rg_collision_coeff
     __m512d r[NCH][12];
     __m256 bi[NCH], bj[NCH];
     for (int c = 0; c < NCH; c++) {
-        int left = np - RG_RNG_LANES * c;
-        m[c] = left >= RG_RNG_LANES ? 0xff : left > 0 ? (__mmask8)((1u << left) - 1u) : 0;
+        m[c] = chain_mask(np, c);
         if (m[c]) /* (the processor runs the chains alongside each other: independent data) */
             collide8(sys, co, li + RG_RNG_LANES * c, lj + RG_RNG_LANES * c, m[c],
                      ep + RG_RNG_LANES * c, r[c], &bi[c], &bj[c]);
@@ -990,8 +996,7 @@ RG_AVX512 static int collide_lanes(rg_dsmc_system *sys, const rg_collision_coeff
         double mv[RG_DSMC_LANES];
         for (int c = 0; c < NCH; c++) {
             _mm512_storeu_pd(mv + RG_RNG_LANES * c, mx[c]);
-            int left = nc - RG_RNG_LANES * c;
-            m[c] = left >= RG_RNG_LANES ? 0xff : left > 0 ? (__mmask8)((1u << left) - 1u) : 0;
+            m[c] = chain_mask(nc, c);
         }
         *raise_m = mv[nc - 1];
         *changed = 1;
