@@ -1235,6 +1235,23 @@ static double lane_total(const double x[RG_RNG_LANES])
     return ((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (x[6] + x[7]));
 }
 
+/* Brings τ up to date with the transport temperature T_t (in the current units of v) of the
+ * present state: over the stretch since the last update each candidate adds 1/g_max with
+ * g_max = 2W/n, the majorant of the uniform-pair scheme with the same acceptance per candidate
+ * (dsmc.h); dτ per unit of that sum is (4/√π) √T_t / n (the candidates form a Poisson process of
+ * rate n²πσ²χ g_max/(2V), against ν = 2nσ²χ√(πT_t), DESIGN.md §2 "Time"); √T_t is taken as the
+ * logarithmic mean of its values at the two updates, exact for an exponential decay. */
+static void advance_tau(rg_dsmc_system *sys, double T_t)
+{
+    double sT = sqrt(T_t), a = sys->sqrtT_last;
+    if (a > 0.0) {
+        double lm = fabs(a - sT) < 1e-9 * a ? 0.5 * (a + sT) : (a - sT) / log(a / sT);
+        sys->tau += 4.0 / sqrt(M_PI) * lm * sys->inv_g_sum / (double)sys->n;
+    }
+    sys->inv_g_sum = 0.0;
+    sys->sqrtT_last = sT;
+}
+
 void rg_dsmc_maintain(rg_dsmc_system *sys)
 {
     int64_t n = sys->n;
@@ -1265,18 +1282,7 @@ void rg_dsmc_maintain(rg_dsmc_system *sys)
         }
         rebound = 1;
     }
-    /* τ over the stretch since the last pass: each candidate adds 1/g_max with g_max = 2 s_max,
-     * the majorant of the uniform-pair scheme with the same acceptance per candidate (dsmc.h);
-     * dτ per unit of that sum is (4/√π) √T_t / n (the candidates form a Poisson process of rate
-     * n²πσ²χ g_max/(2V), against ν = 2nσ²χ√(πT_t), DESIGN.md §2 "Time"); √T_t is taken as the
-     * logarithmic mean of its values at the two passes, exact for an exponential decay. */
-    double sT = sqrt(T_t), a = sys->sqrtT_last;
-    if (a > 0.0) {
-        double lm = fabs(a - sT) < 1e-9 * a ? 0.5 * (a + sT) : (a - sT) / log(a / sT);
-        sys->tau += 4.0 / sqrt(M_PI) * lm * sys->inv_g_sum / (double)n;
-    }
-    sys->inv_g_sum = 0.0;
-    sys->sqrtT_last = sT;
+    advance_tau(sys, T_t);
     double T = 0.5 * (T_t + T_r);
     if (T < sys->rescale_below && T > 0.0) {
         /* Multiply by 2^k with 4^k T ≈ 1: exact, so nothing but the exponent changes. */
@@ -1342,7 +1348,9 @@ static double now_seconds(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* Records grid point k of replica r (right after a maintenance pass, so τ is current). */
+/* Records grid point k of replica r; brings τ up to date with the measured T_t first (the
+ * majorant is left as the last maintenance pass made it: refreshing it at every point of a
+ * dense grid would cost a pass over the particles each time). */
 static void record(run_state *st, rg_dsmc_system *sys, int r, int k)
 {
     rg_dsmc_result *res = st->res;
@@ -1356,6 +1364,7 @@ static void record(run_state *st, rg_dsmc_system *sys, int r, int k)
         phc = &hc, phw = &hw;
     }
     rg_dsmc_measure(sys, &m, phc, phw);
+    advance_tau(sys, ldexp(m.T_t, 2 * sys->scale_exp)); /* (in the units of v: exact) */
     double *q = res->q + ((size_t)r * (size_t)res->samples + (size_t)k) * RG_DSMC_NQ;
     q[RG_DQ_THETA] = m.theta, q[RG_DQ_A20] = m.a20, q[RG_DQ_A02] = m.a02;
     q[RG_DQ_A11] = m.a11, q[RG_DQ_A00_1] = m.a00_1;
@@ -1391,11 +1400,9 @@ static int run_replica(run_state *st, rg_dsmc_system *sys, int r)
         __atomic_fetch_add(&st->progress, next - cur, __ATOMIC_RELAXED);
         if (cancelled(st))
             return 1;
-        int maintained = 0;
         if (sys->collisions == next_maint) {
             rg_dsmc_maintain(sys);
             next_maint += st->maint_step;
-            maintained = 1;
         }
         if (sys->broken) {
             pthread_mutex_lock(&st->lock);
@@ -1408,13 +1415,8 @@ static int run_replica(run_state *st, rg_dsmc_system *sys, int r)
             pthread_mutex_unlock(&st->lock);
             return 1;
         }
-        while (k < cfg->samples && st->targets[k] == sys->collisions) {
-            if (!maintained) { /* keep g_max tight at every output point too */
-                rg_dsmc_maintain(sys);
-                maintained = 1;
-            }
+        while (k < cfg->samples && st->targets[k] == sys->collisions)
             record(st, sys, r, k++);
-        }
     }
     return 0;
 }

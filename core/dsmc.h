@@ -24,11 +24,13 @@
  * the cooling and does not decay. Time is N = accepted binary collisions / n.
  *
  * Memory: v and ω as 6 doubles (48 bytes), the 4-byte bound, a 4-byte slot of the fast list and
- * a 1-byte flag: 57 bytes per particle (RG_DSMC_BYTES_PER_PARTICLE). Every ~N/2 (and at every
- * output point) a maintenance pass subtracts the mean velocity, recomputes the bounds, s_max, T₀
- * and the fast list and, when the temperature has fallen below a threshold, multiplies all v and
- * ω by a power of two (exact in floating point, so the reduced quantities are bit-identical with
- * or without it); the accumulated exponent gives absolute T_t, T_r.
+ * a 1-byte flag: 57 bytes per particle (RG_DSMC_BYTES_PER_PARTICLE). Every ~N/2 a maintenance
+ * pass subtracts the mean velocity, recomputes the bounds, s_max, T₀ and the fast list and, when
+ * the temperature has fallen below a threshold, multiplies all v and ω by a power of two (exact
+ * in floating point, so the reduced quantities are bit-identical with or without it); the
+ * accumulated exponent gives absolute T_t, T_r. τ is brought up to date at every maintenance
+ * pass and at every output point (from the measured T_t; the output points leave the majorant
+ * alone, so a dense grid costs one pass over the particles per point, not two).
  *
  * R replicas run on independent xoshiro256++ streams (replica r: the seed's state long-jumped
  * r times, 2^192 steps each; its generators are that state jumped 0…17 times) in parallel

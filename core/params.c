@@ -34,7 +34,7 @@ int rg_kind_from_name(const char *name)
 
 const char *rg_engine_version(rg_kind kind)
 {
-    return kind == RG_KIND_DSMC ? "dsmc-3" : "theory-1";
+    return kind == RG_KIND_DSMC ? "dsmc-4" : "theory-1";
 }
 
 /* The fields a body may hold, per kind. A field not listed for the job's kind is refused, so a
