@@ -231,6 +231,35 @@ static void test_tau(void)
     rg_dsmc_result_free(&res);
 }
 
+/* The output grid only reads the state: a grid with extra points in between gives the same
+ * trajectory, so the same bits at the common points (τ aside: its integration follows the
+ * points). */
+static void test_grid_reads_only(void)
+{
+    double coarse[3] = {1, 2, 4}, fine[7] = {0.25, 1, 1.5, 2, 2.1, 3, 4};
+    rg_dsmc_config c1 = config(0.8, 0.2, 3000, 2, coarse, 3), c2 = config(0.8, 0.2, 3000, 2, fine, 7);
+    rg_dsmc_result r1, r2;
+    rg_error err;
+    if (!CHECK(rg_dsmc_run(&c1, NULL, &r1, &err) == RG_OK, "coarse run"))
+        return;
+    if (!CHECK(rg_dsmc_run(&c2, NULL, &r2, &err) == RG_OK, "fine run")) {
+        rg_dsmc_result_free(&r1);
+        return;
+    }
+    static const int at[3] = {1, 3, 6}; /* coarse point k is fine point at[k] */
+    int same = 1;
+    for (int r = 0; r < 2; r++)
+        for (int k = 0; k < 3; k++)
+            for (int q = 0; q < RG_DSMC_NQ; q++)
+                if (q != RG_DQ_TAU && rg_dsmc_q(&r1, r, k, q) != rg_dsmc_q(&r2, r, at[k], q))
+                    same = 0;
+    CHECK(same, "extra grid points leave the moments at the common points bit-identical");
+    CHECK_NEAR(rg_dsmc_q(&r2, 0, 6, RG_DQ_TAU) / rg_dsmc_q(&r1, 0, 2, RG_DQ_TAU), 1.0, 1e-3,
+               "tau at N = 4 from either grid");
+    rg_dsmc_result_free(&r1);
+    rg_dsmc_result_free(&r2);
+}
+
 typedef struct {
     pthread_t caller;
     int calls, other_thread, cancel_after;
@@ -631,6 +660,7 @@ int main(void)
     test_rescale();
     test_acceptance();
     test_tau();
+    test_grid_reads_only();
     test_cancel();
     test_refusals();
     test_window_source();
