@@ -2,7 +2,9 @@
  * particles, memory per particle, and the speed-up from 1 to 2 threads (two replicas).
  * Prints one JSON object (and the scalar path's loop rate when the AVX-512 path is in use).
  * Timings are wall clock on a possibly shared machine, so every figure is the best of three runs
- * (noise only ever slows a run down).
+ * (noise only ever slows a run down). To compare machines, it also prints the loop at 3·10^4
+ * particles (1.7 MB: in L2 on most server cores, so the loop without its memory misses) and the
+ * core clock measured with a chain of dependent adds, hence cycles per collision.
  *   build/bench_dsmc [collisions_per_particle]   (default 20; the 10^6 loop runs half of it) */
 #include <math.h>
 #include <stdio.h>
@@ -16,6 +18,28 @@ static double now(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The core clock in GHz, from a chain of dependent integer adds (one per cycle on current x86
+ * cores); NaN elsewhere. Best of three. */
+static double clock_ghz(void)
+{
+#if defined(__x86_64__) && defined(__GNUC__)
+    double best = 0.0;
+    for (int rep = 0; rep < 3; rep++) {
+        const long n = 300000000;
+        unsigned long x = 0;
+        double t0 = now();
+        for (long i = 0; i < n; i++)
+            __asm__ volatile("add $1, %0" : "+r"(x));
+        double ghz = (double)n / (now() - t0) * 1e-9;
+        if (ghz > best && x == (unsigned long)n)
+            best = ghz;
+    }
+    return best;
+#else
+    return NAN;
+#endif
 }
 
 /* Collisions per second of one replica in the bare loop (collisions and the maintenance passes,
@@ -69,12 +93,13 @@ int main(int argc, char **argv)
 {
     double Nmax = argc > 1 ? atof(argv[1]) : 20.0;
     int simd = rg_dsmc_simd_available();
-    double acc5 = NAN, acc6 = NAN, r5 = 0, r6 = 0, s5 = 0, t1 = 0, t2 = 0, w1 = INFINITY,
+    double acc5 = NAN, acc6 = NAN, acc3 = NAN, r5 = 0, r6 = 0, r3 = 0, s5 = 0, t1 = 0, t2 = 0, w1 = INFINITY,
            w2 = INFINITY;
     for (int rep = 0; rep < 3; rep++) {
         double a, b, w;
         r5 = fmax(r5, loop_rate(100000, Nmax, 1, &acc5));
         r6 = fmax(r6, loop_rate(1000000, Nmax / 2, 1, &acc6));
+        r3 = fmax(r3, loop_rate(30000, Nmax, 1, &acc3));
         if (simd)
             s5 = fmax(s5, loop_rate(100000, Nmax / 4, 0, &a));
         a = run_rate(100000, Nmax, 1, &w);
@@ -84,9 +109,13 @@ int main(int argc, char **argv)
         if (w < w2)
             w2 = w, t2 = b;
     }
+    double ghz = clock_ghz();
     printf("{\"collisions_per_particle\":%g,\"simd\":%s,"
-           "\"per_core_loop\":{\"1e5\":%.4g,\"1e6\":%.4g},",
-           Nmax, simd ? "\"avx512\"" : "null", r5, r6);
+           "\"per_core_loop\":{\"1e5\":%.4g,\"1e6\":%.4g,\"3e4\":%.4g},",
+           Nmax, simd ? "\"avx512\"" : "null", r5, r6, r3);
+    if (isfinite(ghz))
+        printf("\"clock_ghz\":%.3g,\"cycles_per_collision\":{\"1e5\":%.0f,\"1e6\":%.0f,\"3e4\":%.0f},",
+               ghz, ghz * 1e9 / r5, ghz * 1e9 / r6, ghz * 1e9 / r3);
     if (simd)
         printf("\"per_core_loop_scalar_path\":{\"1e5\":%.4g},", s5);
     printf("\"acceptance_per_candidate\":{\"1e5\":%.4f,\"1e6\":%.4f},"
