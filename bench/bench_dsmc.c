@@ -93,8 +93,8 @@ int main(int argc, char **argv)
 {
     double Nmax = argc > 1 ? atof(argv[1]) : 20.0;
     int simd = rg_dsmc_simd_available();
-    double acc5 = NAN, acc6 = NAN, acc3 = NAN, r5 = 0, r6 = 0, r3 = 0, s5 = 0, t1 = 0, t2 = 0, w1 = INFINITY,
-           w2 = INFINITY;
+    double acc5 = NAN, acc6 = NAN, acc3 = NAN, r5 = 0, r6 = 0, r3 = 0, s5 = 0, t1 = 0, t2 = 0,
+           w1 = INFINITY, w2 = INFINITY;
     for (int rep = 0; rep < 3; rep++) {
         double a, b, w;
         r5 = fmax(r5, loop_rate(100000, Nmax, 1, &acc5));
@@ -114,7 +114,8 @@ int main(int argc, char **argv)
            "\"per_core_loop\":{\"1e5\":%.4g,\"1e6\":%.4g,\"3e4\":%.4g},",
            Nmax, simd ? "\"avx512\"" : "null", r5, r6, r3);
     if (isfinite(ghz))
-        printf("\"clock_ghz\":%.3g,\"cycles_per_collision\":{\"1e5\":%.0f,\"1e6\":%.0f,\"3e4\":%.0f},",
+        printf("\"clock_ghz\":%.3g,"
+               "\"cycles_per_collision\":{\"1e5\":%.0f,\"1e6\":%.0f,\"3e4\":%.0f},",
                ghz, ghz * 1e9 / r5, ghz * 1e9 / r6, ghz * 1e9 / r3);
     if (simd)
         printf("\"per_core_loop_scalar_path\":{\"1e5\":%.4g},", s5);
