@@ -3,7 +3,7 @@
  * Prints one JSON object (and the scalar path's loop rate when the AVX-512 path is in use).
  * Timings are wall clock on a possibly shared machine, so every figure is the best of three runs
  * (noise only ever slows a run down). To compare machines, it also prints the loop at 3·10^4
- * particles (1.7 MB: in L2 on most server cores, so the loop without its memory misses) and the
+ * particles (1.7 MB: within a 2 MB L2, so the loop nearly without its memory misses) and the
  * core clock measured with a chain of dependent adds, hence cycles per collision.
  *   build/bench_dsmc [collisions_per_particle]   (default 20; the 10^6 loop runs half of it) */
 #include <math.h>
@@ -119,11 +119,11 @@ int main(int argc, char **argv)
                ghz, ghz * 1e9 / r5, ghz * 1e9 / r6, ghz * 1e9 / r3);
     if (simd)
         printf("\"per_core_loop_scalar_path\":{\"1e5\":%.4g},", s5);
-    printf("\"acceptance_per_candidate\":{\"1e5\":%.4f,\"1e6\":%.4f},"
+    printf("\"acceptance_per_candidate\":{\"1e5\":%.4f,\"1e6\":%.4f,\"3e4\":%.4f},"
            "\"bytes_per_particle\":%g,"
            "\"run_2_replicas_1e5\":{\"threads_1\":{\"collisions_per_second\":%.4g,\"wall\":%.3f},"
            "\"threads_2\":{\"collisions_per_second\":%.4g,\"wall\":%.3f},\"speedup\":%.3f},"
            "\"note\":\"best of 3, wall clock on a shared 2-core machine: noisy\"}\n",
-           acc5, acc6, RG_DSMC_BYTES_PER_PARTICLE, t1, w1, t2, w2, w1 / w2);
+           acc5, acc6, acc3, RG_DSMC_BYTES_PER_PARTICLE, t1, w1, t2, w2, w1 / w2);
     return 0;
 }
