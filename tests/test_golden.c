@@ -1,0 +1,127 @@
+/* test_golden.c — result documents of a fixed list of theory and DSMC jobs against stored copies.
+ *
+ * tests/golden/jobs.jsonl holds one job per line; tests/golden/NN.json the document that job
+ * gave when the file was written (reals with 17 significant digits, so every bit is kept). A
+ * change that is meant to leave the numbers alone (a restructuring, an exact rescaling) must
+ * leave every value in these files equal bit for bit. New keys in today's document are allowed
+ * (a document may grow); a key that is gone or a value that differs fails. Timings, the thread
+ * count and the engine version are not compared.
+ *
+ *   build/test_golden --write   rewrites the stored copies (only when numbers are meant to change,
+ *                               saying why in the commit). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "job.h"
+#include "params.h"
+#include "testlib.h"
+
+#ifndef RG_SOURCE_DIR
+#error "RG_SOURCE_DIR must name the source tree"
+#endif
+
+static const char *const volatile_keys[] = {"wall_seconds", "collisions_per_second",
+                                            "threads_used", "engine_version"};
+
+static int is_volatile(const char *key)
+{
+    for (size_t i = 0; i < sizeof volatile_keys / sizeof *volatile_keys; i++)
+        if (strcmp(key, volatile_keys[i]) == 0)
+            return 1;
+    return 0;
+}
+
+/* Every value of `want` present and equal in `got` (reals bit for bit); reports the first
+ * difference under path. */
+static int subset_equal(const json_t *want, const json_t *got, char *path, size_t cap)
+{
+    if (json_is_object(want)) {
+        if (!json_is_object(got))
+            return 0;
+        size_t len = strlen(path);
+        const char *key;
+        json_t *w;
+        json_object_foreach((json_t *)want, key, w) {
+            if (is_volatile(key))
+                continue;
+            snprintf(path + len, cap - len, ".%s", key);
+            if (!subset_equal(w, json_object_get(got, key), path, cap))
+                return 0;
+            path[len] = '\0';
+        }
+        return 1;
+    }
+    if (json_is_array(want)) {
+        if (!json_is_array(got) || json_array_size(got) != json_array_size(want))
+            return 0;
+        size_t len = strlen(path);
+        for (size_t i = 0; i < json_array_size(want); i++) {
+            snprintf(path + len, cap - len, "[%zu]", i);
+            if (!subset_equal(json_array_get(want, i), json_array_get(got, i), path, cap))
+                return 0;
+            path[len] = '\0';
+        }
+        return 1;
+    }
+    if (json_is_number(want)) /* 17 digits read back exactly; an integer equals its real */
+        return json_is_number(got) && json_number_value(want) == json_number_value(got);
+    return json_equal((json_t *)want, (json_t *)got);
+}
+
+static json_t *run_job(const char *line, int lineno)
+{
+    rg_params p;
+    rg_error err;
+    json_t *doc = NULL;
+    if (!CHECK(rg_params_from_text(line, strlen(line), NULL, &p, &err) == RG_OK,
+               "job %d does not parse: %s", lineno, err.message))
+        return NULL;
+    p.threads = 2; /* any thread count gives the same bits */
+    if (!CHECK(rg_job_run(&p, NULL, &doc, &err) == RG_OK, "job %d failed: %s", lineno,
+               err.message))
+        return NULL;
+    return doc;
+}
+
+int main(int argc, char **argv)
+{
+    int write = argc > 1 && strcmp(argv[argc - 1], "--write") == 0;
+    const char *dir = RG_SOURCE_DIR "/tests/golden";
+    char path[512];
+    snprintf(path, sizeof path, "%s/jobs.jsonl", dir);
+    FILE *f = fopen(path, "r");
+    if (!CHECK(f != NULL, "cannot open %s", path))
+        return rg_test_done();
+    char line[4096];
+    int n = 0;
+    while (fgets(line, sizeof line, f)) {
+        if (line[0] != '{')
+            continue;
+        n++;
+        json_t *doc = run_job(line, n);
+        if (doc == NULL)
+            continue;
+        snprintf(path, sizeof path, "%s/%02d.json", dir, n);
+        if (write) {
+            CHECK(json_dump_file(doc, path, JSON_INDENT(1) | JSON_PRESERVE_ORDER |
+                                                 JSON_REAL_PRECISION(17)) == 0,
+                  "cannot write %s", path);
+        } else {
+            json_error_t je;
+            json_t *want = json_load_file(path, 0, &je);
+            char where[256] = "";
+            if (CHECK(want != NULL, "cannot read %s: %s", path, je.text))
+                CHECK(subset_equal(want, doc, where, sizeof where),
+                      "job %d (%s): the document differs from the stored one at %s", n,
+                      json_string_value(json_object_get(doc, "kind")),
+                      where[0] ? where : "(top)");
+            json_decref(want);
+        }
+        json_decref(doc);
+    }
+    fclose(f);
+    CHECK(n >= 10, "only %d golden jobs", n);
+    return rg_test_done();
+}
