@@ -21,7 +21,8 @@ _Static_assert(RG_DSMC_STRIDE * sizeof(double) + sizeof(float) + sizeof(uint32_t
                "RG_DSMC_BYTES_PER_PARTICLE must match the particle layout");
 
 const char *const rg_dsmc_quantity_names[RG_DSMC_NQ] = {
-    "theta", "a20", "a02", "a11", "a00_1", "T_t", "T_r", "c6", "w6", "c8", "w8", "tau"};
+    "theta", "a20", "a02", "a11", "a00_1", "T_t", "T_r", "c6", "w6", "c8", "w8", "tau",
+    "ln_T_t", "ln_T_r", "candidates"};
 
 /* ---------------------------------------------------------------- one replica */
 
@@ -311,7 +312,7 @@ rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, do
     sys->sqrtT_last = 0.0;
     sys->scale_exp = 0;
     if (sys->rescale_below <= 0.0)
-        sys->rescale_below = 1e-60;
+        sys->rescale_below = RG_DSMC_RESCALE_BELOW;
     sys->max_mean_rel = 0.0;
     rg_dsmc_maintain(sys);
     sys->max_mean_rel = 0.0; /* the initial subtraction above is not a momentum drift */
@@ -608,12 +609,18 @@ void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count)
 #endif
     const rg_collision_coeffs co = sys->coeffs;
     uint64_t done = 0, cand = 0, epoch = 0;
+    unsigned passes = 0;
     while (done < count && !sys->broken) {
         const rg_dsmc_batch *b = current_batch(sys);
         int pos = sys->ring_pos, next;
         done += (uint64_t)pass(sys, &co, b, pos, count - done, &next, &epoch);
         cand += (uint64_t)(next - pos);
         sys->ring_pos = next;
+        /* A cancel must get through whatever the acceptance is: every 2^10 passes (≤ 65536
+         * candidates, well under a millisecond), not every so many collisions. */
+        if ((++passes & 1023) == 0 && sys->cancel &&
+            __atomic_load_n(sys->cancel, __ATOMIC_RELAXED))
+            break;
     }
     sys->inv_g_sum += (double)epoch * sys->inv_gmax;
     sys->collisions += done;
@@ -1283,16 +1290,23 @@ void rg_dsmc_maintain(rg_dsmc_system *sys)
         rebound = 1;
     }
     advance_tau(sys, T_t);
-    double T = 0.5 * (T_t + T_r);
-    if (T < sys->rescale_below && T > 0.0) {
-        /* Multiply by 2^k with 4^k T ≈ 1: exact, so nothing but the exponent changes. */
-        int k = (int)floor(-0.5 * log2(T));
-        double f = ldexp(1.0, k);
-        for (int64_t i = 0; i < RG_DSMC_STRIDE * n; i++)
-            p[i] *= f;
-        sys->sqrtT_last *= f;
-        sys->scale_exp += k;
-        rebound = 1;
+    /* The float speed bounds leave the normal range (FLT_MIN ≈ 1e-38) when |v|² does, and a
+     * bound of a subnormal is still a bound but far above |v|: the majorant then accepts almost
+     * nothing. So T_t (in the units of v) is kept within a factor rescale_below of 1 — at 2^-40
+     * a particle would need |v|² < 1e-26 T_t, probability ~1e-39, to reach a subnormal bound —
+     * by a multiplication by 2^k with 4^k T_t ≈ 1. A power of two is exact, so nothing but the
+     * exponent changes: every reduced quantity keeps its bits. */
+    if (T_t > 0.0 && isfinite(T_t) &&
+        (T_t < sys->rescale_below || T_t * sys->rescale_below > 1.0)) {
+        int k = (int)floor(-0.5 * log2(T_t));
+        if (k != 0) {
+            double f = ldexp(1.0, k);
+            for (int64_t i = 0; i < RG_DSMC_STRIDE * n; i++)
+                p[i] *= f;
+            sys->sqrtT_last *= f;
+            sys->scale_exp += k;
+            rebound = 1;
+        }
     }
     if (rebound) /* the velocities changed: their bounds again (the sums are not needed) */
         smax = sums_and_bounds(sys, sums);
@@ -1307,13 +1321,31 @@ void rg_dsmc_maintain(rg_dsmc_system *sys)
     set_majorant(sys);
 }
 
-void rg_dsmc_measure(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
-                     rg_histogram *hw)
+/* The moments with T_t, T_r in the units of v (× 4^scale_exp): always O(1), never underflowing. */
+static void measure_scaled(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
+                           rg_histogram *hw)
 {
     rg_moments_compute(sys->v, sys->w, RG_DSMC_STRIDE, (size_t)sys->n, sys->coeffs.kappa, m, hc,
                        hw);
+}
+
+void rg_dsmc_measure(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
+                     rg_histogram *hw)
+{
+    measure_scaled(sys, m, hc, hw);
     m->T_t = ldexp(m->T_t, -2 * sys->scale_exp);
     m->T_r = ldexp(m->T_r, -2 * sys->scale_exp);
+}
+
+double rg_dsmc_ln_T(const rg_dsmc_system *sys, double T_scaled)
+{
+    /* From the absolute value while it is a normal double, so that when and by how much the
+     * velocities were rescaled changes no bit; past that from the scaled value and the
+     * exponent. */
+    double T = ldexp(T_scaled, -2 * sys->scale_exp);
+    if (T >= DBL_MIN)
+        return log(T);
+    return log(T_scaled) - 2.0 * M_LN2 * (double)sys->scale_exp;
 }
 
 /* ---------------------------------------------------------------- the replicas */
@@ -1363,12 +1395,17 @@ static void record(run_state *st, rg_dsmc_system *sys, int r, int k)
         hw.counts = res->hist_w + (size_t)r * (size_t)(res->hist_w_bins + 1);
         phc = &hc, phw = &hw;
     }
-    rg_dsmc_measure(sys, &m, phc, phw);
-    advance_tau(sys, ldexp(m.T_t, 2 * sys->scale_exp)); /* (in the units of v: exact) */
+    measure_scaled(sys, &m, phc, phw);
+    advance_tau(sys, m.T_t);
     double *q = res->q + ((size_t)r * (size_t)res->samples + (size_t)k) * RG_DSMC_NQ;
     q[RG_DQ_THETA] = m.theta, q[RG_DQ_A20] = m.a20, q[RG_DQ_A02] = m.a02;
     q[RG_DQ_A11] = m.a11, q[RG_DQ_A00_1] = m.a00_1;
-    q[RG_DQ_T_T] = m.T_t, q[RG_DQ_T_R] = m.T_r;
+    /* Absolute temperatures: as doubles (0 once they underflow, near N ≈ 700 at α = 0.5) and
+     * as logarithms, which hold at any N. */
+    q[RG_DQ_T_T] = ldexp(m.T_t, -2 * sys->scale_exp);
+    q[RG_DQ_T_R] = ldexp(m.T_r, -2 * sys->scale_exp);
+    q[RG_DQ_LN_T_T] = rg_dsmc_ln_T(sys, m.T_t), q[RG_DQ_LN_T_R] = rg_dsmc_ln_T(sys, m.T_r);
+    q[RG_DQ_CANDIDATES] = (double)sys->candidates;
     q[RG_DQ_C6] = m.c6, q[RG_DQ_W6] = m.w6, q[RG_DQ_C8] = m.c8, q[RG_DQ_W8] = m.w8;
     q[RG_DQ_TAU] = sys->tau;
 }

@@ -26,7 +26,7 @@
  * Memory: v and ω as 6 doubles (48 bytes), the 4-byte bound, a 4-byte slot of the fast list and
  * a 1-byte flag: 57 bytes per particle (RG_DSMC_BYTES_PER_PARTICLE). Every ~N/2 a maintenance
  * pass subtracts the mean velocity, recomputes the bounds, s_max, T₀ and the fast list and, when
- * the temperature has fallen below a threshold, multiplies all v and ω by a power of two (exact
+ * T_t has left [2^-40, 2^40] (in the units of v), multiplies all v and ω by a power of two (exact
  * in floating point, so the reduced quantities are bit-identical with or without it); the
  * accumulated exponent gives absolute T_t, T_r. τ is brought up to date at every maintenance
  * pass and at every output point (from the measured T_t; the output points leave the majorant
@@ -53,6 +53,8 @@ enum {
     RG_DQ_T_T, RG_DQ_T_R,                                       /* absolute temperatures */
     RG_DQ_C6, RG_DQ_W6, RG_DQ_C8, RG_DQ_W8,                     /* ⟨c⁶⟩ ⟨w⁶⟩ ⟨c⁸⟩ ⟨w⁸⟩ */
     RG_DQ_TAU,      /* reduced time τ = ∫ν dt from the measured collision rate */
+    RG_DQ_LN_T_T, RG_DQ_LN_T_R, /* ln T_t, ln T_r: the absolute scale where a double underflows */
+    RG_DQ_CANDIDATES,           /* candidates tested by this replica so far (the acceptance) */
     RG_DSMC_NQ
 };
 
@@ -111,7 +113,8 @@ typedef struct {
     double tau;               /* τ at the last maintenance pass */
     double sqrtT_last;        /* √T_t at the last maintenance pass */
     int scale_exp;            /* v, ω have been multiplied by 2^scale_exp since the start */
-    double rescale_below;     /* maintenance rescales when T = (T_t+T_r)/2 falls below this */
+    double rescale_below;     /* maintenance rescales when T_t (in the units of v) leaves
+                               * [rescale_below, 1/rescale_below] */
     double max_mean_rel;      /* largest |u|/√T_t removed by a maintenance pass */
     int broken;               /* set when T_t or T_r stopped being finite, or the candidates
                                * stopped being accepted: the run must fail, not loop */
@@ -132,15 +135,23 @@ void rg_dsmc_system_free(rg_dsmc_system *sys);
 rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, double kappa,
                               double theta0, const rg_rng *rng, rg_error *err);
 
-/* Performs exactly `count` accepted collisions (no maintenance; the hot loop). */
+/* T_t (in the units of v) is kept in [RG_DSMC_RESCALE_BELOW, 1/RG_DSMC_RESCALE_BELOW] (2^-40). */
+#define RG_DSMC_RESCALE_BELOW 0x1p-40
+
+/* Performs exactly `count` accepted collisions (no maintenance; the hot loop), or fewer when
+ * *sys->cancel becomes nonzero (checked every ≤ 65536 candidates, whatever the acceptance). */
 void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count);
 
 /* The maintenance pass described above. */
 void rg_dsmc_maintain(rg_dsmc_system *sys);
 
-/* Moments of the current state (T_t, T_r absolute), optionally adding to histograms of |c|, |w|. */
+/* Moments of the current state (T_t, T_r absolute, 0 where they underflow a double), optionally
+ * adding to histograms of |c|, |w|. */
 void rg_dsmc_measure(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
                      rg_histogram *hw);
+
+/* ln of the absolute temperature whose value in the units of v is T_scaled (finite at any N). */
+double rg_dsmc_ln_T(const rg_dsmc_system *sys, double T_scaled);
 
 /* A run of R replicas. */
 typedef struct {
@@ -155,7 +166,7 @@ typedef struct {
     int hist_c_bins, hist_w_bins;        /* 0: defaults (|c| < 6 and |w| < 20, width 0.05) */
     double hist_c_width, hist_w_width;
     double maintain_every; /* N between maintenance passes; 0: 0.5 */
-    double rescale_below;  /* 0: 1e-60 */
+    double rescale_below;  /* 0: RG_DSMC_RESCALE_BELOW */
     int portable;          /* 1: the scalar path even where AVX-512 runs (same numbers) */
 } rg_dsmc_config;
 

@@ -14,7 +14,9 @@
  *                                   third of the 5 % band (their N_r means little; "max_resolved"
  *                                   leaves them out), N_r of the sixth/eighth moments, and the
  *                                   GS N_r beside;
- *   "curves"                        N, tau, θ, a20, a02, a11, a00_1, T_t, T_r, each with "<q>_se";
+ *   "curves"                        N, tau, θ, a20, a02, a11, a00_1, T_t, T_r, ln_T_t, ln_T_r, each
+ *                                   with "<q>_se"; "acceptance" (collisions per candidate since
+ *                                   the previous point, all replicas);
  *   "moments"                       ⟨c⁶⟩ ⟨w⁶⟩ ⟨c⁸⟩ ⟨w⁸⟩: stationary (+ se), Maxwellian values, curves;
  *   "histograms"                    φ_c, φ_w at bin centres, averaged over the window (+ se);
  *   "collisions", "candidates", "acceptance", "wall_seconds", "collisions_per_second",
@@ -98,6 +100,23 @@ static json_t *histogram(const uint64_t *counts, int R, int bins, double width, 
     }
     free(sum), free(x), free(phi), free(pr), free(se);
     return o;
+}
+
+/* The acceptance per candidate between consecutive grid points, over all replicas: the engine's
+ * own counters (collisions / candidates), so a majorant that stops fitting the cooling gas shows
+ * here whatever the machine's speed. NaN at N = 0 and between two points at the same N. */
+static void acceptance_curve(const rg_dsmc_result *res, const double *N, int64_t particles,
+                             double *acc)
+{
+    acc[0] = NAN;
+    for (int k = 1; k < res->samples; k++) {
+        double cand = 0;
+        for (int r = 0; r < res->replicas; r++)
+            cand += rg_dsmc_q(res, r, k, RG_DQ_CANDIDATES) - rg_dsmc_q(res, r, k - 1, RG_DQ_CANDIDATES);
+        double coll = ((double)llround(N[k] * (double)particles) -
+                       (double)llround(N[k - 1] * (double)particles)) * res->replicas;
+        acc[k] = cand > 0 ? coll / cand : NAN;
+    }
 }
 
 /* Merges the members of src into dst (src is consumed). */
@@ -257,6 +276,10 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
             bad |= add_curve(curves, &res, five_q[i], five[i], m, se);
         bad |= add_curve(curves, &res, RG_DQ_T_T, "T_t", m, se);
         bad |= add_curve(curves, &res, RG_DQ_T_R, "T_r", m, se);
+        bad |= add_curve(curves, &res, RG_DQ_LN_T_T, "ln_T_t", m, se);
+        bad |= add_curve(curves, &res, RG_DQ_LN_T_R, "ln_T_r", m, se);
+        acceptance_curve(&res, N, p->particles, m);
+        bad |= json_object_set_new(curves, "acceptance", rg_json_array_of(m, S));
     }
     bad |= json_object_set_new(doc, "curves", curves);
 
