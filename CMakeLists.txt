@@ -37,12 +37,15 @@ target_link_libraries(rgcore PUBLIC PkgConfig::GSL PkgConfig::JANSSON Threads::T
 # schema/: every NNN_*.sql file, in order, embedded as C strings (migration NNN sets user_version NNN).
 file(GLOB RG_SCHEMA_SQL CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/schema/*.sql)
 list(SORT RG_SCHEMA_SQL)
+# (a ';' in a custom command would split its argument: the list travels joined with '|')
+string(REPLACE ";" "|" RG_SCHEMA_SQL_ARG "${RG_SCHEMA_SQL}")
 set(RG_SCHEMA_C ${CMAKE_BINARY_DIR}/generated/schema_sql.c)
 add_custom_command(
   OUTPUT ${RG_SCHEMA_C}
-  COMMAND ${CMAKE_COMMAND} -DOUT=${RG_SCHEMA_C} "-DFILES=${RG_SCHEMA_SQL}" -P ${CMAKE_SOURCE_DIR}/schema/embed.cmake
+  COMMAND ${CMAKE_COMMAND} -DOUT=${RG_SCHEMA_C} "-DFILES=${RG_SCHEMA_SQL_ARG}" -P ${CMAKE_SOURCE_DIR}/schema/embed.cmake
   DEPENDS ${RG_SCHEMA_SQL} ${CMAKE_SOURCE_DIR}/schema/embed.cmake
-  COMMENT "Embedding schema/*.sql")
+  COMMENT "Embedding schema/*.sql"
+  VERBATIM)
 
 # server/: roughgasd. Everything but main.c goes in a library so tests can link the store.
 file(GLOB RG_SERVER_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/*.c)

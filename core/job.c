@@ -5,10 +5,40 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
+
+static double monotonic_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The wall-time budget sits between the engine and the caller's hooks: every engine calls its
+ * progress hook at least every ~0.25 s in every phase, so one check here bounds every kind. */
+typedef struct {
+    const rg_hooks *outer;
+    double deadline;
+    int expired;
+} budget;
+
+static int budget_progress(void *ctx, double fraction)
+{
+    budget *b = ctx;
+    if (monotonic_seconds() > b->deadline) {
+        b->expired = 1;
+        return 1;
+    }
+    return rg_hooks_progress(b->outer, fraction);
+}
 
 rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg_error *err)
 {
     *doc = NULL;
+    budget b = {hooks, monotonic_seconds() + p->max_seconds, 0};
+    rg_hooks bounded = {budget_progress, &b};
+    if (p->max_seconds > 0.0)
+        hooks = &bounded;
     json_t *d = json_object();
     json_t *params = rg_params_to_json(p);
     if (d == NULL || params == NULL ||
@@ -20,6 +50,10 @@ rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg
     }
     rg_status s = p->kind == RG_KIND_DSMC ? rg_dsmc_fill(p, hooks, d, err)
                                           : rg_theory_fill(p, hooks, d, err);
+    if (s == RG_ECANCELLED && b.expired)
+        s = rg_fail(err, RG_ETIMEOUT, "max_seconds",
+                    "the job ran past its wall-time budget of max_seconds = %g s and was stopped "
+                    "(nothing was stored)", p->max_seconds);
     if (s != RG_OK) {
         json_decref(d);
         return s;

@@ -23,7 +23,8 @@ typedef struct {
 } rg_hooks;
 
 /* Runs the job and sets *doc to a new result document. On failure *doc is NULL and err says
- * why. */
+ * why. A job with p->max_seconds > 0 that runs longer than that (wall time) is stopped within
+ * the engine's hook period and fails with RG_ETIMEOUT naming "max_seconds". */
 rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg_error *err);
 
 /* Engines: add their fields to doc (which already holds kind, params, engine_version). */

@@ -16,6 +16,7 @@ void rg_limits_default(rg_limits *lim)
     lim->max_theory_collisions = 1e8;
     lim->max_memory_bytes = 8.0 * 1024 * 1024 * 1024;
     lim->max_work = 1e12;
+    lim->max_seconds = 86400.0; /* a day: roughgasd --max-job-seconds */
 }
 
 const char *rg_kind_name(rg_kind kind)
@@ -34,16 +35,18 @@ int rg_kind_from_name(const char *name)
 
 const char *rg_engine_version(rg_kind kind)
 {
-    return kind == RG_KIND_DSMC ? "dsmc-4" : "theory-1";
+    return kind == RG_KIND_DSMC ? "dsmc-5" : "theory-1";
 }
 
 /* The fields a body may hold, per kind. A field not listed for the job's kind is refused, so a
  * typo ("aplha") is an error rather than a silent default. */
 static const char *const theory_fields[] = {"kind", "alpha", "beta", "kappa", "theta0",
-                                            "collisions", "samples", "spacing", NULL};
+                                            "collisions", "samples", "spacing", "max_seconds",
+                                            NULL};
 static const char *const dsmc_fields[] = {"kind", "alpha", "beta", "kappa", "theta0",
                                           "collisions", "samples", "spacing", "particles",
-                                          "replicas", "seed", "threads", "average_from", NULL};
+                                          "replicas", "seed", "threads", "average_from",
+                                          "max_seconds", NULL};
 
 static int field_allowed(const char *const *fields, const char *key)
 {
@@ -187,6 +190,13 @@ rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_param
     int64_t samples = p.samples;
     TRY(get_int(body, "samples", 2, lim->max_samples, &samples, err));
     p.samples = (int)samples;
+
+    TRY(get_real(body, "max_seconds", 0, &p.max_seconds, err));
+    if (json_object_get(body, "max_seconds") != NULL &&
+        !(p.max_seconds > 0.0 && p.max_seconds <= lim->max_seconds))
+        return rg_fail(err, RG_EINVAL, "max_seconds",
+                       "max_seconds (the wall-time budget) must be in (0, %.17g], got %.17g",
+                       lim->max_seconds, p.max_seconds);
 
     const json_t *js = json_object_get(body, "spacing");
     if (js != NULL) {

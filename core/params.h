@@ -31,6 +31,8 @@ typedef struct {
     uint64_t seed;
     int threads;         /* worker threads for the replicas; 0 = one per core; not in the key */
     double average_from; /* start N of the stationary average window; < 0 = choose automatically */
+    /* Every kind; like threads, not in the cache key (it bounds a run, not its numbers). */
+    double max_seconds;  /* wall-time budget of a run; 0 = the caller's default (none locally) */
 } rg_params;
 
 /* Caps that refuse absurd jobs. The server may change them; rg_limits_default gives the
@@ -44,14 +46,15 @@ typedef struct {
     double max_theory_collisions;
     double max_memory_bytes;   /* particles * replicas * bytes per particle */
     double max_work;           /* particles * replicas * collisions: binary collisions in all */
+    double max_seconds;        /* the largest wall-time budget a job may ask for (max_seconds) */
 } rg_limits;
 
 void rg_limits_default(rg_limits *lim);
 
 /* Bytes of particle state per particle in the DSMC engine, and of recorded quantities per
- * replica and grid point (12 doubles), for the memory cap. */
+ * replica and grid point (15 doubles), for the memory cap. */
 #define RG_DSMC_BYTES_PER_PARTICLE 57.0
-#define RG_DSMC_BYTES_PER_SAMPLE 96.0
+#define RG_DSMC_BYTES_PER_SAMPLE 120.0
 
 /* The smallest kappa and N_max a job may ask for (see params.c). */
 #define RG_KAPPA_MIN 1e-3
@@ -72,7 +75,7 @@ rg_status rg_params_from_text(const char *text, size_t len, const rg_limits *lim
 json_t *rg_params_to_json(const rg_params *p);
 
 /* The canonical form: compact JSON, keys sorted, floats in their shortest round-trip form,
- * `threads` left out. Parsing it back gives bit-identical parameters. malloc'd; NULL on OOM. */
+ * `threads` and `max_seconds` left out. Parsing it back gives bit-identical parameters. malloc'd; NULL on OOM. */
 char *rg_params_canonical(const rg_params *p);
 
 /* "theory" / "dsmc"; rg_kind_from_name returns -1 for an unknown name. */

@@ -91,6 +91,7 @@ const char *rg_status_name(rg_status code)
     case RG_ENUMERIC: return "numerical_failure";
     case RG_ECANCELLED: return "cancelled";
     case RG_EINTERNAL: return "internal_error";
+    case RG_ETIMEOUT: return "time_limit";
     }
     return "unknown";
 }

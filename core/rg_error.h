@@ -15,7 +15,8 @@ typedef enum {
     RG_ENOROOT = -4,    /* no physical stationary root was found */
     RG_ENUMERIC = -5,   /* an integrator or solver failed */
     RG_ECANCELLED = -6, /* the caller asked to stop (progress hook returned nonzero) */
-    RG_EINTERNAL = -7   /* a bug or an impossible state */
+    RG_EINTERNAL = -7,  /* a bug or an impossible state */
+    RG_ETIMEOUT = -8    /* the run went past its wall-time budget (max_seconds) */
 } rg_status;
 
 typedef struct {

@@ -1,6 +1,7 @@
 # Writes OUT: a C file with the schema migrations (FILES, sorted) as NUL-terminated strings.
 set(body "/* Generated from the schema .sql files by schema/embed.cmake. Do not edit. */\n#include <stddef.h>\n")
 set(names "")
+string(REPLACE "|" ";" FILES "${FILES}")
 set(i 0)
 foreach(f ${FILES})
   file(READ ${f} hex HEX)

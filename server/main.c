@@ -43,8 +43,9 @@ void rg_log(const char *fmt, ...)
 static void usage(void)
 {
     fprintf(stderr, "usage: roughgasd [--db PATH] [--listen HOST:PORT] [--workers N] "
-                    "[--http-threads N]\n"
-                    "  defaults: --db var/roughgas.db --listen 127.0.0.1:8080 --workers <cores>\n");
+                    "[--http-threads N] [--max-job-seconds S]\n"
+                    "  defaults: --db var/roughgas.db --listen 127.0.0.1:8080 --workers <cores>\n"
+                    "            --max-job-seconds 86400 (a job's default and largest max_seconds)\n");
 }
 
 int main(int argc, char **argv)
@@ -54,6 +55,7 @@ int main(int argc, char **argv)
     const char *db = NULL, *listen = "127.0.0.1:8080";
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     int workers = cores > 0 ? (int)cores : 1, http_threads = 4;
+    double max_job_seconds = 0.0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
@@ -80,6 +82,12 @@ int main(int argc, char **argv)
                 workers = (int)n;
             else
                 http_threads = (int)n;
+        } else if (strcmp(a, "--max-job-seconds") == 0) {
+            max_job_seconds = strtod(v, &end);
+            if (*end || !(max_job_seconds > 0.0 && max_job_seconds <= 1e9)) {
+                fprintf(stderr, "roughgasd: --max-job-seconds must be a number in (0, 1e9]\n");
+                return 2;
+            }
         } else {
             usage();
             return 2;
@@ -115,6 +123,8 @@ int main(int argc, char **argv)
     static rg_server srv; /* the one daemon of this process */
     memset(&srv, 0, sizeof srv);
     rg_limits_default(&srv.limits);
+    if (max_job_seconds > 0.0)
+        srv.limits.max_seconds = max_job_seconds;
     srv.n_workers = workers;
     /* Workers share the cores: a job gets its share, so a full pool does not oversubscribe.
      * Results do not depend on it (threads is not part of the cache key). */

@@ -27,8 +27,24 @@ typedef struct {
     sqlite3 *db;
     int64_t id;
     double t0, last;
+    double t1, f1; /* the first progress report with work done (t1 = 0: none yet) */
     int cancelled; /* a user asked to cancel (as opposed to a shutdown) */
 } run_ctx;
+
+/* Seconds left at the rate measured since the first report with work done: the set-up before
+ * it (drawing particles, the GS periods) says nothing about the rate, and counting it made the
+ * first estimates 100× too long. NaN (shown as null) until a second of progress is measured. */
+static double eta_seconds(run_ctx *r, double t, double fraction)
+{
+    if (r->t1 == 0.0) {
+        if (fraction > 0.0)
+            r->t1 = t, r->f1 = fraction;
+        return NAN;
+    }
+    if (t - r->t1 < 1.0 || !(fraction > r->f1))
+        return NAN;
+    return (1.0 - fraction) * (t - r->t1) / (fraction - r->f1);
+}
 
 static int on_progress(void *ctx, double fraction)
 {
@@ -38,10 +54,9 @@ static int on_progress(void *ctx, double fraction)
     if (atomic_load(&r->slot->cancel_id) == (long long)r->id)
         r->cancelled = 1;
     double t = rg_now();
+    double eta = eta_seconds(r, t, fraction);
     if (t - r->last >= PROGRESS_EVERY) {
         r->last = t;
-        double el = t - r->t0;
-        double eta = fraction > 0.0 ? el * (1.0 - fraction) / fraction : NAN;
         int cancel = 0;
         if (rg_store_progress(r->db, r->id, fraction, eta, &cancel) == RG_STORE_OK && cancel)
             r->cancelled = 1;
@@ -93,7 +108,8 @@ static int fail_again(void *a)
     return rg_store_finish_err(o->db, o->id, "failed", o->err);
 }
 
-static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, int attempt)
+static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, int attempt,
+                    double max_seconds)
 {
     rg_server *srv = slot->srv;
     rg_params p;
@@ -108,6 +124,8 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
     }
     if (p.kind == RG_KIND_DSMC)
         p.threads = srv->job_threads;
+    /* The job's budget, else the daemon's (--max-job-seconds): no job holds a worker for ever. */
+    p.max_seconds = max_seconds > 0.0 ? max_seconds : srv->limits.max_seconds;
     rg_log("job %lld queued -> running (%s, attempt %d)", (long long)id, rg_kind_name(p.kind),
            attempt);
     run_ctx r = {.srv = srv, .slot = slot, .db = db, .id = id, .t0 = rg_now(), .last = 0.0, .cancelled = 0};
@@ -181,12 +199,13 @@ static void *worker_main(void *arg)
         int64_t id;
         char *params = NULL;
         int attempts = 0;
-        int rc = rg_store_claim(db, &id, &params, &attempts);
+        double budget = 0.0;
+        int rc = rg_store_claim(db, &id, &params, &attempts, &budget);
         if (rc == RG_STORE_OK) {
             atomic_fetch_add(&srv->jobs_claimed, 1);
             atomic_store(&slot->cancel_id, 0);
             atomic_store(&slot->job, (long long)id);
-            run_one(slot, db, id, params, attempts);
+            run_one(slot, db, id, params, attempts, budget);
             atomic_store(&slot->job, 0);
             free(params);
             continue;

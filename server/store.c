@@ -291,6 +291,15 @@ fail:
 
 /* ---- submission ---- */
 
+/* The job's own wall-time budget, or NULL for the daemon's default. */
+static void bind_budget(sqlite3_stmt *s, int col, const rg_params *p)
+{
+    if (p->max_seconds > 0.0)
+        sqlite3_bind_double(s, col, p->max_seconds);
+    else
+        sqlite3_bind_null(s, col);
+}
+
 static int submit_tx(sqlite3 *db, const rg_params *p, int64_t *id, int *outcome)
 {
     char *canon = rg_params_canonical(p);
@@ -335,10 +344,12 @@ static int submit_tx(sqlite3 *db, const rg_params *p, int64_t *id, int *outcome)
         /* A failed or cancelled job does not block a re-run: the same row starts afresh. */
         s = prep(db, "UPDATE jobs SET state='queued', progress=0, eta_seconds=NULL, attempts=0, "
                      "cancel_requested=0, created_at=?2, started_at=NULL, finished_at=NULL, "
-                     "error_code=NULL, error_field=NULL, error_message=NULL WHERE id=?1");
+                     "error_code=NULL, error_field=NULL, error_message=NULL, max_seconds=?3 "
+                     "WHERE id=?1");
         if (s) {
             sqlite3_bind_int64(s, 1, *id);
             sqlite3_bind_double(s, 2, now_s());
+            bind_budget(s, 3, p);
         }
         rc = run(db, s);
         *outcome = RG_SUBMIT_RERUN;
@@ -350,7 +361,7 @@ static int submit_tx(sqlite3 *db, const rg_params *p, int64_t *id, int *outcome)
         goto out;
     }
     s = prep(db, "INSERT INTO jobs (kind, params, engine_version, cache_key, alpha, beta, kappa, "
-                 "created_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
+                 "created_at, max_seconds) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)");
     if (s == NULL)
         goto out;
     sqlite3_bind_text(s, 1, rg_kind_name(p->kind), -1, SQLITE_STATIC);
@@ -361,6 +372,7 @@ static int submit_tx(sqlite3 *db, const rg_params *p, int64_t *id, int *outcome)
     sqlite3_bind_double(s, 6, p->beta);
     sqlite3_bind_double(s, 7, p->kappa);
     sqlite3_bind_double(s, 8, now_s());
+    bind_budget(s, 9, p);
     rc = run(db, s);
     if (rc == RG_STORE_OK) {
         *id = sqlite3_last_insert_rowid(db);
@@ -390,7 +402,7 @@ int rg_store_submit(sqlite3 *db, const rg_params *p, int in_tx, int64_t *id, int
 
 #define JOB_COLS                                                                                   \
     "id, kind, params, engine_version, state, progress, eta_seconds, attempts, cancel_requested, " \
-    "created_at, started_at, finished_at, error_code, error_field, error_message"
+    "created_at, started_at, finished_at, error_code, error_field, error_message, max_seconds"
 
 /* The normalized parameters of a canonical text, the way result documents show them. */
 static json_t *params_json(const char *canon)
@@ -426,6 +438,7 @@ static json_t *job_row_json(sqlite3_stmt *s)
     bad |= json_object_set_new(j, "created_at", col_real_or_null(s, 9));
     bad |= json_object_set_new(j, "started_at", col_real_or_null(s, 10));
     bad |= json_object_set_new(j, "finished_at", col_real_or_null(s, 11));
+    bad |= json_object_set_new(j, "max_seconds", col_real_or_null(s, 15));
     bad |= json_object_set_new(j, "error", error ? error : json_null());
     if (bad) {
         json_decref(j);
@@ -572,16 +585,17 @@ done:
 
 /* ---- worker side ---- */
 
-int rg_store_claim(sqlite3 *db, int64_t *id, char **params, int *attempts)
+int rg_store_claim(sqlite3 *db, int64_t *id, char **params, int *attempts, double *max_seconds)
 {
     *params = NULL;
+    *max_seconds = 0.0;
     if (exec(db, "BEGIN IMMEDIATE") != RG_STORE_OK)
         return RG_STORE_ERROR;
     int rc = RG_STORE_ERROR;
     sqlite3_stmt *s = prep(db, "UPDATE jobs SET state='running', attempts=attempts+1, "
                                "started_at=?1, progress=0, eta_seconds=NULL WHERE id=(SELECT id "
                                "FROM jobs WHERE state='queued' ORDER BY id LIMIT 1) "
-                               "RETURNING id, params, attempts");
+                               "RETURNING id, params, attempts, max_seconds");
     if (s == NULL)
         goto fail;
     sqlite3_bind_double(s, 1, now_s());
@@ -590,6 +604,8 @@ int rg_store_claim(sqlite3 *db, int64_t *id, char **params, int *attempts)
         *id = sqlite3_column_int64(s, 0);
         *params = strdup(col_text(s, 1));
         *attempts = sqlite3_column_int(s, 2);
+        if (sqlite3_column_type(s, 3) != SQLITE_NULL)
+            *max_seconds = sqlite3_column_double(s, 3);
         rc = *params ? RG_STORE_OK : RG_STORE_ERROR;
         step = sqlite3_step(s);
     } else if (step == SQLITE_DONE) {

@@ -76,9 +76,9 @@ int rg_store_result_text(sqlite3 *db, int64_t id, char **text, char state[16]);
 int rg_store_cancel(sqlite3 *db, int64_t id, char now_state[16]);
 
 /* Worker side. Claims the oldest queued job (state → running, attempts + 1, one transaction).
- * Returns RG_STORE_OK with *id and *params (malloc'd canonical text), RG_STORE_NOTFOUND when
- * the queue is empty. */
-int rg_store_claim(sqlite3 *db, int64_t *id, char **params, int *attempts);
+ * Returns RG_STORE_OK with *id, *params (malloc'd canonical text) and the job's own wall-time
+ * budget *max_seconds (0: none given), RG_STORE_NOTFOUND when the queue is empty. */
+int rg_store_claim(sqlite3 *db, int64_t *id, char **params, int *attempts, double *max_seconds);
 /* Records progress and ETA of a running job; *cancel is set when a cancel was requested. */
 int rg_store_progress(sqlite3 *db, int64_t id, double fraction, double eta, int *cancel);
 /* Stores the result document and every row derived from it, and marks the job succeeded: one
