@@ -4,7 +4,8 @@
  * Timings are wall clock on a possibly shared machine, so every figure is the best of three runs
  * (noise only ever slows a run down). To compare machines, it also prints the loop at 3·10^4
  * particles (1.7 MB: within a 2 MB L2, so the loop nearly without its memory misses) and the
- * core clock measured with a chain of dependent adds, hence cycles per collision.
+ * core clock measured with a chain of dependent adds, hence cycles per collision. The long-run
+ * line compares the rate over N = 0…3000 at α = 0.5 (cooling through 1e-300) with N = 0…150.
  *   build/bench_dsmc [collisions_per_particle]   (default 20; the 10^6 loop runs half of it) */
 #include <math.h>
 #include <stdio.h>
@@ -44,7 +45,7 @@ static double clock_ghz(void)
 
 /* Collisions per second of one replica in the bare loop (collisions and the maintenance passes,
  * no measurement), on the AVX-512 path when simd and the CPU has it, else the scalar one. */
-static double loop_rate(int64_t n, double Nmax, int simd, double *accept)
+static double loop_rate_at(int64_t n, double alpha, double Nmax, int simd, double *accept)
 {
     rg_dsmc_system sys;
     rg_error err;
@@ -53,7 +54,7 @@ static double loop_rate(int64_t n, double Nmax, int simd, double *accept)
     sys.simd = simd && sys.simd;
     rg_rng rng;
     rg_rng_seed(&rng, 7);
-    rg_dsmc_system_init(&sys, 0.9, 0.0, 0.4, 1.0, &rng, &err);
+    rg_dsmc_system_init(&sys, alpha, 0.0, 0.4, 1.0, &rng, &err);
     uint64_t per = (uint64_t)(0.5 * (double)n), total = (uint64_t)(Nmax * (double)n);
     double t0 = now();
     for (uint64_t done = 0; done < total; done += per) {
@@ -65,6 +66,11 @@ static double loop_rate(int64_t n, double Nmax, int simd, double *accept)
     double rate = (double)sys.collisions / dt;
     rg_dsmc_system_free(&sys);
     return rate;
+}
+
+static double loop_rate(int64_t n, double Nmax, int simd, double *accept)
+{
+    return loop_rate_at(n, 0.9, Nmax, simd, accept);
 }
 
 /* Wall rate of a full rg_dsmc_run (grid of 50 log points, two replicas). */
@@ -109,6 +115,14 @@ int main(int argc, char **argv)
         if (w < w2)
             w2 = w, t2 = b;
     }
+    /* The long run: at α = 0.5 the gas cools through 1e-300 by N ≈ 900 and to ~1e-1100 at
+     * N = 3000; the rate over the whole run against the first 150 collisions per particle
+     * (same size, 2·10^4 particles) shows whether anything slows down as it cools. Best of 2. */
+    double rs = 0, rl = 0, accs = NAN, accl = NAN;
+    for (int rep = 0; rep < 2; rep++) {
+        rs = fmax(rs, loop_rate_at(20000, 0.5, 150, 1, &accs));
+        rl = fmax(rl, loop_rate_at(20000, 0.5, 3000, 1, &accl));
+    }
     double ghz = clock_ghz();
     printf("{\"collisions_per_particle\":%g,\"simd\":%s,"
            "\"per_core_loop\":{\"1e5\":%.4g,\"1e6\":%.4g,\"3e4\":%.4g},",
@@ -123,7 +137,10 @@ int main(int argc, char **argv)
            "\"bytes_per_particle\":%g,"
            "\"run_2_replicas_1e5\":{\"threads_1\":{\"collisions_per_second\":%.4g,\"wall\":%.3f},"
            "\"threads_2\":{\"collisions_per_second\":%.4g,\"wall\":%.3f},\"speedup\":%.3f},"
-           "\"note\":\"best of 3, wall clock on a shared 2-core machine: noisy\"}\n",
-           acc5, acc6, acc3, RG_DSMC_BYTES_PER_PARTICLE, t1, w1, t2, w2, w1 / w2);
+           "\"long_run_alpha_0.5_2e4\":{\"N_0_150\":%.4g,\"N_0_3000\":%.4g,\"ratio\":%.3f,"
+           "\"acceptance\":{\"N_0_150\":%.4f,\"N_0_3000\":%.4f}},"
+           "\"note\":\"best of 3 (long run: of 2), wall clock on a shared 2-core machine: noisy\"}\n",
+           acc5, acc6, acc3, RG_DSMC_BYTES_PER_PARTICLE, t1, w1, t2, w2, w1 / w2, rs, rl, rl / rs,
+           accs, accl);
     return 0;
 }

@@ -310,7 +310,7 @@ rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, do
     sys->inv_g_sum = 0.0;
     sys->tau = 0.0;
     sys->sqrtT_last = 0.0;
-    sys->scale_exp = 0;
+    sys->scale_exp = sys->scale_exp_w = 0;
     if (sys->rescale_below <= 0.0)
         sys->rescale_below = RG_DSMC_RESCALE_BELOW;
     sys->max_mean_rel = 0.0;
@@ -1301,10 +1301,19 @@ void rg_dsmc_maintain(rg_dsmc_system *sys)
         int k = (int)floor(-0.5 * log2(T_t));
         if (k != 0) {
             double f = ldexp(1.0, k);
-            for (int64_t i = 0; i < RG_DSMC_STRIDE * n; i++)
-                p[i] *= f;
+            /* Smooth spheres (β̃ = 0 exactly): ω enters no collision and T_r stays put, so only
+             * v is scaled; scaling ω with it would overflow ω once θ = T_r/T_t passes ~1e300
+             * (N ≈ 1400 at α = 0.5). */
+            int smooth = sys->coeffs.beta_t == 0.0;
+            for (int64_t i = 0; i < n; i++) {
+                double *a = p + RG_DSMC_STRIDE * i;
+                a[0] *= f, a[1] *= f, a[2] *= f;
+                if (!smooth)
+                    a[3] *= f, a[4] *= f, a[5] *= f;
+            }
             sys->sqrtT_last *= f;
             sys->scale_exp += k;
+            sys->scale_exp_w += smooth ? 0 : k;
             rebound = 1;
         }
     }
@@ -1321,12 +1330,16 @@ void rg_dsmc_maintain(rg_dsmc_system *sys)
     set_majorant(sys);
 }
 
-/* The moments with T_t, T_r in the units of v (× 4^scale_exp): always O(1), never underflowing. */
+/* The moments with T_t in the units of v (× 4^scale_exp) and T_r in those of ω (× 4^scale_exp_w):
+ * O(1), never underflowing; θ is the absolute one (T_r/T_t × 4^(scale_exp − scale_exp_w), which
+ * overflows to inf, shown as null, only for smooth spheres after θ has passed 1e308). */
 static void measure_scaled(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
                            rg_histogram *hw)
 {
     rg_moments_compute(sys->v, sys->w, RG_DSMC_STRIDE, (size_t)sys->n, sys->coeffs.kappa, m, hc,
                        hw);
+    if (sys->scale_exp != sys->scale_exp_w)
+        m->theta = ldexp(m->theta, 2 * (sys->scale_exp - sys->scale_exp_w));
 }
 
 void rg_dsmc_measure(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
@@ -1334,18 +1347,28 @@ void rg_dsmc_measure(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
 {
     measure_scaled(sys, m, hc, hw);
     m->T_t = ldexp(m->T_t, -2 * sys->scale_exp);
-    m->T_r = ldexp(m->T_r, -2 * sys->scale_exp);
+    m->T_r = ldexp(m->T_r, -2 * sys->scale_exp_w);
 }
 
-double rg_dsmc_ln_T(const rg_dsmc_system *sys, double T_scaled)
+/* ln of 4^-e T_scaled: from the absolute value while it is a normal double, so that when and by
+ * how much the velocities were rescaled changes no bit; past that from the scaled value and the
+ * exponent. */
+static double ln_absolute(double T_scaled, int e)
 {
-    /* From the absolute value while it is a normal double, so that when and by how much the
-     * velocities were rescaled changes no bit; past that from the scaled value and the
-     * exponent. */
-    double T = ldexp(T_scaled, -2 * sys->scale_exp);
+    double T = ldexp(T_scaled, -2 * e);
     if (T >= DBL_MIN)
         return log(T);
-    return log(T_scaled) - 2.0 * M_LN2 * (double)sys->scale_exp;
+    return log(T_scaled) - 2.0 * M_LN2 * (double)e;
+}
+
+double rg_dsmc_ln_T_t(const rg_dsmc_system *sys, double T_scaled)
+{
+    return ln_absolute(T_scaled, sys->scale_exp);
+}
+
+double rg_dsmc_ln_T_r(const rg_dsmc_system *sys, double T_scaled)
+{
+    return ln_absolute(T_scaled, sys->scale_exp_w);
 }
 
 /* ---------------------------------------------------------------- the replicas */
@@ -1403,8 +1426,8 @@ static void record(run_state *st, rg_dsmc_system *sys, int r, int k)
     /* Absolute temperatures: as doubles (0 once they underflow, near N ≈ 700 at α = 0.5) and
      * as logarithms, which hold at any N. */
     q[RG_DQ_T_T] = ldexp(m.T_t, -2 * sys->scale_exp);
-    q[RG_DQ_T_R] = ldexp(m.T_r, -2 * sys->scale_exp);
-    q[RG_DQ_LN_T_T] = rg_dsmc_ln_T(sys, m.T_t), q[RG_DQ_LN_T_R] = rg_dsmc_ln_T(sys, m.T_r);
+    q[RG_DQ_T_R] = ldexp(m.T_r, -2 * sys->scale_exp_w);
+    q[RG_DQ_LN_T_T] = rg_dsmc_ln_T_t(sys, m.T_t), q[RG_DQ_LN_T_R] = rg_dsmc_ln_T_r(sys, m.T_r);
     q[RG_DQ_CANDIDATES] = (double)sys->candidates;
     q[RG_DQ_C6] = m.c6, q[RG_DQ_W6] = m.w6, q[RG_DQ_C8] = m.c8, q[RG_DQ_W8] = m.w8;
     q[RG_DQ_TAU] = sys->tau;

@@ -112,7 +112,8 @@ typedef struct {
     double inv_g_sum;         /* Σ of the candidates' τ weights since the last maintenance */
     double tau;               /* τ at the last maintenance pass */
     double sqrtT_last;        /* √T_t at the last maintenance pass */
-    int scale_exp;            /* v, ω have been multiplied by 2^scale_exp since the start */
+    int scale_exp;            /* v has been multiplied by 2^scale_exp since the start */
+    int scale_exp_w;          /* ω by 2^scale_exp_w: the same, but 0 for smooth spheres */
     double rescale_below;     /* maintenance rescales when T_t (in the units of v) leaves
                                * [rescale_below, 1/rescale_below] */
     double max_mean_rel;      /* largest |u|/√T_t removed by a maintenance pass */
@@ -150,8 +151,9 @@ void rg_dsmc_maintain(rg_dsmc_system *sys);
 void rg_dsmc_measure(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
                      rg_histogram *hw);
 
-/* ln of the absolute temperature whose value in the units of v is T_scaled (finite at any N). */
-double rg_dsmc_ln_T(const rg_dsmc_system *sys, double T_scaled);
+/* ln of the absolute T_t (T_r) whose value in the units of v (ω) is T_scaled: finite at any N. */
+double rg_dsmc_ln_T_t(const rg_dsmc_system *sys, double T_scaled);
+double rg_dsmc_ln_T_r(const rg_dsmc_system *sys, double T_scaled);
 
 /* A run of R replicas. */
 typedef struct {

@@ -201,6 +201,11 @@ static const bad_case bad_inputs[] = {
     {"POST", "/v1/jobs", "[1,2]", 400, "body"},
     {"POST", "/v1/jobs", "\"theory\"", 400, "body"},
     {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"alpha\":0.8,\"beta\":0}", 400, "body"},
+    /* the wall-time budget: positive, at most the daemon's --max-job-seconds (a day here) */
+    {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"max_seconds\":0}", 400, "max_seconds"},
+    {"POST", "/v1/jobs", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"max_seconds\":-1}", 400, "max_seconds"},
+    {"POST", "/v1/jobs", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"max_seconds\":\"1h\"}", 400, "max_seconds"},
+    {"POST", "/v1/jobs", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"max_seconds\":1e7}", 400, "max_seconds"},
     /* wrong types */
     {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":\"0.9\",\"beta\":0}", 400, "alpha"},
     {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":true}", 400, "beta"},
@@ -596,8 +601,27 @@ static void t_cancel(void)
     long long id = submit(LONG_DSMC, &st, NULL);
     CHECK(st == 201, "long DSMC job submitted (%ld)", st);
     CHECK(wait_running(id, 0.01, 120), "it runs and reports progress");
-    json_t *j = job(id);
+    /* The ETA comes from the rate measured once work is under way (a second of it): from
+     * progress and elapsed time alone it also counted the set-up and started 100× too long. */
+    json_t *j = NULL;
+    double eta = NAN, prog = 0.0, t_eta = rg_test_now();
+    for (; rg_test_now() - t_eta < 10; rg_test_nap(0.1)) {
+        json_decref(j);
+        j = job(id);
+        eta = json_number_value(json_object_get(j, "eta_seconds"));
+        prog = json_number_value(json_object_get(j, "progress"));
+        if (json_is_number(json_object_get(j, "eta_seconds")))
+            break;
+    }
     CHECK(json_is_number(json_object_get(j, "eta_seconds")), "a running job has an ETA");
+    /* At a steady rate, ETA / (elapsed since start) ≈ (1 − p)/p: allow a factor 3 for the set-up
+     * the rate leaves out and the noise of a loaded machine. */
+    double el = rg_test_now() - json_number_value(json_object_get(j, "started_at"));
+    double naive = el * (1.0 - prog) / prog;
+    printf("ETA %.1f s at progress %.4f after %.1f s (elapsed x (1-p)/p = %.1f s)\n", eta, prog, el,
+           naive);
+    CHECK(eta > 0 && eta < 3.0 * naive, "the ETA (%.1f s) is not above 3x elapsed x (1-p)/p (%.1f s)",
+          eta, naive);
     json_decref(j);
     char path[64];
     snprintf(path, sizeof path, "/v1/jobs/%lld", id);
@@ -654,6 +678,69 @@ static void t_cancel(void)
     json_decref(j);
     wait_job(id, 30, state);
     CHECK(strcmp(state, "cancelled") == 0, "and a later DELETE still cancels it (%s)", state);
+}
+
+/* The wall-time budget: two long jobs with "max_seconds": 1 fill both workers and fail with
+ * their own error code after about a second, storing nothing; the job queued behind them then
+ * runs. Submitting one again with a larger budget re-runs it with that budget. */
+static void t_budget(void)
+{
+    long st;
+    const char *body[2] = {
+        "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":200000,\"collisions\":2000,"
+        "\"seed\":21,\"max_seconds\":1}",
+        "{\"kind\":\"dsmc\",\"alpha\":0.8,\"beta\":0,\"particles\":200000,\"collisions\":2000,"
+        "\"seed\":22,\"max_seconds\":1}"};
+    long long id[2];
+    for (int k = 0; k < 2; k++) {
+        id[k] = submit(body[k], &st, NULL);
+        CHECK(st == 201, "budgeted job %d submitted (%ld)", k, st);
+    }
+    long long next = submit("{\"kind\":\"theory\",\"alpha\":0.61,\"beta\":0.17}", &st, NULL);
+    CHECK(st == 201, "a job queued behind them (%ld)", st);
+    for (int k = 0; k < 2; k++) {
+        char state[16];
+        wait_job(id[k], 60, state);
+        json_t *j = job(id[k]);
+        json_t *e = json_object_get(j, "error");
+        double ran = json_number_value(json_object_get(j, "finished_at")) -
+                     json_number_value(json_object_get(j, "started_at"));
+        CHECK(strcmp(state, "failed") == 0 && !strcmp(jstr(e, "code"), "time_limit") &&
+                  !strcmp(jstr(e, "field"), "max_seconds"),
+              "job %lld fails with time_limit naming max_seconds (%s, %s)", id[k], state,
+              e ? jstr(e, "code") : "no error");
+        CHECK(ran >= 1.0 && ran < 2.5, "it was stopped a little after its 1 s (%.3f s)", ran);
+        CHECK(json_number_value(json_object_get(j, "max_seconds")) == 1.0,
+              "the job shows its budget");
+        json_decref(j);
+        char path[96], sql[128];
+        snprintf(path, sizeof path, "/v1/jobs/%lld/result", id[k]);
+        json_t *r = http_json("GET", path, NULL, &st);
+        CHECK(st == 409, "no result for a job over its budget (%ld)", st);
+        json_decref(r);
+        snprintf(sql, sizeof sql, "SELECT (SELECT count(*) FROM results WHERE job_id=%lld) + "
+                 "(SELECT count(*) FROM curves WHERE job_id=%lld)", id[k], id[k]);
+        CHECK(db_int(sql) == 0, "nothing of it stored (%lld rows)", db_int(sql));
+    }
+    char state[16];
+    wait_job(next, 60, state);
+    CHECK(strcmp(state, "succeeded") == 0, "the job behind them ran (%s)", state);
+    /* Again with a larger budget: the same row (the budget is not in the cache key), re-run. */
+    int cached = -1;
+    long long again = submit("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":200000,"
+                             "\"collisions\":2000,\"seed\":21,\"max_seconds\":3600}", &st, &cached);
+    CHECK(again == id[0] && st == 201 && cached == 0, "resubmitted with a larger budget: re-run (%ld)",
+          st);
+    json_t *j = job(id[0]);
+    CHECK(json_number_value(json_object_get(j, "max_seconds")) == 3600.0 &&
+              json_is_null(json_object_get(j, "error")),
+          "the re-run has the new budget and no error");
+    json_decref(j);
+    char path[64];
+    snprintf(path, sizeof path, "/v1/jobs/%lld", id[0]);
+    json_decref(http_json("DELETE", path, NULL, &st));
+    wait_job(id[0], 30, state);
+    CHECK(strcmp(state, "cancelled") == 0, "and cancelled (%s)", state);
 }
 
 static void t_kill9(void)
@@ -932,6 +1019,7 @@ int main(int argc, char **argv)
     }
     if (dsmc_ok) {
         t_cancel();
+        t_budget();
         t_kill9();
         t_dsmc_results();
         t_sigterm();
