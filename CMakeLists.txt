@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(roughgas C)
+project(roughgas VERSION 0.5.0 LANGUAGES C)
 
 # One build for everything. `make` configures build/ (Release), `make test` configures
 # build/sanitize with RG_SANITIZE=ON and runs ctest there.
@@ -12,6 +12,11 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(RG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RG_TSAN "Build with ThreadSanitizer (make tsan: build/tsan, the concurrency tests)" OFF)
+if(RG_SANITIZE AND RG_TSAN)
+  message(FATAL_ERROR "RG_SANITIZE (ASan+UBSan) and RG_TSAN (ThreadSanitizer) cannot be combined: "
+                      "one build directory each (make test: build/sanitize, make tsan: build/tsan)")
+endif()
 
 add_compile_options(-Wall -Wextra -Werror -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE)
 set(CMAKE_C_FLAGS_RELEASE "-O2 -DNDEBUG")
@@ -19,20 +24,51 @@ if(RG_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(RG_TSAN)
+  # -O1 over the Debug -O0: ThreadSanitizer is slow enough as it is.
+  add_compile_options(-fsanitize=thread -O1 -g -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
 
+# The libraries, each with the oldest version roughgas works with (Debian 12 has all of them:
+# sqlite3 3.40.1, jansson 2.14, libmicrohttpd 0.9.75, gsl 2.7.1, libcurl 7.88.1).
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
-pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
-pkg_check_modules(SQLITE REQUIRED IMPORTED_TARGET sqlite3)
-pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
-pkg_check_modules(CURL REQUIRED IMPORTED_TARGET libcurl)
+macro(rg_require_module prefix module min why debian)
+  pkg_check_modules(${prefix} QUIET IMPORTED_TARGET "${module}>=${min}")
+  if(NOT ${prefix}_FOUND)
+    execute_process(COMMAND ${PKG_CONFIG_EXECUTABLE} --modversion ${module}
+                    OUTPUT_VARIABLE rg_have ERROR_QUIET OUTPUT_STRIP_TRAILING_WHITESPACE
+                    RESULT_VARIABLE rg_rc)
+    if(rg_rc EQUAL 0)
+      set(rg_have "version ${rg_have} is installed")
+    else()
+      set(rg_have "pkg-config does not find it")
+    endif()
+    message(FATAL_ERROR "roughgas needs ${module} >= ${min} (${why}); ${rg_have}. "
+                        "On Debian 12: apt-get install ${debian}")
+  endif()
+  message(STATUS "${module} ${${prefix}_VERSION} (needs >= ${min})")
+endmacro()
+rg_require_module(GSL gsl 2.6 "the GS theory's solvers" libgsl-dev)
+rg_require_module(JANSSON jansson 2.13 "job and result documents" libjansson-dev)
+rg_require_module(SQLITE sqlite3 3.35 "the store uses RETURNING" libsqlite3-dev)
+rg_require_module(MHD libmicrohttpd 0.9.71 "the HTTP API of roughgasd" libmicrohttpd-dev)
+rg_require_module(CURL libcurl 7.68 "the HTTP client in roughgas" libcurl4-openssl-dev)
 find_package(Threads REQUIRED)
+include(GNUInstallDirs)
 
-# core/: the physics. GSL + libm (+ jansson for the job/result document codec).
+# core/physics/: the physics (collision rule, estimators, GS theory, DSMC, RNG): GSL and libm,
+# no JSON. core/: the job/document layer above it (parameters, engines, result documents),
+# which adds jansson.
+file(GLOB RG_PHYSICS_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/physics/*.c)
+add_library(rgphysics STATIC ${RG_PHYSICS_SRC})
+target_include_directories(rgphysics PUBLIC ${CMAKE_SOURCE_DIR}/core/physics)
+target_link_libraries(rgphysics PUBLIC PkgConfig::GSL Threads::Threads m)
 file(GLOB RG_CORE_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/*.c)
 add_library(rgcore STATIC ${RG_CORE_SRC})
 target_include_directories(rgcore PUBLIC ${CMAKE_SOURCE_DIR}/core)
-target_link_libraries(rgcore PUBLIC PkgConfig::GSL PkgConfig::JANSSON Threads::Threads m)
+target_link_libraries(rgcore PUBLIC rgphysics PkgConfig::JANSSON)
+target_compile_definitions(rgcore PUBLIC RG_VERSION="${PROJECT_VERSION}")
 
 # schema/: every NNN_*.sql file, in order, embedded as C strings (migration NNN sets user_version NNN).
 file(GLOB RG_SCHEMA_SQL CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/schema/*.sql)
@@ -72,7 +108,70 @@ foreach(src ${RG_BENCH_SRC})
 endforeach()
 
 # tests/: each tests/test_*.c is one ctest; it gets the two binaries' paths as arguments.
-# tests/test_*.sh likewise, run with bash.
+# tests/test_*.sh likewise, run with bash. Every test has one row in RG_TEST_LABELS (configure
+# fails for a test without a row, and for a row without a test): its name, then its labels:
+#   fast | slow  exactly one: fast runs in under ~5 s in the ASan build (make test-fast)
+#   physics      the engines' numbers (core/)
+#   api          the job and result contract, the daemon and its HTTP API (server/)
+#   cli          the roughgas binary
+#   concurrency  exercises a thread pool (the daemon's workers, the DSMC threads): make tsan
+# Exit status 77 means Skipped (rg_test_skip in tests/testlib.h): the test cannot run here.
+set(RG_TEST_LABELS
+  "test_api              api concurrency slow"
+  "test_api_concurrency  api concurrency slow"
+  "test_api_units        api fast"
+  "test_client           api cli concurrency slow"
+  "test_collision        physics fast"
+  "test_dsmc             physics concurrency slow"
+  "test_dsmc_gs          physics slow"
+  "test_dsmc_hcs         physics slow"
+  "test_dsmc_longrun     physics slow"
+  "test_dsmc_moments     physics fast"
+  "test_dsmc_simd        physics fast"
+  "test_golden           physics api fast"
+  "test_gs_cli           physics cli fast"
+  "test_gs_evolve        physics fast"
+  "test_gs_job           physics api fast"
+  "test_gs_moments       physics fast"
+  "test_gs_reference     physics fast"
+  "test_gs_stationary    physics fast"
+  "test_moments_simd     physics fast"
+  "test_params           api fast"
+)
+set(RG_KNOWN_LABELS fast slow physics api cli concurrency)
+set(RG_LABELLED_TESTS "")
+foreach(row IN LISTS RG_TEST_LABELS)
+  separate_arguments(row UNIX_COMMAND "${row}")
+  list(POP_FRONT row name)
+  foreach(label IN LISTS row)
+    if(NOT label IN_LIST RG_KNOWN_LABELS)
+      message(FATAL_ERROR "RG_TEST_LABELS: ${name} has the label '${label}', not one of ${RG_KNOWN_LABELS}")
+    endif()
+  endforeach()
+  set(speed ${row})
+  list(FILTER speed INCLUDE REGEX "^(fast|slow)$")
+  list(LENGTH speed nspeed)
+  if(NOT nspeed EQUAL 1)
+    message(FATAL_ERROR "RG_TEST_LABELS: ${name} needs exactly one of the labels fast, slow")
+  endif()
+  set(RG_LABELS_${name} ${row})
+  list(APPEND RG_LABELLED_TESTS ${name})
+endforeach()
+# What every test gets: its labels, 77 = skipped, and under ThreadSanitizer the reports of every
+# process (the test and the daemons it starts) as files build/tsan/tsan-reports/TEST.PID.
+set(RG_ALL_TESTS "")
+function(rg_test_properties name)
+  if(NOT DEFINED RG_LABELS_${name})
+    message(FATAL_ERROR "tests/${name}: no row in RG_TEST_LABELS (CMakeLists.txt); add one: "
+                        "fast or slow, and physics/api/cli/concurrency")
+  endif()
+  set_tests_properties(${name} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
+                                          LABELS "${RG_LABELS_${name}}")
+  if(RG_TSAN)
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT
+      "TSAN_OPTIONS=log_path=${CMAKE_BINARY_DIR}/tsan-reports/${name} second_deadlock_stack=1 suppressions=${CMAKE_SOURCE_DIR}/scripts/tsan.supp")
+  endif()
+endfunction()
 enable_testing()
 file(GLOB RG_TEST_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.c)
 foreach(src ${RG_TEST_SRC})
@@ -87,11 +186,35 @@ foreach(src ${RG_TEST_SRC})
   endif()
   add_dependencies(${name} roughgas)
   add_test(NAME ${name} COMMAND ${name} ${CMAKE_BINARY_DIR})
-  set_tests_properties(${name} PROPERTIES TIMEOUT 600)
+  rg_test_properties(${name})
+  list(APPEND RG_ALL_TESTS ${name})
 endforeach()
 file(GLOB RG_TEST_SH CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.sh)
 foreach(src ${RG_TEST_SH})
   get_filename_component(name ${src} NAME_WE)
   add_test(NAME ${name} COMMAND bash ${src} ${CMAKE_BINARY_DIR})
-  set_tests_properties(${name} PROPERTIES TIMEOUT 600)
+  rg_test_properties(${name})
+  list(APPEND RG_ALL_TESTS ${name})
 endforeach()
+foreach(name IN LISTS RG_LABELLED_TESTS)
+  if(NOT name IN_LIST RG_ALL_TESTS)
+    message(FATAL_ERROR "RG_TEST_LABELS (CMakeLists.txt) has a row for ${name}, but there is no "
+                        "tests/${name}.c or tests/${name}.sh: remove the row")
+  endif()
+endforeach()
+
+# install: make install PREFIX=DIR (default /usr/local), or cmake --install build.
+install(TARGETS roughgas RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${RG_SCHEMA_SQL} DESTINATION ${CMAKE_INSTALL_DATADIR}/roughgas/schema)
+# (globs: server/API.md and docs/ need not exist; CONFIGURE_DEPENDS sees them come and go)
+file(GLOB RG_DOCS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/API.md ${CMAKE_SOURCE_DIR}/docs/*.md)
+install(FILES ${CMAKE_SOURCE_DIR}/README.md ${RG_DOCS} DESTINATION ${CMAKE_INSTALL_DOCDIR})
+if(TARGET roughgasd)
+  install(TARGETS roughgasd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  # The systemd unit, its ExecStart in this prefix's bin/ (lib/systemd/system: where packaged
+  # units go; systemd also reads /usr/local/lib/systemd/system, /etc/systemd/system).
+  set(bindir ${CMAKE_INSTALL_FULL_BINDIR})
+  configure_file(${CMAKE_SOURCE_DIR}/dist/roughgasd.service.in
+                 ${CMAKE_BINARY_DIR}/dist/roughgasd.service @ONLY)
+  install(FILES ${CMAKE_BINARY_DIR}/dist/roughgasd.service DESTINATION lib/systemd/system)
+endif()

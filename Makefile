@@ -2,8 +2,9 @@
 JOBS    ?= $(shell nproc 2>/dev/null || echo 2)
 DB      ?= var/roughgas.db
 LISTEN  ?= 127.0.0.1:8080
+PREFIX  ?= /usr/local
 
-.PHONY: all deps build test serve bench validate clean
+.PHONY: all deps build test test-fast tsan install serve bench validate clean
 
 all: build
 
@@ -19,6 +20,23 @@ test: deps
 	@cmake -S . -B build/sanitize -DCMAKE_BUILD_TYPE=Debug -DRG_SANITIZE=ON >/dev/null
 	@cmake --build build/sanitize -j $(JOBS)
 	@cd build/sanitize && ctest --output-on-failure -j $(JOBS)
+
+# The same build, only the tests labelled fast (each under ~5 s there): for quick iterations.
+test-fast: deps
+	@cmake -S . -B build/sanitize -DCMAKE_BUILD_TYPE=Debug -DRG_SANITIZE=ON >/dev/null
+	@cmake --build build/sanitize -j $(JOBS)
+	@cd build/sanitize && ctest --output-on-failure -j $(JOBS) -L fast
+
+# ThreadSanitizer build in build/tsan, then the tests labelled concurrency (scripts/tsan.sh).
+tsan: deps
+	@bash scripts/tsan.sh $(JOBS)
+
+# A Release build installed under PREFIX (bin/, share/roughgas/schema, share/doc/roughgas,
+# lib/systemd/system/roughgasd.service). DESTDIR=... stages it for packaging.
+install: deps
+	@cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=$(abspath $(PREFIX)) >/dev/null
+	@cmake --build build -j $(JOBS)
+	@cmake --install build
 
 serve: build
 	@mkdir -p $(dir $(DB))
@@ -38,6 +56,12 @@ bench: build
 # The paper's DSMC cases beside the GS theory (minutes).
 validate: build
 	@build/validate_dsmc
+
+# The paper's Fig. 2 from DSMC: N_r vs beta (alpha 0.9, 0.7) and vs alpha (beta 0), jackknife
+# errors, beside GS (~15-20 minutes on 2 cores). PART=alpha09|alpha07|inset runs one block.
+.PHONY: validate-fig2
+validate-fig2: build
+	@build/validate_fig2 20000 16 $(or $(PART),all)
 
 clean:
 	rm -rf build

@@ -13,6 +13,7 @@
 #include <time.h>
 
 #include "dsmc.h"
+#include "params.h"
 
 static double now(void)
 {

@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <time.h>
 
-#include "params.h"
+#include "dsmc.h"
 
 static double now(void)
 {

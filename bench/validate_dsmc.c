@@ -23,6 +23,7 @@
 
 #include "gs.h"
 #include "job.h"
+#include "quantity.h"
 
 static int64_t g_particles = 100000;
 static int g_replicas = 4;
@@ -59,7 +60,8 @@ static double at(const json_t *curves, const char *k, size_t i)
     return json_is_number(v) ? json_number_value(v) : NAN;
 }
 
-static const char *const Q[5] = {"theta", "a20", "a02", "a11", "a00_1"};
+/* The state's five, by their names in the quantity table. */
+#define Q rg_quantities
 
 static json_t *dsmc(double alpha, double beta, double nmax, int samples, const char *spacing)
 {
@@ -84,19 +86,19 @@ static void evolution(double alpha, double beta, double nmax)
     printf("\n== time evolution, alpha = %g, beta = %g (n = %lld, R = %d): DSMC +- se | GS\n",
            alpha, beta, (long long)g_particles, g_replicas);
     printf("%8s", "N");
-    for (int q = 0; q < 5; q++)
-        printf(" | %-27s", Q[q]);
+    for (int q = 0; q < RG_NSTATE; q++)
+        printf(" | %-27s", Q[q].name);
     printf("\n");
     const json_t *dc = json_object_get(d, "curves"), *tc = json_object_get(t, "curves");
     for (int i = 0; i < S; i++) {
         if (i > 0 && i % 2 == 1 && i != S - 1)
             continue; /* every other point */
         printf("%8.3g", at(dc, "N", (size_t)i));
-        for (int q = 0; q < 5; q++) {
+        for (int q = 0; q < RG_NSTATE; q++) {
             char k[16];
-            snprintf(k, sizeof k, "%s_se", Q[q]);
-            printf(" | %8.4f +- %6.4f %8.4f", at(dc, Q[q], (size_t)i), at(dc, k, (size_t)i),
-                   at(tc, Q[q], (size_t)i));
+            snprintf(k, sizeof k, "%s_se", Q[q].name);
+            printf(" | %8.4f +- %6.4f %8.4f", at(dc, Q[q].name, (size_t)i), at(dc, k, (size_t)i),
+                   at(tc, Q[q].name, (size_t)i));
         }
         printf("\n");
     }
@@ -123,8 +125,8 @@ static json_t *stationary_row(double alpha, double beta)
     const json_t *st = json_object_get(d, "stationary"), *se = json_object_get(d, "stationary_se");
     const json_t *gs = json_object_get(t, "stationary");
     printf("%6.3f", beta);
-    for (int q = 0; q < 5; q++)
-        printf(" | %8.4f +- %6.4f %8.4f", num(st, Q[q]), num(se, Q[q]), num(gs, Q[q]));
+    for (int q = 0; q < RG_NSTATE; q++)
+        printf(" | %8.4f +- %6.4f %8.4f", num(st, Q[q].name), num(se, Q[q].name), num(gs, Q[q].name));
     const json_t *w = json_object_get(d, "average_window");
     printf(" | %5.0f-%4.0f %s\n", num(w, "from"), num(w, "to"),
            json_string_value(json_object_get(w, "source")));
@@ -137,8 +139,8 @@ static void beta_scan(double alpha, const double *betas, int nb, const char *tit
     printf("\n== %s, alpha = %g (n = %lld, R = %d): DSMC +- se | GS\n", title, alpha,
            (long long)g_particles, g_replicas);
     printf("%6s", "beta");
-    for (int q = 0; q < 5; q++)
-        printf(" | %-27s", Q[q]);
+    for (int q = 0; q < RG_NSTATE; q++)
+        printf(" | %-27s", Q[q].name);
     printf(" | window\n");
     double best = -INFINITY, bbest = NAN;
     for (int i = 0; i < nb; i++) {
@@ -161,9 +163,9 @@ static void relax_beta0(double alpha)
                  *noise = json_object_get(r, "relative_noise");
     printf("\n== N_r at beta = 0, alpha = %g (n = %lld, R = %d; 5%% rule on replica means)\n",
            alpha, (long long)g_particles, g_replicas);
-    for (int q = 0; q < 5; q++)
-        printf("  %-6s DSMC N_r %7.2f (curve noise %.3f of X_s)   GS N_r %7.2f\n", Q[q],
-               num(nr, Q[q]), num(noise, Q[q]), num(gs, Q[q]));
+    for (int q = 0; q < RG_NSTATE; q++)
+        printf("  %-6s DSMC N_r %7.2f (curve noise %.3f of X_s)   GS N_r %7.2f\n", Q[q].name,
+               num(nr, Q[q].name), num(noise, Q[q].name), num(gs, Q[q].name));
     printf("  max    DSMC %7.2f (resolved quantities only: %.2f)   GS %7.2f\n", num(nr, "max"),
            num(nr, "max_resolved"), num(gs, "max"));
     const json_t *m = json_object_get(r, "N_r_moments");

@@ -2,7 +2,7 @@
  * and 0.7, and (inset) against α at β = 0, beside the GS theory (minutes; not part of make test).
  *
  *   build/validate_fig2 [particles] [replicas] [part] [threads]
- *     particles  per replica (default 40000), replicas (default 12, at least 2: the jackknife),
+ *     particles  per replica (default 20000), replicas (default 16, at least 2: the jackknife),
  *     part       all (default) | alpha09 | alpha07 | inset,
  *     threads    worker threads (default 2).
  *
@@ -38,8 +38,8 @@
 #define NMAX_GS_FACTOR 4.0
 #define NMAX_CAP 5000.0
 
-static int64_t g_particles = 40000;
-static int g_replicas = 12;
+static int64_t g_particles = 20000;
+static int g_replicas = 16;
 static int g_threads = 2;
 
 static const char *const Q[5] = {"theta", "a20", "a02", "a11", "a00_1"};
@@ -54,6 +54,7 @@ typedef struct {
     double nr[5], nr_se[5], noise[5];
     int limited[5];
     double nr_max, nr_max_se, nr_res, nr_res_se;
+    double gs_res; /* GS N_r over the quantities DSMC resolves (the like-for-like comparison) */
     int arg_max, arg_res;
     double nmax, from, wall;
 } point;
@@ -242,6 +243,7 @@ static int simulate(const rg_params *p, point *pt)
         resolved[i] = !pt->limited[i];
     pt->nr_max = state_nr(pt->nr, all5, &pt->arg_max);
     pt->nr_res = state_nr(pt->nr, resolved, &pt->arg_res);
+    pt->gs_res = state_nr(pt->gs_nr, resolved, &a);
     for (int r = 0; r < R; r++)
         t[r] = state_nr(jk + r * 5, all5, &a);
     pt->nr_max_se = isfinite(pt->nr_max) ? jackknife_se(t, R) : NAN;
@@ -253,6 +255,13 @@ static int simulate(const rg_params *p, point *pt)
 out:
     free(N), free(m), free(se), free(sum), free(x), free(jk), free(t);
     return rc;
+}
+
+/* Document value d (NaN for null) against ours x: null stands for infinite (never settles) or
+ * NaN (X_s = 0); a finite x must match (a NaN d then fails the comparison, as it should). */
+static int same(double d, double x)
+{
+    return isfinite(x) ? fabs(d - x) <= 1e-9 * fabs(x) : isnan(d);
 }
 
 /* The simulated N_r above must be the document's: one small job through rg_job_run and the
@@ -278,16 +287,14 @@ static int self_check(void)
         int in = 0;
         for (size_t j = 0; j < json_array_size(lim); j++)
             in |= strcmp(json_string_value(json_array_get(lim, j)), Q[i]) == 0;
-        /* null in the document: infinite (never settles) or NaN (X_s = 0) here */
-        bad |= isfinite(pt.nr[i]) ? fabs(d - pt.nr[i]) > 1e-9 * fabs(d) : !isnan(d);
+        bad |= !same(d, pt.nr[i]);
         bad |= in != pt.limited[i];
     }
     double dmax = num(nr, "max"), dres = num(nr, "max_resolved");
-    bad |= isfinite(pt.nr_max) ? fabs(dmax - pt.nr_max) > 1e-9 * dmax : !isnan(dmax);
-    bad |= isfinite(pt.nr_res) ? fabs(dres - pt.nr_res) > 1e-9 * dres : !isnan(dres);
+    bad |= !same(dmax, pt.nr_max) || !same(dres, pt.nr_res);
     printf("# self-check (alpha 0.9, beta 0, 4000 particles x 4, N_max 40) against the rg_job_run "
-           "document: N_r max %.6g here, %.6g in the document: %s\n",
-           pt.nr_max, dmax, bad ? "MISMATCH" : "identical");
+           "document: N_r of theta %.6g here, %.6g there; max_resolved %.6g, %.6g: %s\n",
+           pt.nr[0], num(nr, Q[0]), pt.nr_res, dres, bad ? "MISMATCH" : "identical");
     json_decref(doc);
     return bad ? -1 : 0;
 }
@@ -306,8 +313,8 @@ static const char *fmt(char *buf, size_t size, double x, const char *spec)
 
 static void header(void)
 {
-    printf("# %5s %6s %8s %7s | %17s | %17s | %-12s | %-24s | %5s %6s\n", "alpha", "beta",
-           "GS_N_r", "GS_tau", "DSMC_N_r +- se", "resolved +- se", "max_by D/GS",
+    printf("# %5s %6s %8s %7s %-5s | %-23s | %-32s | %-22s | %5s %6s\n", "alpha", "beta",
+           "GS_N_r", "GS_tau", "by", "DSMC_N_r +- se   by", "resolved +- se   by   [GS same]",
            "noise_limited", "N_max", "wall_s");
 }
 
@@ -318,9 +325,10 @@ static void print_point(const point *pt)
         printf("  %5.2f %6.2f  no GS stationary state: DSMC skipped\n", pt->alpha, pt->beta);
         return;
     }
+    const char *gby = pt->gs_arg >= 0 ? Q[pt->gs_arg] : "-";
     if (!pt->ran) {
-        printf("  %5.2f %6.2f %8.2f %7.2f | DSMC failed (see stderr)\n", pt->alpha, pt->beta,
-               pt->gs_max, pt->gs_tau);
+        printf("  %5.2f %6.2f %8.2f %7.2f %-5s | DSMC failed (see stderr)\n", pt->alpha,
+               pt->beta, pt->gs_max, pt->gs_tau, gby);
         return;
     }
     char lim[64] = "";
@@ -329,15 +337,16 @@ static void print_point(const point *pt)
             size_t l = strlen(lim);
             snprintf(lim + l, sizeof lim - l, "%s%s", l ? "," : "", Q[i]);
         }
-    char by[32];
-    snprintf(by, sizeof by, "%s/%s", pt->arg_max >= 0 ? Q[pt->arg_max] : "-",
-             pt->gs_arg >= 0 ? Q[pt->gs_arg] : "-");
-    /* '!' marks a window that starts before the simulated N_r: X_s then holds some relaxation */
-    printf("  %5.2f %6.2f %8.2f %7.2f | %8s +- %-6s | %8s +- %-6s | %-12s | %-24s | %5.0f %6.1f%s\n",
-           pt->alpha, pt->beta, pt->gs_max, pt->gs_tau, fmt(a[0], 32, pt->nr_max, "%.2f"),
-           fmt(a[1], 32, pt->nr_max_se, "%.2f"), fmt(a[2], 32, pt->nr_res, "%.2f"),
-           fmt(a[3], 32, pt->nr_res_se, "%.2f"), by, lim[0] ? lim : "-", pt->nmax, pt->wall,
-           isfinite(pt->nr_max) && pt->from >= pt->nr_max ? "" : " !");
+    /* '!' marks a window that starts before the N_r of the resolved quantities: X_s then holds
+     * some relaxation (the noise-limited ones' N_r says nothing about the window) */
+    printf("  %5.2f %6.2f %8.2f %7.2f %-5s | %7s +- %-6s %-5s | %7s +- %-6s %-5s [%7s] | %-22s | "
+           "%5.0f %6.1f%s\n",
+           pt->alpha, pt->beta, pt->gs_max, pt->gs_tau, gby, fmt(a[0], 32, pt->nr_max, "%.2f"),
+           fmt(a[1], 32, pt->nr_max_se, "%.2f"), pt->arg_max >= 0 ? Q[pt->arg_max] : "-",
+           fmt(a[2], 32, pt->nr_res, "%.2f"), fmt(a[3], 32, pt->nr_res_se, "%.2f"),
+           pt->arg_res >= 0 ? Q[pt->arg_res] : "-", fmt(a[4], 32, pt->gs_res, "%.2f"),
+           lim[0] ? lim : "-", pt->nmax, pt->wall,
+           isfinite(pt->nr_res) && pt->from >= pt->nr_res ? "" : " !");
     /* Per quantity: DSMC ± se / GS, and the curve noise against X_s. */
     printf("#   ");
     for (int i = 0; i < 5; i++)
@@ -363,32 +372,62 @@ static void run_point(point *pt, uint64_t seed)
     fflush(stdout);
 }
 
-/* Where DSMC and GS differ by more than 2 se, and the mean relative difference. */
+/* One comparison of the summary: DSMC d ± s against GS g at a point; accumulates the mean
+ * relative difference and prints the point when the two differ by more than 2 se. */
+typedef struct {
+    double sr, sa;
+    int cnt, over;
+} tally;
+
+static void compare(tally *t, const char *label, double d, double s, double g)
+{
+    if (!isfinite(d) || !isfinite(g) || g == 0)
+        return;
+    double rel = (d - g) / g;
+    t->sr += rel, t->sa += fabs(rel), t->cnt++;
+    if (fabs(d - g) > 2 * s) { /* an infinite se never counts */
+        printf(" %s %+.0f%%", label, 100 * rel);
+        t->over++;
+    }
+}
+
+static void tally_end(const tally *t)
+{
+    printf("%s\n", t->over ? "" : " none");
+    if (t->cnt)
+        printf("#   mean relative difference (DSMC - GS)/GS over %d: %+.1f%% (mean |.| %.1f%%)\n",
+               t->cnt, 100 * t->sr / t->cnt, 100 * t->sa / t->cnt);
+}
+
+/* Where DSMC and GS differ by more than 2 se, and the mean relative difference: the state's N_r
+ * over all five (noise-limited quantities included: their N_r is mostly noise), over the
+ * resolved ones (GS over the same set), and quantity by quantity where resolved. */
 static void summary(const point *pts, int n, const char *what)
 {
-    for (int pass = 0; pass < 2; pass++) {
-        const char *name = pass == 0 ? "N_r (all five)" : "N_r (resolved)";
-        double sr = 0, sa = 0;
-        int cnt = 0, over = 0;
-        printf("# summary %s, %s: DSMC vs GS beyond 2 se:", what, name);
+    char label[48];
+    for (int pass = 0; pass < 3; pass++) {
+        tally t = {0};
+        static const char *const names[3] = {"N_r of the state (all five) vs GS max",
+                                             "N_r over the resolved quantities vs GS same set",
+                                             "N_r per resolved quantity vs GS"};
+        printf("# summary %s, %s; beyond 2 se:", what, names[pass]);
         for (int i = 0; i < n; i++) {
             const point *pt = &pts[i];
-            double d = pass == 0 ? pt->nr_max : pt->nr_res;
-            double s = pass == 0 ? pt->nr_max_se : pt->nr_res_se;
-            if (!pt->ran || !isfinite(d) || !isfinite(pt->gs_max))
+            if (!pt->ran)
                 continue;
-            double rel = (d - pt->gs_max) / pt->gs_max;
-            sr += rel, sa += fabs(rel), cnt++;
-            if (fabs(d - pt->gs_max) > 2 * s) {
-                printf(" (%g,%g) %+.0f%%", pt->alpha, pt->beta, 100 * rel);
-                over++;
-            }
+            snprintf(label, sizeof label, "(%g,%g)", pt->alpha, pt->beta);
+            if (pass == 0)
+                compare(&t, label, pt->nr_max, pt->nr_max_se, pt->gs_max);
+            else if (pass == 1)
+                compare(&t, label, pt->nr_res, pt->nr_res_se, pt->gs_res);
+            else
+                for (int q = 0; q < 5; q++)
+                    if (!pt->limited[q]) {
+                        snprintf(label, sizeof label, "(%g,%g)%s", pt->alpha, pt->beta, Q[q]);
+                        compare(&t, label, pt->nr[q], pt->nr_se[q], pt->gs_nr[q]);
+                    }
         }
-        printf("%s\n", over ? "" : " none");
-        if (cnt)
-            printf("#   mean relative difference (DSMC - GS)/GS over %d points: %+.1f%% "
-                   "(mean |.| %.1f%%)\n",
-                   cnt, 100 * sr / cnt, 100 * sa / cnt);
+        tally_end(&t);
     }
 }
 
@@ -413,8 +452,10 @@ static void beta_block(double alpha, int block, point *pts)
     summary(pts, NB, alpha > 0.8 ? "alpha 0.9" : "alpha 0.7");
     for (int i = 0; i < NB; i++)
         if (BETAS[i] == 0 && pts[i].ran)
-            printf("#   at beta = 0: DSMC N_r %.2f +- %.2f (resolved %.2f), GS %.2f; paper ~10\n",
-                   pts[i].nr_max, pts[i].nr_max_se, pts[i].nr_res, pts[i].gs_max);
+            printf("#   at beta = 0: DSMC N_r %.2f +- %.2f (resolved %.2f +- %.2f), GS %.2f; "
+                   "paper ~10\n",
+                   pts[i].nr_max, pts[i].nr_max_se, pts[i].nr_res, pts[i].nr_res_se,
+                   pts[i].gs_max);
     if (pts[0].ran)
         printf("#   at beta = %g: DSMC N_r %.0f, GS %.0f, GS -1/Re(s) %.0f; paper: >= 10^3 "
                "collisions per particle needed as beta -> -1\n",
@@ -454,7 +495,8 @@ int main(int argc, char **argv)
     double t0 = now();
     printf("# validate_fig2: N_r (5%% rule) of theta, a20, a02, a11, a00_1 and their max; DSMC "
            "+- jackknife se over replicas; GS_tau = -1/Re(s) of the slowest linearized mode\n");
-    printf("# '!' after a row: the averaging window starts before the simulated N_r\n");
+    printf("# '!' after a row: the averaging window starts before the DSMC N_r of the resolved "
+           "quantities\n");
     int rc = self_check() == 0 ? 0 : 1;
     point p9[NB], p7[NB], pin[NA];
     if (all || a9)
@@ -462,19 +504,30 @@ int main(int argc, char **argv)
     if (all || a7)
         beta_block(0.7, 2, p7);
     if (all) {
-        /* The paper: smaller alpha relaxes faster (same beta). */
-        int faster = 0, cnt = 0;
-        for (int i = 0; i < NB; i++)
-            if (p9[i].ran && p7[i].ran && isfinite(p9[i].nr_max) && isfinite(p7[i].nr_max))
-                cnt++, faster += p7[i].nr_max < p9[i].nr_max;
-        printf("\n# paper: smaller alpha relaxes faster. DSMC: N_r(0.7) < N_r(0.9) at %d of %d "
-               "betas;",
-               faster, cnt);
-        faster = cnt = 0;
-        for (int i = 0; i < NB; i++)
-            if (p9[i].have_gs && p7[i].have_gs)
-                cnt++, faster += p7[i].gs_max < p9[i].gs_max;
-        printf(" GS: at %d of %d\n", faster, cnt);
+        /* The paper: smaller alpha relaxes faster (same beta). Counted on the state's N_r, on
+         * the resolved quantities' (the sets may differ between the alphas) and on theta's. */
+        printf("\n# paper: smaller alpha relaxes faster. N_r(alpha 0.7) < N_r(alpha 0.9) at the "
+               "same beta:\n");
+        for (int pass = 0; pass < 4; pass++) {
+            static const char *const what[4] = {"GS, state", "DSMC, state (all five)",
+                                                "DSMC, resolved quantities",
+                                                "DSMC theta vs GS theta"};
+            int faster = 0, gfaster = 0, cnt = 0;
+            for (int i = 0; i < NB; i++) {
+                const point *a = &p9[i], *b = &p7[i];
+                double x9 = pass == 0 ? a->gs_max : pass == 1 ? a->nr_max
+                                                  : pass == 2 ? a->nr_res : a->nr[0];
+                double x7 = pass == 0 ? b->gs_max : pass == 1 ? b->nr_max
+                                                  : pass == 2 ? b->nr_res : b->nr[0];
+                if ((pass > 0 && !(a->ran && b->ran)) || !isfinite(x9) || !isfinite(x7))
+                    continue;
+                cnt++, faster += x7 < x9, gfaster += b->gs_nr[0] < a->gs_nr[0];
+            }
+            printf("#   %-26s at %2d of %2d betas", what[pass], faster, cnt);
+            if (pass == 3)
+                printf(" (GS theta: %d of %d)", gfaster, cnt);
+            printf("\n");
+        }
     }
     if (all || in)
         inset(pin);

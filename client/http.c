@@ -6,36 +6,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* A growable response buffer with a mandatory maximum (curl's dynbuf habit): past the maximum
- * the write callback refuses, curl aborts the transfer and the buffer is freed by the caller. */
-typedef struct {
-    char *data;
-    size_t len, cap, max;
-    int overflow;
-} growbuf;
+#include "buf.h"
 
+/* The response goes into the capped buffer (core/buf.h): past the maximum the write callback
+ * refuses and curl aborts the transfer. */
 static size_t on_data(char *ptr, size_t size, size_t nmemb, void *userdata)
 {
-    growbuf *b = userdata;
     size_t n = size * nmemb;
-    if (n > b->max - b->len) {
-        b->overflow = 1;
-        return 0;
-    }
-    if (b->len + n + 1 > b->cap) {
-        size_t cap = b->cap ? b->cap : 4096;
-        while (cap < b->len + n + 1)
-            cap *= 2;
-        char *d = realloc(b->data, cap);
-        if (d == NULL)
-            return 0;
-        b->data = d;
-        b->cap = cap;
-    }
-    memcpy(b->data + b->len, ptr, n);
-    b->len += n;
-    b->data[b->len] = '\0';
-    return n;
+    return rg_buf_add(userdata, ptr, n) == RG_OK ? n : 0;
 }
 
 int rg_conn_open(rg_conn *c, const char *server, char *errbuf, size_t errsize)
@@ -92,7 +70,8 @@ int rg_conn_request(rg_conn *c, const char *method, const char *path, const char
     memset(r, 0, sizeof *r);
     snprintf(r->url, sizeof r->url, "%s%s", c->base, path);
     CURL *h = c->curl;
-    growbuf b = {NULL, 0, 0, RG_MAX_RESPONSE, 0};
+    rg_buf b;
+    rg_buf_init(&b, RG_MAX_RESPONSE);
     char cerr[CURL_ERROR_SIZE] = "";
 
     /* The handle is reused for keep-alive; options are reset so one request's method or body
@@ -121,7 +100,7 @@ int rg_conn_request(rg_conn *c, const char *method, const char *path, const char
                           : cerr[0]  ? cerr
                                      : curl_easy_strerror(rc);
         snprintf(r->error, sizeof r->error, "%s %.300s: %.180s", method, r->url, why);
-        free(b.data);
+        rg_buf_free(&b);
         return -1;
     }
     curl_easy_getinfo(h, CURLINFO_RESPONSE_CODE, &r->status);
@@ -129,15 +108,12 @@ int rg_conn_request(rg_conn *c, const char *method, const char *path, const char
     curl_easy_getinfo(h, CURLINFO_CONTENT_TYPE, &ct);
     if (ct)
         snprintf(r->content_type, sizeof r->content_type, "%s", ct);
-    if (b.data == NULL) {
-        b.data = calloc(1, 1);
-        if (b.data == NULL) {
-            snprintf(r->error, sizeof r->error, "out of memory");
-            return -1;
-        }
-    }
-    r->body = b.data;
     r->len = b.len;
+    r->body = rg_buf_take(&b);
+    if (r->body == NULL) {
+        snprintf(r->error, sizeof r->error, "out of memory");
+        return -1;
+    }
     return 0;
 }
 

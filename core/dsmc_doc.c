@@ -29,7 +29,9 @@
 
 #include "dsmc.h"
 #include "gs.h"
+#include "engine.h"
 #include "job.h"
+#include "quantity.h"
 #include "relax.h"
 
 /* The window starts at WINDOW_GS_FACTOR × the GS N_r: at N_r the deviations are still 5 %. */
@@ -40,10 +42,39 @@ static json_t *num(double x)
     return isfinite(x) ? json_real(x) : json_null();
 }
 
-static const char *const five[] = {"theta", "a20", "a02", "a11", "a00_1"};
-static const int five_q[] = {RG_DQ_THETA, RG_DQ_A20, RG_DQ_A02, RG_DQ_A11, RG_DQ_A00_1};
-static const char *const six8[] = {"c6", "w6", "c8", "w8"};
-static const int six8_q[] = {RG_DQ_C6, RG_DQ_W6, RG_DQ_C8, RG_DQ_W8};
+/* The engine's recorded slot (dsmc.h) of a quantity of the table, or -1 when it records none
+ * (the acceptance is derived from the candidate counts). */
+static int slot(rg_quantity q)
+{
+    switch (q) {
+    case RG_Q_THETA: return RG_DQ_THETA;
+    case RG_Q_A20: return RG_DQ_A20;
+    case RG_Q_A02: return RG_DQ_A02;
+    case RG_Q_A11: return RG_DQ_A11;
+    case RG_Q_A00_1: return RG_DQ_A00_1;
+    case RG_Q_TAU: return RG_DQ_TAU;
+    case RG_Q_T_T: return RG_DQ_T_T;
+    case RG_Q_T_R: return RG_DQ_T_R;
+    case RG_Q_LN_T_T: return RG_DQ_LN_T_T;
+    case RG_Q_LN_T_R: return RG_DQ_LN_T_R;
+    case RG_Q_C6: return RG_DQ_C6;
+    case RG_Q_W6: return RG_DQ_W6;
+    case RG_Q_C8: return RG_DQ_C8;
+    case RG_Q_W8: return RG_DQ_W8;
+    default: return -1;
+    }
+}
+
+/* The Maxwellian value of a moment quantity: <c^2k> = (2k+1)!!/2^k for k = 3, 4. */
+static double maxwellian(rg_quantity q)
+{
+    return q == RG_Q_C6 || q == RG_Q_W6 ? 105.0 / 8 : 945.0 / 16;
+}
+
+static int is_dsmc(rg_quantity q)
+{
+    return (rg_quantities[q].engines & RG_QE_DSMC) != 0;
+}
 
 /* Adds "<name>" and "<name>_se" curves of quantity q to o. */
 static int add_curve(json_t *o, const rg_dsmc_result *res, int q, const char *name, double *m,
@@ -194,9 +225,18 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
     int theta_grows = rg_gs_is_smooth(p->beta) && p->alpha < 1.0;
     json_t *limited = json_array();
     bad |= limited == NULL;
-    for (int i = 0; i < 9 && !bad; i++) {
-        int q = i < 5 ? five_q[i] : six8_q[i - 5];
-        const char *name = i < 5 ? five[i] : six8[i - 5];
+    /* The state's five (stationary, N_r), then the moments (moments.stationary, curves). */
+    rg_quantity quantity_of[RG_NQUANTITIES];
+    int nq = 0;
+    for (int q = 0; q < RG_NQUANTITIES; q++)
+        if (rg_quantities[q].flags & RG_QF_STATE)
+            quantity_of[nq++] = (rg_quantity)q;
+    for (int q = 0; q < RG_NQUANTITIES; q++)
+        if ((rg_quantities[q].flags & RG_QF_MOMENT) && is_dsmc((rg_quantity)q))
+            quantity_of[nq++] = (rg_quantity)q;
+    for (int i = 0; i < nq && !bad; i++) {
+        int q = slot(quantity_of[i]);
+        const char *name = rg_quantity_name(quantity_of[i]);
         double xs, xse;
         points = rg_dsmc_time_average(&res, N, q, from, &xs, &xse);
         rg_dsmc_curve(&res, q, m, se);
@@ -208,14 +248,14 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
             if (N[k] >= from && isfinite(se[k]))
                 ns += se[k], cnt++;
         double rel = cnt ? ns / cnt / fabs(xs) : NAN;
-        if (i == 0 && theta_grows) {
+        if (quantity_of[i] == RG_Q_THETA && theta_grows) {
             /* Smooth spheres: T_r stays while T_t cools, so θ has no stationary value and its
              * window average would mean nothing. */
             bad |= json_object_set_new(stat, name, json_null());
             bad |= json_object_set_new(stat_se, name, json_null());
             bad |= json_object_set_new(nr, name, json_null());
             bad |= json_object_set_new(noise, name, json_null());
-        } else if (i < 5) {
+        } else if (i < RG_NSTATE) {
             bad |= json_object_set_new(stat, name, num(xs));
             bad |= json_object_set_new(stat_se, name, num(xse));
             bad |= json_object_set_new(nr, name, num(t));
@@ -242,8 +282,9 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
         bad |= json_object_set_new(nr, "max", nr_unbounded ? json_null() : num(nr_max));
         bad |= json_object_set_new(nr, "max_resolved", rel_unbounded ? json_null() : num(nr_rel));
         const double g[5] = {gsr.theta, gsr.a20, gsr.a02, gsr.a11, gsr.a00_1};
-        for (int i = 0; i < 5; i++)
-            bad |= json_object_set_new(gsnr, five[i], have_gs ? num(g[i]) : json_null());
+        for (int i = 0; i < RG_NSTATE; i++)
+            bad |= json_object_set_new(gsnr, rg_quantity_name((rg_quantity)i),
+                                       have_gs ? num(g[i]) : json_null());
         bad |= json_object_set_new(gsnr, "max", have_gs ? num(gsr.max) : json_null());
     }
     json_t *window = json_pack("{s:f,s:f,s:s,s:i,s:b}", "from", from, "to", Nmax, "source", source,
@@ -269,28 +310,39 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
     json_t *curves = json_object();
     bad |= curves == NULL;
     if (!bad) {
+        /* N, τ first (the CSV's first columns), then the table's order. */
         bad |= json_object_set_new(curves, "N", rg_json_array_of(N, S));
         rg_dsmc_curve(&res, RG_DQ_TAU, m, se);
-        bad |= json_object_set_new(curves, "tau", rg_json_array_of(m, S));
-        for (int i = 0; i < 5; i++)
-            bad |= add_curve(curves, &res, five_q[i], five[i], m, se);
-        bad |= add_curve(curves, &res, RG_DQ_T_T, "T_t", m, se);
-        bad |= add_curve(curves, &res, RG_DQ_T_R, "T_r", m, se);
-        bad |= add_curve(curves, &res, RG_DQ_LN_T_T, "ln_T_t", m, se);
-        bad |= add_curve(curves, &res, RG_DQ_LN_T_R, "ln_T_r", m, se);
-        acceptance_curve(&res, N, p->particles, m);
-        bad |= json_object_set_new(curves, "acceptance", rg_json_array_of(m, S));
+        bad |= json_object_set_new(curves, rg_quantity_name(RG_Q_TAU), rg_json_array_of(m, S));
+        for (int q = 0; q < RG_NQUANTITIES && !bad; q++) {
+            unsigned f = rg_quantities[q].flags;
+            if (!is_dsmc((rg_quantity)q) || q == RG_Q_TAU || (f & RG_QF_MOMENT))
+                continue;
+            if (q == RG_Q_ACCEPTANCE) {
+                acceptance_curve(&res, N, p->particles, m);
+                bad |= json_object_set_new(curves, rg_quantity_name(RG_Q_ACCEPTANCE),
+                                           rg_json_array_of(m, S));
+            } else {
+                bad |= add_curve(curves, &res, slot((rg_quantity)q), rg_quantity_name((rg_quantity)q),
+                                 m, se);
+            }
+        }
     }
     bad |= json_object_set_new(doc, "curves", curves);
 
     /* Sixth and eighth moments. */
     json_t *mcurves = json_object();
     bad |= mcurves == NULL;
-    for (int i = 0; i < 4 && !bad; i++)
-        bad |= add_curve(mcurves, &res, six8_q[i], six8[i], m, se);
-    json_t *moments = json_pack("{s:o,s:o,s:{s:f,s:f,s:f,s:f},s:o}", "stationary", mom_st,
-                                "stationary_se", mom_se, "maxwellian", "c6", 105.0 / 8, "w6",
-                                105.0 / 8, "c8", 945.0 / 16, "w8", 945.0 / 16, "curves", mcurves);
+    json_t *maxw = json_object();
+    bad |= maxw == NULL;
+    for (int i = RG_NSTATE; i < nq && !bad; i++) {
+        bad |= add_curve(mcurves, &res, slot(quantity_of[i]), rg_quantity_name(quantity_of[i]), m,
+                         se);
+        bad |= json_object_set_new(maxw, rg_quantity_name(quantity_of[i]),
+                                   json_real(maxwellian(quantity_of[i])));
+    }
+    json_t *moments = json_pack("{s:o,s:o,s:o,s:o}", "stationary", mom_st, "stationary_se", mom_se,
+                                "maxwellian", maxw, "curves", mcurves);
     bad |= moments == NULL || json_object_set_new(doc, "moments", moments);
 
     /* Histograms over the window. */

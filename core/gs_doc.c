@@ -11,7 +11,9 @@
 #include <stdlib.h>
 
 #include "gs.h"
+#include "engine.h"
 #include "job.h"
+#include "quantity.h"
 
 /* The distributions' grid: c (and w) from 0 to DIST_MAX in DIST_POINTS points. */
 #define DIST_POINTS 201
@@ -23,10 +25,23 @@ static json_t *num(double x)
     return isfinite(x) ? json_real(x) : json_null();
 }
 
+/* Quantity q (< RG_NSTATE) of a state: the table's state rows are rg_gs_state's fields. */
+static double state_value(const rg_gs_state *s, int q)
+{
+    const double v[RG_NSTATE] = {s->theta, s->a20, s->a02, s->a11, s->a00_1};
+    return v[q];
+}
+
+/* {"theta": …, …} of the state's five, in the table's order (NULL on OOM). */
 static json_t *state_obj(const rg_gs_state *s)
 {
-    return json_pack("{s:o,s:o,s:o,s:o,s:o}", "theta", num(s->theta), "a20", num(s->a20), "a02",
-                     num(s->a02), "a11", num(s->a11), "a00_1", num(s->a00_1));
+    json_t *o = json_object();
+    for (int q = 0; o && q < RG_NSTATE; q++)
+        if (json_object_set_new(o, rg_quantity_name((rg_quantity)q), num(state_value(s, q)))) {
+            json_decref(o);
+            return NULL;
+        }
+    return o;
 }
 
 /* Builds the curves object from the evolution on the job's grid (with ln theta when ln_theta
@@ -38,16 +53,15 @@ static json_t *curves_obj(const double *N, const double *tau, const double *ln_t
     if (o == NULL)
         return NULL;
     int bad = json_object_set_new(o, "N", rg_json_array_of(N, n));
-    bad |= json_object_set_new(o, "tau", rg_json_array_of(tau, n));
-    static const char *const names[] = {"theta", "a20", "a02", "a11", "a00_1"};
-    for (int q = 0; q < 5 && !bad; q++) {
+    bad |= json_object_set_new(o, rg_quantity_name(RG_Q_TAU), rg_json_array_of(tau, n));
+    for (int q = 0; q < RG_NSTATE && !bad; q++) {
         for (int i = 0; i < n; i++)
-            col[i] = q == 0 ? s[i].theta : q == 1 ? s[i].a20 : q == 2 ? s[i].a02
-                   : q == 3 ? s[i].a11 : s[i].a00_1;
-        bad |= json_object_set_new(o, names[q], rg_json_array_of(col, n));
+            col[i] = state_value(&s[i], q);
+        bad |= json_object_set_new(o, rg_quantity_name((rg_quantity)q), rg_json_array_of(col, n));
     }
     if (ln_theta && !bad)
-        bad |= json_object_set_new(o, "ln_theta", rg_json_array_of(ln_theta, n));
+        bad |= json_object_set_new(o, rg_quantity_name(RG_Q_LN_THETA),
+                                   rg_json_array_of(ln_theta, n));
     if (bad) {
         json_decref(o);
         return NULL;
@@ -118,9 +132,13 @@ rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
     int bad = eig == NULL;
     bad |= json_object_set_new(doc, "theta_maxwell", num(rg_gs_theta_maxwell(al, be, ka)));
     json_t *so = state_obj(&stat);
-    json_t *ro = json_pack("{s:o,s:{s:o,s:o,s:o,s:o,s:o,s:o}}", "tau_slowest", num(tau_slowest),
-                           "N_r", "theta", num(nr.theta), "a20", num(nr.a20), "a02", num(nr.a02),
-                           "a11", num(nr.a11), "a00_1", num(nr.a00_1), "max", num(nr.max));
+    const rg_gs_state nr_state = {nr.theta, nr.a20, nr.a02, nr.a11, nr.a00_1};
+    json_t *nro = state_obj(&nr_state);
+    if (nro && json_object_set_new(nro, "max", num(nr.max))) {
+        json_decref(nro);
+        nro = NULL;
+    }
+    json_t *ro = nro ? json_pack("{s:o,s:o}", "tau_slowest", num(tau_slowest), "N_r", nro) : NULL;
     bad |= so == NULL || ro == NULL;
     if (smooth && !bad) {
         bad |= json_object_set_new(

@@ -1,6 +1,9 @@
 /* job.c — see job.h. */
 #include "job.h"
 
+#include "engine.h"
+#include "quantity.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -48,8 +51,9 @@ rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg
         json_decref(d);
         return rg_fail(err, RG_ENOMEM, "", "out of memory building the result document");
     }
-    rg_status s = p->kind == RG_KIND_DSMC ? rg_dsmc_fill(p, hooks, d, err)
-                                          : rg_theory_fill(p, hooks, d, err);
+    const rg_engine *e = rg_engine_of(p->kind);
+    rg_status s = e ? e->fill(p, hooks, d, err)
+                    : rg_fail(err, RG_EINVAL, "kind", "no engine for kind %d", (int)p->kind);
     if (s == RG_ECANCELLED && b.expired)
         s = rg_fail(err, RG_ETIMEOUT, "max_seconds",
                     "the job ran past its wall-time budget of max_seconds = %g s and was stopped "
@@ -60,13 +64,6 @@ rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg
     }
     *doc = d;
     return RG_OK;
-}
-
-int rg_hooks_progress(const rg_hooks *hooks, double fraction)
-{
-    if (hooks == NULL || hooks->progress == NULL)
-        return 0;
-    return hooks->progress(hooks->ctx, fraction);
 }
 
 char *rg_json_dump(const json_t *doc)
@@ -88,6 +85,59 @@ json_t *rg_json_array_of(const double *x, int n)
         }
     }
     return a;
+}
+
+/* Copies member key of from into to when there is one; 0 on success. */
+static int copy_member(json_t *to, const json_t *from, const char *key)
+{
+    json_t *v = json_object_get(from, key);
+    return v ? json_object_set(to, key, v) : 0;
+}
+
+json_t *rg_curves_select(const json_t *doc, const char *quantity, char bad[48])
+{
+    bad[0] = '\0';
+    const json_t *curves = json_object_get(doc, "curves");
+    const json_t *moments = json_object_get(json_object_get(doc, "moments"), "curves");
+    json_t *o = json_object();
+    if (o == NULL)
+        return NULL;
+    if (quantity == NULL || *quantity == '\0') {
+        const char *key;
+        json_t *v;
+        json_object_foreach((json_t *)curves, key, v)
+            if (json_is_array(v) && json_object_set(o, key, v)) {
+                json_decref(o);
+                return NULL;
+            }
+        return o;
+    }
+    if (copy_member(o, curves, "N")) {
+        json_decref(o);
+        return NULL;
+    }
+    char name[48], se[56];
+    for (const char *q = quantity; *q;) {
+        const char *e = strchr(q, ',');
+        size_t len = e ? (size_t)(e - q) : strlen(q);
+        snprintf(name, sizeof name, "%.*s", (int)(len < 40 ? len : 40), q);
+        int id = len < 40 ? rg_quantity_from_name(name) : -1;
+        if (id < 0) {
+            snprintf(bad, 48, "%s", name);
+            json_decref(o);
+            return NULL;
+        }
+        const json_t *from = rg_quantities[id].flags & RG_QF_MOMENT ? moments : curves;
+        snprintf(se, sizeof se, "%s_se", name);
+        if (copy_member(o, from, name) || copy_member(o, from, se)) {
+            json_decref(o);
+            return NULL;
+        }
+        if (e == NULL)
+            break;
+        q = e + 1;
+    }
+    return o;
 }
 
 static int column_wanted(const char *name, const char *only)

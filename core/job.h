@@ -10,29 +10,15 @@
 
 #include <jansson.h>
 
+#include "hooks.h"
 #include "params.h"
 #include "rg_error.h"
 
-/* Hooks a caller gives a running job. progress(ctx, fraction) is called only from the thread
- * that called rg_job_run, with fraction in [0, 1] non-decreasing, at least every ~0.25 s of
- * wall time for long jobs; a nonzero return asks the job to stop, and the job then returns
- * RG_ECANCELLED promptly (well within a second). hooks and progress may be NULL. */
-typedef struct {
-    int (*progress)(void *ctx, double fraction);
-    void *ctx;
-} rg_hooks;
 
 /* Runs the job and sets *doc to a new result document. On failure *doc is NULL and err says
  * why. A job with p->max_seconds > 0 that runs longer than that (wall time) is stopped within
  * the engine's hook period and fails with RG_ETIMEOUT naming "max_seconds". */
 rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg_error *err);
-
-/* Engines: add their fields to doc (which already holds kind, params, engine_version). */
-rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err);
-rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err);
-
-/* Calls hooks->progress when there is one; returns nonzero when the caller asked to stop. */
-int rg_hooks_progress(const rg_hooks *hooks, double fraction);
 
 /* Serializes a document the way every layer does (compact, keys in insertion order, reals with
  * 15 significant digits: one formatting for local runs, the store and the API). malloc'd. */
@@ -40,6 +26,13 @@ char *rg_json_dump(const json_t *doc);
 
 /* Helpers for engines building documents: a JSON array of n doubles (NULL on OOM). */
 json_t *rg_json_array_of(const double *x, int n);
+
+/* The curves of a result document restricted to `quantity` (comma-separated names of the
+ * quantity table; NULL or "" for every array of "curves"): N, then each named curve and its
+ * "_se" twin where the document has them, taken from "curves" or, for the moments, from
+ * "moments.curves". NULL with bad (48 bytes) holding the first name that is no quantity, or NULL
+ * with bad "" when out of memory. An empty document checks the names alone. */
+json_t *rg_curves_select(const json_t *doc, const char *quantity, char bad[48]);
 
 /* The "curves" object of a document as CSV: a header line, then one line per N. Columns are
  * the object's arrays in their order (N first); names listed in `only` (comma-separated, NULL

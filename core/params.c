@@ -1,7 +1,10 @@
 /* params.c — job parameters: see params.h. */
 #include "params.h"
 
+#include "dsmc.h"
+
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,100 +22,198 @@ void rg_limits_default(rg_limits *lim)
     lim->max_seconds = 86400.0; /* a day: roughgasd --max-job-seconds */
 }
 
-const char *rg_kind_name(rg_kind kind)
+/* ---------------------------------------------------------------- the parameter table */
+
+#define ALL_KINDS ((1u << RG_KIND_THEORY) | (1u << RG_KIND_DSMC))
+#define DSMC_ONLY (1u << RG_KIND_DSMC)
+#define P(field) offsetof(rg_params, field)
+
+/* Every parameter a job may carry, in the order of the normalized document. A field not listed
+ * for the job's kind is refused, so a typo ("aplha") is an error rather than a silent default.
+ * Ranges are checked first; a cap from rg_limits then refuses with `over` (RG_ETOOBIG for the
+ * sizes, RG_EINVAL where the cap is the range itself). */
+static const rg_param_info params[] = {
+    {"kind", RG_PT_CHOICE, RG_PC_KIND, P(kind), ALL_KINDS, 1, 0, 0, 0, RG_CAP_NONE, RG_OK,
+     {0, 0}, 1, 1, "the engine: \"theory\" (Grad–Sonine) or \"dsmc\""},
+    {"alpha", RG_PT_REAL, RG_PC_DOUBLE, P(alpha), ALL_KINDS, 1, 0.0, 1.0, 0, RG_CAP_NONE, RG_OK,
+     {0, 0}, 1, 1, "normal restitution α"},
+    {"beta", RG_PT_REAL, RG_PC_DOUBLE, P(beta), ALL_KINDS, 1, -1.0, 1.0, 0, RG_CAP_NONE, RG_OK,
+     {0, 0}, 1, 1, "tangential restitution β (−1 smooth, +1 perfectly rough)"},
+    /* κ → 0 puts all the mass at the centre: spins ~ 1/√κ overflow the estimators long before
+     * it, so the range stops at 1e-3 (hollow shells are 2/3, uniform spheres 2/5). */
+    {"kappa", RG_PT_REAL, RG_PC_DOUBLE, P(kappa), ALL_KINDS, 0, RG_KAPPA_MIN, 2.0 / 3.0, 0,
+     RG_CAP_NONE, RG_OK, {0.4, 0.4}, 1, 1, "reduced moment of inertia κ = 4I/(mσ²)"},
+    {"theta0", RG_PT_REAL, RG_PC_DOUBLE, P(theta0), ALL_KINDS, 0, 0.0, 1e6, 1, RG_CAP_NONE, RG_OK,
+     {1.0, 1.0}, 1, 1, "initial temperature ratio T_r/T_t"},
+    {"collisions", RG_PT_REAL, RG_PC_DOUBLE, P(collisions), ALL_KINDS, 0, RG_COLLISIONS_MIN,
+     INFINITY, 0, RG_CAP_COLLISIONS, RG_ETOOBIG, {1000.0, 100.0}, 1, 1,
+     "N_max, collisions per particle to run to"},
+    {"samples", RG_PT_INT, RG_PC_INT, P(samples), ALL_KINDS, 0, 2, INFINITY, 0, RG_CAP_SAMPLES,
+     RG_EINVAL, {200, 100}, 1, 1, "points of the output grid in N"},
+    {"spacing", RG_PT_CHOICE, RG_PC_SPACING, P(spacing), ALL_KINDS, 0, 0, 0, 0, RG_CAP_NONE,
+     RG_OK, {RG_SPACING_LOG, RG_SPACING_LOG}, 1, 1, "the grid in N: \"log\" or \"linear\""},
+    {"particles", RG_PT_INT, RG_PC_INT64, P(particles), DSMC_ONLY, 0, 2, 9.0e15, 0,
+     RG_CAP_PARTICLES, RG_ETOOBIG, {0, 100000}, 1, 1, "simulated particles per replica"},
+    {"replicas", RG_PT_INT, RG_PC_INT, P(replicas), DSMC_ONLY, 0, 1, 1e9, 0, RG_CAP_REPLICAS,
+     RG_ETOOBIG, {0, 4}, 1, 1, "independent replicas (they give the error bars)"},
+    {"seed", RG_PT_INT, RG_PC_UINT64, P(seed), DSMC_ONLY, 0, 0, 9.2e18, 0, RG_CAP_NONE, RG_OK,
+     {0, 1}, 1, 1, "the seed of every random stream"},
+    /* Results are bit-identical for any thread count: not in the key. */
+    {"threads", RG_PT_INT, RG_PC_INT, P(threads), DSMC_ONLY, 0, 0, INFINITY, 0, RG_CAP_THREADS,
+     RG_EINVAL, {0, 0}, 0, 1, "worker threads for the replicas (0: one per core)"},
+    {"average_from", RG_PT_REAL_OR_AUTO, RG_PC_DOUBLE, P(average_from), DSMC_ONLY, 0, 0.0,
+     INFINITY, 0, RG_CAP_NONE, RG_OK, {0.0, -1.0}, 1, 1,
+     "start N of the stationary average window, or \"auto\""},
+    /* Bounds a run, not its numbers: not in the key, nor in the document. */
+    {"max_seconds", RG_PT_REAL, RG_PC_DOUBLE, P(max_seconds), ALL_KINDS, 0, 0.0, INFINITY, 1,
+     RG_CAP_SECONDS, RG_EINVAL, {0.0, 0.0}, 0, 0, "wall-time budget of the run, s"},
+};
+
+#define NPARAMS ((int)(sizeof params / sizeof params[0]))
+
+const rg_param_info *rg_param_table(int *n)
 {
-    return kind == RG_KIND_DSMC ? "dsmc" : "theory";
+    *n = NPARAMS;
+    return params;
 }
 
-int rg_kind_from_name(const char *name)
+static const rg_param_info *find_param(const char *name)
 {
-    if (strcmp(name, "theory") == 0)
-        return RG_KIND_THEORY;
-    if (strcmp(name, "dsmc") == 0)
-        return RG_KIND_DSMC;
-    return -1;
+    for (int i = 0; i < NPARAMS; i++)
+        if (strcmp(params[i].name, name) == 0)
+            return &params[i];
+    return NULL;
 }
 
-const char *rg_engine_version(rg_kind kind)
+static int accepts(const rg_param_info *d, rg_kind kind)
 {
-    return kind == RG_KIND_DSMC ? "dsmc-5" : "theory-1";
+    return (d->kinds & (1u << kind)) != 0;
 }
 
-/* The fields a body may hold, per kind. A field not listed for the job's kind is refused, so a
- * typo ("aplha") is an error rather than a silent default. */
-static const char *const theory_fields[] = {"kind", "alpha", "beta", "kappa", "theta0",
-                                            "collisions", "samples", "spacing", "max_seconds",
-                                            NULL};
-static const char *const dsmc_fields[] = {"kind", "alpha", "beta", "kappa", "theta0",
-                                          "collisions", "samples", "spacing", "particles",
-                                          "replicas", "seed", "threads", "average_from",
-                                          "max_seconds", NULL};
-
-static int field_allowed(const char *const *fields, const char *key)
+/* The value of a row in *p as a double, and back. */
+static double get_value(const rg_params *p, const rg_param_info *d)
 {
-    for (; *fields; fields++)
-        if (strcmp(*fields, key) == 0)
-            return 1;
-    return 0;
-}
-
-/* Reads a finite number into *x; absent keeps the default, and required makes absence an error. */
-static rg_status get_real(const json_t *body, const char *key, int required, double *x,
-                          rg_error *err)
-{
-    const json_t *v = json_object_get(body, key);
-    if (v == NULL) {
-        if (required)
-            return rg_fail(err, RG_EINVAL, key, "%s is required", key);
-        return RG_OK;
+    const char *at = (const char *)p + d->offset;
+    switch (d->ctype) {
+    case RG_PC_DOUBLE: return *(const double *)at;
+    case RG_PC_INT: return *(const int *)at;
+    case RG_PC_INT64: return (double)*(const int64_t *)at;
+    case RG_PC_UINT64: return (double)*(const uint64_t *)at;
+    case RG_PC_SPACING: return *(const rg_spacing *)at;
+    case RG_PC_KIND: return *(const rg_kind *)at;
     }
-    if (!json_is_number(v))
-        return rg_fail(err, RG_EINVAL, key, "%s must be a number", key);
-    double d = json_number_value(v);
-    if (!isfinite(d))
-        return rg_fail(err, RG_EINVAL, key, "%s must be finite", key);
-    *x = d + 0.0; /* -0 becomes +0: one value, one cache key */
-    return RG_OK;
+    return NAN;
 }
 
-/* Reads an integer in [lo, hi]; an integral real (1e5) is accepted. */
-static rg_status get_int(const json_t *body, const char *key, double lo, double hi, int64_t *x,
-                         rg_error *err)
+static void set_value(rg_params *p, const rg_param_info *d, double x, int64_t i)
 {
-    const json_t *v = json_object_get(body, key);
-    if (v == NULL)
-        return RG_OK;
-    if (!json_is_number(v))
-        return rg_fail(err, RG_EINVAL, key, "%s must be an integer", key);
-    if (json_is_integer(v)) {
-        json_int_t i = json_integer_value(v);
-        if ((double)i < lo || (double)i > hi)
-            return rg_fail(err, RG_EINVAL, key, "%s must be in [%.17g, %.17g], got %lld", key, lo,
-                           hi, (long long)i);
-        *x = (int64_t)i;
-        return RG_OK;
+    char *at = (char *)p + d->offset;
+    switch (d->ctype) {
+    case RG_PC_DOUBLE: *(double *)at = x; break;
+    case RG_PC_INT: *(int *)at = (int)i; break;
+    case RG_PC_INT64: *(int64_t *)at = i; break;
+    case RG_PC_UINT64: *(uint64_t *)at = (uint64_t)i; break;
+    case RG_PC_SPACING: *(rg_spacing *)at = (rg_spacing)i; break;
+    case RG_PC_KIND: *(rg_kind *)at = (rg_kind)i; break;
     }
-    double d = json_real_value(v);
-    if (!isfinite(d) || d != floor(d))
-        return rg_fail(err, RG_EINVAL, key, "%s must be an integer", key);
-    if (d < lo || d > hi)
-        return rg_fail(err, RG_EINVAL, key, "%s must be in [%.17g, %.17g], got %.17g", key, lo,
-                       hi, d);
-    *x = (int64_t)d;
-    return RG_OK;
 }
 
-static rg_status check_range(const char *key, double x, double lo, double hi, int open_lo,
+/* The cap a row's rg_limits member sets for a kind (INFINITY: none). */
+static double cap_of(const rg_param_info *d, rg_kind kind, const rg_limits *lim)
+{
+    switch (d->cap) {
+    case RG_CAP_NONE: return INFINITY;
+    case RG_CAP_COLLISIONS:
+        return kind == RG_KIND_DSMC ? lim->max_collisions : lim->max_theory_collisions;
+    case RG_CAP_SAMPLES: return lim->max_samples;
+    case RG_CAP_PARTICLES: return (double)lim->max_particles;
+    case RG_CAP_REPLICAS: return lim->max_replicas;
+    case RG_CAP_THREADS: return lim->max_threads;
+    case RG_CAP_SECONDS: return lim->max_seconds;
+    }
+    return INFINITY;
+}
+
+/* x for a message: "%.15g" where that reads back exactly (86400, not 8.64e+04), else the
+ * shortest exact form (0.6666666666666666). */
+static void readable(double x, char *buf, size_t size)
+{
+    snprintf(buf, size, "%.15g", x);
+    if (strtod(buf, NULL) != x)
+        rg_format_double(x, buf, size);
+}
+
+static rg_status range_error(const char *key, double x, double lo, double hi, int open_lo,
                              rg_error *err)
 {
-    if (x < lo || x > hi || (open_lo && x == lo)) {
-        char l[32], h[32], v[32];
-        rg_format_double(lo, l, sizeof l);
-        rg_format_double(hi, h, sizeof h);
-        rg_format_double(x, v, sizeof v);
-        return rg_fail(err, RG_EINVAL, key, "%s must be in %s%s, %s], got %s", key,
-                       open_lo ? "(" : "[", l, h, v);
+    char l[32], h[32], v[32];
+    readable(lo, l, sizeof l);
+    readable(hi, h, sizeof h);
+    readable(x, v, sizeof v);
+    if (!isfinite(hi))
+        return rg_fail(err, RG_EINVAL, key, "%s must be %s %s, got %s", key,
+                       open_lo ? "above" : "at least", l, v);
+    return rg_fail(err, RG_EINVAL, key, "%s must be in %s%s, %s], got %s", key, open_lo ? "(" : "[",
+                   l, h, v);
+}
+
+/* Reads row d from v (present) into *p: type, finiteness, range, cap. */
+static rg_status read_param(const rg_param_info *d, const json_t *v, rg_kind kind,
+                            const rg_limits *lim, rg_params *p, rg_error *err)
+{
+    const char *key = d->name;
+    if (d->type == RG_PT_CHOICE) {
+        const char *s = json_string_value(v);
+        if (d->ctype == RG_PC_SPACING) {
+            if (s && strcmp(s, "log") == 0)
+                set_value(p, d, 0, RG_SPACING_LOG);
+            else if (s && strcmp(s, "linear") == 0)
+                set_value(p, d, 0, RG_SPACING_LINEAR);
+            else
+                return rg_fail(err, RG_EINVAL, key, "%s must be \"log\" or \"linear\"", key);
+        }
+        return RG_OK; /* (the kind was read first) */
     }
+    if (d->type == RG_PT_REAL_OR_AUTO && json_is_string(v) &&
+        strcmp(json_string_value(v), "auto") == 0) {
+        set_value(p, d, -1.0, 0);
+        return RG_OK;
+    }
+    if (!json_is_number(v))
+        return rg_fail(err, RG_EINVAL, key, "%s must be %s", key,
+                       d->type == RG_PT_INT ? "an integer"
+                       : d->type == RG_PT_REAL_OR_AUTO ? "\"auto\" or a number"
+                                                       : "a number");
+    double cap = cap_of(d, kind, lim);
+    if (d->type == RG_PT_INT) {
+        double x = json_is_integer(v) ? (double)json_integer_value(v) : json_real_value(v);
+        if (!isfinite(x) || x != floor(x))
+            return rg_fail(err, RG_EINVAL, key, "%s must be an integer", key);
+        double hi = d->over == RG_EINVAL && cap < d->hi ? cap : d->hi;
+        if (x < d->lo || x > hi) {
+            if (json_is_integer(v))
+                return rg_fail(err, RG_EINVAL, key, "%s must be in [%.17g, %.17g], got %lld", key,
+                               d->lo, hi, (long long)json_integer_value(v));
+            return rg_fail(err, RG_EINVAL, key, "%s must be in [%.17g, %.17g], got %.17g", key,
+                           d->lo, hi, x);
+        }
+        int64_t i = json_is_integer(v) ? (int64_t)json_integer_value(v) : (int64_t)x;
+        if (x > cap)
+            return rg_fail(err, d->over, key, "%s must be at most %.17g, got %lld", key, cap,
+                           (long long)i);
+        set_value(p, d, x, i);
+        return RG_OK;
+    }
+    double x = json_number_value(v);
+    if (!isfinite(x))
+        return rg_fail(err, RG_EINVAL, key, "%s must be finite", key);
+    x += 0.0; /* -0 becomes +0: one value, one cache key */
+    double hi = d->over == RG_EINVAL && cap < d->hi ? cap : d->hi;
+    if (x < d->lo || x > hi || (d->open_lo && x == d->lo))
+        return range_error(key, x, d->lo, hi, d->open_lo, err);
+    if (x > cap)
+        return rg_fail(err, d->over, key, "%s must be at most %.17g, got %.17g", key, cap, x);
+    set_value(p, d, x, 0);
     return RG_OK;
 }
 
@@ -144,111 +245,56 @@ rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_param
         return rg_fail(err, RG_EINVAL, "kind", "unknown kind \"%s\" (\"theory\" or \"dsmc\")",
                        json_string_value(jk));
 
-    const char *const *fields = kind == RG_KIND_DSMC ? dsmc_fields : theory_fields;
     const char *key;
     const json_t *val;
     json_object_foreach((json_t *)body, key, val) {
-        (void)val;
-        if (!field_allowed(fields, key))
+        const rg_param_info *d = find_param(key);
+        if (d == NULL || !accepts(d, (rg_kind)kind))
             return rg_fail(err, RG_EINVAL, key, "unknown field \"%s\" for a %s job", key,
-                           rg_kind_name(kind));
+                           rg_kind_name((rg_kind)kind));
     }
 
     rg_params p;
     memset(&p, 0, sizeof p);
     p.kind = (rg_kind)kind;
-    p.kappa = 0.4;
-    p.theta0 = 1.0;
-    p.spacing = RG_SPACING_LOG;
-    p.collisions = kind == RG_KIND_DSMC ? 100.0 : 1000.0;
-    p.samples = kind == RG_KIND_DSMC ? 100 : 200;
-    p.average_from = kind == RG_KIND_DSMC ? -1.0 : 0.0;
-
-    TRY(get_real(body, "alpha", 1, &p.alpha, err));
-    TRY(check_range("alpha", p.alpha, 0.0, 1.0, 0, err));
-    TRY(get_real(body, "beta", 1, &p.beta, err));
-    TRY(check_range("beta", p.beta, -1.0, 1.0, 0, err));
-    TRY(get_real(body, "kappa", 0, &p.kappa, err));
-    /* κ → 0 puts all the mass at the centre: spins ~ 1/√κ overflow the estimators long before
-     * it, so the range stops at 1e-3 (hollow shells are 2/3, uniform spheres 2/5). */
-    TRY(check_range("kappa", p.kappa, RG_KAPPA_MIN, 2.0 / 3.0, 0, err));
-    TRY(get_real(body, "theta0", 0, &p.theta0, err));
-    if (!(p.theta0 > 0.0) || p.theta0 > 1e6)
-        return rg_fail(err, RG_EINVAL, "theta0", "theta0 must be in (0, 1e6], got %.17g",
-                       p.theta0);
-
-    double nmax = kind == RG_KIND_DSMC ? lim->max_collisions : lim->max_theory_collisions;
-    TRY(get_real(body, "collisions", 0, &p.collisions, err));
-    if (!(p.collisions >= RG_COLLISIONS_MIN))
-        return rg_fail(err, RG_EINVAL, "collisions",
-                       "collisions (N_max, collisions per particle) must be at least %g, got %.17g",
-                       RG_COLLISIONS_MIN, p.collisions);
-    if (p.collisions > nmax)
-        return rg_fail(err, RG_ETOOBIG, "collisions", "collisions must be at most %.17g, got %.17g",
-                       nmax, p.collisions);
-
-    int64_t samples = p.samples;
-    TRY(get_int(body, "samples", 2, lim->max_samples, &samples, err));
-    p.samples = (int)samples;
-
-    TRY(get_real(body, "max_seconds", 0, &p.max_seconds, err));
-    if (json_object_get(body, "max_seconds") != NULL &&
-        !(p.max_seconds > 0.0 && p.max_seconds <= lim->max_seconds))
-        return rg_fail(err, RG_EINVAL, "max_seconds",
-                       "max_seconds (the wall-time budget) must be in (0, %.17g], got %.17g",
-                       lim->max_seconds, p.max_seconds);
-
-    const json_t *js = json_object_get(body, "spacing");
-    if (js != NULL) {
-        if (!json_is_string(js))
-            return rg_fail(err, RG_EINVAL, "spacing", "spacing must be \"log\" or \"linear\"");
-        if (strcmp(json_string_value(js), "log") == 0)
-            p.spacing = RG_SPACING_LOG;
-        else if (strcmp(json_string_value(js), "linear") == 0)
-            p.spacing = RG_SPACING_LINEAR;
-        else
-            return rg_fail(err, RG_EINVAL, "spacing", "spacing must be \"log\" or \"linear\"");
+    for (int i = 0; i < NPARAMS; i++) {
+        const rg_param_info *d = &params[i];
+        if (d->ctype == RG_PC_KIND)
+            continue;
+        double def = accepts(d, p.kind) ? d->def[kind] : 0.0;
+        set_value(&p, d, def, (int64_t)def);
+        if (!accepts(d, p.kind))
+            continue;
+        const json_t *v = json_object_get(body, d->name);
+        if (v == NULL) {
+            if (d->required)
+                return rg_fail(err, RG_EINVAL, d->name, "%s is required", d->name);
+            continue;
+        }
+        TRY(read_param(d, v, p.kind, lim, &p, err));
     }
 
+    /* Rules across fields. */
     if (kind == RG_KIND_DSMC) {
-        int64_t particles = 100000, replicas = 4, threads = 0, seed = 1;
-        TRY(get_int(body, "particles", 2, 9.0e15, &particles, err));
-        if (particles > lim->max_particles)
-            return rg_fail(err, RG_ETOOBIG, "particles", "particles must be at most %lld, got %lld",
-                           (long long)lim->max_particles, (long long)particles);
-        TRY(get_int(body, "replicas", 1, 1e9, &replicas, err));
-        if (replicas > lim->max_replicas)
-            return rg_fail(err, RG_ETOOBIG, "replicas", "replicas must be at most %d, got %lld",
-                           lim->max_replicas, (long long)replicas);
-        TRY(get_int(body, "threads", 0, lim->max_threads, &threads, err));
-        TRY(get_int(body, "seed", 0, 9.2e18, &seed, err));
-        p.particles = particles;
-        p.replicas = (int)replicas;
-        p.threads = (int)threads;
-        p.seed = (uint64_t)seed;
-
         /* The particles of the replicas running at once (at most all of them) and every
          * replica's samples, kept until the replicas are combined. */
-        double mem = (double)replicas * ((double)particles * RG_DSMC_BYTES_PER_PARTICLE +
-                                         (double)p.samples * RG_DSMC_BYTES_PER_SAMPLE);
+        double mem = (double)p.replicas * ((double)p.particles * RG_DSMC_BYTES_PER_PARTICLE +
+                                           (double)p.samples * RG_DSMC_BYTES_PER_SAMPLE);
         if (mem > lim->max_memory_bytes)
             return rg_fail(err, RG_ETOOBIG, "particles",
-                           "particles x replicas (and samples) need %.3g GiB, over the cap of %.3g GiB", mem / 1073741824.0,
-                           lim->max_memory_bytes / 1073741824.0);
-        double work = (double)particles * (double)replicas * p.collisions;
+                           "particles x replicas (and samples) need %.3g GiB, over the cap of "
+                           "%.3g GiB",
+                           mem / 1073741824.0, lim->max_memory_bytes / 1073741824.0);
+        double work = (double)p.particles * (double)p.replicas * p.collisions;
         if (work > lim->max_work)
             return rg_fail(err, RG_ETOOBIG, "collisions",
-                           "particles x replicas x collisions = %.3g binary collisions, over the cap of %.3g",
+                           "particles x replicas x collisions = %.3g binary collisions, over the "
+                           "cap of %.3g",
                            work, lim->max_work);
-
-        const json_t *ja = json_object_get(body, "average_from");
-        if (ja != NULL && !(json_is_string(ja) && strcmp(json_string_value(ja), "auto") == 0)) {
-            TRY(get_real(body, "average_from", 0, &p.average_from, err));
-            if (p.average_from < 0.0 || p.average_from >= p.collisions)
-                return rg_fail(err, RG_EINVAL, "average_from",
-                               "average_from must be \"auto\" or in [0, collisions), got %.17g",
-                               p.average_from);
-        }
+        if (p.average_from >= p.collisions)
+            return rg_fail(err, RG_EINVAL, "average_from",
+                           "average_from must be \"auto\" or in [0, collisions), got %.17g",
+                           p.average_from);
     }
     *out = p;
     return RG_OK;
@@ -267,34 +313,33 @@ rg_status rg_params_from_text(const char *text, size_t len, const rg_limits *lim
     return s;
 }
 
+/* A row's value as JSON (the document's form). */
+static json_t *value_json(const rg_params *p, const rg_param_info *d)
+{
+    double x = get_value(p, d);
+    switch (d->ctype) {
+    case RG_PC_KIND: return json_string(rg_kind_name(p->kind));
+    case RG_PC_SPACING: return json_string(p->spacing == RG_SPACING_LINEAR ? "linear" : "log");
+    case RG_PC_INT: return json_integer((json_int_t)x);
+    case RG_PC_INT64: return json_integer((json_int_t)p->particles);
+    case RG_PC_UINT64: return json_integer((json_int_t)p->seed);
+    case RG_PC_DOUBLE:
+        return d->type == RG_PT_REAL_OR_AUTO && x < 0.0 ? json_string("auto") : json_real(x);
+    }
+    return json_null();
+}
+
 json_t *rg_params_to_json(const rg_params *p)
 {
     json_t *o = json_object();
     if (o == NULL)
         return NULL;
-    int bad = 0;
-    bad |= json_object_set_new(o, "kind", json_string(rg_kind_name(p->kind)));
-    bad |= json_object_set_new(o, "alpha", json_real(p->alpha));
-    bad |= json_object_set_new(o, "beta", json_real(p->beta));
-    bad |= json_object_set_new(o, "kappa", json_real(p->kappa));
-    bad |= json_object_set_new(o, "theta0", json_real(p->theta0));
-    bad |= json_object_set_new(o, "collisions", json_real(p->collisions));
-    bad |= json_object_set_new(o, "samples", json_integer(p->samples));
-    bad |= json_object_set_new(o, "spacing",
-                               json_string(p->spacing == RG_SPACING_LINEAR ? "linear" : "log"));
-    if (p->kind == RG_KIND_DSMC) {
-        bad |= json_object_set_new(o, "particles", json_integer((json_int_t)p->particles));
-        bad |= json_object_set_new(o, "replicas", json_integer(p->replicas));
-        bad |= json_object_set_new(o, "seed", json_integer((json_int_t)p->seed));
-        bad |= json_object_set_new(o, "threads", json_integer(p->threads));
-        bad |= json_object_set_new(o, "average_from", p->average_from < 0.0
-                                                          ? json_string("auto")
-                                                          : json_real(p->average_from));
-    }
-    if (bad) {
-        json_decref(o);
-        return NULL;
-    }
+    for (int i = 0; i < NPARAMS; i++)
+        if (params[i].in_doc && accepts(&params[i], p->kind) &&
+            json_object_set_new(o, params[i].name, value_json(p, &params[i]))) {
+            json_decref(o);
+            return NULL;
+        }
     return o;
 }
 
@@ -307,63 +352,57 @@ void rg_format_double(double x, char *buf, size_t size)
     }
 }
 
-/* Appends `"key":value` to the canonical text; keys are given in sorted order by the caller. */
-static int put(char *buf, size_t size, size_t *len, const char *key, const char *val, int quote)
+/* The canonical text of a row's value: shortest round-trip reals, integers, quoted strings. */
+static void canonical_value(const rg_params *p, const rg_param_info *d, char *buf, size_t size)
 {
-    int n = snprintf(buf + *len, size - *len, "%s\"%s\":%s%s%s", *len > 1 ? "," : "", key,
-                     quote ? "\"" : "", val, quote ? "\"" : "");
-    if (n < 0 || (size_t)n >= size - *len)
-        return -1;
-    *len += (size_t)n;
-    return 0;
+    double x = get_value(p, d);
+    switch (d->ctype) {
+    case RG_PC_KIND: snprintf(buf, size, "\"%s\"", rg_kind_name(p->kind)); return;
+    case RG_PC_SPACING:
+        snprintf(buf, size, "\"%s\"", p->spacing == RG_SPACING_LINEAR ? "linear" : "log");
+        return;
+    case RG_PC_INT: snprintf(buf, size, "%d", (int)x); return;
+    case RG_PC_INT64: snprintf(buf, size, "%lld", (long long)p->particles); return;
+    case RG_PC_UINT64: snprintf(buf, size, "%llu", (unsigned long long)p->seed); return;
+    case RG_PC_DOUBLE:
+        if (d->type == RG_PT_REAL_OR_AUTO && x < 0.0)
+            snprintf(buf, size, "\"auto\"");
+        else
+            rg_format_double(x, buf, size);
+        return;
+    }
 }
 
 char *rg_params_canonical(const rg_params *p)
 {
+    /* The key rows of the kind, in sorted order of their names. */
+    int idx[NPARAMS], n = 0;
+    for (int i = 0; i < NPARAMS; i++)
+        if (params[i].in_key && accepts(&params[i], p->kind)) {
+            int k = n++;
+            while (k > 0 && strcmp(params[idx[k - 1]].name, params[i].name) > 0) {
+                idx[k] = idx[k - 1];
+                k--;
+            }
+            idx[k] = i;
+        }
     size_t size = 1024, len = 1;
     char *buf = malloc(size);
     if (buf == NULL)
         return NULL;
     buf[0] = '{';
-    char a[40], b[40], k[40], t[40], c[40], s[40], part[40], rep[40], seed[40], af[40];
-    rg_format_double(p->alpha, a, sizeof a);
-    rg_format_double(p->beta, b, sizeof b);
-    rg_format_double(p->kappa, k, sizeof k);
-    rg_format_double(p->theta0, t, sizeof t);
-    rg_format_double(p->collisions, c, sizeof c);
-    snprintf(s, sizeof s, "%d", p->samples);
-    const char *spacing = p->spacing == RG_SPACING_LINEAR ? "linear" : "log";
-    int dsmc = p->kind == RG_KIND_DSMC;
-    int bad = 0;
-    /* Sorted keys: alpha, average_from, beta, collisions, kappa, kind, particles, replicas,
-     * samples, seed, spacing, theta0. */
-    bad |= put(buf, size, &len, "alpha", a, 0);
-    if (dsmc) {
-        if (p->average_from < 0.0)
-            bad |= put(buf, size, &len, "average_from", "auto", 1);
-        else {
-            rg_format_double(p->average_from, af, sizeof af);
-            bad |= put(buf, size, &len, "average_from", af, 0);
+    for (int k = 0; k < n; k++) {
+        char val[48];
+        canonical_value(p, &params[idx[k]], val, sizeof val);
+        int w = snprintf(buf + len, size - len, "%s\"%s\":%s", k ? "," : "", params[idx[k]].name,
+                         val);
+        if (w < 0 || (size_t)w >= size - len) {
+            free(buf);
+            return NULL;
         }
+        len += (size_t)w;
     }
-    bad |= put(buf, size, &len, "beta", b, 0);
-    bad |= put(buf, size, &len, "collisions", c, 0);
-    bad |= put(buf, size, &len, "kappa", k, 0);
-    bad |= put(buf, size, &len, "kind", rg_kind_name(p->kind), 1);
-    if (dsmc) {
-        snprintf(part, sizeof part, "%lld", (long long)p->particles);
-        snprintf(rep, sizeof rep, "%d", p->replicas);
-        bad |= put(buf, size, &len, "particles", part, 0);
-        bad |= put(buf, size, &len, "replicas", rep, 0);
-    }
-    bad |= put(buf, size, &len, "samples", s, 0);
-    if (dsmc) {
-        snprintf(seed, sizeof seed, "%llu", (unsigned long long)p->seed);
-        bad |= put(buf, size, &len, "seed", seed, 0);
-    }
-    bad |= put(buf, size, &len, "spacing", spacing, 1);
-    bad |= put(buf, size, &len, "theta0", t, 0);
-    if (bad || len + 2 > size) {
+    if (len + 2 > size) {
         free(buf);
         return NULL;
     }

@@ -13,7 +13,7 @@
 
 #include "rg_error.h"
 
-typedef enum { RG_KIND_THEORY = 0, RG_KIND_DSMC = 1 } rg_kind;
+typedef enum { RG_KIND_THEORY = 0, RG_KIND_DSMC = 1, RG_NKINDS } rg_kind;
 typedef enum { RG_SPACING_LOG = 0, RG_SPACING_LINEAR = 1 } rg_spacing;
 
 typedef struct {
@@ -51,14 +51,40 @@ typedef struct {
 
 void rg_limits_default(rg_limits *lim);
 
-/* Bytes of particle state per particle in the DSMC engine, and of recorded quantities per
- * replica and grid point (15 doubles), for the memory cap. */
-#define RG_DSMC_BYTES_PER_PARTICLE 57.0
-#define RG_DSMC_BYTES_PER_SAMPLE 120.0
-
 /* The smallest kappa and N_max a job may ask for (see params.c). */
 #define RG_KAPPA_MIN 1e-3
 #define RG_COLLISIONS_MIN 1e-6
+
+/* The parameter table (params.c): one row per field a job may carry, read by validation, the
+ * normalized document, the canonical form (the cache key) and the documentation. */
+typedef enum { RG_PT_REAL, RG_PT_INT, RG_PT_CHOICE, RG_PT_REAL_OR_AUTO } rg_param_type;
+typedef enum {
+    RG_PC_DOUBLE, RG_PC_INT, RG_PC_INT64, RG_PC_UINT64, RG_PC_SPACING, RG_PC_KIND
+} rg_param_ctype; /* how the value is stored in rg_params */
+typedef enum {
+    RG_CAP_NONE, RG_CAP_COLLISIONS, RG_CAP_SAMPLES, RG_CAP_PARTICLES, RG_CAP_REPLICAS,
+    RG_CAP_THREADS, RG_CAP_SECONDS
+} rg_param_cap; /* the rg_limits member that bounds a value further */
+
+typedef struct {
+    const char *name;     /* the JSON field */
+    rg_param_type type;
+    rg_param_ctype ctype;
+    size_t offset;        /* offsetof(rg_params, …) */
+    unsigned kinds;       /* bit 1 << kind for each kind that accepts it */
+    int required;
+    double lo, hi;        /* the range [lo, hi] ((lo, hi] with open_lo) */
+    int open_lo;
+    rg_param_cap cap;     /* a cap from rg_limits … */
+    rg_status over;       /* … refused with this code (RG_ETOOBIG for sizes) */
+    double def[RG_NKINDS]; /* the default, per kind */
+    int in_key;           /* part of the canonical form, the cache key */
+    int in_doc;           /* shown in the normalized parameters of documents */
+    const char *meaning;
+} rg_param_info;
+
+/* The table and its length. */
+const rg_param_info *rg_param_table(int *n);
 
 /* Validates a job body (a JSON object) and fills *out with defaults. Unknown fields, wrong
  * types, NaN/Inf, out-of-range values and sizes over `lim` are refused with err->field naming
@@ -78,7 +104,7 @@ json_t *rg_params_to_json(const rg_params *p);
  * `threads` and `max_seconds` left out. Parsing it back gives bit-identical parameters. malloc'd; NULL on OOM. */
 char *rg_params_canonical(const rg_params *p);
 
-/* "theory" / "dsmc"; rg_kind_from_name returns -1 for an unknown name. */
+/* "theory" / "dsmc"; rg_kind_from_name returns -1 for an unknown name (from engine.c's table). */
 const char *rg_kind_name(rg_kind kind);
 int rg_kind_from_name(const char *name);
 

@@ -24,6 +24,8 @@
 
 #include "buf.h"
 #include "job.h"
+#include "jobstate.h"
+#include "quantity.h"
 #include "server.h"
 
 #define RG_MAX_DROP ((size_t)64 * 1024 * 1024)
@@ -70,10 +72,10 @@ static void reply_json(reply *rp, int status, json_t *j)
     reply_text(rp, status, text, "application/json");
 }
 
-static void reply_error(reply *rp, int status, const char *code, const char *field,
-                        const char *fmt, ...) __attribute__((format(printf, 5, 6)));
-static void reply_error(reply *rp, int status, const char *code, const char *field,
-                        const char *fmt, ...)
+/* An error answer: the code's name and HTTP status from the table of rg_error.h. */
+static void reply_error(reply *rp, rg_status code, const char *field, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+static void reply_error(reply *rp, rg_status code, const char *field, const char *fmt, ...)
 {
     char msg[512];
     va_list ap;
@@ -84,33 +86,35 @@ static void reply_error(reply *rp, int status, const char *code, const char *fie
     snprintf(fld, sizeof fld, "%s", field ? field : "");
     rg_utf8_sanitize(msg); /* both may echo the request's bytes */
     rg_utf8_sanitize(fld);
-    reply_json(rp, status, json_pack("{s:{s:s,s:s,s:s}}", "error", "code", code, "message", msg,
-                                     "field", fld));
+    reply_json(rp, rg_status_http(code), json_pack("{s:{s:s,s:s,s:s}}", "error", "code",
+                                                   rg_status_name(code), "message", msg, "field",
+                                                   fld));
 }
 
-/* A core validation error: 400 naming the field (RG_ETOOBIG too: the request is what is wrong). */
+/* A core error (validation: 400 naming the field, as RG_ETOOBIG: the request is what is wrong). */
 static void reply_core_error(reply *rp, const rg_error *err)
 {
-    int status = err->code == RG_EINVAL || err->code == RG_ETOOBIG ? 400 : 500;
-    reply_error(rp, status, rg_status_name(err->code), err->field[0] ? err->field : "body", "%s",
-                err->message);
+    reply_error(rp, err->code, err->field[0] ? err->field : "body", "%s", err->message);
 }
 
-static void reply_store_error(reply *rp)
+/* A store failure other than not-found or conflict. */
+static void reply_store_error(reply *rp, rg_status s)
 {
-    reply_error(rp, 503, "store_unavailable", "", "the database could not answer; try again");
+    if (s == RG_ENOMEM)
+        reply_error(rp, RG_ENOMEM, "", "out of memory");
+    else
+        reply_error(rp, RG_ESTORE, "", "the database could not answer; try again");
 }
 
 static void reply_not_found(reply *rp, const char *what, long long id)
 {
-    reply_error(rp, 404, "not_found", "id", "no %s with id %lld", what, id);
+    reply_error(rp, RG_ENOTFOUND, "id", "no %s with id %lld", what, id);
 }
 
 static void reply_method(reply *rp, const char *allow, const char *method)
 {
     rp->allow = allow;
-    reply_error(rp, 405, "method_not_allowed", "method", "%s is not allowed here (allowed: %s)",
-                method, allow);
+    reply_error(rp, RG_EMETHOD, "method", "%s is not allowed here (allowed: %s)", method, allow);
 }
 
 /* ---- request helpers ---- */
@@ -166,40 +170,32 @@ static int real_arg(struct MHD_Connection *c, const char *name, double *x)
     return 0;
 }
 
-static int state_known(const char *s)
-{
-    for (int i = 0; i < 5; i++)
-        if (strcmp(s, rg_store_states[i]) == 0)
-            return 1;
-    return 0;
-}
-
 /* The body as a JSON object, or an error reply (413 from the buffer, 400 malformed). */
 static json_t *body_json(req_ctx *r, reply *rp)
 {
     if (r->body.overflow) {
-        reply_error(rp, 413, "payload_too_large", "body", "the request body is over %d bytes",
+        reply_error(rp, RG_EBODY, "body", "the request body is over %d bytes",
                     RG_MAX_BODY);
         return NULL;
     }
     if (r->nomem) {
-        reply_error(rp, 503, "out_of_memory", "body", "out of memory reading the body");
+        reply_error(rp, RG_ENOMEM, "body", "out of memory reading the body");
         return NULL;
     }
     if (r->body.len == 0) {
-        reply_error(rp, 400, "malformed_json", "body", "the request needs a JSON body");
+        reply_error(rp, RG_EJSON, "body", "the request needs a JSON body");
         return NULL;
     }
     json_error_t jerr;
     json_t *j = json_loadb(r->body.data, r->body.len, JSON_REJECT_DUPLICATES, &jerr);
     if (j == NULL) {
-        reply_error(rp, 400, "malformed_json", "body", "malformed JSON at line %d column %d: %s",
+        reply_error(rp, RG_EJSON, "body", "malformed JSON at line %d column %d: %s",
                     jerr.line, jerr.column, jerr.text);
         return NULL;
     }
     if (!json_is_object(j)) {
         json_decref(j);
-        reply_error(rp, 400, "invalid_parameter", "body", "the body must be a JSON object");
+        reply_error(rp, RG_EINVAL, "body", "the body must be a JSON object");
         return NULL;
     }
     return j;
@@ -210,15 +206,16 @@ static json_t *body_json(req_ctx *r, reply *rp)
 /* A job's JSON with "cached" and, when it has one, its result document spliced in. */
 static void reply_job_with_result(reply *rp, sqlite3 *db, int64_t id, int status, int cached)
 {
-    int rc;
-    json_t *j = rg_store_job_json(db, id, &rc);
-    if (j == NULL) {
-        reply_store_error(rp);
+    json_t *j;
+    rg_status rc = rg_store_job_json(db, id, &j);
+    if (rc != RG_OK) {
+        reply_store_error(rp, rc);
         return;
     }
     json_object_set_new(j, "cached", json_boolean(cached));
-    char *doc = NULL, state[16];
-    if (cached && rg_store_result_text(db, id, &doc, state) == RG_STORE_OK) {
+    char *doc = NULL;
+    rg_job_state state;
+    if (cached && rg_store_result_text(db, id, &doc, &state) == RG_OK) {
         char *head = rg_json_dump(j);
         size_t hl = head ? strlen(head) : 0, dl = strlen(doc);
         char *text = head ? malloc(hl + dl + 16) : NULL;
@@ -232,7 +229,7 @@ static void reply_job_with_result(reply *rp, sqlite3 *db, int64_t id, int status
         free(doc);
         json_decref(j);
         if (text == NULL) {
-            reply_error(rp, 503, "out_of_memory", "", "out of memory");
+            reply_error(rp, RG_ENOMEM, "", "out of memory");
             return;
         }
         reply_text(rp, status, text, "application/json");
@@ -258,8 +255,8 @@ static void post_job(rg_server *srv, sqlite3 *db, req_ctx *r, reply *rp)
     }
     int64_t id;
     int outcome;
-    if (rg_store_submit(db, &p, 0, &id, &outcome) != RG_STORE_OK) {
-        reply_store_error(rp);
+    if (rg_store_submit(db, &p, 0, &id, &outcome) != RG_OK) {
+        reply_store_error(rp, RG_ESTORE);
         return;
     }
     if (outcome != RG_SUBMIT_CACHED) {
@@ -275,28 +272,29 @@ static void post_job(rg_server *srv, sqlite3 *db, req_ctx *r, reply *rp)
 static void list_jobs(struct MHD_Connection *c, sqlite3 *db, reply *rp)
 {
     const char *state = arg(c, "status"), *kind = arg(c, "kind");
-    if (state && !state_known(state)) {
-        reply_error(rp, 400, "invalid_parameter", "status",
-                    "status must be queued, running, succeeded, failed or cancelled");
+    if (state && rg_job_state_from_name(state) < 0) {
+        char states[96];
+        rg_job_state_list(states, sizeof states);
+        reply_error(rp, RG_EINVAL, "status", "status must be %s", states);
         return;
     }
     if (kind && rg_kind_from_name(kind) < 0) {
-        reply_error(rp, 400, "invalid_parameter", "kind", "kind must be theory or dsmc");
+        reply_error(rp, RG_EINVAL, "kind", "kind must be theory or dsmc");
         return;
     }
     long long limit = 100, after = 0;
     if (int_arg(c, "limit", 1, 1000, &limit)) {
-        reply_error(rp, 400, "invalid_parameter", "limit", "limit must be an integer in [1, 1000]");
+        reply_error(rp, RG_EINVAL, "limit", "limit must be an integer in [1, 1000]");
         return;
     }
     if (int_arg(c, "after", 0, (long long)1 << 62, &after)) {
-        reply_error(rp, 400, "invalid_parameter", "after",
+        reply_error(rp, RG_EINVAL, "after",
                     "after must be a job id (the \"next\" of the previous page)");
         return;
     }
     json_t *o;
-    if (rg_store_list_jobs(db, state, kind, (int)limit, after, &o) != RG_STORE_OK) {
-        reply_store_error(rp);
+    if (rg_store_list_jobs(db, state, kind, (int)limit, after, &o) != RG_OK) {
+        reply_store_error(rp, RG_ESTORE);
         return;
     }
     reply_json(rp, 200, o);
@@ -304,81 +302,82 @@ static void list_jobs(struct MHD_Connection *c, sqlite3 *db, reply *rp)
 
 static void get_job(sqlite3 *db, long long id, reply *rp)
 {
-    int rc;
-    json_t *j = rg_store_job_json(db, id, &rc);
-    if (rc == RG_STORE_NOTFOUND)
+    json_t *j;
+    rg_status rc = rg_store_job_json(db, id, &j);
+    if (rc == RG_ENOTFOUND)
         reply_not_found(rp, "job", id);
-    else if (j == NULL)
-        reply_store_error(rp);
+    else if (rc != RG_OK)
+        reply_store_error(rp, rc);
     else
         reply_json(rp, 200, j);
 }
 
 static void cancel_job(rg_server *srv, sqlite3 *db, long long id, reply *rp)
 {
-    char state[16] = "";
-    int rc = rg_store_cancel(db, id, state);
-    if (rc == RG_STORE_NOTFOUND) {
+    rg_job_state state = RG_JOB_QUEUED;
+    rg_status rc = rg_store_cancel(db, id, &state);
+    if (rc == RG_ENOTFOUND) {
         reply_not_found(rp, "job", id);
         return;
     }
-    if (rc == RG_STORE_CONFLICT && strcmp(state, "cancelled") != 0) {
-        reply_error(rp, 409, "conflict", "id", "job %lld already %s: nothing to cancel", id,
-                    state);
+    if (rc == RG_ECONFLICT && state != RG_JOB_CANCELLED) {
+        reply_error(rp, RG_ECONFLICT, "id", "job %lld already %s: nothing to cancel", id,
+                    rg_job_state_name(state));
         return;
     }
-    if (rc == RG_STORE_ERROR) {
-        reply_store_error(rp);
+    if (rc != RG_OK && rc != RG_ECONFLICT) {
+        reply_store_error(rp, rc);
         return;
     }
-    if (rc == RG_STORE_OK) {
-        rg_log("job %lld cancel requested (%s)", id, state);
-        if (strcmp(state, "running") == 0)
+    if (rc == RG_OK) {
+        rg_log("job %lld cancel requested (%s)", id, rg_job_state_name(state));
+        if (state == RG_JOB_RUNNING)
             rg_workers_cancel(srv, id);
     }
     /* 202: a running job stops within a second; poll GET /v1/jobs/{id}. */
-    int jrc;
-    json_t *j = rg_store_job_json(db, id, &jrc);
-    if (j == NULL)
-        reply_store_error(rp);
+    json_t *j;
+    rc = rg_store_job_json(db, id, &j);
+    if (rc != RG_OK)
+        reply_store_error(rp, rc);
     else
-        reply_json(rp, strcmp(state, "running") == 0 ? 202 : 200, j);
+        reply_json(rp, state == RG_JOB_RUNNING ? 202 : 200, j);
 }
 
 /* The stored document of job id, or an error reply: 404 unknown, 409 no result (yet). */
 static json_t *load_doc(sqlite3 *db, long long id, reply *rp)
 {
-    char *text = NULL, state[16] = "";
-    int rc = rg_store_result_text(db, id, &text, state);
-    if (rc == RG_STORE_NOTFOUND) {
+    char *text = NULL;
+    rg_job_state state = RG_JOB_QUEUED;
+    rg_status rc = rg_store_result_text(db, id, &text, &state);
+    if (rc == RG_ENOTFOUND) {
         reply_not_found(rp, "job", id);
         return NULL;
     }
-    if (rc == RG_STORE_CONFLICT) {
-        int done = strcmp(state, "failed") == 0 || strcmp(state, "cancelled") == 0;
-        reply_error(rp, 409, done ? "no_result" : "not_ready", "id",
+    if (rc == RG_ECONFLICT) {
+        int done = rg_job_state_final(state);
+        reply_error(rp, done ? RG_ENORESULT : RG_ENOTREADY, "id",
                     done ? "job %lld is %s: it has no result (GET /v1/jobs/%lld says why)"
                          : "job %lld is %s: no result yet (poll GET /v1/jobs/%lld)",
-                    id, state, id);
+                    id, rg_job_state_name(state), id);
         return NULL;
     }
-    if (rc != RG_STORE_OK) {
-        reply_store_error(rp);
+    if (rc != RG_OK) {
+        reply_store_error(rp, rc);
         return NULL;
     }
     json_t *doc = json_loads(text, 0, NULL);
     free(text);
     if (doc == NULL)
-        reply_error(rp, 500, "internal_error", "", "the stored document of job %lld is unreadable",
+        reply_error(rp, RG_EINTERNAL, "", "the stored document of job %lld is unreadable",
                     id);
     return doc;
 }
 
 static void get_result(sqlite3 *db, long long id, reply *rp)
 {
-    char *text = NULL, state[16] = "";
-    int rc = rg_store_result_text(db, id, &text, state);
-    if (rc == RG_STORE_OK) {
+    char *text = NULL;
+    rg_job_state state;
+    if (rg_store_result_text(db, id, &text, &state) == RG_OK) {
         reply_text(rp, 200, text, "application/json");
         return;
     }
@@ -396,7 +395,7 @@ static int format_arg(struct MHD_Connection *c, reply *rp, int *csv)
         *csv = 1;
         return 0;
     }
-    reply_error(rp, 400, "invalid_parameter", "format", "format must be json or csv");
+    reply_error(rp, RG_EINVAL, "format", "format must be json or csv");
     return -1;
 }
 
@@ -410,18 +409,20 @@ static void get_curves(struct MHD_Connection *c, sqlite3 *db, long long id, repl
     json_t *probe = empty ? rg_curves_select(empty, arg(c, "quantity"), bad) : NULL;
     json_decref(empty);
     if (probe == NULL && bad[0]) {
-        reply_error(rp, 400, "invalid_parameter", "quantity",
-                    "unknown quantity \"%s\" (theta, a20, a02, a11, a00_1, tau, T_t, T_r)", bad);
+        char known[512];
+        rg_quantity_list(0, known, sizeof known);
+        reply_error(rp, RG_EINVAL, "quantity", "unknown quantity \"%s\" (%s)", bad,
+                    known);
         return;
     }
     json_decref(probe);
     json_t *doc = load_doc(db, id, rp);
     if (doc == NULL)
         return;
-    json_t *sel = rg_curves_select(json_object_get(doc, "curves"), arg(c, "quantity"), bad);
+    json_t *sel = rg_curves_select(doc, arg(c, "quantity"), bad);
     json_decref(doc);
     if (sel == NULL) {
-        reply_error(rp, 500, "internal_error", "", "cannot select the curves");
+        reply_error(rp, RG_EINTERNAL, "", "cannot select the curves");
         return;
     }
     if (!csv) {
@@ -431,7 +432,7 @@ static void get_curves(struct MHD_Connection *c, sqlite3 *db, long long id, repl
     char *text = rg_curves_csv(sel, NULL);
     json_decref(sel);
     if (text == NULL)
-        reply_error(rp, 500, "internal_error", "", "cannot write the CSV");
+        reply_error(rp, RG_EINTERNAL, "", "cannot write the CSV");
     else
         reply_text(rp, 200, text, "text/csv");
 }
@@ -467,70 +468,23 @@ static void post_sweep(rg_server *srv, sqlite3 *db, req_ctx *r, reply *rp)
     json_decref(body);
     int64_t sid = 0;
     int cached = 0;
-    int rc = text ? rg_store_sweep_create(db, text, pts, n, &sid, &cached) : RG_STORE_ERROR;
+    int rc = text ? rg_store_sweep_create(db, text, pts, n, &sid, &cached) : RG_ESTORE;
     free(text);
     free(pts);
-    if (rc != RG_STORE_OK) {
-        reply_store_error(rp);
+    if (rc != RG_OK) {
+        reply_store_error(rp, RG_ESTORE);
         return;
     }
     rg_log("sweep %lld: %d points, %d cached", (long long)sid, n, cached);
     rg_server_kick(srv);
     json_t *o;
-    if (rg_store_sweep_json(db, sid, srv->n_workers, &o) != RG_STORE_OK) {
-        reply_store_error(rp);
+    if (rg_store_sweep_json(db, sid, srv->n_workers, &o) != RG_OK) {
+        reply_store_error(rp, RG_ESTORE);
         return;
     }
     json_object_set_new(o, "cached", json_integer(cached));
     snprintf(rp->location, sizeof rp->location, "/v1/sweeps/%lld", (long long)sid);
     reply_json(rp, 201, o);
-}
-
-static void csv_num(char **p, size_t *len, size_t *cap, const json_t *v)
-{
-    char tmp[40] = "";
-    if (json_is_number(v))
-        snprintf(tmp, sizeof tmp, "%.15g", json_number_value(v));
-    size_t n = strlen(tmp);
-    if (*p && *len + n + 2 < *cap) {
-        memcpy(*p + *len, tmp, n);
-        *len += n;
-    }
-}
-
-static char *sweep_csv(const json_t *sw)
-{
-    static const char *const q[] = {"theta", "a20", "a02", "a11", "a00_1"};
-    const json_t *points = json_object_get(sw, "points");
-    int with_se = 0;
-    size_t i;
-    json_t *pt;
-    json_array_foreach(points, i, pt) with_se |= json_object_get(pt, "stationary_se") != NULL;
-    size_t cap = 256 + json_array_size(points) * 400, len = 0;
-    char *out = malloc(cap);
-    if (out == NULL)
-        return NULL;
-    len += (size_t)snprintf(out, cap, "alpha,beta,job,state,theta,a20,a02,a11,a00_1%s\n",
-                            with_se ? ",theta_se,a20_se,a02_se,a11_se,a00_1_se" : "");
-    json_array_foreach(points, i, pt) {
-        len += (size_t)snprintf(out + len, cap - len, "%.15g,%.15g,%lld,%s",
-                                json_number_value(json_object_get(pt, "alpha")),
-                                json_number_value(json_object_get(pt, "beta")),
-                                (long long)json_integer_value(json_object_get(pt, "job")),
-                                json_string_value(json_object_get(pt, "state")));
-        const json_t *st = json_object_get(pt, "stationary"), *se = json_object_get(pt, "stationary_se");
-        for (int k = 0; k < 5; k++) {
-            out[len++] = ',';
-            csv_num(&out, &len, &cap, json_object_get(st, q[k]));
-        }
-        for (int k = 0; with_se && k < 5; k++) {
-            out[len++] = ',';
-            csv_num(&out, &len, &cap, json_object_get(se, q[k]));
-        }
-        out[len++] = '\n';
-    }
-    out[len] = '\0';
-    return out;
 }
 
 static void get_sweep(rg_server *srv, struct MHD_Connection *c, sqlite3 *db, long long id,
@@ -541,22 +495,22 @@ static void get_sweep(rg_server *srv, struct MHD_Connection *c, sqlite3 *db, lon
         return;
     json_t *o;
     int rc = rg_store_sweep_json(db, id, srv->n_workers, &o);
-    if (rc == RG_STORE_NOTFOUND) {
+    if (rc == RG_ENOTFOUND) {
         reply_not_found(rp, "sweep", id);
         return;
     }
-    if (rc != RG_STORE_OK) {
-        reply_store_error(rp);
+    if (rc != RG_OK) {
+        reply_store_error(rp, RG_ESTORE);
         return;
     }
     if (!csv) {
         reply_json(rp, 200, o);
         return;
     }
-    char *text = sweep_csv(o);
+    char *text = rg_sweep_csv(o);
     json_decref(o);
     if (text == NULL)
-        reply_error(rp, 503, "out_of_memory", "", "out of memory");
+        reply_error(rp, RG_ENOMEM, "", "out of memory");
     else
         reply_text(rp, 200, text, "text/csv");
 }
@@ -565,7 +519,7 @@ static void find_curves(struct MHD_Connection *c, sqlite3 *db, reply *rp)
 {
     const char *kind = arg(c, "kind");
     if (kind && rg_kind_from_name(kind) < 0) {
-        reply_error(rp, 400, "invalid_parameter", "kind", "kind must be theory or dsmc");
+        reply_error(rp, RG_EINVAL, "kind", "kind must be theory or dsmc");
         return;
     }
     double a, b, k;
@@ -573,13 +527,13 @@ static void find_curves(struct MHD_Connection *c, sqlite3 *db, reply *rp)
     double *vals[] = {&a, &b, &k};
     for (int i = 0; i < 3; i++)
         if (real_arg(c, names[i], vals[i])) {
-            reply_error(rp, 400, "invalid_parameter", names[i], "%s must be a finite number",
+            reply_error(rp, RG_EINVAL, names[i], "%s must be a finite number",
                         names[i]);
             return;
         }
     long long limit = 100;
     if (int_arg(c, "limit", 1, 1000, &limit)) {
-        reply_error(rp, 400, "invalid_parameter", "limit", "limit must be an integer in [1, 1000]");
+        reply_error(rp, RG_EINVAL, "limit", "limit must be an integer in [1, 1000]");
         return;
     }
     char bad[48] = "";
@@ -587,14 +541,14 @@ static void find_curves(struct MHD_Connection *c, sqlite3 *db, reply *rp)
     json_t *probe = empty ? rg_curves_select(empty, arg(c, "quantity"), bad) : NULL;
     json_decref(empty);
     if (probe == NULL) {
-        reply_error(rp, 400, "invalid_parameter", "quantity", "unknown quantity \"%s\"", bad);
+        reply_error(rp, RG_EINVAL, "quantity", "unknown quantity \"%s\"", bad);
         return;
     }
     json_decref(probe);
     json_t *o;
     if (rg_store_find_curves(db, kind, a, b, k, arg(c, "quantity"), (int)limit, &o) !=
-        RG_STORE_OK) {
-        reply_store_error(rp);
+        RG_OK) {
+        reply_store_error(rp, RG_ESTORE);
         return;
     }
     reply_json(rp, 200, o);
@@ -602,12 +556,8 @@ static void find_curves(struct MHD_Connection *c, sqlite3 *db, reply *rp)
 
 static void healthz(rg_server *srv, sqlite3 *db, reply *rp)
 {
-    sqlite3_stmt *s = NULL;
-    int ok = sqlite3_prepare_v2(db, "SELECT count(*) FROM jobs", -1, &s, NULL) == SQLITE_OK &&
-             sqlite3_step(s) == SQLITE_ROW;
-    sqlite3_finalize(s);
-    if (!ok) {
-        reply_store_error(rp);
+    if (rg_store_ping(db) != RG_OK) {
+        reply_store_error(rp, RG_ESTORE);
         return;
     }
     reply_json(rp, 200, json_pack("{s:s,s:i,s:i,s:f}", "status", "ok", "schema_version",
@@ -617,62 +567,12 @@ static void healthz(rg_server *srv, sqlite3 *db, reply *rp)
 
 static void metrics(rg_server *srv, sqlite3 *db, reply *rp)
 {
-    int64_t counts[5];
-    double stored_coll;
-    if (rg_store_counts(db, counts, &stored_coll) != RG_STORE_OK) {
-        reply_store_error(rp);
-        return;
-    }
-    size_t cap = 4096, len = 0;
-    char *t = malloc(cap);
-    if (t == NULL) {
-        reply_error(rp, 503, "out_of_memory", "", "out of memory");
-        return;
-    }
-#define M(...) len += (size_t)snprintf(t + len, len < cap ? cap - len : 0, __VA_ARGS__)
-    M("# HELP roughgas_queue_depth Jobs waiting for a worker.\n# TYPE roughgas_queue_depth gauge\n"
-      "roughgas_queue_depth %lld\n", (long long)counts[0]);
-    M("# HELP roughgas_jobs Jobs in the store by state.\n# TYPE roughgas_jobs gauge\n");
-    for (int i = 0; i < 5; i++)
-        M("roughgas_jobs{state=\"%s\"} %lld\n", rg_store_states[i], (long long)counts[i]);
-    M("# HELP roughgas_workers Worker threads.\n# TYPE roughgas_workers gauge\n"
-      "roughgas_workers %d\n", srv->n_workers);
-    M("# HELP roughgas_jobs_finished_total Jobs this process ran to an end state.\n"
-      "# TYPE roughgas_jobs_finished_total counter\nroughgas_jobs_finished_total %lld\n",
-      (long long)atomic_load(&srv->jobs_finished));
-    M("# HELP roughgas_jobs_succeeded_total Jobs this process ran to success.\n"
-      "# TYPE roughgas_jobs_succeeded_total counter\nroughgas_jobs_succeeded_total %lld\n",
-      (long long)atomic_load(&srv->jobs_succeeded));
-    M("# HELP roughgas_jobs_requeued_total Running jobs put back in the queue at shutdown.\n"
-      "# TYPE roughgas_jobs_requeued_total counter\nroughgas_jobs_requeued_total %lld\n",
-      (long long)atomic_load(&srv->jobs_requeued));
-    double coll = atomic_load(&srv->dsmc_collisions), secs = atomic_load(&srv->dsmc_seconds);
-    M("# HELP roughgas_dsmc_collisions_total Binary collisions simulated by this process.\n"
-      "# TYPE roughgas_dsmc_collisions_total counter\nroughgas_dsmc_collisions_total %.17g\n",
-      coll);
-    M("# HELP roughgas_dsmc_collisions_per_second Collisions per wall second of DSMC jobs run by "
-      "this process (per job, averaged).\n# TYPE roughgas_dsmc_collisions_per_second gauge\n"
-      "roughgas_dsmc_collisions_per_second %.6g\n", secs > 0 ? coll / secs : 0.0);
-    M("# HELP roughgas_stored_dsmc_collisions Binary collisions behind all stored DSMC results.\n"
-      "# TYPE roughgas_stored_dsmc_collisions gauge\nroughgas_stored_dsmc_collisions %.17g\n",
-      stored_coll);
-    M("# HELP roughgas_http_requests_total HTTP requests answered, by status class.\n"
-      "# TYPE roughgas_http_requests_total counter\n"
-      "roughgas_http_requests_total{class=\"all\"} %lld\n"
-      "roughgas_http_requests_total{class=\"4xx\"} %lld\n"
-      "roughgas_http_requests_total{class=\"5xx\"} %lld\n",
-      (long long)atomic_load(&srv->requests_total), (long long)atomic_load(&srv->requests_4xx),
-      (long long)atomic_load(&srv->requests_5xx));
-    M("# HELP roughgas_uptime_seconds Seconds since the daemon started.\n"
-      "# TYPE roughgas_uptime_seconds gauge\nroughgas_uptime_seconds %.3f\n",
-      rg_now() - srv->started_at);
-#undef M
-    if (len >= cap) {
-        free(t);
-        reply_error(rp, 500, "internal_error", "", "metrics buffer too small");
-        return;
-    }
-    reply_text(rp, 200, t, "text/plain; version=0.0.4");
+    char *text;
+    rg_status st = rg_metrics_text(srv, db, &text);
+    if (st != RG_OK)
+        reply_store_error(rp, st);
+    else
+        reply_text(rp, 200, text, "text/plain; version=0.0.4");
 }
 
 /* Splits url into up to 4 segments after the leading slash. */
@@ -744,7 +644,7 @@ static void route(rg_server *srv, struct MHD_Connection *c, const char *url, con
         }
     }
     if (which == R_NONE) {
-        reply_error(rp, 404, "not_found", "path", "no route %s %s", method, url);
+        reply_error(rp, RG_ENOTFOUND, "path", "no route %s %s", method, url);
         return;
     }
     static const char *const allow[] = {"", "GET", "GET", "GET, POST", "GET, DELETE", "GET",
@@ -758,12 +658,12 @@ static void route(rg_server *srv, struct MHD_Connection *c, const char *url, con
     }
     if ((which == R_JOB || which == R_RESULT || which == R_CURVES || which == R_DIST ||
          which == R_SWEEP) && id <= 0) {
-        reply_error(rp, 404, "not_found", "id", "\"%.*s\" is not an id", (int)len[2], seg[2]);
+        reply_error(rp, RG_ENOTFOUND, "id", "\"%.*s\" is not an id", (int)len[2], seg[2]);
         return;
     }
     sqlite3 *db = rg_store_get(&srv->store);
     if (db == NULL) {
-        reply_store_error(rp);
+        reply_store_error(rp, RG_ESTORE);
         return;
     }
     switch (which) {
@@ -810,10 +710,10 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         /* Past the cap the buffer refuses and frees itself; the rest of the body is read and
          * dropped so that the 413 can be answered (MHD 0.9 cannot answer mid-upload), up to
          * RG_MAX_DROP, past which the connection is simply closed. */
-        int add = rg_buf_add(&r->body, upload_data, *upload_data_size);
-        if (add == RG_BUF_NOMEM)
+        rg_status add = rg_buf_add(&r->body, upload_data, *upload_data_size);
+        if (add == RG_ENOMEM)
             r->nomem = 1;
-        if (add == RG_BUF_TOO_BIG) {
+        if (add == RG_ETOOBIG) {
             r->dropped += *upload_data_size;
             if (r->dropped > RG_MAX_DROP)
                 return MHD_NO;
@@ -823,11 +723,11 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
     }
     reply rp = {0};
     if (atomic_load(&srv->stopping))
-        reply_error(&rp, 503, "shutting_down", "", "the daemon is stopping");
+        reply_error(&rp, RG_ESHUTDOWN, "", "the daemon is stopping");
     else
         route(srv, c, url, method, r, &rp);
     if (rp.body == NULL)
-        reply_error(&rp, 500, "internal_error", "", "no reply");
+        reply_error(&rp, RG_EINTERNAL, "", "no reply");
     const char *text = rp.body ? rp.body : "";
     struct MHD_Response *resp =
         MHD_create_response_from_buffer(strlen(text), (void *)text, MHD_RESPMEM_MUST_FREE);

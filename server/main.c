@@ -4,7 +4,6 @@
 #include <gsl/gsl_errno.h>
 #include <errno.h>
 #include <signal.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,31 +13,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "log.h"
 #include "server.h"
-
-double rg_now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_REALTIME, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-void rg_log(const char *fmt, ...)
-{
-    char line[1024];
-    struct timespec t;
-    clock_gettime(CLOCK_REALTIME, &t);
-    struct tm tm;
-    gmtime_r(&t.tv_sec, &tm);
-    size_t n = strftime(line, sizeof line, "%Y-%m-%dT%H:%M:%S", &tm);
-    n += (size_t)snprintf(line + n, sizeof line - n, ".%03ldZ roughgasd ", t.tv_nsec / 1000000);
-    va_list ap;
-    va_start(ap, fmt);
-    if (n < sizeof line)
-        vsnprintf(line + n, sizeof line - n, fmt, ap);
-    va_end(ap);
-    fprintf(stderr, "%s\n", line); /* one write per line: lines of threads do not mix */
-}
 
 static void usage(void)
 {
@@ -144,14 +120,14 @@ int main(int argc, char **argv)
         return 1;
     }
 
-    char msg[512];
-    if (rg_store_open(&srv.store, db, msg, sizeof msg) != RG_STORE_OK) {
-        fprintf(stderr, "roughgasd: %s\n", msg);
+    rg_error err;
+    if (rg_store_open(&srv.store, db, &err) != RG_OK) {
+        fprintf(stderr, "roughgasd: %s\n", err.message);
         return 1;
     }
     sqlite3 *c = rg_store_get(&srv.store);
     int requeued = 0, abandoned = 0;
-    if (c == NULL || rg_store_recover(c, RG_MAX_ATTEMPTS, &requeued, &abandoned) != RG_STORE_OK) {
+    if (c == NULL || rg_store_recover(c, RG_MAX_ATTEMPTS, &requeued, &abandoned) != RG_OK) {
         fprintf(stderr, "roughgasd: cannot recover the queue of %s\n", db);
         rg_store_put(&srv.store, c);
         rg_store_close(&srv.store);

@@ -58,7 +58,7 @@ static int on_progress(void *ctx, double fraction)
     if (t - r->last >= PROGRESS_EVERY) {
         r->last = t;
         int cancel = 0;
-        if (rg_store_progress(r->db, r->id, fraction, eta, &cancel) == RG_STORE_OK && cancel)
+        if (rg_store_progress(r->db, r->id, fraction, eta, &cancel) == RG_OK && cancel)
             r->cancelled = 1;
     }
     return r->cancelled;
@@ -68,7 +68,7 @@ static int on_progress(void *ctx, double fraction)
 static int with_retry(int rc_first, int (*again)(void *), void *arg)
 {
     int rc = rc_first;
-    for (int i = 0; rc == RG_STORE_ERROR && i < 3; i++) {
+    for (int i = 0; rc == RG_ESTORE && i < 3; i++) {
         struct timespec ts = {0, 200000000};
         nanosleep(&ts, NULL);
         rc = again(arg);
@@ -105,7 +105,7 @@ static int stopped_again(void *a)
 static int fail_again(void *a)
 {
     end_args *o = a;
-    return rg_store_finish_err(o->db, o->id, "failed", o->err);
+    return rg_store_finish_err(o->db, o->id, RG_JOB_FAILED, o->err);
 }
 
 static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, int attempt,
@@ -117,7 +117,7 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
     rg_error_clear(&err);
     if (rg_params_from_text(params, strlen(params), &srv->limits, &p, &err) != RG_OK) {
         /* Stored parameters that no longer validate (caps lowered since): fail, naming why. */
-        rg_store_finish_err(db, id, "failed", &err);
+        rg_store_finish_err(db, id, RG_JOB_FAILED, &err);
         rg_log("job %lld running -> failed (%s: %s)", (long long)id, err.field, err.message);
         atomic_fetch_add(&srv->jobs_finished, 1);
         return;
@@ -137,7 +137,7 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
     if (s == RG_OK) {
         ok_args a = {db, id, doc};
         int rc = with_retry(rg_store_finish_ok(db, id, doc), finish_ok_again, &a);
-        if (rc == RG_STORE_OK) {
+        if (rc == RG_OK) {
             rg_log("job %lld running -> succeeded (%.3f s)", (long long)id, wall);
             atomic_fetch_add(&srv->jobs_succeeded, 1);
             const json_t *c = json_object_get(doc, "collisions");
@@ -152,7 +152,7 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
             }
         } else {
             rg_fail(&err, RG_EINTERNAL, "", "the result could not be stored");
-            rg_store_finish_err(db, id, "failed", &err);
+            rg_store_finish_err(db, id, RG_JOB_FAILED, &err);
             rg_log("job %lld running -> failed (the result could not be stored)", (long long)id);
         }
         atomic_fetch_add(&srv->jobs_finished, 1);
@@ -201,7 +201,7 @@ static void *worker_main(void *arg)
         int attempts = 0;
         double budget = 0.0;
         int rc = rg_store_claim(db, &id, &params, &attempts, &budget);
-        if (rc == RG_STORE_OK) {
+        if (rc == RG_OK) {
             atomic_fetch_add(&srv->jobs_claimed, 1);
             atomic_store(&slot->cancel_id, 0);
             atomic_store(&slot->job, (long long)id);
@@ -220,7 +220,7 @@ static void *worker_main(void *arg)
         }
         pthread_mutex_unlock(&srv->mu);
     }
-    sqlite3_close(db);
+    rg_store_disconnect(db);
     return NULL;
 }
 

@@ -6,6 +6,7 @@
 #include <stdatomic.h>
 #include <stdint.h>
 
+#include "log.h"
 #include "params.h"
 #include "store.h"
 
@@ -65,14 +66,16 @@ void rg_http_stop(rg_server *srv);
 /* The port actually bound (for --listen HOST:0), or fallback when MHD cannot say. */
 int rg_http_port(rg_server *srv, int fallback);
 
+/* /metrics (metrics.c): the text, malloc'd into *out. */
+rg_status rg_metrics_text(rg_server *srv, sqlite3 *db, char **out);
+
+/* A sweep as CSV (sweep.c): one row per point, the state's quantities and, when any point has
+ * them, their standard errors. malloc'd; NULL when out of memory. */
+char *rg_sweep_csv(const json_t *sweep);
+
 /* Sweeps (sweep.c): expands a sweep body into its points. pts is malloc'd (n points); on a bad
  * body returns an error naming the field and changes nothing. */
 rg_status rg_sweep_expand(const json_t *body, const rg_limits *lim, rg_params **pts, int *n,
                           rg_error *err);
-
-/* One log line on stderr, with a UTC timestamp. */
-void rg_log(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-
-double rg_now(void);
 
 #endif

@@ -3,8 +3,9 @@
  * One database file in WAL mode. Each thread that touches the store takes a connection from a
  * small pool (workers keep their own). Every function that writes does so in one transaction
  * (BEGIN IMMEDIATE), so a job's result and its final state appear together or not at all, and
- * no job is claimed twice. Functions return RG_STORE_OK, RG_STORE_NOTFOUND, RG_STORE_CONFLICT or
- * RG_STORE_ERROR (logged with SQLite's message). */
+ * no job is claimed twice. The store owns every SQL statement of the daemon. Functions return an
+ * rg_status: RG_OK, RG_ENOTFOUND (no such id), RG_ECONFLICT (the job's state forbids it) or
+ * RG_ESTORE (logged with SQLite's message). */
 #ifndef RG_STORE_H
 #define RG_STORE_H
 
@@ -13,10 +14,9 @@
 #include <sqlite3.h>
 #include <stdint.h>
 
+#include "jobstate.h"
 #include "params.h"
 #include "rg_error.h"
-
-enum { RG_STORE_OK = 0, RG_STORE_NOTFOUND = 1, RG_STORE_CONFLICT = 2, RG_STORE_ERROR = -1 };
 
 #define RG_STORE_POOL_MAX 64
 
@@ -29,16 +29,19 @@ typedef struct {
 } rg_store;
 
 /* Opens (creating) the database, sets WAL/foreign keys, applies the embedded migrations past
- * PRAGMA user_version, and refuses a database newer than this build. On failure writes a
- * message into msg and returns RG_STORE_ERROR. */
-int rg_store_open(rg_store *st, const char *path, char *msg, size_t msgsize);
+ * PRAGMA user_version, and refuses a database newer than this build. On failure err says why. */
+rg_status rg_store_open(rg_store *st, const char *path, rg_error *err);
 void rg_store_close(rg_store *st);
 
 /* A connection of the pool (NULL when none can be opened); give it back with rg_store_put. */
 sqlite3 *rg_store_get(rg_store *st);
 void rg_store_put(rg_store *st, sqlite3 *db);
-/* A connection outside the pool, for a thread that keeps it (a worker). */
+/* A connection outside the pool, for a thread that keeps it (a worker), and its end. */
 sqlite3 *rg_store_connect(rg_store *st);
+void rg_store_disconnect(sqlite3 *db);
+
+/* Whether the database answers a query (for /healthz). */
+rg_status rg_store_ping(sqlite3 *db);
 
 /* The schema version this build writes. */
 int rg_store_schema_version(void);
@@ -46,7 +49,7 @@ int rg_store_schema_version(void);
 /* Start-up recovery: jobs left `running` by a dead daemon go back to `queued` (attempts kept),
  * or to `failed` once they used max_attempts, or to `cancelled` when a cancel was pending.
  * *requeued and *abandoned count them. */
-int rg_store_recover(sqlite3 *db, int max_attempts, int *requeued, int *abandoned);
+rg_status rg_store_recover(sqlite3 *db, int max_attempts, int *requeued, int *abandoned);
 
 /* Submission outcome. */
 enum { RG_SUBMIT_NEW = 0, RG_SUBMIT_CACHED = 1, RG_SUBMIT_RERUN = 2 };
@@ -54,67 +57,61 @@ enum { RG_SUBMIT_NEW = 0, RG_SUBMIT_CACHED = 1, RG_SUBMIT_RERUN = 2 };
 /* Submits one job: inserts it, or finds the job with the same cache key (a cache hit), or puts a
  * failed/cancelled job with that key back in the queue (a re-run). Inside a transaction the
  * caller opened (in_tx = 1) or in its own. */
-int rg_store_submit(sqlite3 *db, const rg_params *p, int in_tx, int64_t *id, int *outcome);
+rg_status rg_store_submit(sqlite3 *db, const rg_params *p, int in_tx, int64_t *id, int *outcome);
 
-/* The job as the API shows it (a new object), or NULL with *rc = RG_STORE_NOTFOUND/ERROR. */
-json_t *rg_store_job_json(sqlite3 *db, int64_t id, int *rc);
+/* The job as the API shows it (a new object), or NULL with *rc = RG_ENOTFOUND/ERROR. */
+rg_status rg_store_job_json(sqlite3 *db, int64_t id, json_t **out);
 
-/* The job's state name into state[16]. */
-int rg_store_job_state(sqlite3 *db, int64_t id, char state[16]);
+/* The job's state. */
+rg_status rg_store_job_state(sqlite3 *db, int64_t id, rg_job_state *state);
 
 /* GET /v1/jobs: state and kind filters (NULL = any), at most limit rows with id > after, in
  * id order. Sets *out to {"jobs":[…],"next":id|null}. */
-int rg_store_list_jobs(sqlite3 *db, const char *state, const char *kind, int limit, int64_t after,
+rg_status rg_store_list_jobs(sqlite3 *db, const char *state, const char *kind, int limit, int64_t after,
                        json_t **out);
 
-/* The stored result document text (malloc'd) of a succeeded job. RG_STORE_CONFLICT when the
- * job exists but has no result (its state is then in state[16]). */
-int rg_store_result_text(sqlite3 *db, int64_t id, char **text, char state[16]);
+/* The stored result document text (malloc'd) of a succeeded job. RG_ECONFLICT when the
+ * job exists but has no result (*state says which). */
+rg_status rg_store_result_text(sqlite3 *db, int64_t id, char **text, rg_job_state *state);
 
 /* Cancel: a queued job becomes cancelled at once (*now_state "cancelled"); a running one is
- * flagged (the worker stops it, *now_state "running"). A finished job: RG_STORE_CONFLICT. */
-int rg_store_cancel(sqlite3 *db, int64_t id, char now_state[16]);
+ * flagged (the worker stops it, *now_state "running"). A finished job: RG_ECONFLICT. */
+rg_status rg_store_cancel(sqlite3 *db, int64_t id, rg_job_state *now_state);
 
 /* Worker side. Claims the oldest queued job (state → running, attempts + 1, one transaction).
- * Returns RG_STORE_OK with *id, *params (malloc'd canonical text) and the job's own wall-time
- * budget *max_seconds (0: none given), RG_STORE_NOTFOUND when the queue is empty. */
-int rg_store_claim(sqlite3 *db, int64_t *id, char **params, int *attempts, double *max_seconds);
+ * Returns RG_OK with *id, *params (malloc'd canonical text) and the job's own wall-time
+ * budget *max_seconds (0: none given), RG_ENOTFOUND when the queue is empty. */
+rg_status rg_store_claim(sqlite3 *db, int64_t *id, char **params, int *attempts, double *max_seconds);
 /* Records progress and ETA of a running job; *cancel is set when a cancel was requested. */
-int rg_store_progress(sqlite3 *db, int64_t id, double fraction, double eta, int *cancel);
+rg_status rg_store_progress(sqlite3 *db, int64_t id, double fraction, double eta, int *cancel);
 /* Stores the result document and every row derived from it, and marks the job succeeded: one
  * transaction. */
-int rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc);
+rg_status rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc);
 /* Marks a job failed or cancelled with err. */
-int rg_store_finish_err(sqlite3 *db, int64_t id, const char *state, const rg_error *err);
+rg_status rg_store_finish_err(sqlite3 *db, int64_t id, rg_job_state state, const rg_error *err);
 /* Puts a running job back in the queue (drain at shutdown), not counting the attempt. */
-int rg_store_requeue(sqlite3 *db, int64_t id);
+rg_status rg_store_requeue(sqlite3 *db, int64_t id);
 /* A running job whose engine stopped early (cancel or shutdown), in one transaction: cancelled
  * with err when a cancel is pending (*cancelled = 1), else back in the queue without counting
  * the attempt (*cancelled = 0). */
-int rg_store_stopped(sqlite3 *db, int64_t id, const rg_error *err, int *cancelled);
+rg_status rg_store_stopped(sqlite3 *db, int64_t id, const rg_error *err, int *cancelled);
 
 /* Sweeps: creates the sweep and its points (each through rg_store_submit) in one transaction.
  * pts holds n parameter sets. *cached counts the cache hits. */
-int rg_store_sweep_create(sqlite3 *db, const char *body, const rg_params *pts, int n,
+rg_status rg_store_sweep_create(sqlite3 *db, const char *body, const rg_params *pts, int n,
                           int64_t *sweep_id, int *cached);
 /* GET /v1/sweeps/{id}: {"id","kind","points_total","done","failed","progress","state",
  * "eta_seconds","points":[…]}; n_workers scales the ETA. */
-int rg_store_sweep_json(sqlite3 *db, int64_t id, int n_workers, json_t **out);
+rg_status rg_store_sweep_json(sqlite3 *db, int64_t id, int n_workers, json_t **out);
 
 /* GET /v1/curves: succeeded jobs whose parameters match (NULL/NaN = any), their curves
  * restricted to `quantity` (NULL = all). *out = {"curves":[{"job","params","curves":{…}}…]}. */
-int rg_store_find_curves(sqlite3 *db, const char *kind, double alpha, double beta, double kappa,
+rg_status rg_store_find_curves(sqlite3 *db, const char *kind, double alpha, double beta, double kappa,
                          const char *quantity, int limit, json_t **out);
 
 /* For /metrics: job counts per state into counts[5] (queued, running, succeeded, failed,
  * cancelled) and the total of DSMC collisions in stored results. */
-int rg_store_counts(sqlite3 *db, int64_t counts[5], double *collisions);
+rg_status rg_store_counts(sqlite3 *db, int64_t counts[RG_NJOBSTATES], double *collisions);
 
-extern const char *const rg_store_states[5];
-
-/* Picks from a document's curves the columns a `quantity` list asks for ("a02,theta"; NULL for
- * all): N always, each named quantity and its "_se" when present. New object or NULL when a
- * name is unknown (then *bad names it). */
-json_t *rg_curves_select(const json_t *curves, const char *quantity, char bad[48]);
 
 #endif

@@ -7,6 +7,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "buf.h"
+#include "quantity.h"
 #include "server.h"
 
 /* Range points are rounded to 12 decimals, so that -1 + 11*0.05 is the same double as 0.45
@@ -121,4 +123,44 @@ rg_status rg_sweep_expand(const json_t *body, const rg_limits *lim, rg_params **
     *pts = p;
     *n = na * nb;
     return RG_OK;
+}
+
+/* A number of a CSV row ("" for null). */
+static void csv_num(rg_buf *b, const json_t *v)
+{
+    if (json_is_number(v))
+        rg_buf_printf(b, ",%.15g", json_number_value(v));
+    else
+        rg_buf_add(b, ",", 1);
+}
+
+char *rg_sweep_csv(const json_t *sw)
+{
+    const json_t *points = json_object_get(sw, "points");
+    int with_se = 0;
+    size_t i;
+    json_t *pt;
+    json_array_foreach(points, i, pt) with_se |= json_object_get(pt, "stationary_se") != NULL;
+    rg_buf b;
+    rg_buf_init(&b, (size_t)1 << 30);
+    rg_buf_printf(&b, "alpha,beta,job,state");
+    for (int k = 0; k < RG_NSTATE; k++)
+        rg_buf_printf(&b, ",%s", rg_quantity_name((rg_quantity)k));
+    for (int k = 0; with_se && k < RG_NSTATE; k++)
+        rg_buf_printf(&b, ",%s_se", rg_quantity_name((rg_quantity)k));
+    rg_buf_add(&b, "\n", 1);
+    json_array_foreach(points, i, pt) {
+        rg_buf_printf(&b, "%.15g,%.15g,%lld,%s", json_number_value(json_object_get(pt, "alpha")),
+                      json_number_value(json_object_get(pt, "beta")),
+                      (long long)json_integer_value(json_object_get(pt, "job")),
+                      json_string_value(json_object_get(pt, "state")));
+        const json_t *st = json_object_get(pt, "stationary"),
+                     *se = json_object_get(pt, "stationary_se");
+        for (int k = 0; k < RG_NSTATE; k++)
+            csv_num(&b, json_object_get(st, rg_quantity_name((rg_quantity)k)));
+        for (int k = 0; with_se && k < RG_NSTATE; k++)
+            csv_num(&b, json_object_get(se, rg_quantity_name((rg_quantity)k)));
+        rg_buf_add(&b, "\n", 1);
+    }
+    return rg_buf_take(&b);
 }

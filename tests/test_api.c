@@ -1006,10 +1006,12 @@ int main(int argc, char **argv)
                       "\"replicas\":1,\"collisions\":1,\"samples\":5}");
     int dsmc_ok = probe != NULL;
     json_decref(probe);
-    if (!theory_ok)
-        printf("SKIP: the theory engine is a stub here: result/cache/sweep/curve checks skipped\n");
-    if (!dsmc_ok)
-        printf("SKIP: the DSMC engine is a stub here: cancel/kill -9/SIGTERM checks skipped\n");
+    /* Both engines exist: a probe that fails is a bug, and the groups that need that engine
+     * cannot run (they are left out, so that one failure is reported once, not as a cascade). */
+    CHECK(theory_ok, "roughgas run --local runs a theory job (the probe failed: result/cache/"
+          "sweep/curve checks not run)");
+    CHECK(dsmc_ok, "roughgas run --local runs a DSMC job (the probe failed: cancel/budget/"
+          "kill -9/DSMC results/SIGTERM checks not run)");
 
     long long id = t_submit_cache(theory_ok);
     t_bad_inputs();

@@ -14,24 +14,24 @@ static void t_buf(void)
 {
     rg_buf b;
     rg_buf_init(&b, 10);
-    CHECK(rg_buf_add(&b, "hello", 5) == RG_BUF_OK && b.len == 5 && !strcmp(b.data, "hello"),
+    CHECK(rg_buf_add(&b, "hello", 5) == RG_OK && b.len == 5 && !strcmp(b.data, "hello"),
           "append under the cap");
-    CHECK(rg_buf_add(&b, "world", 5) == RG_BUF_OK && b.len == 10 && !strcmp(b.data, "helloworld"),
+    CHECK(rg_buf_add(&b, "world", 5) == RG_OK && b.len == 10 && !strcmp(b.data, "helloworld"),
           "append up to exactly the cap");
-    CHECK(rg_buf_add(&b, "!", 1) == RG_BUF_TOO_BIG, "one byte past the cap is refused");
+    CHECK(rg_buf_add(&b, "!", 1) == RG_ETOOBIG, "one byte past the cap is refused");
     CHECK(b.overflow && b.data == NULL && b.len == 0, "and the buffer freed itself");
-    CHECK(rg_buf_add(&b, "", 0) == RG_BUF_TOO_BIG, "it stays over its limit");
+    CHECK(rg_buf_add(&b, "", 0) == RG_ETOOBIG, "it stays over its limit");
     rg_buf_free(&b);
 
     rg_buf_init(&b, 1024 * 1024);
     char chunk[4096];
     memset(chunk, 'x', sizeof chunk);
-    int rc = RG_BUF_OK, n = 0;
-    while (rc == RG_BUF_OK && n < 1000) {
+    int rc = RG_OK, n = 0;
+    while (rc == RG_OK && n < 1000) {
         rc = rg_buf_add(&b, chunk, sizeof chunk);
         n++;
     }
-    CHECK(rc == RG_BUF_TOO_BIG && n == 257, "a 1 MiB cap takes 256 chunks of 4 KiB and refuses the 257th (%d)", n);
+    CHECK(rc == RG_ETOOBIG && n == 257, "a 1 MiB cap takes 256 chunks of 4 KiB and refuses the 257th (%d)", n);
     rg_buf_free(&b);
 }
 

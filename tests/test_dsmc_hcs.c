@@ -18,6 +18,7 @@
 #include <string.h>
 
 #include "dsmc.h"
+#include "params.h"
 #include "testlib.h"
 
 int main(void)

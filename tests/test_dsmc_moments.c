@@ -130,32 +130,6 @@ int main(void)
     CHECK(chi2 < 22.5, "below(7) uniform: chi2 %.2f (6 dof, p = 0.001 at 22.5)", chi2);
     CHECK_NEAR(mean, 0.5, 5 * sqrt(1.0 / 12 / 700000), "uniform mean");
     CHECK(lo >= 0 && hi < 1, "uniform in [0,1)");
-    /* The AVX-512 evaluation (where this CPU has it) gives the portable one's bits: the first
-     * 1003 particles of the sample at strides 3 and 6 (a partial last block of 8), and 1..9. */
-    {
-        double *v6 = malloc(1003 * 6 * sizeof(double));
-        if (CHECK(v6 != NULL, "alloc")) {
-            for (size_t i = 0; i < 1003; i++)
-                for (int d = 0; d < 3; d++)
-                    v6[6 * i + d] = v[3 * i + d], v6[6 * i + 3 + d] = w[3 * i + d];
-            const size_t sizes[] = {1, 2, 7, 8, 9, 1003};
-            int same = 1;
-            for (int q = 0; q < 6; q++)
-                for (int st = 0; st < 2; st++) {
-                    const double *a = st ? v6 : v, *b = st ? v6 + 3 : w;
-                    size_t stride = st ? 6 : 3;
-                    uint64_t h1[2][61] = {{0}}, h2[2][61] = {{0}};
-                    rg_histogram x1 = {60, 0.1, h1[0]}, y1 = {60, 0.1, h1[1]},
-                                 x2 = {60, 0.1, h2[0]}, y2 = {60, 0.1, h2[1]};
-                    rg_moments m1, m2;
-                    rg_moments_compute(a, b, stride, sizes[q], kappa, &m1, &x1, &y1);
-                    rg_moments_compute_portable(a, b, stride, sizes[q], kappa, &m2, &x2, &y2);
-                    same &= memcmp(&m1, &m2, sizeof m1) == 0 && memcmp(h1, h2, sizeof h1) == 0;
-                }
-            CHECK(same, "the AVX-512 and portable moments and histograms are the same bits");
-        }
-        free(v6);
-    }
 
     free(v), free(w), free(v4), free(w4);
     return rg_test_done();

@@ -26,3 +26,9 @@ int rg_test_done(void)
     printf("%d passed, %d failed\n", rg_test_passed, rg_test_failed);
     return rg_test_failed ? 1 : 0;
 }
+
+int rg_test_skip(const char *why)
+{
+    printf("SKIP: %s\n", why);
+    return RG_TEST_SKIP;
+}

@@ -20,4 +20,9 @@ int rg_test_check(int cond, const char *file, int line, const char *fmt, ...)
 
 int rg_test_done(void);
 
+/* The exit status of a test that cannot run here (ctest's SKIP_RETURN_CODE, shown "Skipped"). */
+#define RG_TEST_SKIP 77
+/* Prints "SKIP: why" and returns RG_TEST_SKIP, for `return rg_test_skip("...");` in main. */
+int rg_test_skip(const char *why);
+
 #endif

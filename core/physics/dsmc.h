@@ -42,7 +42,7 @@
 #include <stdint.h>
 
 #include "collision.h"
-#include "job.h"
+#include "hooks.h"
 #include "moments.h"
 #include "rg_error.h"
 #include "rng.h"
@@ -58,8 +58,10 @@ enum {
     RG_DSMC_NQ
 };
 
-/* Names of the quantities as they appear in the result document. */
-extern const char *const rg_dsmc_quantity_names[RG_DSMC_NQ];
+/* Bytes of particle state per particle, and of recorded quantities per replica and grid point
+ * (RG_DSMC_NQ doubles): what the job layer's memory cap counts. */
+#define RG_DSMC_BYTES_PER_PARTICLE 57.0
+#define RG_DSMC_BYTES_PER_SAMPLE 120.0
 
 #define RG_DSMC_BATCH 64 /* candidates drawn and tested together (8 groups of 8) */
 #define RG_DSMC_AHEAD 4  /* batches drawn ahead of use, their particles prefetched */

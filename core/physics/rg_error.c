@@ -83,15 +83,23 @@ void rg_error_clear(rg_error *err)
 const char *rg_status_name(rg_status code)
 {
     switch (code) {
-    case RG_OK: return "ok";
-    case RG_EINVAL: return "invalid_parameter";
-    case RG_ETOOBIG: return "too_big";
-    case RG_ENOMEM: return "out_of_memory";
-    case RG_ENOROOT: return "no_stationary_root";
-    case RG_ENUMERIC: return "numerical_failure";
-    case RG_ECANCELLED: return "cancelled";
-    case RG_EINTERNAL: return "internal_error";
-    case RG_ETIMEOUT: return "time_limit";
+#define RG_STATUS_NAME(id, value, name, http)                                                      \
+    case RG_##id:                                                                                  \
+        return name;
+        RG_STATUS_MAP(RG_STATUS_NAME)
+#undef RG_STATUS_NAME
     }
     return "unknown";
+}
+
+int rg_status_http(rg_status code)
+{
+    switch (code) {
+#define RG_STATUS_HTTP(id, value, name, http)                                                      \
+    case RG_##id:                                                                                  \
+        return http;
+        RG_STATUS_MAP(RG_STATUS_HTTP)
+#undef RG_STATUS_HTTP
+    }
+    return 500;
 }

@@ -23,7 +23,7 @@
 #ifndef RG_GS_H
 #define RG_GS_H
 
-#include "job.h"
+#include "hooks.h"
 #include "rg_error.h"
 
 typedef struct { double theta, a20, a02, a11, a00_1; } rg_gs_state;

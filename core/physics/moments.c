@@ -1,6 +1,8 @@
 /* moments.c — see moments.h. */
 #include "moments.h"
 
+#include "cpu.h"
+
 #include <math.h>
 #include <string.h>
 
@@ -211,13 +213,9 @@ static void compute(const double *v, const double *w, size_t stride, size_t n, d
 void rg_moments_compute(const double *v, const double *w, size_t stride, size_t n, double kappa,
                         rg_moments *m, rg_histogram *hc, rg_histogram *hw)
 {
-#if defined(__x86_64__) && defined(__GNUC__)
-    /* (libgcc's constructor has filled in the CPU model before main) */
-    int simd = __builtin_cpu_supports("avx512f");
-#else
-    int simd = 0;
-#endif
-    compute(v, w, stride, n, kappa, m, hc, hw, simd);
+    /* The check the DSMC engine makes (a superset of the AVX-512F this evaluation needs): one
+     * answer for the whole program. */
+    compute(v, w, stride, n, kappa, m, hc, hw, rg_cpu_has_avx512());
 }
 
 void rg_moments_compute_portable(const double *v, const double *w, size_t stride, size_t n,

@@ -1,0 +1,45 @@
+/* engine.c — the engine table: see engine.h. */
+#include "engine.h"
+
+#include <string.h>
+
+static const rg_engine engines[] = {
+    {RG_KIND_THEORY, "theory", "theory-1", rg_theory_fill},
+    {RG_KIND_DSMC, "dsmc", "dsmc-5", rg_dsmc_fill},
+};
+
+_Static_assert(sizeof engines / sizeof engines[0] == RG_NKINDS, "one engine row per kind");
+
+const rg_engine *rg_engine_of(rg_kind kind)
+{
+    for (size_t i = 0; i < sizeof engines / sizeof engines[0]; i++)
+        if (engines[i].kind == kind)
+            return &engines[i];
+    return NULL;
+}
+
+const rg_engine *rg_engine_named(const char *name)
+{
+    for (size_t i = 0; i < sizeof engines / sizeof engines[0]; i++)
+        if (strcmp(engines[i].name, name) == 0)
+            return &engines[i];
+    return NULL;
+}
+
+const char *rg_kind_name(rg_kind kind)
+{
+    const rg_engine *e = rg_engine_of(kind);
+    return e ? e->name : "unknown";
+}
+
+int rg_kind_from_name(const char *name)
+{
+    const rg_engine *e = rg_engine_named(name);
+    return e ? (int)e->kind : -1;
+}
+
+const char *rg_engine_version(rg_kind kind)
+{
+    const rg_engine *e = rg_engine_of(kind);
+    return e ? e->version : "unknown";
+}

@@ -1,0 +1,29 @@
+/* store_internal.h — what the store's modules share: the statement helpers (store.c). Every SQL
+ * statement of the daemon is in server/store*.c. */
+#ifndef RG_STORE_INTERNAL_H
+#define RG_STORE_INTERNAL_H
+
+#include "job.h"
+#include "jobstate.h"
+#include "log.h"
+#include "quantity.h"
+#include "store.h"
+
+/* SQLite's message for a failed step, in the daemon's log. */
+void store_log_db(sqlite3 *db, const char *what);
+/* Runs SQL without results (BEGIN, COMMIT, …). */
+rg_status store_exec(sqlite3 *db, const char *sql);
+/* A prepared statement, NULL (logged) on failure. */
+sqlite3_stmt *store_prep(sqlite3 *db, const char *sql);
+/* Steps s to its end and finalizes it (NULL: an earlier prep failed). */
+rg_status store_run(sqlite3 *db, sqlite3_stmt *s);
+/* Steps an INSERT once, keeping s for the next row (finalized on failure). */
+rg_status store_step_row(sqlite3 *db, sqlite3_stmt *s, const char *what);
+void store_bind_real_or_null(sqlite3_stmt *s, int i, const json_t *v);
+json_t *store_col_real_or_null(sqlite3_stmt *s, int i);
+/* Column text, "" for NULL. */
+const char *store_col_text(sqlite3_stmt *s, int i);
+/* The normalized parameters of a canonical text, the way result documents show them. */
+json_t *store_params_json(const char *canon);
+
+#endif

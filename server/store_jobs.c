@@ -1,0 +1,416 @@
+/* store_jobs.c — the life of a job in the store: submission (the cache and re-runs), the job
+ * as the API shows it, listings, the result text, cancel, and the worker's side (claim,
+ * progress, the end states, requeue). See store.h. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "store_internal.h"
+
+/* ---- submission ---- */
+
+/* The job's own wall-time budget, or NULL for the daemon's default. */
+static void bind_budget(sqlite3_stmt *s, int col, const rg_params *p)
+{
+    if (p->max_seconds > 0.0)
+        sqlite3_bind_double(s, col, p->max_seconds);
+    else
+        sqlite3_bind_null(s, col);
+}
+
+static rg_status submit_tx(sqlite3 *db, const rg_params *p, int64_t *id, int *outcome)
+{
+    char *canon = rg_params_canonical(p);
+    if (canon == NULL)
+        return RG_ESTORE;
+    const char *ev = rg_engine_version(p->kind);
+    size_t klen = strlen(canon) + strlen(ev) + 2;
+    char *key = malloc(klen);
+    if (key == NULL) {
+        free(canon);
+        return RG_ESTORE;
+    }
+    snprintf(key, klen, "%s %s", canon, ev);
+    rg_status rc = RG_ESTORE;
+    sqlite3_stmt *s = store_prep(db, "SELECT id, state, cancel_requested FROM jobs WHERE cache_key=?1");
+    if (s == NULL)
+        goto out;
+    sqlite3_bind_text(s, 1, key, -1, SQLITE_STATIC);
+    int step = sqlite3_step(s);
+    if (step == SQLITE_ROW) {
+        *id = sqlite3_column_int64(s, 0);
+        const char *state = store_col_text(s, 1);
+        int rerun = strcmp(state, "failed") == 0 || strcmp(state, "cancelled") == 0;
+        int cancelling = strcmp(state, "running") == 0 && sqlite3_column_int(s, 2) != 0;
+        sqlite3_finalize(s);
+        if (cancelling) {
+            /* Asked for again while its cancel is pending: the cancel is withdrawn, and the
+             * worker, if it already stopped, puts the job back in the queue
+             * (rg_store_stopped) instead of ending it cancelled. */
+            s = store_prep(db, "UPDATE jobs SET cancel_requested=0 WHERE id=?1");
+            if (s)
+                sqlite3_bind_int64(s, 1, *id);
+            rc = store_run(db, s);
+            *outcome = RG_SUBMIT_CACHED;
+            goto out;
+        }
+        if (!rerun) {
+            *outcome = RG_SUBMIT_CACHED;
+            rc = RG_OK;
+            goto out;
+        }
+        /* A failed or cancelled job does not block a re-run: the same row starts afresh. */
+        s = store_prep(db, "UPDATE jobs SET state='queued', progress=0, eta_seconds=NULL, attempts=0, "
+                     "cancel_requested=0, created_at=?2, started_at=NULL, finished_at=NULL, "
+                     "error_code=NULL, error_field=NULL, error_message=NULL, max_seconds=?3 "
+                     "WHERE id=?1");
+        if (s) {
+            sqlite3_bind_int64(s, 1, *id);
+            sqlite3_bind_double(s, 2, rg_now());
+            bind_budget(s, 3, p);
+        }
+        rc = store_run(db, s);
+        *outcome = RG_SUBMIT_RERUN;
+        goto out;
+    }
+    sqlite3_finalize(s);
+    if (step != SQLITE_DONE) {
+        store_log_db(db, "submit lookup");
+        goto out;
+    }
+    s = store_prep(db, "INSERT INTO jobs (kind, params, engine_version, cache_key, alpha, beta, kappa, "
+                 "created_at, max_seconds) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)");
+    if (s == NULL)
+        goto out;
+    sqlite3_bind_text(s, 1, rg_kind_name(p->kind), -1, SQLITE_STATIC);
+    sqlite3_bind_text(s, 2, canon, -1, SQLITE_STATIC);
+    sqlite3_bind_text(s, 3, ev, -1, SQLITE_STATIC);
+    sqlite3_bind_text(s, 4, key, -1, SQLITE_STATIC);
+    sqlite3_bind_double(s, 5, p->alpha);
+    sqlite3_bind_double(s, 6, p->beta);
+    sqlite3_bind_double(s, 7, p->kappa);
+    sqlite3_bind_double(s, 8, rg_now());
+    bind_budget(s, 9, p);
+    rc = store_run(db, s);
+    if (rc == RG_OK) {
+        *id = sqlite3_last_insert_rowid(db);
+        *outcome = RG_SUBMIT_NEW;
+    }
+out:
+    free(canon);
+    free(key);
+    return rc;
+}
+
+rg_status rg_store_submit(sqlite3 *db, const rg_params *p, int in_tx, int64_t *id, int *outcome)
+{
+    if (in_tx)
+        return submit_tx(db, p, id, outcome);
+    if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK)
+        return RG_ESTORE;
+    int rc = submit_tx(db, p, id, outcome);
+    if (rc == RG_OK)
+        rc = store_exec(db, "COMMIT");
+    if (rc != RG_OK)
+        store_exec(db, "ROLLBACK");
+    return rc;
+}
+
+/* ---- reading jobs ---- */
+
+#define JOB_COLS                                                                                   \
+    "id, kind, params, engine_version, state, progress, eta_seconds, attempts, cancel_requested, " \
+    "created_at, started_at, finished_at, error_code, error_field, error_message, max_seconds"
+
+static json_t *job_row_json(sqlite3_stmt *s)
+{
+    json_t *j = json_object();
+    if (j == NULL)
+        return NULL;
+    json_t *params = store_params_json(store_col_text(s, 2));
+    json_t *error = json_null();
+    if (sqlite3_column_type(s, 12) != SQLITE_NULL)
+        error = json_pack("{s:s,s:s,s:s}", "code", store_col_text(s, 12), "message", store_col_text(s, 14),
+                          "field", store_col_text(s, 13));
+    int bad = 0;
+    bad |= json_object_set_new(j, "id", json_integer(sqlite3_column_int64(s, 0)));
+    bad |= json_object_set_new(j, "kind", json_string(store_col_text(s, 1)));
+    bad |= json_object_set_new(j, "state", json_string(store_col_text(s, 4)));
+    bad |= json_object_set_new(j, "progress", json_real(sqlite3_column_double(s, 5)));
+    bad |= json_object_set_new(j, "eta_seconds", store_col_real_or_null(s, 6));
+    bad |= json_object_set_new(j, "params", params ? params : json_null());
+    bad |= json_object_set_new(j, "engine_version", json_string(store_col_text(s, 3)));
+    bad |= json_object_set_new(j, "attempts", json_integer(sqlite3_column_int(s, 7)));
+    bad |= json_object_set_new(j, "cancel_requested",
+                               json_boolean(sqlite3_column_int(s, 8) != 0));
+    bad |= json_object_set_new(j, "created_at", store_col_real_or_null(s, 9));
+    bad |= json_object_set_new(j, "started_at", store_col_real_or_null(s, 10));
+    bad |= json_object_set_new(j, "finished_at", store_col_real_or_null(s, 11));
+    bad |= json_object_set_new(j, "max_seconds", store_col_real_or_null(s, 15));
+    bad |= json_object_set_new(j, "error", error ? error : json_null());
+    if (bad) {
+        json_decref(j);
+        return NULL;
+    }
+    return j;
+}
+
+rg_status rg_store_job_json(sqlite3 *db, int64_t id, json_t **out)
+{
+    *out = NULL;
+    sqlite3_stmt *s = store_prep(db, "SELECT " JOB_COLS " FROM jobs WHERE id=?1");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, id);
+    rg_status rc = RG_ESTORE;
+    int step = sqlite3_step(s);
+    if (step == SQLITE_ROW) {
+        *out = job_row_json(s);
+        rc = *out ? RG_OK : RG_ENOMEM;
+    } else if (step == SQLITE_DONE) {
+        rc = RG_ENOTFOUND;
+    } else {
+        store_log_db(db, "job");
+    }
+    sqlite3_finalize(s);
+    return rc;
+}
+
+rg_status rg_store_job_state(sqlite3 *db, int64_t id, rg_job_state *state)
+{
+    sqlite3_stmt *s = store_prep(db, "SELECT state FROM jobs WHERE id=?1");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, id);
+    int step = sqlite3_step(s), rc = RG_ESTORE;
+    if (step == SQLITE_ROW) {
+        int st = rg_job_state_from_name(store_col_text(s, 0));
+        *state = st >= 0 ? (rg_job_state)st : RG_JOB_FAILED;
+        rc = st >= 0 ? RG_OK : RG_EINTERNAL;
+    } else if (step == SQLITE_DONE) {
+        rc = RG_ENOTFOUND;
+    }
+    sqlite3_finalize(s);
+    return rc;
+}
+
+rg_status rg_store_list_jobs(sqlite3 *db, const char *state, const char *kind, int limit, int64_t after,
+                       json_t **out)
+{
+    *out = NULL;
+    sqlite3_stmt *s = store_prep(db, "SELECT " JOB_COLS " FROM jobs WHERE id>?1 AND (?2 IS NULL OR "
+                               "state=?2) AND (?3 IS NULL OR kind=?3) ORDER BY id LIMIT ?4");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, after);
+    if (state)
+        sqlite3_bind_text(s, 2, state, -1, SQLITE_STATIC);
+    if (kind)
+        sqlite3_bind_text(s, 3, kind, -1, SQLITE_STATIC);
+    sqlite3_bind_int(s, 4, limit + 1); /* one more tells whether there is a next page */
+    json_t *jobs = json_array();
+    int n = 0, step, bad = jobs == NULL;
+    int64_t last = 0;
+    while (!bad && (step = sqlite3_step(s)) == SQLITE_ROW) {
+        if (n == limit) {
+            n++;
+            break;
+        }
+        last = sqlite3_column_int64(s, 0);
+        bad |= json_array_append_new(jobs, job_row_json(s));
+        n++;
+    }
+    sqlite3_finalize(s);
+    json_t *o = json_object();
+    if (bad || o == NULL || json_object_set_new(o, "jobs", jobs) ||
+        json_object_set_new(o, "next", n > limit ? json_integer(last) : json_null())) {
+        if (bad || o == NULL) /* jobs was not handed to o */
+            json_decref(jobs);
+        json_decref(o);
+        return RG_ESTORE;
+    }
+    *out = o;
+    return RG_OK;
+}
+
+rg_status rg_store_result_text(sqlite3 *db, int64_t id, char **text, rg_job_state *state)
+{
+    *text = NULL;
+    sqlite3_stmt *s = store_prep(db, "SELECT j.state, r.document FROM jobs j LEFT JOIN results r ON "
+                               "r.job_id=j.id WHERE j.id=?1");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, id);
+    int step = sqlite3_step(s), rc = RG_ESTORE;
+    if (step == SQLITE_ROW) {
+        int st = rg_job_state_from_name(store_col_text(s, 0));
+        *state = st >= 0 ? (rg_job_state)st : RG_JOB_FAILED;
+        if (sqlite3_column_type(s, 1) == SQLITE_NULL) {
+            rc = RG_ECONFLICT;
+        } else {
+            *text = strdup(store_col_text(s, 1));
+            rc = *text ? RG_OK : RG_ESTORE;
+        }
+    } else if (step == SQLITE_DONE) {
+        rc = RG_ENOTFOUND;
+    }
+    sqlite3_finalize(s);
+    return rc;
+}
+
+rg_status rg_store_cancel(sqlite3 *db, int64_t id, rg_job_state *now_state)
+{
+    if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK)
+        return RG_ESTORE;
+    rg_job_state state;
+    rg_status rc = rg_store_job_state(db, id, &state);
+    if (rc != RG_OK)
+        goto done;
+    if (state == RG_JOB_QUEUED) {
+        sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state='cancelled', finished_at=?2, "
+                                   "error_code='cancelled', error_field='', error_message="
+                                   "'cancelled before it ran' WHERE id=?1");
+        if (s) {
+            sqlite3_bind_int64(s, 1, id);
+            sqlite3_bind_double(s, 2, rg_now());
+        }
+        rc = store_run(db, s);
+        *now_state = RG_JOB_CANCELLED;
+    } else if (state == RG_JOB_RUNNING) {
+        sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET cancel_requested=1 WHERE id=?1");
+        if (s)
+            sqlite3_bind_int64(s, 1, id);
+        rc = store_run(db, s);
+        *now_state = RG_JOB_RUNNING;
+    } else {
+        *now_state = state;
+        rc = RG_ECONFLICT;
+    }
+done:
+    if (rc == RG_OK && store_exec(db, "COMMIT") == RG_OK)
+        return RG_OK;
+    store_exec(db, "ROLLBACK");
+    return rc == RG_OK ? RG_ESTORE : rc;
+}
+
+/* ---- worker side ---- */
+
+rg_status rg_store_claim(sqlite3 *db, int64_t *id, char **params, int *attempts, double *max_seconds)
+{
+    *params = NULL;
+    *max_seconds = 0.0;
+    if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK)
+        return RG_ESTORE;
+    rg_status rc = RG_ESTORE;
+    sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state='running', attempts=attempts+1, "
+                               "started_at=?1, progress=0, eta_seconds=NULL WHERE id=(SELECT id "
+                               "FROM jobs WHERE state='queued' ORDER BY id LIMIT 1) "
+                               "RETURNING id, params, attempts, max_seconds");
+    if (s == NULL)
+        goto fail;
+    sqlite3_bind_double(s, 1, rg_now());
+    int step = sqlite3_step(s);
+    if (step == SQLITE_ROW) {
+        *id = sqlite3_column_int64(s, 0);
+        *params = strdup(store_col_text(s, 1));
+        *attempts = sqlite3_column_int(s, 2);
+        if (sqlite3_column_type(s, 3) != SQLITE_NULL)
+            *max_seconds = sqlite3_column_double(s, 3);
+        rc = *params ? RG_OK : RG_ESTORE;
+        step = sqlite3_step(s);
+    } else if (step == SQLITE_DONE) {
+        rc = RG_ENOTFOUND;
+    } else {
+        store_log_db(db, "claim");
+    }
+    sqlite3_finalize(s);
+    if (rc == RG_ESTORE)
+        goto fail;
+    if (store_exec(db, "COMMIT") != RG_OK)
+        goto fail;
+    return rc;
+fail:
+    store_exec(db, "ROLLBACK");
+    free(*params);
+    *params = NULL;
+    return RG_ESTORE;
+}
+
+rg_status rg_store_progress(sqlite3 *db, int64_t id, double fraction, double eta, int *cancel)
+{
+    sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET progress=?2, eta_seconds=?3 WHERE id=?1 "
+                               "RETURNING cancel_requested");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, id);
+    sqlite3_bind_double(s, 2, fraction);
+    if (isfinite(eta))
+        sqlite3_bind_double(s, 3, eta);
+    else
+        sqlite3_bind_null(s, 3);
+    rg_status rc = RG_ESTORE;
+    if (sqlite3_step(s) == SQLITE_ROW) {
+        *cancel = sqlite3_column_int(s, 0) != 0;
+        rc = RG_OK;
+        sqlite3_step(s);
+    } else {
+        store_log_db(db, "progress");
+    }
+    sqlite3_finalize(s);
+    return rc;
+}
+
+rg_status rg_store_finish_err(sqlite3 *db, int64_t id, rg_job_state state, const rg_error *err)
+{
+    sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state=?2, finished_at=?3, eta_seconds=NULL, "
+                               "error_code=?4, error_field=?5, error_message=?6 WHERE id=?1");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, id);
+    sqlite3_bind_text(s, 2, rg_job_state_name(state), -1, SQLITE_STATIC);
+    sqlite3_bind_double(s, 3, rg_now());
+    sqlite3_bind_text(s, 4, rg_status_name(err->code), -1, SQLITE_STATIC);
+    sqlite3_bind_text(s, 5, err->field, -1, SQLITE_STATIC);
+    sqlite3_bind_text(s, 6, err->message, -1, SQLITE_STATIC);
+    return store_run(db, s);
+}
+
+rg_status rg_store_requeue(sqlite3 *db, int64_t id)
+{
+    sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state='queued', progress=0, eta_seconds=NULL, "
+                               "attempts=max(attempts-1,0) WHERE id=?1 AND state='running'");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, id);
+    return store_run(db, s);
+}
+
+rg_status rg_store_stopped(sqlite3 *db, int64_t id, const rg_error *err, int *cancelled)
+{
+    *cancelled = 0;
+    if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK)
+        return RG_ESTORE;
+    sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state='cancelled', finished_at=?2, "
+                               "eta_seconds=NULL, error_code=?3, error_field=?4, "
+                               "error_message=?5 WHERE id=?1 AND state='running' AND "
+                               "cancel_requested=1");
+    if (s) {
+        sqlite3_bind_int64(s, 1, id);
+        sqlite3_bind_double(s, 2, rg_now());
+        sqlite3_bind_text(s, 3, rg_status_name(err->code), -1, SQLITE_STATIC);
+        sqlite3_bind_text(s, 4, err->field, -1, SQLITE_STATIC);
+        sqlite3_bind_text(s, 5, err->message, -1, SQLITE_STATIC);
+    }
+    int rc = store_run(db, s);
+    if (rc == RG_OK && sqlite3_changes(db) == 1)
+        *cancelled = 1;
+    else if (rc == RG_OK)
+        rc = rg_store_requeue(db, id);
+    if (rc == RG_OK && store_exec(db, "COMMIT") == RG_OK)
+        return RG_OK;
+    store_exec(db, "ROLLBACK");
+    *cancelled = 0;
+    return RG_ESTORE;
+}
+

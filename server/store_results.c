@@ -1,0 +1,232 @@
+/* store_results.c — a finished job's result: the document and every row derived from it
+ * (curves, stationary values, eigenvalues, distributions), written in one transaction with the
+ * job's new state. The columns come from the quantity table. See store.h. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "store_internal.h"
+
+/* The curves table's value columns, from the quantity table: every RG_QF_COLUMN quantity, and
+ * the "_se" twin of the state's five. */
+#define CURVE_COLS_MAX 32
+static int curve_columns(char names[CURVE_COLS_MAX][24])
+{
+    int n = 0;
+    for (int q = 0; q < RG_NQUANTITIES; q++)
+        if (rg_quantities[q].flags & RG_QF_COLUMN)
+            snprintf(names[n++], 24, "%s", rg_quantities[q].name);
+    for (int q = 0; q < RG_NQUANTITIES; q++)
+        if ((rg_quantities[q].flags & RG_QF_COLUMN) && (rg_quantities[q].flags & RG_QF_STATE))
+            snprintf(names[n++], 24, "%s_se", rg_quantities[q].name);
+    return n;
+}
+
+/* A curve column: from doc.curves, else (T_t, T_r) a top-level array of the document. */
+static const json_t *curve_array(const json_t *doc, const char *name)
+{
+    const json_t *a = json_object_get(json_object_get(doc, "curves"), name);
+    if (!json_is_array(a))
+        a = json_object_get(doc, name);
+    return json_is_array(a) ? a : NULL;
+}
+
+static rg_status store_curves(sqlite3 *db, int64_t id, const json_t *doc)
+{
+    const json_t *N = curve_array(doc, "N");
+    if (N == NULL)
+        return RG_OK;
+    char names[CURVE_COLS_MAX][24];
+    int ncol = curve_columns(names);
+    const json_t *cols[CURVE_COLS_MAX];
+    char sql[1024] = "INSERT INTO curves (job_id, i, N", vals[256] = "?1,?2,?3";
+    size_t sl = strlen(sql), vl = strlen(vals);
+    for (int c = 0; c < ncol; c++) {
+        cols[c] = curve_array(doc, names[c]);
+        sl += (size_t)snprintf(sql + sl, sizeof sql - sl, ", %s", names[c]);
+        vl += (size_t)snprintf(vals + vl, sizeof vals - vl, ",?%d", 4 + c);
+    }
+    snprintf(sql + sl, sizeof sql - sl, ") VALUES (%s)", vals);
+    sqlite3_stmt *s = store_prep(db, sql);
+    if (s == NULL)
+        return RG_ESTORE;
+    size_t n = json_array_size(N);
+    for (size_t i = 0; i < n; i++) {
+        const json_t *x = json_array_get(N, i);
+        if (!json_is_number(x))
+            continue;
+        sqlite3_reset(s);
+        sqlite3_bind_int64(s, 1, id);
+        sqlite3_bind_int64(s, 2, (sqlite3_int64)i);
+        sqlite3_bind_double(s, 3, json_number_value(x));
+        for (int c = 0; c < ncol; c++)
+            store_bind_real_or_null(s, 4 + c, cols[c] ? json_array_get(cols[c], i) : NULL);
+        if (store_step_row(db, s, "curves") != RG_OK)
+            return RG_ESTORE;
+    }
+    sqlite3_finalize(s);
+    return RG_OK;
+}
+
+/* Every numeric member of obj (with its "_se" twin from se_obj) as a (quantity, value, se) row. */
+static rg_status store_named(sqlite3 *db, const char *sql, int64_t id, const json_t *obj,
+                       const json_t *se_obj)
+{
+    if (!json_is_object(obj))
+        return RG_OK;
+    sqlite3_stmt *s = store_prep(db, sql);
+    if (s == NULL)
+        return RG_ESTORE;
+    const char *key;
+    json_t *v;
+    json_object_foreach((json_t *)obj, key, v) {
+        if (!json_is_number(v) && !json_is_null(v))
+            continue;
+        sqlite3_reset(s);
+        sqlite3_bind_int64(s, 1, id);
+        sqlite3_bind_text(s, 2, key, -1, SQLITE_STATIC);
+        store_bind_real_or_null(s, 3, v);
+        if (sqlite3_bind_parameter_count(s) >= 4)
+            store_bind_real_or_null(s, 4, json_object_get(se_obj, key));
+        if (store_step_row(db, s, sql) != RG_OK)
+            return RG_ESTORE;
+    }
+    sqlite3_finalize(s);
+    return RG_OK;
+}
+
+static rg_status store_eigen(sqlite3 *db, int64_t id, const json_t *eig)
+{
+    if (!json_is_array(eig))
+        return RG_OK;
+    sqlite3_stmt *s = store_prep(db, "INSERT INTO eigenvalues (job_id, rank, re, im) VALUES (?1,?2,?3,?4)");
+    if (s == NULL)
+        return RG_ESTORE;
+    size_t i;
+    json_t *e;
+    json_array_foreach(eig, i, e) {
+        const json_t *re = json_object_get(e, "re"), *im = json_object_get(e, "im");
+        if (!json_is_number(re))
+            continue;
+        sqlite3_reset(s);
+        sqlite3_bind_int64(s, 1, id);
+        sqlite3_bind_int64(s, 2, (sqlite3_int64)i);
+        sqlite3_bind_double(s, 3, json_number_value(re));
+        sqlite3_bind_double(s, 4, json_is_number(im) ? json_number_value(im) : 0.0);
+        if (store_step_row(db, s, "eigenvalues") != RG_OK)
+            return RG_ESTORE;
+    }
+    sqlite3_finalize(s);
+    return RG_OK;
+}
+
+/* A distributions-like object {"c":[…],"phi_c":[…],"w":[…],"phi_w":[…]} as rows. */
+static rg_status store_dist(sqlite3 *db, int64_t id, const char *source, const json_t *obj)
+{
+    if (!json_is_object(obj))
+        return RG_OK;
+    sqlite3_stmt *s = store_prep(db, "INSERT INTO distributions (job_id, source, variable, i, x, phi) "
+                               "VALUES (?1,?2,?3,?4,?5,?6)");
+    if (s == NULL)
+        return RG_ESTORE;
+    static const char *const vars[] = {"c", "w"};
+    for (int k = 0; k < 2; k++) {
+        char phiname[8];
+        snprintf(phiname, sizeof phiname, "phi_%s", vars[k]);
+        const json_t *x = json_object_get(obj, vars[k]), *phi = json_object_get(obj, phiname);
+        if (!json_is_array(x) || !json_is_array(phi))
+            continue;
+        size_t n = json_array_size(x);
+        for (size_t i = 0; i < n; i++) {
+            const json_t *xi = json_array_get(x, i);
+            if (!json_is_number(xi))
+                continue;
+            sqlite3_reset(s);
+            sqlite3_bind_int64(s, 1, id);
+            sqlite3_bind_text(s, 2, source, -1, SQLITE_STATIC);
+            sqlite3_bind_text(s, 3, vars[k], -1, SQLITE_STATIC);
+            sqlite3_bind_int64(s, 4, (sqlite3_int64)i);
+            sqlite3_bind_double(s, 5, json_number_value(xi));
+            store_bind_real_or_null(s, 6, json_array_get(phi, i));
+            if (store_step_row(db, s, "distributions") != RG_OK)
+                return RG_ESTORE;
+        }
+    }
+    sqlite3_finalize(s);
+    return RG_OK;
+}
+
+rg_status rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc)
+{
+    char *text = rg_json_dump(doc);
+    if (text == NULL)
+        return RG_ESTORE;
+    if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK) {
+        free(text);
+        return RG_ESTORE;
+    }
+    /* A previous attempt's rows (none in practice: rows are only written here, in this one
+     * transaction) are replaced. */
+    static const char *const clear[] = {
+        "DELETE FROM results WHERE job_id=?1",     "DELETE FROM curves WHERE job_id=?1",
+        "DELETE FROM stationary WHERE job_id=?1",  "DELETE FROM eigenvalues WHERE job_id=?1",
+        "DELETE FROM relaxation_periods WHERE job_id=?1",
+        "DELETE FROM distributions WHERE job_id=?1", NULL};
+    rg_status rc = RG_OK;
+    for (int i = 0; clear[i] && rc == RG_OK; i++) {
+        sqlite3_stmt *s = store_prep(db, clear[i]);
+        if (s)
+            sqlite3_bind_int64(s, 1, id);
+        rc = store_run(db, s);
+    }
+    double t = rg_now();
+    const json_t *relax = json_object_get(doc, "relaxation");
+    if (rc == RG_OK) {
+        sqlite3_stmt *s = store_prep(db, "INSERT INTO results (job_id, document, theta_maxwell, "
+                                   "tau_slowest, collisions, wall_seconds, collisions_per_second, "
+                                   "stored_at) VALUES (?1,?2,?3,?4,?5,?6,?7,?8)");
+        if (s) {
+            sqlite3_bind_int64(s, 1, id);
+            sqlite3_bind_text(s, 2, text, -1, SQLITE_STATIC);
+            store_bind_real_or_null(s, 3, json_object_get(doc, "theta_maxwell"));
+            store_bind_real_or_null(s, 4, json_object_get(relax, "tau_slowest"));
+            store_bind_real_or_null(s, 5, json_object_get(doc, "collisions"));
+            store_bind_real_or_null(s, 6, json_object_get(doc, "wall_seconds"));
+            store_bind_real_or_null(s, 7, json_object_get(doc, "collisions_per_second"));
+            sqlite3_bind_double(s, 8, t);
+        }
+        rc = store_run(db, s);
+    }
+    if (rc == RG_OK)
+        rc = store_curves(db, id, doc);
+    if (rc == RG_OK)
+        rc = store_named(db, "INSERT INTO stationary (job_id, quantity, value, se) VALUES "
+                             "(?1,?2,?3,?4)", id, json_object_get(doc, "stationary"),
+                         json_object_get(doc, "stationary_se"));
+    if (rc == RG_OK)
+        rc = store_eigen(db, id, json_object_get(doc, "eigenvalues"));
+    if (rc == RG_OK)
+        rc = store_named(db, "INSERT INTO relaxation_periods (job_id, quantity, N_r) VALUES "
+                             "(?1,?2,?3)", id, json_object_get(relax, "N_r"), NULL);
+    if (rc == RG_OK)
+        rc = store_dist(db, id, "gs", json_object_get(doc, "distributions"));
+    if (rc == RG_OK)
+        rc = store_dist(db, id, "histogram", json_object_get(doc, "histograms"));
+    if (rc == RG_OK) {
+        sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state='succeeded', progress=1, "
+                                   "eta_seconds=0, finished_at=?2, error_code=NULL, "
+                                   "error_field=NULL, error_message=NULL WHERE id=?1");
+        if (s) {
+            sqlite3_bind_int64(s, 1, id);
+            sqlite3_bind_double(s, 2, t);
+        }
+        rc = store_run(db, s);
+    }
+    free(text);
+    if (rc == RG_OK && store_exec(db, "COMMIT") == RG_OK)
+        return RG_OK;
+    store_exec(db, "ROLLBACK");
+    return RG_ESTORE;
+}
+

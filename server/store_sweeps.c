@@ -1,0 +1,254 @@
+/* store_sweeps.c — sweeps (a grid of ordinary jobs sharing the cache) and the search of stored
+ * curves by parameters. See store.h. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "store_internal.h"
+
+/* ---- sweeps ---- */
+
+rg_status rg_store_sweep_create(sqlite3 *db, const char *body, const rg_params *pts, int n,
+                          int64_t *sweep_id, int *cached)
+{
+    *cached = 0;
+    if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK)
+        return RG_ESTORE;
+    sqlite3_stmt *s = store_prep(db, "INSERT INTO sweeps (kind, body, points, created_at) VALUES "
+                               "(?1,?2,?3,?4)");
+    if (s) {
+        sqlite3_bind_text(s, 1, rg_kind_name(pts[0].kind), -1, SQLITE_STATIC);
+        sqlite3_bind_text(s, 2, body, -1, SQLITE_STATIC);
+        sqlite3_bind_int(s, 3, n);
+        sqlite3_bind_double(s, 4, rg_now());
+    }
+    int rc = store_run(db, s);
+    if (rc != RG_OK)
+        goto fail;
+    *sweep_id = sqlite3_last_insert_rowid(db);
+    s = store_prep(db, "INSERT INTO sweep_points (sweep_id, idx, alpha, beta, job_id) VALUES "
+                 "(?1,?2,?3,?4,?5)");
+    if (s == NULL)
+        goto fail;
+    for (int i = 0; i < n; i++) {
+        int64_t jid;
+        int outcome;
+        if (rg_store_submit(db, &pts[i], 1, &jid, &outcome) != RG_OK) {
+            sqlite3_finalize(s);
+            goto fail;
+        }
+        *cached += outcome == RG_SUBMIT_CACHED;
+        sqlite3_reset(s);
+        sqlite3_bind_int64(s, 1, *sweep_id);
+        sqlite3_bind_int(s, 2, i);
+        sqlite3_bind_double(s, 3, pts[i].alpha);
+        sqlite3_bind_double(s, 4, pts[i].beta);
+        sqlite3_bind_int64(s, 5, jid);
+        if (store_step_row(db, s, "sweep point") != RG_OK)
+            goto fail;
+    }
+    sqlite3_finalize(s);
+    if (store_exec(db, "COMMIT") == RG_OK)
+        return RG_OK;
+fail:
+    store_exec(db, "ROLLBACK");
+    return RG_ESTORE;
+}
+
+/* Reorders the object member key of o: the quantity table's rows first, in its order. */
+static int in_table_order(json_t *o, const char *key)
+{
+    json_t *from = json_object_get(o, key);
+    if (!json_is_object(from))
+        return 0;
+    json_t *to = json_object();
+    int bad = to == NULL;
+    for (int q = 0; q < RG_NQUANTITIES && !bad; q++) {
+        json_t *v = json_object_get(from, rg_quantities[q].name);
+        if (v)
+            bad |= json_object_set(to, rg_quantities[q].name, v);
+    }
+    const char *k;
+    json_t *v;
+    json_object_foreach(from, k, v)
+        if (!bad && rg_quantity_from_name(k) < 0)
+            bad |= json_object_set(to, k, v);
+    if (bad) {
+        json_decref(to);
+        return 1;
+    }
+    return json_object_set_new(o, key, to);
+}
+
+rg_status rg_store_sweep_json(sqlite3 *db, int64_t id, int n_workers, json_t **out)
+{
+    *out = NULL;
+    sqlite3_stmt *s = store_prep(db, "SELECT kind, points, created_at, body FROM sweeps WHERE id=?1");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, id);
+    int step = sqlite3_step(s);
+    if (step != SQLITE_ROW) {
+        sqlite3_finalize(s);
+        return step == SQLITE_DONE ? RG_ENOTFOUND : RG_ESTORE;
+    }
+    json_t *o = json_object();
+    json_t *req = json_loads(store_col_text(s, 3), 0, NULL);
+    if (o == NULL || json_object_set_new(o, "id", json_integer(id)) ||
+        json_object_set_new(o, "kind", json_string(store_col_text(s, 0))) ||
+        json_object_set_new(o, "points_total", json_integer(sqlite3_column_int(s, 1))) ||
+        json_object_set_new(o, "created_at", json_real(sqlite3_column_double(s, 2))) ||
+        json_object_set_new(o, "request", req ? req : json_null())) {
+        sqlite3_finalize(s);
+        json_decref(o);
+        return RG_ESTORE;
+    }
+    sqlite3_finalize(s);
+    /* One row per (point, stationary quantity); points without a result give one row. */
+    s = store_prep(db, "SELECT p.idx, p.alpha, p.beta, p.job_id, j.state, j.progress, st.quantity, "
+                 "st.value, st.se, j.finished_at-j.started_at, j.eta_seconds FROM sweep_points p "
+                 "JOIN jobs j ON j.id=p.job_id LEFT JOIN "
+                 "stationary st ON st.job_id=p.job_id AND j.state='succeeded' WHERE p.sweep_id=?1 "
+                 "ORDER BY p.idx, st.quantity");
+    if (s == NULL) {
+        json_decref(o);
+        return RG_ESTORE;
+    }
+    sqlite3_bind_int64(s, 1, id);
+    json_t *points = json_array(), *pt = NULL;
+    int last_idx = -1, done = 0, failed = 0, bad = points == NULL;
+    double progress = 0.0, took = 0.0, eta_running = 0.0;
+    int n_took = 0, n_queued = 0;
+    while (!bad && (step = sqlite3_step(s)) == SQLITE_ROW) {
+        int idx = sqlite3_column_int(s, 0);
+        if (idx != last_idx) {
+            last_idx = idx;
+            const char *state = store_col_text(s, 4);
+            int fin = strcmp(state, "succeeded") == 0 || strcmp(state, "failed") == 0 ||
+                      strcmp(state, "cancelled") == 0;
+            done += fin;
+            failed += fin && strcmp(state, "succeeded") != 0;
+            progress += fin ? 1.0 : sqlite3_column_double(s, 5);
+            if (!strcmp(state, "succeeded") && sqlite3_column_type(s, 9) != SQLITE_NULL) {
+                took += sqlite3_column_double(s, 9);
+                n_took++;
+            } else if (!strcmp(state, "running")) {
+                eta_running += sqlite3_column_double(s, 10);
+            } else if (!strcmp(state, "queued")) {
+                n_queued++;
+            }
+            pt = json_pack("{s:f,s:f,s:I,s:s,s:n}", "alpha", sqlite3_column_double(s, 1), "beta",
+                           sqlite3_column_double(s, 2), "job", (json_int_t)sqlite3_column_int64(s, 3),
+                           "state", state, "stationary");
+            bad |= pt == NULL || json_array_append_new(points, pt);
+            if (!bad && strcmp(state, "succeeded") == 0) {
+                bad |= json_object_set_new(pt, "stationary", json_object()) ||
+                       json_object_set_new(pt, "stationary_se", json_object());
+            }
+        }
+        if (!bad && sqlite3_column_type(s, 6) != SQLITE_NULL) {
+            const char *q = store_col_text(s, 6);
+            bad |= json_object_set_new(json_object_get(pt, "stationary"), q,
+                                       store_col_real_or_null(s, 7));
+            if (sqlite3_column_type(s, 8) != SQLITE_NULL)
+                bad |= json_object_set_new(json_object_get(pt, "stationary_se"), q,
+                                           store_col_real_or_null(s, 8));
+        }
+    }
+    sqlite3_finalize(s);
+    /* The state's quantities in the table's order, then any others by name (as fetched); theory
+     * points have no errors: drop their empty stationary_se objects. */
+    size_t i;
+    json_t *p;
+    json_array_foreach(points, i, p) {
+        bad |= in_table_order(p, "stationary") || in_table_order(p, "stationary_se");
+        json_t *se = json_object_get(p, "stationary_se");
+        if (se && json_object_size(se) == 0)
+            json_object_del(p, "stationary_se");
+    }
+    size_t total = json_array_size(points);
+    /* ETA: what the running points say, plus the queued ones at the mean time of the finished
+     * ones, shared by the workers (unknown until one point has finished). */
+    json_t *eta = n_queued == 0 ? json_real(eta_running / (n_workers > 0 ? n_workers : 1))
+                  : n_took > 0  ? json_real((eta_running + n_queued * took / n_took) /
+                                            (n_workers > 0 ? n_workers : 1))
+                                : json_null();
+    const char *state = done < (int)total ? "running" : failed ? "finished_with_errors" : "succeeded";
+    if (bad) { /* the _new setters below take their values even on failure; these not yet */
+        json_decref(points);
+        json_decref(eta);
+        json_decref(o);
+        return RG_ESTORE;
+    }
+    if (json_object_set_new(o, "done", json_integer(done)) ||
+        json_object_set_new(o, "failed", json_integer(failed)) ||
+        json_object_set_new(o, "progress", json_real(total ? progress / (double)total : 1.0)) ||
+        json_object_set_new(o, "state", json_string(state)) ||
+        json_object_set_new(o, "eta_seconds", eta) ||
+        json_object_set_new(o, "points", points)) {
+        json_decref(o);
+        return RG_ESTORE;
+    }
+    *out = o;
+    return RG_OK;
+}
+
+/* ---- curve search ---- */
+
+rg_status rg_store_find_curves(sqlite3 *db, const char *kind, double alpha, double beta, double kappa,
+                         const char *quantity, int limit, json_t **out)
+{
+    *out = NULL;
+    /* Parameters match to 1e-12: a query written as 0.9 finds a job submitted as 0.9. */
+    sqlite3_stmt *s = store_prep(db, "SELECT j.id, j.params, r.document FROM jobs j JOIN results r ON "
+                               "r.job_id=j.id WHERE j.state='succeeded' AND (?1 IS NULL OR "
+                               "j.kind=?1) AND (?2 IS NULL OR abs(j.alpha-?2)<1e-12) AND (?3 IS "
+                               "NULL OR abs(j.beta-?3)<1e-12) AND (?4 IS NULL OR "
+                               "abs(j.kappa-?4)<1e-12) ORDER BY j.id LIMIT ?5");
+    if (s == NULL)
+        return RG_ESTORE;
+    if (kind)
+        sqlite3_bind_text(s, 1, kind, -1, SQLITE_STATIC);
+    if (isfinite(alpha))
+        sqlite3_bind_double(s, 2, alpha);
+    if (isfinite(beta))
+        sqlite3_bind_double(s, 3, beta);
+    if (isfinite(kappa))
+        sqlite3_bind_double(s, 4, kappa);
+    sqlite3_bind_int(s, 5, limit);
+    json_t *list = json_array();
+    int bad = list == NULL;
+    while (!bad && sqlite3_step(s) == SQLITE_ROW) {
+        json_t *doc = json_loads(store_col_text(s, 2), 0, NULL);
+        char badq[48];
+        json_t *c = doc ? rg_curves_select(doc, quantity, badq) : NULL;
+        json_t *params = store_params_json(store_col_text(s, 1));
+        json_t *item = json_object();
+        if (c == NULL || params == NULL || item == NULL) {
+            json_decref(c);
+            json_decref(params);
+            json_decref(item);
+            bad = 1;
+        } else { /* each _new call takes its value, success or not: no short circuit */
+            bad |= json_object_set_new(item, "job", json_integer(sqlite3_column_int64(s, 0)));
+            bad |= json_object_set_new(item, "params", params);
+            bad |= json_object_set_new(item, "curves", c);
+            bad |= json_array_append_new(list, item);
+        }
+        json_decref(doc);
+    }
+    sqlite3_finalize(s);
+    if (bad) {
+        json_decref(list);
+        return RG_ESTORE;
+    }
+    json_t *o = json_object();
+    if (o == NULL || json_object_set_new(o, "curves", list)) { /* set_new takes list either way */
+        json_decref(o);
+        return RG_ESTORE;
+    }
+    *out = o;
+    return RG_OK;
+}
+
