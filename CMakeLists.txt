@@ -196,6 +196,12 @@ foreach(src ${RG_TEST_SH})
   rg_test_properties(${name})
   list(APPEND RG_ALL_TESTS ${name})
 endforeach()
+# test_dsmc_longrun keeps two threads busy for minutes: ctest -j counts it as two slots, so that
+# it never runs beside test_api, whose timed checks (a DSMC job past 1 % within 120 s, a cancel
+# within 1 s) fail on a 2-core machine shared with it under ASan.
+if(TEST test_dsmc_longrun)
+  set_tests_properties(test_dsmc_longrun PROPERTIES PROCESSORS 2)
+endif()
 foreach(name IN LISTS RG_LABELLED_TESTS)
   if(NOT name IN_LIST RG_ALL_TESTS)
     message(FATAL_ERROR "RG_TEST_LABELS (CMakeLists.txt) has a row for ${name}, but there is no "
@@ -206,8 +212,8 @@ endforeach()
 # install: make install PREFIX=DIR (default /usr/local), or cmake --install build.
 install(TARGETS roughgas RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES ${RG_SCHEMA_SQL} DESTINATION ${CMAKE_INSTALL_DATADIR}/roughgas/schema)
-# (globs: server/API.md and docs/ need not exist; CONFIGURE_DEPENDS sees them come and go)
-file(GLOB RG_DOCS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/API.md ${CMAKE_SOURCE_DIR}/docs/*.md)
+# (glob: docs/ need not exist; CONFIGURE_DEPENDS sees them come and go)
+file(GLOB RG_DOCS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/docs/*.md)
 install(FILES ${CMAKE_SOURCE_DIR}/README.md ${RG_DOCS} DESTINATION ${CMAKE_INSTALL_DOCDIR})
 if(TARGET roughgasd)
   install(TARGETS roughgasd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,4 +1,4 @@
-/* remote.c — the commands over roughgasd's HTTP API (DESIGN.md §3):
+/* remote.c — the commands over roughgasd's HTTP API (docs/DESIGN.md §3):
  *
  *   submit  [--wait] (--name value … | -)       POST /v1/jobs
  *   status  ID                                    GET  /v1/jobs/ID
@@ -30,6 +30,7 @@
 #include "client.h"
 #include "http.h"
 #include "job.h"
+#include "jobstate.h"
 #include "params.h"
 
 /* Options a command understands; whatever is not one of them is left in rest[]. */
@@ -224,10 +225,17 @@ static int job_path(char *buf, size_t size, const char *prefix, const char *id, 
     return n < 0 || (size_t)n >= size ? -1 : 0;
 }
 
+/* A state a job ends in (the job-state table of core/jobstate.h). */
 static int terminal_state(const char *s)
 {
-    return s && (strcmp(s, "succeeded") == 0 || strcmp(s, "failed") == 0 ||
-                 strcmp(s, "cancelled") == 0);
+    int st = s ? rg_job_state_from_name(s) : -1;
+    return st >= 0 && rg_job_state_final((rg_job_state)st);
+}
+
+/* Whether s names state st. */
+static int is_state(const char *s, rg_job_state st)
+{
+    return s && strcmp(s, rg_job_state_name(st)) == 0;
 }
 
 static const char *state_of(const json_t *obj)
@@ -371,7 +379,7 @@ static int job_done(const json_t *job, double *frac, double *eta, const char **s
 static int job_outcome(const json_t *job, const char *id)
 {
     const char *state = state_of(job);
-    if (state && strcmp(state, "succeeded") == 0)
+    if (is_state(state, RG_JOB_SUCCEEDED))
         return RG_EXIT_OK;
     const json_t *err = json_object_get(job, "error");
     const char *why = json_string_value(err);
@@ -384,9 +392,8 @@ static int job_outcome(const json_t *job, const char *id)
     char msg[400];
     snprintf(msg, sizeof msg, "job %s ended %s%s%s", id, state ? state : "?", why ? ": " : "",
              why ? why : "");
-    rg_client_print_error(state && strcmp(state, "cancelled") == 0 ? "job_cancelled"
-                                                                   : "job_failed",
-                          msg, field);
+    rg_client_print_error(is_state(state, RG_JOB_CANCELLED) ? "job_cancelled" : "job_failed", msg,
+                          field);
     return RG_EXIT_FAIL;
 }
 
@@ -487,7 +494,7 @@ static int print_sweep(rg_conn *c, const char *id, const rg_reply *r, const json
         json_t *pt;
         json_array_foreach(points, i, pt) {
             const char *s = state_of(pt);
-            bad += !(s && strcmp(s, "succeeded") == 0);
+            bad += !is_state(s, RG_JOB_SUCCEEDED);
         }
         if (bad) {
             char msg[160];

@@ -84,6 +84,20 @@ char *rg_buf_take(rg_buf *b)
     return d;
 }
 
+void rg_name_list(char *buf, size_t size, int n, const char *(*name)(int), const char *quote)
+{
+    size_t len = 0;
+    const char *q = quote ? quote : "";
+    buf[0] = '\0';
+    for (int i = 0; i < n && len < size; i++) {
+        int w = snprintf(buf + len, size - len, "%s%s%s%s", i == 0 ? "" : i + 1 < n ? ", " : " or ",
+                         q, name(i), q);
+        if (w < 0)
+            break;
+        len += (size_t)w;
+    }
+}
+
 void rg_buf_free(rg_buf *b)
 {
     free(b->data);

@@ -34,4 +34,8 @@ char *rg_buf_take(rg_buf *b);
 
 void rg_buf_free(rg_buf *b);
 
+/* "a, b or c" of the n names name(0) … name(n−1) (each wrapped in quote when not NULL) into
+ * buf, for messages that list what a table holds. */
+void rg_name_list(char *buf, size_t size, int n, const char *(*name)(int), const char *quote);
+
 #endif

@@ -1,12 +1,12 @@
-/* dsmc_doc.c — the DSMC job's result document (DESIGN.md §3, issue 3).
+/* dsmc_doc.c — the DSMC job's result document (docs/DESIGN.md §3 and §4.2).
  *
- * Runs the replicas of core/dsmc.c on the job's grid and adds to the document:
+ * Runs the replicas of core/physics/dsmc_*.c on the job's grid and adds to the document:
  *   "stationary", "stationary_se"   time averages over the window (θ and the four cumulants);
  *   "average_window"                {"from","to","source","points", …}: where the window starts
  *                                   and why ("job": average_from; "gs_N_r": twice the GS relaxation
  *                                   period of the state; "last_half": the second half of the run,
  *                                   when there is no GS N_r or the run is shorter than 2 N_r/0.8);
- *   "relaxation"                    simulated N_r (paper's 5 % criterion, core/relax.h) of the
+ *   "relaxation"                    simulated N_r (paper's 5 % criterion, core/physics/relax.h) of the
  *                                   replica-averaged curves against the stationary values (null:
  *                                   still outside at the end), "max" over the five, the relative
  *                                   noise of each curve (mean se over the window / |X_s|),

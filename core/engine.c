@@ -3,6 +3,8 @@
 
 #include <string.h>
 
+#include "buf.h"
+
 static const rg_engine engines[] = {
     {RG_KIND_THEORY, "theory", "theory-1", rg_theory_fill},
     {RG_KIND_DSMC, "dsmc", "dsmc-5", rg_dsmc_fill},
@@ -24,6 +26,16 @@ const rg_engine *rg_engine_named(const char *name)
         if (strcmp(engines[i].name, name) == 0)
             return &engines[i];
     return NULL;
+}
+
+static const char *engine_name(int i)
+{
+    return engines[i].name;
+}
+
+void rg_kind_list(char *buf, size_t size)
+{
+    rg_name_list(buf, size, (int)(sizeof engines / sizeof engines[0]), engine_name, "\"");
 }
 
 const char *rg_kind_name(rg_kind kind)

@@ -1,8 +1,9 @@
 /* jobstate.c — the job state table: see jobstate.h. */
 #include "jobstate.h"
 
-#include <stdio.h>
 #include <string.h>
+
+#include "buf.h"
 
 static const struct {
     const char *name;
@@ -31,15 +32,12 @@ int rg_job_state_final(rg_job_state s)
     return (unsigned)s < RG_NJOBSTATES && states[s].final;
 }
 
+static const char *state_name(int i)
+{
+    return states[i].name;
+}
+
 void rg_job_state_list(char *buf, size_t size)
 {
-    size_t len = 0;
-    buf[0] = '\0';
-    for (int s = 0; s < RG_NJOBSTATES && len < size; s++) {
-        int n = snprintf(buf + len, size - len, "%s%s", s == 0 ? "" : s + 1 < RG_NJOBSTATES ? ", " : " or ",
-                         states[s].name);
-        if (n < 0)
-            break;
-        len += (size_t)n;
-    }
+    rg_name_list(buf, size, RG_NJOBSTATES, state_name, NULL);
 }

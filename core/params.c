@@ -34,7 +34,7 @@ void rg_limits_default(rg_limits *lim)
  * sizes, RG_EINVAL where the cap is the range itself). */
 static const rg_param_info params[] = {
     {"kind", RG_PT_CHOICE, RG_PC_KIND, P(kind), ALL_KINDS, 1, 0, 0, 0, RG_CAP_NONE, RG_OK,
-     {0, 0}, 1, 1, "the engine: \"theory\" (Grad–Sonine) or \"dsmc\""},
+     {0, 0}, 1, 1, "the engine (engine.c's table)"},
     {"alpha", RG_PT_REAL, RG_PC_DOUBLE, P(alpha), ALL_KINDS, 1, 0.0, 1.0, 0, RG_CAP_NONE, RG_OK,
      {0, 0}, 1, 1, "normal restitution α"},
     {"beta", RG_PT_REAL, RG_PC_DOUBLE, P(beta), ALL_KINDS, 1, -1.0, 1.0, 0, RG_CAP_NONE, RG_OK,
@@ -235,15 +235,17 @@ rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_param
     if (!json_is_object(body))
         return rg_fail(err, RG_EINVAL, "", "the job must be a JSON object");
 
+    char kinds[64];
+    rg_kind_list(kinds, sizeof kinds);
     const json_t *jk = json_object_get(body, "kind");
     if (jk == NULL)
-        return rg_fail(err, RG_EINVAL, "kind", "kind is required (\"theory\" or \"dsmc\")");
+        return rg_fail(err, RG_EINVAL, "kind", "kind is required (%s)", kinds);
     if (!json_is_string(jk))
         return rg_fail(err, RG_EINVAL, "kind", "kind must be a string");
     int kind = rg_kind_from_name(json_string_value(jk));
     if (kind < 0)
-        return rg_fail(err, RG_EINVAL, "kind", "unknown kind \"%s\" (\"theory\" or \"dsmc\")",
-                       json_string_value(jk));
+        return rg_fail(err, RG_EINVAL, "kind", "unknown kind \"%s\" (%s)", json_string_value(jk),
+                       kinds);
 
     const char *key;
     const json_t *val;

@@ -2,8 +2,9 @@
  *
  * A job is (kind, parameters). Everything that enters a computation is in rg_params, so the
  * canonical form of rg_params (plus the engine version) identifies a result: it is the cache
- * key. `threads` is the one exception: results are bit-identical for any thread count, so it is
- * left out of the key. Field names are the JSON names of DESIGN.md and the API. */
+ * key. `threads` and `max_seconds` are the exceptions: results are bit-identical for any thread
+ * count, and a wall-time budget bounds a run, not its numbers, so both are left out of the key
+ * (the table in params.c says which fields are in it). Field names are the JSON names of the API (docs/API.md). */
 #ifndef RG_PARAMS_H
 #define RG_PARAMS_H
 
@@ -20,7 +21,7 @@ typedef struct {
     rg_kind kind;
     double alpha;       /* normal restitution, [0, 1] */
     double beta;        /* tangential restitution, [-1, 1] (-1 smooth, +1 perfectly rough) */
-    double kappa;       /* reduced moment of inertia 4I/(m sigma^2), (0, 2/3]; default 2/5 */
+    double kappa;       /* reduced moment of inertia 4I/(m sigma^2), [1e-3, 2/3]; default 2/5 */
     double theta0;      /* initial T_r/T_t of the two-temperature Maxwellian, > 0; default 1 */
     double collisions;  /* N_max: collisions per particle to evolve to */
     int samples;        /* points of the output grid in N, N = 0 included */
@@ -107,6 +108,8 @@ char *rg_params_canonical(const rg_params *p);
 /* "theory" / "dsmc"; rg_kind_from_name returns -1 for an unknown name (from engine.c's table). */
 const char *rg_kind_name(rg_kind kind);
 int rg_kind_from_name(const char *name);
+/* "\"theory\" or \"dsmc\"" into buf, for messages. */
+void rg_kind_list(char *buf, size_t size);
 
 /* The engine version of a kind: part of the cache key; bumped whenever numbers could change. */
 const char *rg_engine_version(rg_kind kind);

@@ -1,4 +1,4 @@
-/* http.c — the routes of the API (DESIGN.md §3) over libmicrohttpd.
+/* http.c — the routes of the API (docs/DESIGN.md §3) over libmicrohttpd.
  *
  * MHD runs a pool of threads (internal polling, epoll where available); each request is
  * answered from the store and never runs a job. Bodies go into an rg_buf capped at 1 MiB: an
@@ -279,7 +279,9 @@ static void list_jobs(struct MHD_Connection *c, sqlite3 *db, reply *rp)
         return;
     }
     if (kind && rg_kind_from_name(kind) < 0) {
-        reply_error(rp, RG_EINVAL, "kind", "kind must be theory or dsmc");
+        char kinds[64];
+        rg_kind_list(kinds, sizeof kinds);
+        reply_error(rp, RG_EINVAL, "kind", "kind must be %s", kinds);
         return;
     }
     long long limit = 100, after = 0;
@@ -519,7 +521,9 @@ static void find_curves(struct MHD_Connection *c, sqlite3 *db, reply *rp)
 {
     const char *kind = arg(c, "kind");
     if (kind && rg_kind_from_name(kind) < 0) {
-        reply_error(rp, RG_EINVAL, "kind", "kind must be theory or dsmc");
+        char kinds[64];
+        rg_kind_list(kinds, sizeof kinds);
+        reply_error(rp, RG_EINVAL, "kind", "kind must be %s", kinds);
         return;
     }
     double a, b, k;

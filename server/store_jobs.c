@@ -177,6 +177,14 @@ rg_status rg_store_job_json(sqlite3 *db, int64_t id, json_t **out)
     return rc;
 }
 
+/* The state in column col; 0 (and *state failed) for a name that is no state. */
+static int state_at(sqlite3_stmt *s, int col, rg_job_state *state)
+{
+    int st = rg_job_state_from_name(store_col_text(s, col));
+    *state = st >= 0 ? (rg_job_state)st : RG_JOB_FAILED;
+    return st >= 0;
+}
+
 rg_status rg_store_job_state(sqlite3 *db, int64_t id, rg_job_state *state)
 {
     sqlite3_stmt *s = store_prep(db, "SELECT state FROM jobs WHERE id=?1");
@@ -185,9 +193,7 @@ rg_status rg_store_job_state(sqlite3 *db, int64_t id, rg_job_state *state)
     sqlite3_bind_int64(s, 1, id);
     int step = sqlite3_step(s), rc = RG_ESTORE;
     if (step == SQLITE_ROW) {
-        int st = rg_job_state_from_name(store_col_text(s, 0));
-        *state = st >= 0 ? (rg_job_state)st : RG_JOB_FAILED;
-        rc = st >= 0 ? RG_OK : RG_EINTERNAL;
+        rc = state_at(s, 0, state) ? RG_OK : RG_EINTERNAL;
     } else if (step == SQLITE_DONE) {
         rc = RG_ENOTFOUND;
     }
@@ -244,8 +250,7 @@ rg_status rg_store_result_text(sqlite3 *db, int64_t id, char **text, rg_job_stat
     sqlite3_bind_int64(s, 1, id);
     int step = sqlite3_step(s), rc = RG_ESTORE;
     if (step == SQLITE_ROW) {
-        int st = rg_job_state_from_name(store_col_text(s, 0));
-        *state = st >= 0 ? (rg_job_state)st : RG_JOB_FAILED;
+        state_at(s, 0, state);
         if (sqlite3_column_type(s, 1) == SQLITE_NULL) {
             rc = RG_ECONFLICT;
         } else {

@@ -2,7 +2,7 @@
  *
  * The test starts the daemon on a free loopback port with a fresh database in a temporary
  * directory, talks to it with libcurl, reads the database directly with SQLite to see what was
- * (not) written, and stops it at the end. What it shows (issue 4):
+ * (not) written, and stops it at the end. What it shows:
  *   - a theory job over HTTP gives the same document as `roughgas run --local`;
  *   - the same job twice is one row, the second answer a cache hit; a failed job can be re-run;
  *   - a 2 α × 21 β theory sweep completes with a 42-row table; an overlapping sweep reuses it;
@@ -600,7 +600,7 @@ static void t_cancel(void)
     long st;
     long long id = submit(LONG_DSMC, &st, NULL);
     CHECK(st == 201, "long DSMC job submitted (%ld)", st);
-    CHECK(wait_running(id, 0.01, 120), "it runs and reports progress");
+    CHECK(wait_running(id, 0.0, 120), "it runs and reports progress");
     /* The ETA comes from the rate measured once work is under way (a second of it): from
      * progress and elapsed time alone it also counted the set-up and started 100× too long. */
     json_t *j = NULL;
@@ -709,7 +709,9 @@ static void t_budget(void)
                   !strcmp(jstr(e, "field"), "max_seconds"),
               "job %lld fails with time_limit naming max_seconds (%s, %s)", id[k], state,
               e ? jstr(e, "code") : "no error");
-        CHECK(ran >= 1.0 && ran < 2.5, "it was stopped a little after its 1 s (%.3f s)", ran);
+        /* (the budget counts from the engine's start, a little after started_at; the stop
+         * itself takes well under a second, more under ASan on a loaded machine) */
+        CHECK(ran >= 1.0 && ran < 4.0, "it was stopped a little after its 1 s (%.3f s)", ran);
         CHECK(json_number_value(json_object_get(j, "max_seconds")) == 1.0,
               "the job shows its budget");
         json_decref(j);

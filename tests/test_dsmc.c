@@ -1,4 +1,4 @@
-/* test_dsmc.c — the DSMC engine (core/dsmc.h) at small sizes: conservation laws over whole runs,
+/* test_dsmc.c — the DSMC engine (core/physics/dsmc.h) at small sizes: conservation laws over whole runs,
  * bit-identical results for any thread count, exact rescaling, acceptance that does not decay,
  * τ, cancellation from the calling thread, and refusals naming the field. The physics checks
  * against known values are in test_dsmc_hcs.c and test_dsmc_gs.c. */

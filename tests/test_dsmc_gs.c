@@ -1,6 +1,6 @@
 /* test_dsmc_gs.c — a whole DSMC job through rg_job_run at α = 0.9, β = 0.5 (rough spheres, where
  * the paper finds the GS theory accurate): the document's contract, and the stationary θ and
- * cumulants against the GS theory (core/gs.h).
+ * cumulants against the GS theory (core/physics/gs.h).
  *
  * Tolerance, per quantity X: 3 se_X (se across the 8 replicas of each replica's time average)
  * plus the theory's own truncation error. GS keeps only the fourth-degree cumulants and drops

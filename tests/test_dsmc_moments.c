@@ -1,4 +1,4 @@
-/* test_dsmc_moments.c — the estimators (core/moments.h) and the generator (core/rng.h):
+/* test_dsmc_moments.c — the estimators (core/physics/moments.h) and the generator (core/physics/rng.h):
  * exact identities on constructed samples, Maxwellian values within their statistical errors,
  * normalized histograms, and independent jump()ed streams. */
 #include <math.h>

@@ -5,7 +5,9 @@
  * change that is meant to leave the numbers alone (a restructuring, an exact rescaling) must
  * leave every value in these files equal bit for bit. New keys in today's document are allowed
  * (a document may grow); a key that is gone or a value that differs fails. Timings, the thread
- * count and the engine version are not compared.
+ * count and the engine version are not compared. NN.dump holds the same document as every layer
+ * serializes it (rg_json_dump, less timings and thread count): it must match byte for byte, so a
+ * change of key order or formatting shows too (rewrite both when a document is meant to grow).
  *
  *   build/test_golden --write   rewrites the stored copies (only when numbers are meant to change,
  *                               saying why in the commit). */
@@ -103,6 +105,34 @@ int main(int argc, char **argv)
         json_t *doc = run_job(line, n);
         if (doc == NULL)
             continue;
+        /* The document as every layer serializes it, less the volatile keys: byte for byte. */
+        for (size_t v = 0; v < sizeof volatile_keys / sizeof *volatile_keys; v++)
+            if (strcmp(volatile_keys[v], "engine_version") != 0)
+                json_object_del(doc, volatile_keys[v]);
+        char *text = rg_json_dump(doc);
+        snprintf(path, sizeof path, "%s/%02d.dump", dir, n);
+        if (write) {
+            FILE *o = fopen(path, "w");
+            CHECK(o && text && fputs(text, o) >= 0, "cannot write %s", path);
+            if (o)
+                fclose(o);
+        } else {
+            FILE *in = fopen(path, "r");
+            char *want = NULL;
+            long size = 0;
+            if (in && fseek(in, 0, SEEK_END) == 0 && (size = ftell(in)) >= 0 &&
+                fseek(in, 0, SEEK_SET) == 0 && (want = malloc((size_t)size + 1)) != NULL &&
+                fread(want, 1, (size_t)size, in) == (size_t)size)
+                want[size] = '\0';
+            else
+                free(want), want = NULL;
+            if (in)
+                fclose(in);
+            CHECK(want && text && strcmp(want, text) == 0,
+                  "job %d: the serialized document differs from %s byte for byte", n, path);
+            free(want);
+        }
+        free(text);
         snprintf(path, sizeof path, "%s/%02d.json", dir, n);
         if (write) {
             CHECK(json_dump_file(doc, path, JSON_INDENT(1) | JSON_PRESERVE_ORDER |

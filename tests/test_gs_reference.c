@@ -1,7 +1,7 @@
 /* test_gs_reference.c — the stationary GS state against an independent transcription.
  *
  * tests/reference/gs_sympy.py transcribes the supplement's moments (Eqs. 22-30n) and evolution
- * equations (with the linearization L done symbolically) apart from core/gs.c, and solves the
+ * equations (with the linearization L done symbolically) apart from core/physics/gs.c, and solves the
  * five stationary equations with mpmath at 30 digits. Two transcriptions that agree to 1e-9 on
  * a dozen (alpha, beta, kappa) points, covering all terms of every moment, rule out a typo in
  * either one. */

@@ -1,5 +1,5 @@
 /* dsmc.h — direct simulation Monte Carlo of the homogeneous Boltzmann–Enskog equation for
- * inelastic rough hard spheres (DESIGN.md §2, issue 3).
+ * inelastic rough hard spheres (docs/DESIGN.md §2 and §4.2).
  *
  * One homogeneous cell of n particles in which every pair can collide at the rate of the kernel
  * Θ(g·σ̂)(g·σ̂), i.e. at a rate ∝ |g| once σ̂ is drawn from the (ĝ·σ̂)-weighted hemisphere.
@@ -119,9 +119,10 @@ typedef struct {
     double rescale_below;     /* maintenance rescales when T_t (in the units of v) leaves
                                * [rescale_below, 1/rescale_below] */
     double max_mean_rel;      /* largest |u|/√T_t removed by a maintenance pass */
-    int broken;               /* set when T_t or T_r stopped being finite, or the candidates
-                               * stopped being accepted: the run must fail, not loop */
-    const int *cancel;        /* when not NULL and nonzero, rg_dsmc_system_init stops early */
+    int broken;               /* set when a speed, T_t or T_r stopped being finite: the run
+                               * must fail, not loop */
+    const int *cancel;        /* when not NULL and nonzero, rg_dsmc_system_init and
+                               * rg_dsmc_collide stop early */
 } rg_dsmc_system;
 
 /* 1 when this CPU can run the AVX-512 path. */
@@ -142,7 +143,7 @@ rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, do
 #define RG_DSMC_RESCALE_BELOW 0x1p-40
 
 /* Performs exactly `count` accepted collisions (no maintenance; the hot loop), or fewer when
- * *sys->cancel becomes nonzero (checked every ≤ 65536 candidates, whatever the acceptance). */
+ * *sys->cancel becomes nonzero (checked every ≤ 1024 candidates, whatever the acceptance). */
 void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count);
 
 /* The maintenance pass described above. */

@@ -551,12 +551,6 @@ RG_AVX512 static uint32_t fast_list_avx512(rg_dsmc_system *sys)
     return c;
 }
 
-const dsmc_ops dsmc_avx512 = {
-    .draw_batch = draw_batch_avx512,
-    .fill_dirs = fill_dirs_avx512,
-    .collision_pass = collision_pass_avx512,
-    .maintenance_sums = maintenance_sums_avx512,
-    .fast_list = fast_list_avx512,
-};
+const dsmc_ops dsmc_avx512 = DSMC_OPS(avx512);
 
 #endif

@@ -145,6 +145,14 @@ typedef struct {
     uint32_t (*fast_list)(rg_dsmc_system *sys);
 } dsmc_ops;
 
+/* An implementation's table from its functions' suffix (draw_batch_portable, …). */
+#define DSMC_OPS(suffix)                                                                           \
+    {                                                                                              \
+        .draw_batch = draw_batch_##suffix, .fill_dirs = fill_dirs_##suffix,                        \
+        .collision_pass = collision_pass_##suffix,                                                 \
+        .maintenance_sums = maintenance_sums_##suffix, .fast_list = fast_list_##suffix,            \
+    }
+
 extern const dsmc_ops dsmc_portable;
 #ifdef RG_HAVE_AVX512_PATH
 extern const dsmc_ops dsmc_avx512;

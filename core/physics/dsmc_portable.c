@@ -307,9 +307,10 @@ void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count)
         done += (uint64_t)pass(sys, &co, b, pos, count - done, &next, &epoch);
         cand += (uint64_t)(next - pos);
         sys->ring_pos = next;
-        /* A cancel must get through whatever the acceptance is: every 2^10 passes (≤ 65536
-         * candidates, well under a millisecond), not every so many collisions. */
-        if ((++passes & 1023) == 0 && sys->cancel &&
+        /* A cancel must get through whatever the acceptance and the machine's speed are: every
+         * 16 passes (≤ 1024 candidates: microseconds in a Release build, a few milliseconds
+         * under ASan on a loaded machine), not every so many collisions. */
+        if ((++passes & 15) == 0 && sys->cancel &&
             __atomic_load_n(sys->cancel, __ATOMIC_RELAXED))
             break;
     }
@@ -353,10 +354,4 @@ static uint32_t fast_list_portable(rg_dsmc_system *sys)
     return c;
 }
 
-const dsmc_ops dsmc_portable = {
-    .draw_batch = draw_batch_portable,
-    .fill_dirs = fill_dirs_portable,
-    .collision_pass = collision_pass_portable,
-    .maintenance_sums = maintenance_sums_portable,
-    .fast_list = fast_list_portable,
-};
+const dsmc_ops dsmc_portable = DSMC_OPS(portable);

@@ -5,7 +5,7 @@
  * The state is the temperature ratio theta = T_r/T_t and the four fourth-degree cumulants
  * a20, a02, a11, a00_1 (paper Eq. 7). Reduced time tau is the GS equations' own time
  * (d tau = nu dt, nu = 2 n sigma^2 chi sqrt(pi T_t/m)); N is collisions per particle
- * (DESIGN.md §2) with dN/dtau = 1 - a20/16. Everything a caller sees is in N unless it says tau.
+ * (docs/DESIGN.md §2) with dN/dtau = 1 - a20/16. Everything a caller sees is in N unless it says tau.
  *
  * Smooth spheres (beta = -1, beta~ = 0) are a special case with a stationary point of the
  * cumulants but none of theta: every theta- and a02-dependent term of the moments carries a
@@ -61,7 +61,7 @@ static inline int rg_gs_is_smooth(double beta) { return !(beta > -1.0); }
 rg_status rg_gs_stationary(double alpha, double beta, double kappa, rg_gs_state *out,
                            rg_error *err);
 
-/* Relaxation periods N_r (5 % criterion via core/relax.h rg_relaxation_period) of each quantity
+/* Relaxation periods N_r (5 % criterion via core/physics/relax.h rg_relaxation_period) of each quantity
  * from the Maxwellian with theta0, and their maximum; *tau_slowest = -1/Re(s) of the slowest
  * eigenvalue (in units of N). NaN entries where X_s == 0 (max ignores them); a stationary
  * cumulant under 1e-13 in magnitude counts as zero (it is exactly zero only at alpha = beta = 1,
