@@ -61,6 +61,8 @@ static int slot(rg_quantity q)
     case RG_Q_W6: return RG_DQ_W6;
     case RG_Q_C8: return RG_DQ_C8;
     case RG_Q_W8: return RG_DQ_W8;
+    case RG_Q_FLOW_EXCESS: return RG_DQ_FLOW;
+    case RG_Q_DENSITY_VARIANCE: return RG_DQ_DENSVAR;
     default: return -1;
     }
 }
@@ -71,9 +73,10 @@ static double maxwellian(rg_quantity q)
     return q == RG_Q_C6 || q == RG_Q_W6 ? 105.0 / 8 : 945.0 / 16;
 }
 
-static int is_dsmc(rg_quantity q)
+/* Whether the engine of kind gives quantity q. */
+static int gives(rg_kind kind, rg_quantity q)
 {
-    return (rg_quantities[q].engines & RG_QE_DSMC) != 0;
+    return (rg_quantities[q].engines & (1u << kind)) != 0;
 }
 
 /* Adds "<name>" and "<name>_se" curves of quantity q to o. */
@@ -160,8 +163,15 @@ static int merge(json_t *dst, json_t *src)
     return bad;
 }
 
-rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err)
+static json_t *md_object(const rg_params *p, const rg_dsmc_result *res, const double *N,
+                          double from, double a20_s, double *m, double *se);
+
+/* The document of a simulation, DSMC or (p->kind RG_KIND_MD) event-driven MD: the same run
+ * machinery, statistics and keys, plus the MD's own "md" object. */
+static rg_status fill_simulation(const rg_params *p, const rg_hooks *hooks, json_t *doc,
+                                 rg_error *err)
 {
+    const int md = p->kind == RG_KIND_MD;
     int S = p->samples, R = p->replicas;
     double *N = malloc((size_t)S * sizeof *N), *m = malloc((size_t)S * sizeof *m);
     double *se = malloc((size_t)S * sizeof *se);
@@ -206,6 +216,7 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
     cfg.alpha = p->alpha, cfg.beta = p->beta, cfg.kappa = p->kappa, cfg.theta0 = p->theta0;
     cfg.particles = p->particles, cfg.replicas = R, cfg.seed = p->seed, cfg.threads = p->threads;
     cfg.N = N, cfg.samples = S, cfg.hist_from = from;
+    cfg.md = md, cfg.packing_fraction = p->packing_fraction;
     rg_dsmc_result res;
     rg_status s = rg_dsmc_run(&cfg, hooks, &res, err);
     if (s != RG_OK) {
@@ -232,7 +243,7 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
         if (rg_quantities[q].flags & RG_QF_STATE)
             quantity_of[nq++] = (rg_quantity)q;
     for (int q = 0; q < RG_NQUANTITIES; q++)
-        if ((rg_quantities[q].flags & RG_QF_MOMENT) && is_dsmc((rg_quantity)q))
+        if ((rg_quantities[q].flags & RG_QF_MOMENT) && gives(p->kind, (rg_quantity)q))
             quantity_of[nq++] = (rg_quantity)q;
     for (int i = 0; i < nq && !bad; i++) {
         int q = slot(quantity_of[i]);
@@ -316,7 +327,7 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
         bad |= json_object_set_new(curves, rg_quantity_name(RG_Q_TAU), rg_json_array_of(m, S));
         for (int q = 0; q < RG_NQUANTITIES && !bad; q++) {
             unsigned f = rg_quantities[q].flags;
-            if (!is_dsmc((rg_quantity)q) || q == RG_Q_TAU || (f & RG_QF_MOMENT))
+            if (!gives(p->kind, (rg_quantity)q) || q == RG_Q_TAU || (f & RG_QF_MOMENT))
                 continue;
             if (q == RG_Q_ACCEPTANCE) {
                 acceptance_curve(&res, N, p->particles, m);
@@ -363,9 +374,16 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
 
     double cps = res.wall_seconds > 0 ? (double)res.collisions / res.wall_seconds : NAN;
     bad |= json_object_set_new(doc, "collisions", json_integer((json_int_t)res.collisions));
-    bad |= json_object_set_new(doc, "candidates", json_integer((json_int_t)res.candidates));
-    bad |= json_object_set_new(doc, "acceptance",
-                               num((double)res.collisions / (double)res.candidates));
+    if (md) {
+        double a20_s = json_number_value(json_object_get(json_object_get(doc, "stationary"),
+                                                         rg_quantity_name(RG_Q_A20)));
+        bad |= json_object_set_new(doc, "events", json_integer((json_int_t)res.candidates));
+        bad |= json_object_set_new(doc, "md", md_object(p, &res, N, from, a20_s, m, se));
+    } else {
+        bad |= json_object_set_new(doc, "candidates", json_integer((json_int_t)res.candidates));
+        bad |= json_object_set_new(doc, "acceptance",
+                                   num((double)res.collisions / (double)res.candidates));
+    }
     bad |= json_object_set_new(doc, "wall_seconds", json_real(res.wall_seconds));
     bad |= json_object_set_new(doc, "collisions_per_second", num(cps));
     bad |= json_object_set_new(doc, "threads_used", json_integer(res.threads_used));
@@ -373,6 +391,64 @@ rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, r
     rg_dsmc_result_free(&res);
     free(N), free(m), free(se);
     if (bad)
-        return rg_fail(err, RG_ENOMEM, "", "out of memory building the DSMC document");
+        return rg_fail(err, RG_ENOMEM, "", "out of memory building the %s document",
+                       rg_kind_name(p->kind));
     return RG_OK;
+}
+
+rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err)
+{
+    return fill_simulation(p, hooks, doc, err);
+}
+
+rg_status rg_md_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err)
+{
+    return fill_simulation(p, hooks, doc, err);
+}
+
+/* Homogeneity is lost once the coarse-grained flow carries this many times the energy of
+ * independent particles, or the cell counts vary this many times more than Poisson. */
+#define MD_INHOMOGENEOUS 3.0
+
+/* The MD's own results: the box, the Enskog factor measured against Carnahan–Starling, the TC
+ * model's uses, the event count and the homogeneity along the run. */
+static json_t *md_object(const rg_params *p, const rg_dsmc_result *res, const double *N,
+                         double from, double a20_s, double *m, double *se)
+{
+    int S = res->samples, lo = 0;
+    while (lo < S - 1 && N[lo] < from)
+        lo++;
+    /* N over τ_B (τ / χ_CS) across the window, on the replica-mean τ. */
+    rg_dsmc_curve(res, RG_DQ_TAU, m, se);
+    double dtau_b = (m[S - 1] - m[lo]) / res->chi_cs;
+    double rate = dtau_b > 0 ? (N[S - 1] - N[lo]) / dtau_b : NAN;
+    /* Homogeneity: the first grid point where either diagnostic passed the threshold. */
+    double lost = NAN, flow_max = 0, dens_max = 0;
+    double *f = malloc((size_t)S * sizeof *f), *dv = malloc((size_t)S * sizeof *dv);
+    if (f == NULL || dv == NULL) {
+        free(f), free(dv);
+        return NULL;
+    }
+    rg_dsmc_curve(res, RG_DQ_FLOW, f, se);
+    rg_dsmc_curve(res, RG_DQ_DENSVAR, dv, se);
+    for (int k = 0; k < S; k++) {
+        flow_max = fmax(flow_max, f[k]), dens_max = fmax(dens_max, dv[k]);
+        if (isnan(lost) && (f[k] > MD_INHOMOGENEOUS || dv[k] > MD_INHOMOGENEOUS))
+            lost = N[k];
+    }
+    free(f), free(dv);
+    json_t *o = json_pack(
+        "{s:f,s:f,s:f,s:o,s:o,s:I,s:f,s:I,s:f,s:{s:b,s:o,s:f,s:f,s:f,s:s}}", "packing_fraction",
+        p->packing_fraction, "box_side", res->box_side, "chi_cs", res->chi_cs,
+        "collision_rate_over_boltzmann", num(rate), "expected_rate_over_boltzmann",
+        num(res->chi_cs * (1.0 - a20_s / 16.0)), "tc_collisions", (json_int_t)res->tc_collisions,
+        "tc_fraction", (double)res->tc_collisions / fmax(1.0, (double)res->collisions), "events",
+        (json_int_t)res->candidates, "events_per_collision",
+        (double)res->candidates / fmax(1.0, (double)res->collisions), "homogeneity",
+        "homogeneous", isnan(lost), "lost_at_N", num(lost), "threshold", MD_INHOMOGENEOUS,
+        "max_flow_energy_excess", flow_max, "max_density_variance", dens_max, "note",
+        "flow_energy_excess and density_variance are about 1 in a homogeneous gas (curves); the "
+        "homogeneous cooling state of a large box is unstable to clusters and vortices, and "
+        "its cumulants mean nothing once they grow");
+    return o;
 }

@@ -8,6 +8,7 @@
 static const rg_engine engines[] = {
     {RG_KIND_THEORY, "theory", "theory-1", rg_theory_fill},
     {RG_KIND_DSMC, "dsmc", "dsmc-5", rg_dsmc_fill},
+    {RG_KIND_MD, "md", "md-1", rg_md_fill},
 };
 
 _Static_assert(sizeof engines / sizeof engines[0] == RG_NKINDS, "one engine row per kind");

@@ -32,5 +32,6 @@ const rg_engine *rg_engine_named(const char *name);
 /* The engines' fill functions (core/gs_doc.c, core/dsmc_doc.c). */
 rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err);
 rg_status rg_dsmc_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err);
+rg_status rg_md_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err);
 
 #endif

@@ -2,6 +2,7 @@
 #include "params.h"
 
 #include "dsmc.h"
+#include "md.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -24,8 +25,9 @@ void rg_limits_default(rg_limits *lim)
 
 /* ---------------------------------------------------------------- the parameter table */
 
-#define ALL_KINDS ((1u << RG_KIND_THEORY) | (1u << RG_KIND_DSMC))
-#define DSMC_ONLY (1u << RG_KIND_DSMC)
+#define ALL_KINDS ((1u << RG_KIND_THEORY) | (1u << RG_KIND_DSMC) | (1u << RG_KIND_MD))
+#define SIMULATIONS ((1u << RG_KIND_DSMC) | (1u << RG_KIND_MD))
+#define MD_ONLY (1u << RG_KIND_MD)
 #define P(field) offsetof(rg_params, field)
 
 /* Every parameter a job may carry, in the order of the normalized document. A field not listed
@@ -34,39 +36,43 @@ void rg_limits_default(rg_limits *lim)
  * sizes, RG_EINVAL where the cap is the range itself). */
 static const rg_param_info params[] = {
     {"kind", RG_PT_CHOICE, RG_PC_KIND, P(kind), ALL_KINDS, 1, 0, 0, 0, RG_CAP_NONE, RG_OK,
-     {0, 0}, 1, 1, "the engine (engine.c's table)"},
+     {0, 0, 0}, 1, 1, "the engine (engine.c's table)"},
     {"alpha", RG_PT_REAL, RG_PC_DOUBLE, P(alpha), ALL_KINDS, 1, 0.0, 1.0, 0, RG_CAP_NONE, RG_OK,
-     {0, 0}, 1, 1, "normal restitution α"},
+     {0, 0, 0}, 1, 1, "normal restitution α"},
     {"beta", RG_PT_REAL, RG_PC_DOUBLE, P(beta), ALL_KINDS, 1, -1.0, 1.0, 0, RG_CAP_NONE, RG_OK,
-     {0, 0}, 1, 1, "tangential restitution β (−1 smooth, +1 perfectly rough)"},
+     {0, 0, 0}, 1, 1, "tangential restitution β (−1 smooth, +1 perfectly rough)"},
     /* κ → 0 puts all the mass at the centre: spins ~ 1/√κ overflow the estimators long before
      * it, so the range stops at 1e-3 (hollow shells are 2/3, uniform spheres 2/5). */
     {"kappa", RG_PT_REAL, RG_PC_DOUBLE, P(kappa), ALL_KINDS, 0, RG_KAPPA_MIN, 2.0 / 3.0, 0,
-     RG_CAP_NONE, RG_OK, {0.4, 0.4}, 1, 1, "reduced moment of inertia κ = 4I/(mσ²)"},
+     RG_CAP_NONE, RG_OK, {0.4, 0.4, 0.4}, 1, 1, "reduced moment of inertia κ = 4I/(mσ²)"},
     {"theta0", RG_PT_REAL, RG_PC_DOUBLE, P(theta0), ALL_KINDS, 0, 0.0, 1e6, 1, RG_CAP_NONE, RG_OK,
-     {1.0, 1.0}, 1, 1, "initial temperature ratio T_r/T_t"},
+     {1.0, 1.0, 1.0}, 1, 1, "initial temperature ratio T_r/T_t"},
     {"collisions", RG_PT_REAL, RG_PC_DOUBLE, P(collisions), ALL_KINDS, 0, RG_COLLISIONS_MIN,
-     INFINITY, 0, RG_CAP_COLLISIONS, RG_ETOOBIG, {1000.0, 100.0}, 1, 1,
+     INFINITY, 0, RG_CAP_COLLISIONS, RG_ETOOBIG, {1000.0, 100.0, 50.0}, 1, 1,
      "N_max, collisions per particle to run to"},
     {"samples", RG_PT_INT, RG_PC_INT, P(samples), ALL_KINDS, 0, 2, INFINITY, 0, RG_CAP_SAMPLES,
-     RG_EINVAL, {200, 100}, 1, 1, "points of the output grid in N"},
+     RG_EINVAL, {200, 100, 100}, 1, 1, "points of the output grid in N"},
     {"spacing", RG_PT_CHOICE, RG_PC_SPACING, P(spacing), ALL_KINDS, 0, 0, 0, 0, RG_CAP_NONE,
-     RG_OK, {RG_SPACING_LOG, RG_SPACING_LOG}, 1, 1, "the grid in N: \"log\" or \"linear\""},
-    {"particles", RG_PT_INT, RG_PC_INT64, P(particles), DSMC_ONLY, 0, 2, 9.0e15, 0,
-     RG_CAP_PARTICLES, RG_ETOOBIG, {0, 100000}, 1, 1, "simulated particles per replica"},
-    {"replicas", RG_PT_INT, RG_PC_INT, P(replicas), DSMC_ONLY, 0, 1, 1e9, 0, RG_CAP_REPLICAS,
-     RG_ETOOBIG, {0, 4}, 1, 1, "independent replicas (they give the error bars)"},
-    {"seed", RG_PT_INT, RG_PC_UINT64, P(seed), DSMC_ONLY, 0, 0, 9.2e18, 0, RG_CAP_NONE, RG_OK,
-     {0, 1}, 1, 1, "the seed of every random stream"},
+     RG_OK, {RG_SPACING_LOG, RG_SPACING_LOG, RG_SPACING_LOG}, 1, 1, "the grid in N: \"log\" or \"linear\""},
+    {"particles", RG_PT_INT, RG_PC_INT64, P(particles), SIMULATIONS, 0, 2, 9.0e15, 0,
+     RG_CAP_PARTICLES, RG_ETOOBIG, {0, 100000, 10000}, 1, 1, "simulated particles per replica"},
+    {"replicas", RG_PT_INT, RG_PC_INT, P(replicas), SIMULATIONS, 0, 1, 1e9, 0, RG_CAP_REPLICAS,
+     RG_ETOOBIG, {0, 4, 4}, 1, 1, "independent replicas (they give the error bars)"},
+    {"seed", RG_PT_INT, RG_PC_UINT64, P(seed), SIMULATIONS, 0, 0, 9.2e18, 0, RG_CAP_NONE, RG_OK,
+     {0, 1, 1}, 1, 1, "the seed of every random stream"},
     /* Results are bit-identical for any thread count: not in the key. */
-    {"threads", RG_PT_INT, RG_PC_INT, P(threads), DSMC_ONLY, 0, 0, INFINITY, 0, RG_CAP_THREADS,
-     RG_EINVAL, {0, 0}, 0, 1, "worker threads for the replicas (0: one per core)"},
-    {"average_from", RG_PT_REAL_OR_AUTO, RG_PC_DOUBLE, P(average_from), DSMC_ONLY, 0, 0.0,
-     INFINITY, 0, RG_CAP_NONE, RG_OK, {0.0, -1.0}, 1, 1,
+    {"threads", RG_PT_INT, RG_PC_INT, P(threads), SIMULATIONS, 0, 0, INFINITY, 0, RG_CAP_THREADS,
+     RG_EINVAL, {0, 0, 0}, 0, 1, "worker threads for the replicas (0: one per core)"},
+    {"average_from", RG_PT_REAL_OR_AUTO, RG_PC_DOUBLE, P(average_from), SIMULATIONS, 0, 0.0,
+     INFINITY, 0, RG_CAP_NONE, RG_OK, {0.0, -1.0, -1.0}, 1, 1,
      "start N of the stationary average window, or \"auto\""},
+    /* The MD box: random placement succeeds well below φ = 0.3 (md.h). */
+    {"packing_fraction", RG_PT_REAL, RG_PC_DOUBLE, P(packing_fraction), MD_ONLY, 0, 0.0,
+     RG_MD_PHI_MAX, 1, RG_CAP_NONE, RG_OK, {0.0, 0.0, 0.01}, 1, 1,
+     "MD: the packing fraction φ of the periodic box"},
     /* Bounds a run, not its numbers: not in the key, nor in the document. */
     {"max_seconds", RG_PT_REAL, RG_PC_DOUBLE, P(max_seconds), ALL_KINDS, 0, 0.0, INFINITY, 1,
-     RG_CAP_SECONDS, RG_EINVAL, {0.0, 0.0}, 0, 0, "wall-time budget of the run, s"},
+     RG_CAP_SECONDS, RG_EINVAL, {0.0, 0.0, 0.0}, 0, 0, "wall-time budget of the run, s"},
 };
 
 #define NPARAMS ((int)(sizeof params / sizeof params[0]))
@@ -124,7 +130,7 @@ static double cap_of(const rg_param_info *d, rg_kind kind, const rg_limits *lim)
     switch (d->cap) {
     case RG_CAP_NONE: return INFINITY;
     case RG_CAP_COLLISIONS:
-        return kind == RG_KIND_DSMC ? lim->max_collisions : lim->max_theory_collisions;
+        return kind == RG_KIND_THEORY ? lim->max_theory_collisions : lim->max_collisions;
     case RG_CAP_SAMPLES: return lim->max_samples;
     case RG_CAP_PARTICLES: return (double)lim->max_particles;
     case RG_CAP_REPLICAS: return lim->max_replicas;
@@ -277,10 +283,11 @@ rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_param
     }
 
     /* Rules across fields. */
-    if (kind == RG_KIND_DSMC) {
+    if (kind != RG_KIND_THEORY) {
         /* The particles of the replicas running at once (at most all of them) and every
          * replica's samples, kept until the replicas are combined. */
-        double mem = (double)p.replicas * ((double)p.particles * RG_DSMC_BYTES_PER_PARTICLE +
+        double per = kind == RG_KIND_MD ? RG_MD_BYTES_PER_PARTICLE : RG_DSMC_BYTES_PER_PARTICLE;
+        double mem = (double)p.replicas * ((double)p.particles * per +
                                            (double)p.samples * RG_DSMC_BYTES_PER_SAMPLE);
         if (mem > lim->max_memory_bytes)
             return rg_fail(err, RG_ETOOBIG, "particles",

@@ -14,7 +14,7 @@
 
 #include "rg_error.h"
 
-typedef enum { RG_KIND_THEORY = 0, RG_KIND_DSMC = 1, RG_NKINDS } rg_kind;
+typedef enum { RG_KIND_THEORY = 0, RG_KIND_DSMC = 1, RG_KIND_MD = 2, RG_NKINDS } rg_kind;
 typedef enum { RG_SPACING_LOG = 0, RG_SPACING_LINEAR = 1 } rg_spacing;
 
 typedef struct {
@@ -26,12 +26,13 @@ typedef struct {
     double collisions;  /* N_max: collisions per particle to evolve to */
     int samples;        /* points of the output grid in N, N = 0 included */
     rg_spacing spacing; /* log (default) or linear grid in N */
-    /* DSMC only (zero for theory jobs). */
+    /* DSMC and MD (zero for theory jobs). */
     int64_t particles;
     int replicas;
     uint64_t seed;
     int threads;         /* worker threads for the replicas; 0 = one per core; not in the key */
     double average_from; /* start N of the stationary average window; < 0 = choose automatically */
+    double packing_fraction; /* MD only: φ = nπσ³/(6L³) of the periodic box */
     /* Every kind; like threads, not in the cache key (it bounds a run, not its numbers). */
     double max_seconds;  /* wall-time budget of a run; 0 = the caller's default (none locally) */
 } rg_params;

@@ -9,7 +9,7 @@
  *   RG_QF_SE      DSMC gives its standard error across replicas as "<name>_se"
  *   RG_QF_COLUMN  a column of the store's curves table (with "<name>_se" when also RG_QF_STATE)
  *   RG_QF_MOMENT  a curve of the document's "moments" object rather than of "curves"
- * Engines: RG_QE_THEORY, RG_QE_DSMC (bit 1 << kind). */
+ * Engines: RG_QE_THEORY, RG_QE_DSMC, RG_QE_MD (bit 1 << kind). */
 #ifndef RG_QUANTITY_H
 #define RG_QUANTITY_H
 
@@ -22,7 +22,9 @@
 
 #define RG_QE_THEORY (1u << RG_KIND_THEORY)
 #define RG_QE_DSMC (1u << RG_KIND_DSMC)
-#define RG_QE_ALL (RG_QE_THEORY | RG_QE_DSMC)
+#define RG_QE_MD (1u << RG_KIND_MD)
+#define RG_QE_SIM (RG_QE_DSMC | RG_QE_MD)
+#define RG_QE_ALL (RG_QE_THEORY | RG_QE_DSMC | RG_QE_MD)
 
 /* X(ID, name, symbol, meaning, engines, flags) */
 #define RG_QUANTITY_MAP(X)                                                                         \
@@ -40,22 +42,26 @@
     X(LN_THETA, "ln_theta", "ln θ", "ln T_r/T_t for smooth spheres, where θ grows without bound", \
       RG_QE_THEORY, 0)                                                                             \
     X(T_T, "T_t", "T_t", "translational temperature, absolute (0 once it underflows a double)",   \
-      RG_QE_DSMC, RG_QF_SE | RG_QF_COLUMN)                                                         \
+      RG_QE_SIM , RG_QF_SE | RG_QF_COLUMN)                                                         \
     X(T_R, "T_r", "T_r", "rotational temperature, absolute (0 once it underflows a double)",      \
-      RG_QE_DSMC, RG_QF_SE | RG_QF_COLUMN)                                                         \
-    X(LN_T_T, "ln_T_t", "ln T_t", "ln of the translational temperature, at any N", RG_QE_DSMC,   \
+      RG_QE_SIM , RG_QF_SE | RG_QF_COLUMN)                                                         \
+    X(LN_T_T, "ln_T_t", "ln T_t", "ln of the translational temperature, at any N", RG_QE_SIM ,   \
       RG_QF_SE)                                                                                    \
-    X(LN_T_R, "ln_T_r", "ln T_r", "ln of the rotational temperature, at any N", RG_QE_DSMC,      \
+    X(LN_T_R, "ln_T_r", "ln T_r", "ln of the rotational temperature, at any N", RG_QE_SIM ,      \
       RG_QF_SE)                                                                                    \
     X(ACCEPTANCE, "acceptance", "", "DSMC collisions per candidate since the previous point",     \
       RG_QE_DSMC, 0)                                                                               \
-    X(C6, "c6", "<c⁶>", "sixth moment of the reduced velocity (Maxwellian 105/8)", RG_QE_DSMC,   \
+    X(FLOW_EXCESS, "flow_energy_excess", "", "MD homogeneity: coarse-grained flow energy over "  \
+      "its value for independent particles (≈ 1 while homogeneous)", RG_QE_MD, 0)                 \
+    X(DENSITY_VARIANCE, "density_variance", "", "MD homogeneity: variance of the coarse cell "    \
+      "counts over their mean (≈ 1 while homogeneous)", RG_QE_MD, 0)                               \
+    X(C6, "c6", "<c⁶>", "sixth moment of the reduced velocity (Maxwellian 105/8)", RG_QE_SIM ,   \
       RG_QF_SE | RG_QF_MOMENT)                                                                     \
-    X(W6, "w6", "<w⁶>", "sixth moment of the reduced spin (Maxwellian 105/8)", RG_QE_DSMC,       \
+    X(W6, "w6", "<w⁶>", "sixth moment of the reduced spin (Maxwellian 105/8)", RG_QE_SIM ,       \
       RG_QF_SE | RG_QF_MOMENT)                                                                     \
-    X(C8, "c8", "<c⁸>", "eighth moment of the reduced velocity (Maxwellian 945/16)", RG_QE_DSMC, \
+    X(C8, "c8", "<c⁸>", "eighth moment of the reduced velocity (Maxwellian 945/16)", RG_QE_SIM , \
       RG_QF_SE | RG_QF_MOMENT)                                                                     \
-    X(W8, "w8", "<w⁸>", "eighth moment of the reduced spin (Maxwellian 945/16)", RG_QE_DSMC,     \
+    X(W8, "w8", "<w⁸>", "eighth moment of the reduced spin (Maxwellian 945/16)", RG_QE_SIM ,     \
       RG_QF_SE | RG_QF_MOMENT)
 
 typedef enum {

@@ -101,9 +101,12 @@ rg_status rg_store_open(rg_store *st, const char *path, rg_error *err)
         return RG_ESTORE;
     }
     sqlite3_finalize(s);
-    /* Migrations: file NNN sets user_version = NNN; apply those past the current version, each
-     * in its own transaction, under an exclusive lock so two daemons cannot race. */
-    if (store_exec(db, "BEGIN EXCLUSIVE") != RG_OK) {
+    /* Migrations: file NNN sets user_version = NNN; apply those past the current version, in
+     * one transaction under an exclusive lock so two daemons cannot race. Foreign keys are off
+     * meanwhile (a migration may rebuild a referenced table; SQLite ignores the pragma inside a
+     * transaction) and checked before the commit. */
+    if (store_exec(db, "PRAGMA foreign_keys=OFF") != RG_OK ||
+        store_exec(db, "BEGIN EXCLUSIVE") != RG_OK) {
         rg_fail(err, RG_ESTORE, "db", "cannot lock %s: %s", path, sqlite3_errmsg(db));
         sqlite3_close(db);
         return RG_ESTORE;
@@ -129,7 +132,16 @@ rg_status rg_store_open(rg_store *st, const char *path, rg_error *err)
         }
         rg_log("applied schema migration %s", rg_schema_migrations[i].name);
     }
-    if (store_exec(db, "COMMIT") != RG_OK) {
+    sqlite3_stmt *fk = store_prep(db, "PRAGMA foreign_key_check");
+    int dangling = fk && sqlite3_step(fk) == SQLITE_ROW;
+    sqlite3_finalize(fk);
+    if (fk == NULL || dangling) {
+        rg_fail(err, RG_ESTORE, "db", "the schema migrations left rows whose references dangle");
+        store_exec(db, "ROLLBACK");
+        sqlite3_close(db);
+        return RG_ESTORE;
+    }
+    if (store_exec(db, "COMMIT") != RG_OK || store_exec(db, "PRAGMA foreign_keys=ON") != RG_OK) {
         rg_fail(err, RG_ESTORE, "db", "cannot commit the schema: %s", sqlite3_errmsg(db));
         sqlite3_close(db);
         return RG_ESTORE;

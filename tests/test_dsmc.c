@@ -253,8 +253,9 @@ static void test_grid_reads_only(void)
     for (int r = 0; r < 2; r++)
         for (int k = 0; k < 3; k++)
             for (int q = 0; q < RG_DSMC_NQ; q++)
-                if (q != RG_DQ_TAU && rg_dsmc_q(&r1, r, k, q) != rg_dsmc_q(&r2, r, at[k], q))
-                    same = 0;
+                if (q != RG_DQ_TAU && rg_dsmc_q(&r1, r, k, q) != rg_dsmc_q(&r2, r, at[k], q) &&
+                    !(isnan(rg_dsmc_q(&r1, r, k, q)) && isnan(rg_dsmc_q(&r2, r, at[k], q))))
+                    same = 0; /* (the MD-only slots are NaN here) */
     CHECK(same, "extra grid points leave the moments at the common points bit-identical");
     CHECK_NEAR(rg_dsmc_q(&r2, 0, 6, RG_DQ_TAU) / rg_dsmc_q(&r1, 0, 2, RG_DQ_TAU), 1.0, 1e-3,
                "tau at N = 4 from either grid");

@@ -55,13 +55,14 @@ enum {
     RG_DQ_TAU,      /* reduced time τ = ∫ν dt from the measured collision rate */
     RG_DQ_LN_T_T, RG_DQ_LN_T_R, /* ln T_t, ln T_r: the absolute scale where a double underflows */
     RG_DQ_CANDIDATES,           /* candidates tested by this replica so far (the acceptance) */
+    RG_DQ_FLOW, RG_DQ_DENSVAR,  /* MD: homogeneity (md.h rg_md_homogeneity); NaN for DSMC */
     RG_DSMC_NQ
 };
 
 /* Bytes of particle state per particle, and of recorded quantities per replica and grid point
  * (RG_DSMC_NQ doubles): what the job layer's memory cap counts. */
 #define RG_DSMC_BYTES_PER_PARTICLE 57.0
-#define RG_DSMC_BYTES_PER_SAMPLE 120.0
+#define RG_DSMC_BYTES_PER_SAMPLE 136.0
 
 #define RG_DSMC_BATCH 64 /* candidates drawn and tested together (8 groups of 8) */
 #define RG_DSMC_AHEAD 4  /* batches drawn ahead of use, their particles prefetched */
@@ -173,6 +174,8 @@ typedef struct {
     double maintain_every; /* N between maintenance passes; 0: 0.5 */
     double rescale_below;  /* 0: RG_DSMC_RESCALE_BELOW */
     int portable;          /* 1: the scalar path even where AVX-512 runs (same numbers) */
+    int md;                /* 1: the replicas are event-driven MD systems (md.h), not DSMC */
+    double packing_fraction; /* MD only */
 } rg_dsmc_config;
 
 typedef struct {
@@ -182,13 +185,15 @@ typedef struct {
     int hist_c_bins, hist_w_bins;
     double hist_c_width, hist_w_width;
     int hist_points;           /* grid points that went into the histograms */
-    uint64_t collisions, candidates; /* all replicas */
+    uint64_t collisions, candidates; /* all replicas (MD: candidates = events) */
+    uint64_t tc_collisions;    /* MD: collisions made elastic by the TC model, all replicas */
+    double box_side, chi_cs;   /* MD: L, and the Carnahan–Starling χ at its packing fraction */
     double max_mean_rel;       /* momentum check: largest |u|/√T_t removed by maintenance */
     double wall_seconds;
     int threads_used;
 } rg_dsmc_result;
 
-/* Runs the replicas. hooks->progress is called only from the calling thread, every ~0.1 s;
+/* Runs the replicas (DSMC, or MD with cfg->md). hooks->progress is called only from the calling thread, every ~0.1 s;
  * a nonzero return stops all replicas within a few milliseconds and gives RG_ECANCELLED.
  * On success *res owns its arrays (rg_dsmc_result_free). */
 rg_status rg_dsmc_run(const rg_dsmc_config *cfg, const rg_hooks *hooks, rg_dsmc_result *res,

@@ -1,0 +1,608 @@
+/* md.c — event-driven molecular dynamics of rough hard spheres: see md.h. */
+#include "md.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* The cell-crossing "partners": −1 − direction, direction = 2·axis + (v > 0). */
+#define CROSSING(dir) (-1 - (dir))
+
+/* ---------------------------------------------------------------- memory */
+
+rg_status rg_md_system_alloc(rg_md_system *sys, int64_t n, double phi, rg_error *err)
+{
+    memset(sys, 0, sizeof *sys);
+    if (n < 2 || n > INT32_MAX / 2)
+        return rg_fail(err, RG_EINVAL, "particles", "particles must be in [2, 2^30], got %lld",
+                       (long long)n);
+    if (!(phi > 0.0 && phi <= RG_MD_PHI_MAX))
+        return rg_fail(err, RG_EINVAL, "packing_fraction",
+                       "packing_fraction must be in (0, %g], got %.17g", RG_MD_PHI_MAX, phi);
+    sys->n = n;
+    sys->phi = phi;
+    sys->L = cbrt((double)n * M_PI / (6.0 * phi));
+    sys->density = (double)n / (sys->L * sys->L * sys->L);
+    /* Cells of side ≥ 1 holding about one particle in a dilute gas (fewer crossings than cells
+     * of side 1, few pair tests), and at least 3 per side so the 27 neighbours are distinct. */
+    int nc = (int)floor(sys->L / fmax(1.0, cbrt(1.0 / sys->density)));
+    if (nc < 3)
+        return rg_fail(err, RG_EINVAL, "particles",
+                       "the box (side %.3g) holds fewer than 3 cells per side: use more particles "
+                       "or a higher packing_fraction",
+                       sys->L);
+    if (nc > 1024)
+        nc = 1024;
+    sys->nc = nc;
+    sys->cell = sys->L / nc;
+    sys->inv_cell = 1.0 / sys->cell;
+    size_t N = (size_t)n, C = (size_t)nc * (size_t)nc * (size_t)nc;
+    size_t bytes = N * (12 * sizeof(double) + 2 * sizeof(uint32_t) + 6 * sizeof(int32_t)) +
+                   C * sizeof(int32_t);
+    sys->mem = malloc(bytes);
+    if (sys->mem == NULL)
+        return rg_fail(err, RG_ENOMEM, "particles", "out of memory for %lld particles",
+                       (long long)n);
+    double *d = sys->mem;
+    sys->r = d, sys->v = d + 3 * N, sys->w = d + 6 * N;
+    sys->t = d + 9 * N, sys->t_last = d + 10 * N, sys->ev_t = d + 11 * N;
+    uint32_t *u = (uint32_t *)(void *)(d + 12 * N);
+    sys->count = u, sys->ev_pcount = u + N;
+    int32_t *s = (int32_t *)(void *)(u + 2 * N);
+    sys->cell_of = s, sys->next = s + N, sys->prev = s + 2 * N, sys->ev_partner = s + 3 * N;
+    sys->heap = s + 4 * N, sys->heap_pos = s + 5 * N, sys->head = s + 6 * N;
+    return RG_OK;
+}
+
+void rg_md_system_free(rg_md_system *sys)
+{
+    free(sys->mem);
+    memset(sys, 0, sizeof *sys);
+}
+
+/* ---------------------------------------------------------------- cells */
+
+static int cell_index(const rg_md_system *sys, int cx, int cy, int cz)
+{
+    return (cz * sys->nc + cy) * sys->nc + cx;
+}
+
+static void cell_coords(const rg_md_system *sys, int c, int *cx, int *cy, int *cz)
+{
+    *cx = c % sys->nc;
+    *cy = (c / sys->nc) % sys->nc;
+    *cz = c / (sys->nc * sys->nc);
+}
+
+/* The cell of a position in [0, L) (clamped: rounding may put a coordinate at L). */
+static int cell_of_pos(const rg_md_system *sys, const double *x)
+{
+    int c[3];
+    for (int d = 0; d < 3; d++) {
+        int k = (int)(x[d] * sys->inv_cell);
+        c[d] = k < 0 ? 0 : k >= sys->nc ? sys->nc - 1 : k;
+    }
+    return cell_index(sys, c[0], c[1], c[2]);
+}
+
+static void cell_insert(rg_md_system *sys, int32_t i, int c)
+{
+    sys->cell_of[i] = c;
+    sys->prev[i] = -1;
+    sys->next[i] = sys->head[c];
+    if (sys->head[c] >= 0)
+        sys->prev[sys->head[c]] = i;
+    sys->head[c] = i;
+}
+
+static void cell_remove(rg_md_system *sys, int32_t i)
+{
+    int c = sys->cell_of[i];
+    if (sys->prev[i] >= 0)
+        sys->next[sys->prev[i]] = sys->next[i];
+    else
+        sys->head[c] = sys->next[i];
+    if (sys->next[i] >= 0)
+        sys->prev[sys->next[i]] = sys->prev[i];
+}
+
+/* The minimum-image separation b − a. */
+static void min_image(const rg_md_system *sys, const double *a, const double *b, double *dr)
+{
+    for (int d = 0; d < 3; d++) {
+        double x = b[d] - a[d];
+        if (x > 0.5 * sys->L)
+            x -= sys->L;
+        else if (x < -0.5 * sys->L)
+            x += sys->L;
+        dr[d] = x;
+    }
+}
+
+/* Particle i's position at time t (not stored). */
+static void position_at(const rg_md_system *sys, int32_t i, double t, double *x)
+{
+    double dt = t - sys->t[i];
+    for (int d = 0; d < 3; d++)
+        x[d] = sys->r[3 * i + d] + sys->v[3 * i + d] * dt;
+}
+
+/* Moves particle i's stored position to time t. */
+static void advance(rg_md_system *sys, int32_t i, double t)
+{
+    double dt = t - sys->t[i];
+    for (int d = 0; d < 3; d++)
+        sys->r[3 * i + d] += sys->v[3 * i + d] * dt;
+    sys->t[i] = t;
+}
+
+/* ---------------------------------------------------------------- the event heap */
+
+static int earlier(const rg_md_system *sys, int32_t a, int32_t b)
+{
+    return sys->ev_t[a] < sys->ev_t[b] || (sys->ev_t[a] == sys->ev_t[b] && a < b);
+}
+
+static void heap_swap(rg_md_system *sys, int a, int b)
+{
+    int32_t x = sys->heap[a], y = sys->heap[b];
+    sys->heap[a] = y, sys->heap[b] = x;
+    sys->heap_pos[y] = a, sys->heap_pos[x] = b;
+}
+
+/* Restores the heap around position k after the key of its particle changed. */
+static void heap_fix(rg_md_system *sys, int k)
+{
+    while (k > 0 && earlier(sys, sys->heap[k], sys->heap[(k - 1) / 2])) {
+        heap_swap(sys, k, (k - 1) / 2);
+        k = (k - 1) / 2;
+    }
+    for (;;) {
+        int l = 2 * k + 1, m = k;
+        if (l < sys->n && earlier(sys, sys->heap[l], sys->heap[m]))
+            m = l;
+        if (l + 1 < sys->n && earlier(sys, sys->heap[l + 1], sys->heap[m]))
+            m = l + 1;
+        if (m == k)
+            return;
+        heap_swap(sys, k, m);
+        k = m;
+    }
+}
+
+/* ---------------------------------------------------------------- events */
+
+/* The time from now until the pair (i at xi, j) touches while approaching, or INFINITY. An
+ * overlapping pair that approaches collides at once (rounding after a collision must not let
+ * two spheres pass through each other). */
+static double pair_time(const rg_md_system *sys, int32_t i, const double *xi, int32_t j)
+{
+    double xj[3], dr[3], dv[3];
+    position_at(sys, j, sys->now, xj);
+    min_image(sys, xi, xj, dr);
+    for (int d = 0; d < 3; d++)
+        dv[d] = sys->v[3 * j + d] - sys->v[3 * i + d];
+    double b = dr[0] * dv[0] + dr[1] * dv[1] + dr[2] * dv[2];
+    if (b >= 0.0)
+        return INFINITY; /* receding */
+    double r2 = dr[0] * dr[0] + dr[1] * dr[1] + dr[2] * dr[2];
+    if (r2 <= 1.0)
+        return 0.0;
+    double v2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
+    double disc = b * b - v2 * (r2 - 1.0);
+    if (disc < 0.0)
+        return INFINITY;
+    /* (r2 − 1)/(−b + √disc): the smaller root without cancellation */
+    return (r2 - 1.0) / (sqrt(disc) - b);
+}
+
+/* Particle i's earliest event from now: the crossing out of its cell, or a collision with a
+ * particle of the 27 cells around it. Updates its heap entry. */
+static void schedule(rg_md_system *sys, int32_t i)
+{
+    double xi[3];
+    position_at(sys, i, sys->now, xi);
+    int cx, cy, cz;
+    cell_coords(sys, sys->cell_of[i], &cx, &cy, &cz);
+    const int cc[3] = {cx, cy, cz};
+    /* Leaving the cell: the first wall reached. */
+    double best = INFINITY;
+    int32_t partner = CROSSING(0);
+    for (int d = 0; d < 3; d++) {
+        double vd = sys->v[3 * i + d];
+        if (vd == 0.0)
+            continue;
+        double wall = (cc[d] + (vd > 0.0)) * sys->cell;
+        double dt = (wall - xi[d]) / vd;
+        if (dt < 0.0)
+            dt = 0.0; /* rounding put it just across: cross now */
+        if (dt < best)
+            best = dt, partner = CROSSING(2 * d + (vd > 0.0));
+    }
+    for (int dz = -1; dz <= 1; dz++)
+        for (int dy = -1; dy <= 1; dy++)
+            for (int dx = -1; dx <= 1; dx++) {
+                int c = cell_index(sys, (cx + dx + sys->nc) % sys->nc,
+                                   (cy + dy + sys->nc) % sys->nc, (cz + dz + sys->nc) % sys->nc);
+                for (int32_t j = sys->head[c]; j >= 0; j = sys->next[j]) {
+                    if (j == i)
+                        continue;
+                    double dt = pair_time(sys, i, xi, j);
+                    if (dt < best)
+                        best = dt, partner = j;
+                }
+            }
+    sys->ev_t[i] = sys->now + best;
+    sys->ev_partner[i] = partner;
+    sys->ev_pcount[i] = partner >= 0 ? sys->count[partner] : 0;
+    heap_fix(sys, sys->heap_pos[i]);
+}
+
+/* Every particle to now, and every event again (after a rescaling, or at the start). */
+static void schedule_all(rg_md_system *sys)
+{
+    for (int32_t i = 0; i < sys->n; i++) {
+        advance(sys, i, sys->now);
+        sys->ev_t[i] = INFINITY;
+        sys->heap[i] = i, sys->heap_pos[i] = i;
+    }
+    for (int32_t i = 0; i < sys->n; i++)
+        schedule(sys, i);
+}
+
+/* The current mean free time (units of v): 1/(2√2 n √(πT_t)·…) ≈ 1/(4n√(πT_t)) per particle. */
+static double mean_free_time(const rg_md_system *sys)
+{
+    double T = sys->sum_v2 / (3.0 * (double)sys->n);
+    return T > 0.0 ? 1.0 / (4.0 * sys->density * sqrt(M_PI * T)) : INFINITY;
+}
+
+/* Moves the global time to t, adding to τ_B over the stretch (T_t is constant between
+ * collisions). */
+static void advance_clock(rg_md_system *sys, double t)
+{
+    double dt = t - sys->now;
+    if (dt > 0.0) {
+        double T = sys->sum_v2 / (3.0 * (double)sys->n);
+        sys->tau_b += 2.0 * sys->density * sqrt(M_PI * T) * dt;
+    }
+    sys->now = t;
+}
+
+static void collide_pair(rg_md_system *sys, int32_t i, int32_t j)
+{
+    advance(sys, i, sys->now);
+    advance(sys, j, sys->now);
+    double dr[3];
+    min_image(sys, sys->r + 3 * i, sys->r + 3 * j, dr);
+    double d = sqrt(dr[0] * dr[0] + dr[1] * dr[1] + dr[2] * dr[2]);
+    double s[3] = {dr[0] / d, dr[1] / d, dr[2] / d};
+    double *vi = sys->v + 3 * i, *vj = sys->v + 3 * j;
+    double before = vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2] + vj[0] * vj[0] +
+                    vj[1] * vj[1] + vj[2] * vj[2];
+    /* The TC model: a collision within t_c of either particle's previous one is elastic. */
+    int tc = sys->now - sys->t_last[i] < sys->tc || sys->now - sys->t_last[j] < sys->tc;
+    rg_collide(tc ? &sys->elastic : &sys->coeffs, s, vi, sys->w + 3 * i, vj, sys->w + 3 * j);
+    double after = vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2] + vj[0] * vj[0] +
+                   vj[1] * vj[1] + vj[2] * vj[2];
+    sys->sum_v2 += after - before;
+    if (!isfinite(after))
+        sys->broken = 1;
+    sys->t_last[i] = sys->t_last[j] = sys->now;
+    sys->count[i]++, sys->count[j]++;
+    sys->collisions++, sys->coll_since++;
+    sys->tc_collisions += (uint64_t)tc, sys->tc_since += (uint64_t)tc;
+}
+
+/* Particle i leaves its cell through wall `dir` (2·axis + (v > 0)), wrapping at the box. */
+static void cross(rg_md_system *sys, int32_t i, int dir)
+{
+    advance(sys, i, sys->now);
+    int cc[3];
+    cell_coords(sys, sys->cell_of[i], &cc[0], &cc[1], &cc[2]);
+    int d = dir / 2, up = dir % 2;
+    cc[d] += up ? 1 : -1;
+    if (cc[d] == sys->nc) {
+        cc[d] = 0;
+        sys->r[3 * i + d] -= sys->L;
+    } else if (cc[d] < 0) {
+        cc[d] = sys->nc - 1;
+        sys->r[3 * i + d] += sys->L;
+    }
+    cell_remove(sys, i);
+    cell_insert(sys, i, cell_index(sys, cc[0], cc[1], cc[2]));
+}
+
+void rg_md_collide(rg_md_system *sys, uint64_t count)
+{
+    uint64_t target = sys->collisions + count;
+    unsigned k = 0;
+    while (sys->collisions < target && !sys->broken) {
+        if ((++k & 4095) == 0 && sys->cancel && __atomic_load_n(sys->cancel, __ATOMIC_RELAXED))
+            break;
+        int32_t i = sys->heap[0];
+        double t = sys->ev_t[i];
+        if (!(t < INFINITY)) { /* nothing will ever happen: every particle at rest */
+            sys->broken = 1;
+            break;
+        }
+        advance_clock(sys, t);
+        sys->events++;
+        int32_t j = sys->ev_partner[i];
+        if (j < 0) {
+            cross(sys, i, -1 - j);
+            schedule(sys, i);
+        } else if (sys->ev_pcount[i] != sys->count[j]) {
+            schedule(sys, i); /* the partner collided meanwhile: recompute */
+        } else {
+            collide_pair(sys, i, j);
+            schedule(sys, i);
+            schedule(sys, j);
+        }
+    }
+}
+
+/* ---------------------------------------------------------------- set-up and maintenance */
+
+static void gauss2(rg_rng *r, double *a, double *b)
+{
+    double x, y, s;
+    do {
+        x = rg_rng_sym(r);
+        y = rg_rng_sym(r);
+        s = x * x + y * y;
+    } while (s >= 1.0 || s == 0.0);
+    double f = sqrt(-2.0 * log(s) / s);
+    *a = x * f;
+    *b = y * f;
+}
+
+/* Whether a sphere at x overlaps one already placed (the cells are filled as placed). */
+static int overlaps(const rg_md_system *sys, const double *x)
+{
+    int c = cell_of_pos(sys, x), cx, cy, cz;
+    cell_coords(sys, c, &cx, &cy, &cz);
+    for (int dz = -1; dz <= 1; dz++)
+        for (int dy = -1; dy <= 1; dy++)
+            for (int dx = -1; dx <= 1; dx++) {
+                int q = cell_index(sys, (cx + dx + sys->nc) % sys->nc,
+                                   (cy + dy + sys->nc) % sys->nc, (cz + dz + sys->nc) % sys->nc);
+                for (int32_t j = sys->head[q]; j >= 0; j = sys->next[j]) {
+                    double dr[3];
+                    min_image(sys, x, sys->r + 3 * j, dr);
+                    if (dr[0] * dr[0] + dr[1] * dr[1] + dr[2] * dr[2] < 1.0)
+                        return 1;
+                }
+            }
+    return 0;
+}
+
+rg_status rg_md_system_init(rg_md_system *sys, double alpha, double beta, double kappa,
+                            double theta0, const rg_rng *rng, rg_error *err)
+{
+    rg_status s = rg_collision_init(&sys->coeffs, alpha, beta, kappa, err);
+    if (s != RG_OK)
+        return s;
+    rg_collision_init(&sys->elastic, 1.0, -1.0, kappa, NULL);
+    if (!(theta0 > 0.0 && isfinite(theta0)))
+        return rg_fail(err, RG_EINVAL, "theta0", "theta0 must be > 0, got %.17g", theta0);
+    rg_rng g = *rng;
+    int64_t n = sys->n;
+    size_t C = (size_t)sys->nc * (size_t)sys->nc * (size_t)sys->nc;
+    for (size_t c = 0; c < C; c++)
+        sys->head[c] = -1;
+    /* Random sequential placement: each sphere at a uniform position that overlaps none placed
+     * before (a few tries each well below φ = 0.3). */
+    for (int32_t i = 0; i < n; i++) {
+        if ((i & 0xfff) == 0 && sys->cancel && __atomic_load_n(sys->cancel, __ATOMIC_RELAXED))
+            return rg_fail(err, RG_ECANCELLED, "", "cancelled while placing the spheres");
+        double *x = sys->r + 3 * i;
+        int tries = 0;
+        do {
+            if (++tries > 100000)
+                return rg_fail(err, RG_EINVAL, "packing_fraction",
+                               "cannot place sphere %d of %lld at packing_fraction %g: lower it",
+                               (int)i, (long long)n, sys->phi);
+            for (int d = 0; d < 3; d++) {
+                x[d] = rg_rng_uniform(&g) * sys->L;
+                if (x[d] >= sys->L)
+                    x[d] = 0.0;
+            }
+        } while (overlaps(sys, x));
+        cell_insert(sys, i, cell_of_pos(sys, x));
+    }
+    /* Two-temperature Maxwellian: v ~ N(0, 1), ω ~ N(0, 4θ0/κ), then exact T_t = 1, T_r = θ0
+     * and zero momentum. */
+    double sv[3] = {0, 0, 0}, sv2 = 0, sw2 = 0;
+    for (int64_t i = 0; i < n; i++) {
+        double g6[6];
+        gauss2(&g, &g6[0], &g6[1]);
+        gauss2(&g, &g6[2], &g6[3]);
+        gauss2(&g, &g6[4], &g6[5]);
+        for (int d = 0; d < 3; d++) {
+            sys->v[3 * i + d] = g6[d];
+            sys->w[3 * i + d] = g6[3 + d];
+            sv[d] += g6[d];
+        }
+    }
+    for (int64_t i = 0; i < n; i++)
+        for (int d = 0; d < 3; d++) {
+            sys->v[3 * i + d] -= sv[d] / (double)n;
+            sv2 += sys->v[3 * i + d] * sys->v[3 * i + d];
+            sw2 += sys->w[3 * i + d] * sys->w[3 * i + d];
+        }
+    double fv = 1.0 / sqrt(sv2 / (3.0 * (double)n)),
+           fw = sqrt(theta0 / (kappa / 4.0 * sw2 / (3.0 * (double)n)));
+    sys->sum_v2 = 0;
+    for (int64_t i = 0; i < 3 * n; i++) {
+        sys->v[i] *= fv;
+        sys->w[i] *= fw;
+        sys->sum_v2 += sys->v[i] * sys->v[i];
+    }
+    for (int64_t i = 0; i < n; i++) {
+        sys->t[i] = 0.0;
+        sys->t_last[i] = -INFINITY;
+        sys->count[i] = 0;
+    }
+    sys->now = 0.0;
+    sys->tau_b = sys->tau_b_tail = 0.0;
+    sys->collisions = sys->events = sys->tc_collisions = 0;
+    sys->tc_since = sys->coll_since = 0;
+    sys->scale_exp = sys->scale_exp_w = 0;
+    sys->broken = 0;
+    sys->failure[0] = '\0';
+    sys->max_mean_rel = 0.0;
+    if (sys->rescale_below <= 0.0)
+        sys->rescale_below = 0x1p-40;
+    sys->tc = RG_MD_TC_FRACTION * mean_free_time(sys);
+    schedule_all(sys);
+    return RG_OK;
+}
+
+void rg_md_maintain(rg_md_system *sys)
+{
+    int64_t n = sys->n;
+    double s2 = 0, u[3] = {0, 0, 0};
+    for (int64_t i = 0; i < n; i++)
+        for (int d = 0; d < 3; d++) {
+            s2 += sys->v[3 * i + d] * sys->v[3 * i + d];
+            u[d] += sys->v[3 * i + d];
+        }
+    sys->sum_v2 = s2; /* (the running sum drifts by rounding) */
+    double T = s2 / (3.0 * (double)n);
+    double um = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) / (double)n / sqrt(T);
+    if (um > sys->max_mean_rel)
+        sys->max_mean_rel = um;
+    if (!isfinite(T)) {
+        sys->broken = 1;
+        return;
+    }
+    /* Inelastic collapse: most collisions of the interval needed the TC model. */
+    if (sys->coll_since >= (uint64_t)n && sys->tc_since * 2 > sys->coll_since) {
+        sys->broken = 2;
+        return;
+    }
+    sys->tc_since = sys->coll_since = 0;
+    /* The float-free MD has no bounds to protect, but T_t must stay a normal double at any N:
+     * the same power-of-two rule as the DSMC. Times then scale by 1/f: re-based at now = 0 and
+     * every event recomputed (cheap next to the collisions between two rescalings). */
+    if (T > 0.0 && (T < sys->rescale_below || T * sys->rescale_below > 1.0)) {
+        int k = (int)floor(-0.5 * log2(T));
+        double f = ldexp(1.0, k);
+        int smooth = sys->coeffs.beta_t == 0.0;
+        for (int64_t i = 0; i < n; i++) {
+            advance(sys, (int32_t)i, sys->now);
+            sys->t[i] = 0.0;
+            sys->t_last[i] = (sys->t_last[i] - sys->now) / f;
+            for (int d = 0; d < 3; d++) {
+                sys->v[3 * i + d] *= f;
+                if (!smooth)
+                    sys->w[3 * i + d] *= f;
+            }
+        }
+        sys->now = 0.0;
+        sys->sum_v2 *= f * f;
+        sys->scale_exp += k;
+        sys->scale_exp_w += smooth ? 0 : k;
+        sys->tc = RG_MD_TC_FRACTION * mean_free_time(sys);
+        schedule_all(sys);
+        return;
+    }
+    sys->tc = RG_MD_TC_FRACTION * mean_free_time(sys);
+}
+
+/* ---------------------------------------------------------------- measurements */
+
+void rg_md_measure_scaled(const rg_md_system *sys, rg_moments *m, rg_histogram *hc,
+                          rg_histogram *hw)
+{
+    rg_moments_compute(sys->v, sys->w, 3, (size_t)sys->n, sys->coeffs.kappa, m, hc, hw);
+    if (sys->scale_exp != sys->scale_exp_w)
+        m->theta = ldexp(m->theta, 2 * (sys->scale_exp - sys->scale_exp_w));
+}
+
+double rg_md_ln_T(double T_scaled, int scale_exp)
+{
+    double T = ldexp(T_scaled, -2 * scale_exp);
+    if (T >= DBL_MIN)
+        return log(T);
+    return log(T_scaled) - 2.0 * M_LN2 * (double)scale_exp;
+}
+
+void rg_md_homogeneity(const rg_md_system *sys, double *flow_excess, double *density_var)
+{
+    int M = (int)floor(cbrt((double)sys->n / 64.0));
+    if (M < 2) {
+        *flow_excess = *density_var = NAN;
+        return;
+    }
+    size_t C = (size_t)M * M * M;
+    double *acc = calloc(C * 4, sizeof(double)); /* count, Σv per coarse cell */
+    if (acc == NULL) {
+        *flow_excess = *density_var = NAN;
+        return;
+    }
+    double total = 0.0, inv = (double)M / sys->L;
+    for (int32_t i = 0; i < sys->n; i++) {
+        double x[3];
+        position_at(sys, i, sys->now, x);
+        int c[3];
+        for (int d = 0; d < 3; d++) {
+            double y = fmod(x[d], sys->L);
+            if (y < 0)
+                y += sys->L;
+            int k = (int)(y * inv);
+            c[d] = k < 0 ? 0 : k >= M ? M - 1 : k;
+        }
+        double *a = acc + 4 * (((size_t)c[2] * M + c[1]) * M + c[0]);
+        a[0] += 1.0;
+        for (int d = 0; d < 3; d++) {
+            a[1 + d] += sys->v[3 * i + d];
+            total += sys->v[3 * i + d] * sys->v[3 * i + d];
+        }
+    }
+    double flow = 0.0, mean = (double)sys->n / (double)C, var = 0.0;
+    for (size_t c = 0; c < C; c++) {
+        const double *a = acc + 4 * c;
+        if (a[0] > 0)
+            flow += (a[1] * a[1] + a[2] * a[2] + a[3] * a[3]) / a[0];
+        var += (a[0] - mean) * (a[0] - mean);
+    }
+    free(acc);
+    /* Independent particles: Σ_c n_c|u_c|² ≈ 3T per occupied cell, against Σ|v|² = 3Tn. */
+    *flow_excess = total > 0 ? flow / total * (double)sys->n / (double)C : NAN;
+    *density_var = var / (double)C / mean;
+}
+
+int64_t rg_md_check(const rg_md_system *sys, double tol)
+{
+    int64_t bad = 0;
+    for (int32_t i = 0; i < sys->n; i++) {
+        double xi[3];
+        position_at(sys, i, sys->now, xi);
+        int cx, cy, cz;
+        cell_coords(sys, sys->cell_of[i], &cx, &cy, &cz);
+        const int cc[3] = {cx, cy, cz};
+        for (int d = 0; d < 3; d++) {
+            double lo = cc[d] * sys->cell, hi = lo + sys->cell, eps = 1e-9 * sys->L;
+            bad += xi[d] < lo - eps || xi[d] > hi + eps;
+        }
+        for (int dz = -1; dz <= 1; dz++)
+            for (int dy = -1; dy <= 1; dy++)
+                for (int dx = -1; dx <= 1; dx++) {
+                    int c = cell_index(sys, (cx + dx + sys->nc) % sys->nc,
+                                       (cy + dy + sys->nc) % sys->nc,
+                                       (cz + dz + sys->nc) % sys->nc);
+                    for (int32_t j = sys->head[c]; j >= 0; j = sys->next[j]) {
+                        if (j <= i)
+                            continue;
+                        double xj[3], dr[3];
+                        position_at(sys, j, sys->now, xj);
+                        min_image(sys, xi, xj, dr);
+                        bad += dr[0] * dr[0] + dr[1] * dr[1] + dr[2] * dr[2] < 1.0 - tol;
+                    }
+                }
+    }
+    return bad;
+}

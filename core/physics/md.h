@@ -1,0 +1,104 @@
+/* md.h — event-driven molecular dynamics (EDMD) of inelastic rough hard spheres in a periodic
+ * cubic box: the paper's third method, which checks the molecular chaos that the Boltzmann–
+ * Enskog equation (GS theory, DSMC) assumes (docs/DESIGN.md §4.3).
+ *
+ * n spheres of diameter σ = 1 and mass 1 at packing fraction φ = nπ/(6L³). Between collisions
+ * they fly freely; a collision applies the one collision rule of collision.h at contact, with
+ * σ̂ the unit vector between the centres. The dynamics is exact and event-driven:
+ *   - cells of side ≥ 1 (about one particle each in a dilute gas, at least 3 per side) and
+ *     cell-crossing events, so that a particle's possible partners are in its 27 cells;
+ *   - every particle carries its earliest event (a collision with a partner, or leaving its
+ *     cell); a binary heap over the particles gives the next one; a collision invalidates the
+ *     events of others through collision counters, checked when such an event comes up;
+ *   - particles are advanced lazily (position at its own time);
+ *   - an overlapping pair that approaches collides at once (stable detection after rounding).
+ * Cooling without bound: T_t is kept within 2^±40 in the units of v by multiplying v and ω by a
+ * power of two (exact) at the maintenance passes; times are then re-based and the events
+ * recomputed. Inelastic collapse: the Luding–McNamara TC model — a collision of a particle
+ * within t_c of its previous one is elastic (α = 1, β = −1: no energy loss) — counted in
+ * tc_collisions; t_c = RG_MD_TC_FRACTION of the current mean free time. A run whose collisions are
+ * mostly such fails instead of spinning.
+ *
+ * Time: N = binary collisions / n, as in DSMC. τ_B = ∫ 2n√(πT_t) dt is the reduced time with the
+ * Boltzmann rate (χ = 1); N/τ_B measures the Enskog factor χ (times 1 − a20/16). */
+#ifndef RG_MD_H
+#define RG_MD_H
+
+#include <stdint.h>
+
+#include "collision.h"
+#include "moments.h"
+#include "rg_error.h"
+#include "rng.h"
+
+#define RG_MD_TC_FRACTION 1e-6   /* t_c in units of the current mean free time */
+#define RG_MD_PHI_MAX 0.3        /* random sequential placement succeeds well below 0.38 */
+#define RG_MD_BYTES_PER_PARTICLE 132.0 /* 12 doubles, 8 ints and about one cell head */
+
+typedef struct {
+    rg_collision_coeffs coeffs, elastic; /* the job's rule, and the TC model's elastic one */
+    int64_t n;
+    double phi, L, density;  /* packing fraction, box side, number density n/L³ */
+    int nc;                  /* cells per side */
+    double cell, inv_cell;   /* cell side ≥ 1 */
+    double *r, *v, *w;       /* 3n each: position at the particle's own time, velocity, spin */
+    double *t;               /* n: the time of r */
+    double *t_last;          /* n: the time of the particle's last collision (TC model) */
+    uint32_t *count;         /* n: collisions of the particle (event validity) */
+    int32_t *cell_of;        /* n */
+    int32_t *head;           /* nc³ cell list heads */
+    int32_t *next, *prev;    /* n: doubly linked cell lists */
+    double *ev_t;            /* n: the particle's earliest event */
+    int32_t *ev_partner;     /* n: partner index, or −1 − (crossing direction 0..5) */
+    uint32_t *ev_pcount;     /* n: the partner's count when the event was computed */
+    int32_t *heap, *heap_pos;/* n: min-heap of particles by ev_t */
+    void *mem;
+    double now;              /* the global time (units of the current velocities) */
+    double tc;               /* the TC model's t_c */
+    double sum_v2;           /* Σ|v|², kept current at every collision */
+    double tau_b;            /* ∫ 2n√(πT_t) dt (T_t = sum_v2/(3n), u = 0) */
+    double tau_b_tail;       /* τ_B at the last maintenance (summed in pieces for precision) */
+    uint64_t collisions, events, tc_collisions;
+    uint64_t tc_since, coll_since; /* over the current maintenance interval (collapse test) */
+    int scale_exp, scale_exp_w;
+    double rescale_below;
+    double max_mean_rel;
+    int broken;              /* 1: non-finite, 2: inelastic collapse */
+    char failure[160];
+    const int *cancel;
+} rg_md_system;
+
+/* Allocates n ≥ 2 particles at packing fraction phi ∈ (0, RG_MD_PHI_MAX]. */
+rg_status rg_md_system_alloc(rg_md_system *sys, int64_t n, double phi, rg_error *err);
+void rg_md_system_free(rg_md_system *sys);
+
+/* Random non-overlapping positions, the two-temperature Maxwellian (T_t = 1, T_r = θ0, zero
+ * momentum), and the first events. RG_EINVAL naming packing_fraction when the placement fails;
+ * RG_ECANCELLED when *sys->cancel becomes nonzero. */
+rg_status rg_md_system_init(rg_md_system *sys, double alpha, double beta, double kappa,
+                            double theta0, const rg_rng *rng, rg_error *err);
+
+/* Processes events until `count` more binary collisions have happened (fewer when cancelled or
+ * broken). */
+void rg_md_collide(rg_md_system *sys, uint64_t count);
+
+/* Recomputes Σ|v|², rescales by a power of two when T_t left [2^-40, 2^40], re-bases the time
+ * and recomputes t_c and every event; checks for inelastic collapse. */
+void rg_md_maintain(rg_md_system *sys);
+
+/* Moments with T_t, T_r in the current units (see dsmc.h's measure); absolute ln T. */
+void rg_md_measure_scaled(const rg_md_system *sys, rg_moments *m, rg_histogram *hc,
+                          rg_histogram *hw);
+double rg_md_ln_T(double T_scaled, int scale_exp);
+
+/* Homogeneity at the current time, on a coarse grid of ~64 particles per cell: the kinetic
+ * energy of the coarse-grained flow over the total, divided by its value for independent
+ * particles (≈ 1 in a homogeneous gas), and the variance of the cell counts over their mean
+ * (1 for Poisson; a little less for hard spheres). */
+void rg_md_homogeneity(const rg_md_system *sys, double *flow_excess, double *density_var);
+
+/* Checks the invariants over all particles: no two spheres overlap by more than tol (relative),
+ * every particle in its cell. Returns the number of violations (tests). */
+int64_t rg_md_check(const rg_md_system *sys, double tol);
+
+#endif

@@ -1,0 +1,247 @@
+/* test_md.c — event-driven MD (core/physics/md.h) at small sizes: no overlap after any event,
+ * energy conserved for α = 1 with β = ±1, momentum conserved, the elastic collision rate equal
+ * to the Carnahan–Starling Enskog rate (and to the Boltzmann rate as φ → 0), Haff's cooling for
+ * smooth spheres against the GS theory, the stationary state at (0.9, 0.5) against DSMC,
+ * bit-identity for any thread count, and refusals naming the field. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "job.h"
+#include "md.h"
+#include "params.h"
+#include "testlib.h"
+
+static int new_system(rg_md_system *s, int64_t n, double phi, double alpha, double beta,
+                      uint64_t seed)
+{
+    rg_error err;
+    if (!CHECK(rg_md_system_alloc(s, n, phi, &err) == RG_OK, "alloc: %s", err.message))
+        return 0;
+    rg_rng rng;
+    rg_rng_seed(&rng, seed);
+    if (!CHECK(rg_md_system_init(s, alpha, beta, 0.4, 1.0, &rng, &err) == RG_OK, "init: %s",
+               err.message)) {
+        rg_md_system_free(s);
+        return 0;
+    }
+    return 1;
+}
+
+static double energy(const rg_md_system *s)
+{
+    double e = 0;
+    for (int64_t i = 0; i < 3 * s->n; i++)
+        e += 0.5 * s->v[i] * s->v[i] + s->coeffs.kappa / 8.0 * s->w[i] * s->w[i];
+    return ldexp(e, -2 * s->scale_exp);
+}
+
+/* No two spheres overlap and every sphere is in its cell, after every event of a dense, strongly
+ * inelastic run (3·10⁴ events); momentum stays zero to rounding. */
+static void test_no_overlap(void)
+{
+    rg_md_system s;
+    if (!new_system(&s, 400, 0.2, 0.5, 0.3, 3))
+        return;
+    int64_t bad = rg_md_check(&s, 1e-9);
+    uint64_t events0 = s.events;
+    for (int k = 0; k < 30000 && bad == 0 && !s.broken; k++) {
+        uint64_t c = s.collisions;
+        while (s.collisions == c && s.events - events0 < 40000 && !s.broken)
+            rg_md_collide(&s, 1); /* one collision (several events) at a time */
+        bad += rg_md_check(&s, 1e-9);
+        if (k % 400 == 399)
+            rg_md_maintain(&s);
+        if (s.events - events0 >= 40000)
+            break;
+    }
+    CHECK(bad == 0 && !s.broken, "no overlap after any of %llu events (%llu collisions)",
+          (unsigned long long)(s.events - events0), (unsigned long long)s.collisions);
+    double P[3] = {0, 0, 0}, vabs = 0;
+    for (int64_t i = 0; i < s.n; i++)
+        for (int d = 0; d < 3; d++)
+            P[d] += s.v[3 * i + d], vabs += fabs(s.v[3 * i + d]);
+    CHECK(fabs(P[0]) + fabs(P[1]) + fabs(P[2]) < 1e-12 * vabs, "momentum conserved (%.3g)",
+          fabs(P[0]) + fabs(P[1]) + fabs(P[2]));
+    rg_md_system_free(&s);
+}
+
+/* Energy conservation for the elastic rules, over 20 collisions per particle. */
+static void test_energy(void)
+{
+    const double betas[2] = {-1.0, 1.0};
+    for (int b = 0; b < 2; b++) {
+        rg_md_system s;
+        if (!new_system(&s, 1000, 0.05, 1.0, betas[b], 5))
+            return;
+        double e0 = energy(&s);
+        for (int k = 0; k < 40; k++) {
+            rg_md_collide(&s, 500);
+            rg_md_maintain(&s);
+        }
+        double e1 = energy(&s);
+        CHECK(fabs(e1 / e0 - 1.0) < 1e-10 && s.tc_collisions == 0,
+              "alpha = 1, beta = %g: energy conserved to %.3g over %llu collisions", betas[b],
+              fabs(e1 / e0 - 1.0), (unsigned long long)s.collisions);
+        rg_md_system_free(&s);
+    }
+}
+
+/* The elastic collision rate per particle against Boltzmann's, 2n√(πT) (N per unit τ_B): χ_CS at
+ * φ = 0.05 (CS is exact to well under 1 % there), and 1 as φ → 0. */
+static void test_enskog_rate(void)
+{
+    const double phis[2] = {0.05, 0.002};
+    for (int k = 0; k < 2; k++) {
+        double phi = phis[k];
+        rg_md_system s;
+        if (!new_system(&s, 3000, phi, 1.0, -1.0, 7 + (uint64_t)k))
+            return;
+        rg_md_collide(&s, 3000); /* (forget the placement) */
+        double tb = s.tau_b;
+        uint64_t c = s.collisions;
+        for (int j = 0; j < 30; j++) {
+            rg_md_collide(&s, 1500);
+            rg_md_maintain(&s);
+        }
+        double rate = (double)(s.collisions - c) / (double)s.n / (s.tau_b - tb);
+        double chi = (1.0 - 0.5 * phi) / pow(1.0 - phi, 3);
+        printf("phi = %g: collision rate / Boltzmann %.4f, chi_CS %.4f\n", phi, rate, chi);
+        CHECK(fabs(rate / chi - 1.0) < 0.02, "phi = %g: rate/Boltzmann %.4f within 2 %% of chi_CS "
+              "%.4f", phi, rate, chi);
+        if (k == 1)
+            CHECK(fabs(rate - 1.0) < 0.02, "phi -> 0: the Boltzmann rate (%.4f)", rate);
+        rg_md_system_free(&s);
+    }
+}
+
+static json_t *run(const char *text)
+{
+    rg_params p;
+    rg_error err;
+    json_t *doc = NULL;
+    if (!CHECK(rg_params_from_text(text, strlen(text), NULL, &p, &err) == RG_OK, "parse %s: %s",
+               text, err.message))
+        return NULL;
+    if (!CHECK(rg_job_run(&p, NULL, &doc, &err) == RG_OK, "run %s: %s", text, err.message))
+        return NULL;
+    return doc;
+}
+
+static double at(const json_t *doc, const char *obj, const char *key, size_t i)
+{
+    const json_t *v = json_array_get(json_object_get(json_object_get(doc, obj), key), i);
+    return json_is_number(v) ? json_number_value(v) : NAN;
+}
+
+static double num2(const json_t *doc, const char *obj, const char *key)
+{
+    const json_t *v = json_object_get(json_object_get(doc, obj), key);
+    return json_is_number(v) ? json_number_value(v) : NAN;
+}
+
+/* Haff's law for smooth spheres in collisions: ln T_t falls linearly in N at the rate the GS
+ * theory gives (its ln θ grows at that rate, T_r being conserved). */
+static void test_haff(void)
+{
+    json_t *md = run("{\"kind\":\"md\",\"alpha\":0.8,\"beta\":-1,\"particles\":3000,"
+                     "\"replicas\":2,\"collisions\":30,\"samples\":7,\"spacing\":\"linear\","
+                     "\"packing_fraction\":0.005,\"threads\":2}");
+    json_t *gs = run("{\"kind\":\"theory\",\"alpha\":0.8,\"beta\":-1,\"collisions\":30,"
+                     "\"samples\":7,\"spacing\":\"linear\"}");
+    if (md && gs) {
+        double s_md = (at(md, "curves", "ln_T_t", 6) - at(md, "curves", "ln_T_t", 2)) / 20.0;
+        double s_gs = -(at(gs, "curves", "ln_theta", 6) - at(gs, "curves", "ln_theta", 2)) / 20.0;
+        printf("Haff (alpha 0.8, smooth): d ln T_t/dN MD %.5f, GS %.5f\n", s_md, s_gs);
+        CHECK(fabs(s_md / s_gs - 1.0) < 0.03, "cooling rate per collision: MD %.5f, GS %.5f",
+              s_md, s_gs);
+        CHECK(fabs(at(md, "curves", "ln_T_r", 6)) < 1e-12, "smooth: T_r conserved");
+    }
+    json_decref(md);
+    json_decref(gs);
+}
+
+/* The stationary state of a dilute MD gas is the DSMC's (molecular chaos), within 3 combined
+ * standard errors, at (α, β) = (0.9, 0.5). */
+static void test_vs_dsmc(void)
+{
+    json_t *md = run("{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0.5,\"particles\":2000,"
+                     "\"replicas\":4,\"collisions\":40,\"samples\":60,"
+                     "\"packing_fraction\":0.005,\"seed\":3,\"threads\":2}");
+    json_t *ds = run("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0.5,\"particles\":20000,"
+                     "\"replicas\":4,\"collisions\":40,\"samples\":60,\"seed\":3,\"threads\":2}");
+    static const char *const q[] = {"theta", "a20", "a02"};
+    if (md && ds)
+        for (int i = 0; i < 3; i++) {
+            double a = num2(md, "stationary", q[i]), ae = num2(md, "stationary_se", q[i]);
+            double b = num2(ds, "stationary", q[i]), be = num2(ds, "stationary_se", q[i]);
+            double se = sqrt(ae * ae + be * be);
+            printf("stationary %-5s MD %.5f +- %.5f  DSMC %.5f +- %.5f\n", q[i], a, ae, b, be);
+            CHECK(isfinite(a) && fabs(a - b) < 3.0 * se, "%s: MD %.5f vs DSMC %.5f (%.1f se)",
+                  q[i], a, b, fabs(a - b) / se);
+        }
+    if (md)
+        CHECK(json_is_true(json_object_get(json_object_get(json_object_get(md, "md"),
+                                                           "homogeneity"),
+                                           "homogeneous")),
+              "a small dilute box stays homogeneous");
+    json_decref(md);
+    json_decref(ds);
+}
+
+/* The same numbers for any thread count. */
+static void test_threads(void)
+{
+    json_t *a = run("{\"kind\":\"md\",\"alpha\":0.7,\"beta\":-0.5,\"particles\":1000,"
+                    "\"replicas\":3,\"collisions\":5,\"samples\":6,\"threads\":1}");
+    json_t *b = run("{\"kind\":\"md\",\"alpha\":0.7,\"beta\":-0.5,\"particles\":1000,"
+                    "\"replicas\":3,\"collisions\":5,\"samples\":6,\"threads\":3}");
+    if (a && b) {
+        char *ca = rg_json_dump(json_object_get(a, "curves")),
+             *cb = rg_json_dump(json_object_get(b, "curves"));
+        CHECK(ca && cb && strcmp(ca, cb) == 0, "1 and 3 threads give the same curves");
+        free(ca), free(cb);
+    }
+    json_decref(a);
+    json_decref(b);
+}
+
+static void test_refusals(void)
+{
+    static const struct {
+        const char *body;
+        const char *field;
+    } bad[] = {
+        {"{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0,\"packing_fraction\":0.5}", "packing_fraction"},
+        {"{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0,\"packing_fraction\":0}", "packing_fraction"},
+        {"{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0,\"packing_fraction\":\"dense\"}",
+         "packing_fraction"},
+        {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"packing_fraction\":0.1}", "packing_fraction"},
+        {"{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0,\"particles\":20,\"packing_fraction\":0.001}",
+         "particles"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        rg_params p;
+        rg_error err;
+        rg_status s = rg_params_from_text(bad[i].body, strlen(bad[i].body), NULL, &p, &err);
+        json_t *doc = NULL;
+        if (s == RG_OK)
+            s = rg_job_run(&p, NULL, &doc, &err);
+        json_decref(doc);
+        CHECK(s == RG_EINVAL && strcmp(err.field, bad[i].field) == 0,
+              "%s refused naming %s (%d, %s: %s)", bad[i].body, bad[i].field, s, err.field,
+              err.message);
+    }
+}
+
+int main(void)
+{
+    test_no_overlap();
+    test_energy();
+    test_enskog_rate();
+    test_haff();
+    test_vs_dsmc();
+    test_threads();
+    test_refusals();
+    return rg_test_done();
+}
