@@ -31,8 +31,10 @@ static int new_system(rg_md_system *s, int64_t n, double phi, double alpha, doub
 static double energy(const rg_md_system *s)
 {
     double e = 0;
-    for (int64_t i = 0; i < 3 * s->n; i++)
-        e += 0.5 * s->v[i] * s->v[i] + s->coeffs.kappa / 8.0 * s->w[i] * s->w[i];
+    for (int64_t i = 0; i < s->n; i++)
+        for (int d = 0; d < 3; d++)
+            e += 0.5 * s->p[i].v[d] * s->p[i].v[d] +
+                 s->coeffs.kappa / 8.0 * s->p[i].w[d] * s->p[i].w[d];
     return ldexp(e, -2 * s->scale_exp);
 }
 
@@ -60,7 +62,7 @@ static void test_no_overlap(void)
     double P[3] = {0, 0, 0}, vabs = 0;
     for (int64_t i = 0; i < s.n; i++)
         for (int d = 0; d < 3; d++)
-            P[d] += s.v[3 * i + d], vabs += fabs(s.v[3 * i + d]);
+            P[d] += s.p[i].v[d], vabs += fabs(s.p[i].v[d]);
     CHECK(fabs(P[0]) + fabs(P[1]) + fabs(P[2]) < 1e-12 * vabs, "momentum conserved (%.3g)",
           fabs(P[0]) + fabs(P[1]) + fabs(P[2]));
     rg_md_system_free(&s);
@@ -217,7 +219,7 @@ static void test_refusals(void)
         {"{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0,\"packing_fraction\":\"dense\"}",
          "packing_fraction"},
         {"{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"packing_fraction\":0.1}", "packing_fraction"},
-        {"{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0,\"particles\":20,\"packing_fraction\":0.001}",
+        {"{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0,\"particles\":4,\"packing_fraction\":0.001}",
          "particles"},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {

@@ -6,8 +6,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The cell-crossing "partners": −1 − direction, direction = 2·axis + (v > 0). */
-#define CROSSING(dir) (-1 - (dir))
 
 /* ---------------------------------------------------------------- memory */
 
@@ -24,9 +22,11 @@ rg_status rg_md_system_alloc(rg_md_system *sys, int64_t n, double phi, rg_error 
     sys->phi = phi;
     sys->L = cbrt((double)n * M_PI / (6.0 * phi));
     sys->density = (double)n / (sys->L * sys->L * sys->L);
-    /* Cells of side ≥ 1 holding about one particle in a dilute gas (fewer crossings than cells
-     * of side 1, few pair tests), and at least 3 per side so the 27 neighbours are distinct. */
-    int nc = (int)floor(sys->L / fmax(1.0, cbrt(1.0 / sys->density)));
+    /* Cells of side ≥ 1 holding about 0.4 particles in a dilute gas (measured with 32,000
+     * particles: 0.4 per cell against 1 and 2.5 gave ×1.5 and ×2.4 the collision rate at φ =
+     * 0.01, the crossings being cheap next to the pair tests), and at least 3 per side so the
+     * 27 neighbours are distinct. */
+    int nc = (int)floor(sys->L / fmax(1.0, cbrt(0.4 / sys->density)));
     if (nc < 3)
         return rg_fail(err, RG_EINVAL, "particles",
                        "the box (side %.3g) holds fewer than 3 cells per side: use more particles "
@@ -38,20 +38,22 @@ rg_status rg_md_system_alloc(rg_md_system *sys, int64_t n, double phi, rg_error 
     sys->cell = sys->L / nc;
     sys->inv_cell = 1.0 / sys->cell;
     size_t N = (size_t)n, C = (size_t)nc * (size_t)nc * (size_t)nc;
-    size_t bytes = N * (12 * sizeof(double) + 2 * sizeof(uint32_t) + 6 * sizeof(int32_t)) +
+    size_t bytes = N * (sizeof(rg_md_particle) + 4 * sizeof(double) + 2 * sizeof(uint32_t) +
+                        6 * sizeof(int32_t) + sizeof(int8_t)) +
                    C * sizeof(int32_t);
     sys->mem = malloc(bytes);
     if (sys->mem == NULL)
         return rg_fail(err, RG_ENOMEM, "particles", "out of memory for %lld particles",
                        (long long)n);
-    double *d = sys->mem;
-    sys->r = d, sys->v = d + 3 * N, sys->w = d + 6 * N;
-    sys->t = d + 9 * N, sys->t_last = d + 10 * N, sys->ev_t = d + 11 * N;
-    uint32_t *u = (uint32_t *)(void *)(d + 12 * N);
-    sys->count = u, sys->ev_pcount = u + N;
+    sys->p = sys->mem;
+    double *d = (double *)(void *)(sys->p + N);
+    sys->t_last = d, sys->ev_t = d + N, sys->coll_t = d + 2 * N, sys->cross_t = d + 3 * N;
+    uint32_t *u = (uint32_t *)(void *)(d + 4 * N);
+    sys->count = u, sys->coll_pcount = u + N;
     int32_t *s = (int32_t *)(void *)(u + 2 * N);
-    sys->cell_of = s, sys->next = s + N, sys->prev = s + 2 * N, sys->ev_partner = s + 3 * N;
+    sys->cell_of = s, sys->next = s + N, sys->prev = s + 2 * N, sys->coll_partner = s + 3 * N;
     sys->heap = s + 4 * N, sys->heap_pos = s + 5 * N, sys->head = s + 6 * N;
+    sys->cross_dir = (int8_t *)(void *)(sys->head + C);
     return RG_OK;
 }
 
@@ -123,18 +125,20 @@ static void min_image(const rg_md_system *sys, const double *a, const double *b,
 /* Particle i's position at time t (not stored). */
 static void position_at(const rg_md_system *sys, int32_t i, double t, double *x)
 {
-    double dt = t - sys->t[i];
+    const rg_md_particle *a = &sys->p[i];
+    double dt = t - a->t;
     for (int d = 0; d < 3; d++)
-        x[d] = sys->r[3 * i + d] + sys->v[3 * i + d] * dt;
+        x[d] = a->r[d] + a->v[d] * dt;
 }
 
 /* Moves particle i's stored position to time t. */
 static void advance(rg_md_system *sys, int32_t i, double t)
 {
-    double dt = t - sys->t[i];
+    rg_md_particle *a = &sys->p[i];
+    double dt = t - a->t;
     for (int d = 0; d < 3; d++)
-        sys->r[3 * i + d] += sys->v[3 * i + d] * dt;
-    sys->t[i] = t;
+        a->r[d] += a->v[d] * dt;
+    a->t = t;
 }
 
 /* ---------------------------------------------------------------- the event heap */
@@ -182,7 +186,7 @@ static double pair_time(const rg_md_system *sys, int32_t i, const double *xi, in
     position_at(sys, j, sys->now, xj);
     min_image(sys, xi, xj, dr);
     for (int d = 0; d < 3; d++)
-        dv[d] = sys->v[3 * j + d] - sys->v[3 * i + d];
+        dv[d] = sys->p[j].v[d] - sys->p[i].v[d];
     double b = dr[0] * dv[0] + dr[1] * dv[1] + dr[2] * dv[2];
     if (b >= 0.0)
         return INFINITY; /* receding */
@@ -197,46 +201,104 @@ static double pair_time(const rg_md_system *sys, int32_t i, const double *xi, in
     return (r2 - 1.0) / (sqrt(disc) - b);
 }
 
-/* Particle i's earliest event from now: the crossing out of its cell, or a collision with a
- * particle of the 27 cells around it. Updates its heap entry. */
+/* The earliest collision of i (at xi now) with the particles of cell c, into best, partner. */
+static void scan_cell(const rg_md_system *sys, int32_t i, const double *xi, int c, double *best,
+                      int32_t *partner)
+{
+    for (int32_t j = sys->head[c]; j >= 0; j = sys->next[j]) {
+        if (j == i)
+            continue;
+        double dt = pair_time(sys, i, xi, j);
+        if (dt < *best)
+            *best = dt, *partner = j;
+    }
+}
+
+/* The cell at offset (dx, dy, dz) from (cx, cy, cz), periodic. */
+static int neighbour(const rg_md_system *sys, const int *cc, int dx, int dy, int dz)
+{
+    int nc = sys->nc;
+    return cell_index(sys, (cc[0] + dx + nc) % nc, (cc[1] + dy + nc) % nc, (cc[2] + dz + nc) % nc);
+}
+
+/* Particle i's event from its earliest collision and crossing; updates its heap entry. */
+static void set_event(rg_md_system *sys, int32_t i)
+{
+    sys->ev_t[i] = sys->coll_t[i] < sys->cross_t[i] ? sys->coll_t[i] : sys->cross_t[i];
+    heap_fix(sys, sys->heap_pos[i]);
+}
+
+/* When i (at xi now, in cell cc) leaves its cell: the first wall it reaches. */
+static void schedule_crossing(rg_md_system *sys, int32_t i, const double *xi, const int *cc)
+{
+    double best = INFINITY;
+    int dir = 0;
+    for (int d = 0; d < 3; d++) {
+        double vd = sys->p[i].v[d];
+        if (vd == 0.0)
+            continue;
+        double dt = ((cc[d] + (vd > 0.0)) * sys->cell - xi[d]) / vd;
+        if (dt < 0.0)
+            dt = 0.0; /* rounding put it just across: cross now */
+        if (dt < best)
+            best = dt, dir = 2 * d + (vd > 0.0);
+    }
+    sys->cross_t[i] = sys->now + best;
+    sys->cross_dir[i] = (int8_t)dir;
+}
+
+/* Particle i's events from now, searching all 27 cells around it (after a collision of i, or
+ * when the partner of its earliest collision collided first). */
 static void schedule(rg_md_system *sys, int32_t i)
 {
     double xi[3];
     position_at(sys, i, sys->now, xi);
-    int cx, cy, cz;
-    cell_coords(sys, sys->cell_of[i], &cx, &cy, &cz);
-    const int cc[3] = {cx, cy, cz};
-    /* Leaving the cell: the first wall reached. */
+    int cc[3];
+    cell_coords(sys, sys->cell_of[i], &cc[0], &cc[1], &cc[2]);
+    schedule_crossing(sys, i, xi, cc);
     double best = INFINITY;
-    int32_t partner = CROSSING(0);
-    for (int d = 0; d < 3; d++) {
-        double vd = sys->v[3 * i + d];
-        if (vd == 0.0)
-            continue;
-        double wall = (cc[d] + (vd > 0.0)) * sys->cell;
-        double dt = (wall - xi[d]) / vd;
-        if (dt < 0.0)
-            dt = 0.0; /* rounding put it just across: cross now */
-        if (dt < best)
-            best = dt, partner = CROSSING(2 * d + (vd > 0.0));
-    }
+    int32_t partner = -1;
     for (int dz = -1; dz <= 1; dz++)
         for (int dy = -1; dy <= 1; dy++)
-            for (int dx = -1; dx <= 1; dx++) {
-                int c = cell_index(sys, (cx + dx + sys->nc) % sys->nc,
-                                   (cy + dy + sys->nc) % sys->nc, (cz + dz + sys->nc) % sys->nc);
-                for (int32_t j = sys->head[c]; j >= 0; j = sys->next[j]) {
-                    if (j == i)
-                        continue;
-                    double dt = pair_time(sys, i, xi, j);
-                    if (dt < best)
-                        best = dt, partner = j;
-                }
-            }
-    sys->ev_t[i] = sys->now + best;
-    sys->ev_partner[i] = partner;
-    sys->ev_pcount[i] = partner >= 0 ? sys->count[partner] : 0;
-    heap_fix(sys, sys->heap_pos[i]);
+            for (int dx = -1; dx <= 1; dx++)
+                scan_cell(sys, i, xi, neighbour(sys, cc, dx, dy, dz), &best, &partner);
+    sys->coll_t[i] = sys->now + best;
+    sys->coll_partner[i] = partner;
+    sys->coll_pcount[i] = partner >= 0 ? sys->count[partner] : 0;
+    set_event(sys, i);
+}
+
+/* After i entered a new cell through wall dir: its earliest collision so far still holds when
+ * its partner has not collided since (i's own velocity is unchanged and no other old neighbour
+ * changed without searching for i itself), so only the 9 cells that came into range are
+ * searched; otherwise all 27. */
+static void schedule_after_crossing(rg_md_system *sys, int32_t i, int dir)
+{
+    int32_t k = sys->coll_partner[i];
+    if (k >= 0 && sys->coll_pcount[i] != sys->count[k]) {
+        schedule(sys, i);
+        return;
+    }
+    double xi[3];
+    position_at(sys, i, sys->now, xi);
+    int cc[3];
+    cell_coords(sys, sys->cell_of[i], &cc[0], &cc[1], &cc[2]);
+    schedule_crossing(sys, i, xi, cc);
+    double best = sys->coll_t[i] - sys->now;
+    int32_t partner = k;
+    int axis = dir / 2, off = dir % 2 ? 1 : -1;
+    for (int a = -1; a <= 1; a++)
+        for (int b = -1; b <= 1; b++) {
+            int o[3];
+            o[axis] = off, o[(axis + 1) % 3] = a, o[(axis + 2) % 3] = b;
+            scan_cell(sys, i, xi, neighbour(sys, cc, o[0], o[1], o[2]), &best, &partner);
+        }
+    if (partner != k) {
+        sys->coll_t[i] = sys->now + best;
+        sys->coll_partner[i] = partner;
+        sys->coll_pcount[i] = sys->count[partner];
+    }
+    set_event(sys, i);
 }
 
 /* Every particle to now, and every event again (after a rescaling, or at the start). */
@@ -244,7 +306,8 @@ static void schedule_all(rg_md_system *sys)
 {
     for (int32_t i = 0; i < sys->n; i++) {
         advance(sys, i, sys->now);
-        sys->ev_t[i] = INFINITY;
+        sys->ev_t[i] = sys->coll_t[i] = sys->cross_t[i] = INFINITY;
+        sys->coll_partner[i] = -1;
         sys->heap[i] = i, sys->heap_pos[i] = i;
     }
     for (int32_t i = 0; i < sys->n; i++)
@@ -275,15 +338,15 @@ static void collide_pair(rg_md_system *sys, int32_t i, int32_t j)
     advance(sys, i, sys->now);
     advance(sys, j, sys->now);
     double dr[3];
-    min_image(sys, sys->r + 3 * i, sys->r + 3 * j, dr);
+    min_image(sys, sys->p[i].r, sys->p[j].r, dr);
     double d = sqrt(dr[0] * dr[0] + dr[1] * dr[1] + dr[2] * dr[2]);
     double s[3] = {dr[0] / d, dr[1] / d, dr[2] / d};
-    double *vi = sys->v + 3 * i, *vj = sys->v + 3 * j;
+    double *vi = sys->p[i].v, *vj = sys->p[j].v;
     double before = vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2] + vj[0] * vj[0] +
                     vj[1] * vj[1] + vj[2] * vj[2];
     /* The TC model: a collision within t_c of either particle's previous one is elastic. */
     int tc = sys->now - sys->t_last[i] < sys->tc || sys->now - sys->t_last[j] < sys->tc;
-    rg_collide(tc ? &sys->elastic : &sys->coeffs, s, vi, sys->w + 3 * i, vj, sys->w + 3 * j);
+    rg_collide(tc ? &sys->elastic : &sys->coeffs, s, vi, sys->p[i].w, vj, sys->p[j].w);
     double after = vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2] + vj[0] * vj[0] +
                    vj[1] * vj[1] + vj[2] * vj[2];
     sys->sum_v2 += after - before;
@@ -305,10 +368,10 @@ static void cross(rg_md_system *sys, int32_t i, int dir)
     cc[d] += up ? 1 : -1;
     if (cc[d] == sys->nc) {
         cc[d] = 0;
-        sys->r[3 * i + d] -= sys->L;
+        sys->p[i].r[d] -= sys->L;
     } else if (cc[d] < 0) {
         cc[d] = sys->nc - 1;
-        sys->r[3 * i + d] += sys->L;
+        sys->p[i].r[d] += sys->L;
     }
     cell_remove(sys, i);
     cell_insert(sys, i, cell_index(sys, cc[0], cc[1], cc[2]));
@@ -329,11 +392,12 @@ void rg_md_collide(rg_md_system *sys, uint64_t count)
         }
         advance_clock(sys, t);
         sys->events++;
-        int32_t j = sys->ev_partner[i];
-        if (j < 0) {
-            cross(sys, i, -1 - j);
-            schedule(sys, i);
-        } else if (sys->ev_pcount[i] != sys->count[j]) {
+        int32_t j = sys->coll_partner[i];
+        if (sys->cross_t[i] <= sys->coll_t[i]) {
+            int dir = sys->cross_dir[i];
+            cross(sys, i, dir);
+            schedule_after_crossing(sys, i, dir);
+        } else if (sys->coll_pcount[i] != sys->count[j]) {
             schedule(sys, i); /* the partner collided meanwhile: recompute */
         } else {
             collide_pair(sys, i, j);
@@ -370,7 +434,7 @@ static int overlaps(const rg_md_system *sys, const double *x)
                                    (cy + dy + sys->nc) % sys->nc, (cz + dz + sys->nc) % sys->nc);
                 for (int32_t j = sys->head[q]; j >= 0; j = sys->next[j]) {
                     double dr[3];
-                    min_image(sys, x, sys->r + 3 * j, dr);
+                    min_image(sys, x, sys->p[j].r, dr);
                     if (dr[0] * dr[0] + dr[1] * dr[1] + dr[2] * dr[2] < 1.0)
                         return 1;
                 }
@@ -397,7 +461,7 @@ rg_status rg_md_system_init(rg_md_system *sys, double alpha, double beta, double
     for (int32_t i = 0; i < n; i++) {
         if ((i & 0xfff) == 0 && sys->cancel && __atomic_load_n(sys->cancel, __ATOMIC_RELAXED))
             return rg_fail(err, RG_ECANCELLED, "", "cancelled while placing the spheres");
-        double *x = sys->r + 3 * i;
+        double *x = sys->p[i].r;
         int tries = 0;
         do {
             if (++tries > 100000)
@@ -421,27 +485,28 @@ rg_status rg_md_system_init(rg_md_system *sys, double alpha, double beta, double
         gauss2(&g, &g6[2], &g6[3]);
         gauss2(&g, &g6[4], &g6[5]);
         for (int d = 0; d < 3; d++) {
-            sys->v[3 * i + d] = g6[d];
-            sys->w[3 * i + d] = g6[3 + d];
+            sys->p[i].v[d] = g6[d];
+            sys->p[i].w[d] = g6[3 + d];
             sv[d] += g6[d];
         }
     }
     for (int64_t i = 0; i < n; i++)
         for (int d = 0; d < 3; d++) {
-            sys->v[3 * i + d] -= sv[d] / (double)n;
-            sv2 += sys->v[3 * i + d] * sys->v[3 * i + d];
-            sw2 += sys->w[3 * i + d] * sys->w[3 * i + d];
+            sys->p[i].v[d] -= sv[d] / (double)n;
+            sv2 += sys->p[i].v[d] * sys->p[i].v[d];
+            sw2 += sys->p[i].w[d] * sys->p[i].w[d];
         }
     double fv = 1.0 / sqrt(sv2 / (3.0 * (double)n)),
            fw = sqrt(theta0 / (kappa / 4.0 * sw2 / (3.0 * (double)n)));
     sys->sum_v2 = 0;
-    for (int64_t i = 0; i < 3 * n; i++) {
-        sys->v[i] *= fv;
-        sys->w[i] *= fw;
-        sys->sum_v2 += sys->v[i] * sys->v[i];
-    }
+    for (int64_t i = 0; i < n; i++)
+        for (int d = 0; d < 3; d++) {
+            sys->p[i].v[d] *= fv;
+            sys->p[i].w[d] *= fw;
+            sys->sum_v2 += sys->p[i].v[d] * sys->p[i].v[d];
+        }
     for (int64_t i = 0; i < n; i++) {
-        sys->t[i] = 0.0;
+        sys->p[i].t = 0.0;
         sys->t_last[i] = -INFINITY;
         sys->count[i] = 0;
     }
@@ -466,8 +531,8 @@ void rg_md_maintain(rg_md_system *sys)
     double s2 = 0, u[3] = {0, 0, 0};
     for (int64_t i = 0; i < n; i++)
         for (int d = 0; d < 3; d++) {
-            s2 += sys->v[3 * i + d] * sys->v[3 * i + d];
-            u[d] += sys->v[3 * i + d];
+            s2 += sys->p[i].v[d] * sys->p[i].v[d];
+            u[d] += sys->p[i].v[d];
         }
     sys->sum_v2 = s2; /* (the running sum drifts by rounding) */
     double T = s2 / (3.0 * (double)n);
@@ -493,12 +558,12 @@ void rg_md_maintain(rg_md_system *sys)
         int smooth = sys->coeffs.beta_t == 0.0;
         for (int64_t i = 0; i < n; i++) {
             advance(sys, (int32_t)i, sys->now);
-            sys->t[i] = 0.0;
+            sys->p[i].t = 0.0;
             sys->t_last[i] = (sys->t_last[i] - sys->now) / f;
             for (int d = 0; d < 3; d++) {
-                sys->v[3 * i + d] *= f;
+                sys->p[i].v[d] *= f;
                 if (!smooth)
-                    sys->w[3 * i + d] *= f;
+                    sys->p[i].w[d] *= f;
             }
         }
         sys->now = 0.0;
@@ -517,7 +582,8 @@ void rg_md_maintain(rg_md_system *sys)
 void rg_md_measure_scaled(const rg_md_system *sys, rg_moments *m, rg_histogram *hc,
                           rg_histogram *hw)
 {
-    rg_moments_compute(sys->v, sys->w, 3, (size_t)sys->n, sys->coeffs.kappa, m, hc, hw);
+    rg_moments_compute(sys->p[0].v, sys->p[0].w, sizeof(rg_md_particle) / sizeof(double),
+                       (size_t)sys->n, sys->coeffs.kappa, m, hc, hw);
     if (sys->scale_exp != sys->scale_exp_w)
         m->theta = ldexp(m->theta, 2 * (sys->scale_exp - sys->scale_exp_w));
 }
@@ -558,8 +624,8 @@ void rg_md_homogeneity(const rg_md_system *sys, double *flow_excess, double *den
         double *a = acc + 4 * (((size_t)c[2] * M + c[1]) * M + c[0]);
         a[0] += 1.0;
         for (int d = 0; d < 3; d++) {
-            a[1 + d] += sys->v[3 * i + d];
-            total += sys->v[3 * i + d] * sys->v[3 * i + d];
+            a[1 + d] += sys->p[i].v[d];
+            total += sys->p[i].v[d] * sys->p[i].v[d];
         }
     }
     double flow = 0.0, mean = (double)sys->n / (double)C, var = 0.0;

@@ -5,11 +5,13 @@
  * n spheres of diameter σ = 1 and mass 1 at packing fraction φ = nπ/(6L³). Between collisions
  * they fly freely; a collision applies the one collision rule of collision.h at contact, with
  * σ̂ the unit vector between the centres. The dynamics is exact and event-driven:
- *   - cells of side ≥ 1 (about one particle each in a dilute gas, at least 3 per side) and
+ *   - cells of side ≥ 1 (about 0.4 particles each in a dilute gas, at least 3 per side) and
  *     cell-crossing events, so that a particle's possible partners are in its 27 cells;
- *   - every particle carries its earliest event (a collision with a partner, or leaving its
- *     cell); a binary heap over the particles gives the next one; a collision invalidates the
- *     events of others through collision counters, checked when such an event comes up;
+ *   - every particle carries its earliest collision and its cell crossing; a binary heap over
+ *     the particles gives the next event; a collision invalidates the events of others through
+ *     collision counters, checked when such an event comes up; after a crossing only the 9 new
+ *     cells are searched (the earliest collision found before still holds while its partner
+ *     has not collided);
  *   - particles are advanced lazily (position at its own time);
  *   - an overlapping pair that approaches collides at once (stable detection after rounding).
  * Cooling without bound: T_t is kept within 2^±40 in the units of v by multiplying v and ω by a
@@ -33,7 +35,13 @@
 
 #define RG_MD_TC_FRACTION 1e-6   /* t_c in units of the current mean free time */
 #define RG_MD_PHI_MAX 0.3        /* random sequential placement succeeds well below 0.38 */
-#define RG_MD_BYTES_PER_PARTICLE 132.0 /* 12 doubles, 8 ints and about one cell head */
+#define RG_MD_BYTES_PER_PARTICLE 155.0 /* 14 doubles, 8 ints, a byte, ~2.5 cell heads */
+
+/* One particle's state, together: a pair test reads r, t and v of the partner (one or two cache
+ * lines instead of three arrays). */
+typedef struct {
+    double r[3], t, v[3], w[3];
+} rg_md_particle;
 
 typedef struct {
     rg_collision_coeffs coeffs, elastic; /* the job's rule, and the TC model's elastic one */
@@ -41,16 +49,18 @@ typedef struct {
     double phi, L, density;  /* packing fraction, box side, number density n/L³ */
     int nc;                  /* cells per side */
     double cell, inv_cell;   /* cell side ≥ 1 */
-    double *r, *v, *w;       /* 3n each: position at the particle's own time, velocity, spin */
-    double *t;               /* n: the time of r */
+    rg_md_particle *p;       /* n: position (at the particle's own time t), velocity, spin */
     double *t_last;          /* n: the time of the particle's last collision (TC model) */
     uint32_t *count;         /* n: collisions of the particle (event validity) */
     int32_t *cell_of;        /* n */
     int32_t *head;           /* nc³ cell list heads */
     int32_t *next, *prev;    /* n: doubly linked cell lists */
-    double *ev_t;            /* n: the particle's earliest event */
-    int32_t *ev_partner;     /* n: partner index, or −1 − (crossing direction 0..5) */
-    uint32_t *ev_pcount;     /* n: the partner's count when the event was computed */
+    double *ev_t;            /* n: the particle's earliest event, min(coll_t, cross_t) */
+    double *coll_t;          /* n: its earliest collision (INFINITY: none) … */
+    int32_t *coll_partner;   /* n: … with this partner … */
+    uint32_t *coll_pcount;   /* n: … whose count was this when it was computed */
+    double *cross_t;         /* n: when it leaves its cell … */
+    int8_t *cross_dir;       /* n: … through which wall (2·axis + (v > 0)) */
     int32_t *heap, *heap_pos;/* n: min-heap of particles by ev_t */
     void *mem;
     double now;              /* the global time (units of the current velocities) */
