@@ -236,8 +236,38 @@ static void test_refusals(void)
     }
 }
 
+/* A gas that collapses (α = 0, smooth, dense) fails with its own message instead of spinning;
+ * a strongly inelastic dense one that does not collapse says where it stopped being homogeneous. */
+static void test_collapse(void)
+{
+    const char *body = "{\"kind\":\"md\",\"alpha\":0,\"beta\":-1,\"particles\":2000,"
+                       "\"replicas\":1,\"collisions\":50,\"samples\":10,"
+                       "\"packing_fraction\":0.2}";
+    rg_params p;
+    rg_error err;
+    json_t *doc = NULL;
+    rg_status s = rg_params_from_text(body, strlen(body), NULL, &p, &err);
+    if (s == RG_OK)
+        s = rg_job_run(&p, NULL, &doc, &err);
+    CHECK(s == RG_ENUMERIC && strstr(err.message, "inelastic collapse") != NULL,
+          "alpha = 0: inelastic collapse reported (%d: %s)", s, err.message);
+    json_decref(doc);
+    doc = run("{\"kind\":\"md\",\"alpha\":0.1,\"beta\":-1,\"particles\":2000,"
+              "\"replicas\":1,\"collisions\":50,\"samples\":10,\"packing_fraction\":0.2}");
+    if (doc) {
+        const json_t *h = json_object_get(json_object_get(doc, "md"), "homogeneity");
+        CHECK(json_is_false(json_object_get(h, "homogeneous")) &&
+                  json_is_number(json_object_get(h, "lost_at_N")),
+              "alpha = 0.1 at phi = 0.2 clusters, and the document says when");
+        CHECK(json_integer_value(json_object_get(json_object_get(doc, "md"), "tc_collisions")) > 0,
+              "the TC model was needed and counted");
+    }
+    json_decref(doc);
+}
+
 int main(void)
 {
+    test_collapse();
     test_no_overlap();
     test_energy();
     test_enskog_rate();

@@ -543,12 +543,14 @@ void rg_md_maintain(rg_md_system *sys)
         sys->broken = 1;
         return;
     }
-    /* Inelastic collapse: most collisions of the interval needed the TC model. */
-    if (sys->coll_since >= (uint64_t)n && sys->tc_since * 2 > sys->coll_since) {
-        sys->broken = 2;
-        return;
+    /* Inelastic collapse: most collisions of the last n or more needed the TC model. */
+    if (sys->coll_since >= (uint64_t)n) {
+        if (sys->tc_since * 2 > sys->coll_since) {
+            sys->broken = 2;
+            return;
+        }
+        sys->tc_since = sys->coll_since = 0;
     }
-    sys->tc_since = sys->coll_since = 0;
     /* The float-free MD has no bounds to protect, but T_t must stay a normal double at any N:
      * the same power-of-two rule as the DSMC. Times then scale by 1/f: re-based at now = 0 and
      * every event recomputed (cheap next to the collisions between two rescalings). */
