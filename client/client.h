@@ -27,6 +27,9 @@ int rg_client_run_local(int argc, char **argv);
  * argv[0] is the command. Returns an exit status. */
 int rg_client_remote(int argc, char **argv);
 
+/* `roughgas figure 1|2|3|4|all …` (figure.c): argv[0] is the figure. */
+int rg_client_figure(int argc, char **argv);
+
 /* The usage lines of the HTTP commands. */
 void rg_client_remote_usage(FILE *f);
 

@@ -9,7 +9,9 @@ static void usage(FILE *f)
 {
     fputs("usage: roughgas run --local -           job JSON on stdin, result JSON on stdout\n"
           "       roughgas run --local --kind theory|dsmc --alpha A --beta B [--name value …]\n"
-          "                [--curves csv|json]     print only the curves (CSV for gnuplot)\n",
+          "                [--curves csv|json]     print only the curves (CSV for gnuplot)\n"
+          "       roughgas figure 1|2|3|4|all [--out DIR] [--format png|svg|pdf] [--width PX]\n"
+          "                [--height PX]           the paper's figures (GS theory) with gnuplot\n",
           f);
     rg_client_remote_usage(f);
 }
@@ -29,5 +31,7 @@ int main(int argc, char **argv)
     }
     if (strcmp(cmd, "run") == 0)
         return rg_client_run_local(argc - 2, argv + 2);
+    if (strcmp(cmd, "figure") == 0)
+        return rg_client_figure(argc - 2, argv + 2);
     return rg_client_remote(argc - 1, argv + 1);
 }

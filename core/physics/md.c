@@ -214,11 +214,18 @@ static void scan_cell(const rg_md_system *sys, int32_t i, const double *xi, int 
     }
 }
 
+/* c + d wrapped into [0, nc) for |d| ≤ 1 (no division: this runs 27 times per search). */
+static inline int wrap(int c, int d, int nc)
+{
+    int x = c + d;
+    return x < 0 ? x + nc : x >= nc ? x - nc : x;
+}
+
 /* The cell at offset (dx, dy, dz) from (cx, cy, cz), periodic. */
-static int neighbour(const rg_md_system *sys, const int *cc, int dx, int dy, int dz)
+static inline int neighbour(const rg_md_system *sys, const int *cc, int dx, int dy, int dz)
 {
     int nc = sys->nc;
-    return cell_index(sys, (cc[0] + dx + nc) % nc, (cc[1] + dy + nc) % nc, (cc[2] + dz + nc) % nc);
+    return cell_index(sys, wrap(cc[0], dx, nc), wrap(cc[1], dy, nc), wrap(cc[2], dz, nc));
 }
 
 /* Particle i's event from its earliest collision and crossing; updates its heap entry. */
