@@ -81,6 +81,17 @@ static void terminal(FILE *gp, const fig_opts *o, const char *name)
     fprintf(gp, "set output '%s.%s'\n", name, o->format);
 }
 
+/* Opens dir/name.gp with its terminal lines written (NULL: error printed). */
+static FILE *script(const fig_opts *o, const char *name)
+{
+    char file[64];
+    snprintf(file, sizeof file, "%s.gp", name);
+    FILE *gp = open_out(o, file);
+    if (gp)
+        terminal(gp, o, name);
+    return gp;
+}
+
 /* Runs gnuplot on dir/name.gp in dir. */
 static int render(const fig_opts *o, const char *name)
 {
@@ -105,7 +116,7 @@ static int figure1(const fig_opts *o)
     json_t *doc = theory(0.7, -0.575, 1000, 300);
     if (doc == NULL)
         return RG_EXIT_FAIL;
-    FILE *d = open_out(o, "fig1.dat"), *gp = d ? open_out(o, "fig1.gp") : NULL;
+    FILE *d = open_out(o, "fig1.dat"), *gp = d ? script(o, "fig1") : NULL;
     if (gp == NULL) {
         if (d)
             fclose(d);
@@ -126,7 +137,6 @@ static int figure1(const fig_opts *o)
         fputc('\n', d);
     }
     fclose(d);
-    terminal(gp, o, "fig1");
     fprintf(gp, "set multiplot layout 1,2 title 'Fig. 1: GS theory at {/Symbol a} = 0.7, "
                 "{/Symbol b} = -0.575 (uniform spheres)'\n"
                 "set logscale x\nset xlabel 'N (collisions per particle)'\nset key top left\n"
@@ -209,10 +219,9 @@ static int figure2(const fig_opts *o)
         json_decref(doc);
     }
     fclose(d);
-    FILE *gp = open_out(o, "fig2.gp");
+    FILE *gp = script(o, "fig2");
     if (gp == NULL)
         return RG_EXIT_FAIL;
-    terminal(gp, o, "fig2");
     fprintf(gp, "set multiplot\nset title 'Fig. 2: relaxation period N_r (GS) vs {/Symbol b}'\n"
                 "set logscale y\nset format y '10^{%%L}'\nset xlabel '{/Symbol b}'\n"
                 "set ylabel 'N_r'\nset grid\n"
@@ -257,10 +266,9 @@ static int figure3(const fig_opts *o)
         fprintf(d, "%.3f %.6f %.10g\n", alpha, bmax, best);
     }
     fclose(d);
-    FILE *gp = open_out(o, "fig3.gp");
+    FILE *gp = script(o, "fig3");
     if (gp == NULL)
         return RG_EXIT_FAIL;
-    terminal(gp, o, "fig3");
     fprintf(gp,
             "set multiplot layout 2,2 title 'Fig. 3: stationary (hydrodynamic) state, GS theory'\n"
             "set xlabel '{/Symbol b}'\nset xrange [-1:1]\nset grid\nset key bottom right\n"
@@ -312,10 +320,9 @@ static int figure4(const fig_opts *o)
     }
     fclose(d);
     json_decref(doc);
-    FILE *gp = open_out(o, "fig4.gp");
+    FILE *gp = script(o, "fig4");
     if (gp == NULL)
         return RG_EXIT_FAIL;
-    terminal(gp, o, "fig4");
     fprintf(gp, "set multiplot layout 1,2 title 'Fig. 4: marginal distributions at {/Symbol a} "
                 "= 0.9, {/Symbol b} = -0.75 (GS; Maxwellian dashed)'\n"
                 "set grid\nset xrange [0:4]\nset yrange [0:*]\nset xlabel 'c, w'\n"

@@ -12,19 +12,6 @@
 #include "params.h"
 #include "testlib.h"
 
-static json_t *run(const char *text)
-{
-    rg_params p;
-    rg_error err;
-    json_t *doc = NULL;
-    if (!CHECK(rg_params_from_text(text, strlen(text), NULL, &p, &err) == RG_OK, "parse %s: %s",
-               text, err.message))
-        return NULL;
-    if (!CHECK(rg_job_run(&p, NULL, &doc, &err) == RG_OK, "run %s: %s", text, err.message))
-        return NULL;
-    return doc;
-}
-
 static double at(const json_t *o, const char *key, size_t i)
 {
     const json_t *v = json_array_get(json_object_get(o, key), i);
@@ -44,7 +31,7 @@ static const char *const five[] = {"theta", "a20", "a02", "a11", "a00_1"};
  * run are intervals 1–2 and 19–20 (equal numbers of collisions each). */
 static void test_cooling_through_doubles(void)
 {
-    json_t *doc = run("{\"kind\":\"dsmc\",\"alpha\":0.3,\"beta\":0,\"particles\":2000,"
+    json_t *doc = rg_test_run_job("{\"kind\":\"dsmc\",\"alpha\":0.3,\"beta\":0,\"particles\":2000,"
                       "\"replicas\":6,\"collisions\":3000,\"samples\":21,\"spacing\":\"linear\","
                       "\"seed\":11,\"threads\":2}");
     if (doc == NULL)
@@ -102,7 +89,7 @@ static void test_cooling_through_doubles(void)
 
     /* The stationary state equals a short run's (another seed) within errors: se across 6 and
      * 8 replicas, so 4.5 se leaves a chance well under 1 % per quantity of a false alarm. */
-    json_t *shortrun = run("{\"kind\":\"dsmc\",\"alpha\":0.3,\"beta\":0,\"particles\":2000,"
+    json_t *shortrun = rg_test_run_job("{\"kind\":\"dsmc\",\"alpha\":0.3,\"beta\":0,\"particles\":2000,"
                            "\"replicas\":8,\"collisions\":150,\"samples\":80,\"seed\":5,"
                            "\"threads\":2}");
     if (shortrun) {
@@ -128,7 +115,7 @@ static void test_cooling_through_doubles(void)
  * a double (null in the document from there on), and the run goes on at its acceptance. */
 static void test_smooth_any_N(void)
 {
-    json_t *doc = run("{\"kind\":\"dsmc\",\"alpha\":0.5,\"beta\":-1,\"particles\":1000,"
+    json_t *doc = rg_test_run_job("{\"kind\":\"dsmc\",\"alpha\":0.5,\"beta\":-1,\"particles\":1000,"
                       "\"replicas\":2,\"collisions\":3000,\"samples\":11,\"spacing\":\"linear\"}");
     if (doc == NULL)
         return;

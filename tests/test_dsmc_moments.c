@@ -9,15 +9,6 @@
 #include "rng.h"
 #include "testlib.h"
 
-static double gauss(rg_rng *r)
-{
-    double x, y, s;
-    do {
-        x = 2 * rg_rng_uniform(r) - 1, y = 2 * rg_rng_uniform(r) - 1, s = x * x + y * y;
-    } while (s >= 1 || s == 0);
-    return x * sqrt(-2 * log(s) / s);
-}
-
 int main(void)
 {
     const size_t n = 200000;
@@ -25,15 +16,8 @@ int main(void)
     double *v = malloc(n * 3 * sizeof(double)), *w = malloc(n * 3 * sizeof(double));
     if (!CHECK(v && w, "alloc"))
         return rg_test_done();
-    rg_rng rng;
-    rg_rng_seed(&rng, 2024);
-
     /* Two-temperature Maxwellian with a drift: T_t = 2, T_r = 0.5 (θ = 1/4), u = (3, 0, -1). */
-    for (size_t i = 0; i < n; i++)
-        for (int d = 0; d < 3; d++) {
-            v[3 * i + d] = (d == 0 ? 3.0 : d == 2 ? -1.0 : 0.0) + sqrt(2.0) * gauss(&rng);
-            w[3 * i + d] = sqrt(0.5 / I) * gauss(&rng);
-        }
+    rg_test_drifting_sample(v, w, n, kappa);
     uint64_t cc[61] = {0}, cw[61] = {0};
     rg_histogram hc = {60, 0.1, cc}, hw = {60, 0.1, cw};
     rg_moments m;
@@ -80,9 +64,11 @@ int main(void)
      * ⟨(c·w)²⟩ = ⟨c⁴⟩, a00_1 = (8/15)(2/3)⟨c⁴⟩. Stride 4 (the engine's layout). */
     double *v4 = calloc(4 * 1000, sizeof(double)), *w4 = calloc(4 * 1000, sizeof(double));
     if (CHECK(v4 && w4, "alloc")) {
+        rg_rng rng;
+        rg_rng_seed(&rng, 2025);
         for (int i = 0; i < 1000; i++)
             for (int d = 0; d < 3; d++) {
-                v4[4 * i + d] = gauss(&rng);
+                v4[4 * i + d] = rg_test_gauss(&rng);
                 w4[4 * i + d] = 7.0 * v4[4 * i + d];
             }
         /* make the mean exactly zero so that c and w are exactly parallel */

@@ -117,19 +117,6 @@ static void test_enskog_rate(void)
     }
 }
 
-static json_t *run(const char *text)
-{
-    rg_params p;
-    rg_error err;
-    json_t *doc = NULL;
-    if (!CHECK(rg_params_from_text(text, strlen(text), NULL, &p, &err) == RG_OK, "parse %s: %s",
-               text, err.message))
-        return NULL;
-    if (!CHECK(rg_job_run(&p, NULL, &doc, &err) == RG_OK, "run %s: %s", text, err.message))
-        return NULL;
-    return doc;
-}
-
 static double at(const json_t *doc, const char *obj, const char *key, size_t i)
 {
     const json_t *v = json_array_get(json_object_get(json_object_get(doc, obj), key), i);
@@ -146,10 +133,10 @@ static double num2(const json_t *doc, const char *obj, const char *key)
  * theory gives (its ln θ grows at that rate, T_r being conserved). */
 static void test_haff(void)
 {
-    json_t *md = run("{\"kind\":\"md\",\"alpha\":0.8,\"beta\":-1,\"particles\":3000,"
+    json_t *md = rg_test_run_job("{\"kind\":\"md\",\"alpha\":0.8,\"beta\":-1,\"particles\":3000,"
                      "\"replicas\":2,\"collisions\":30,\"samples\":7,\"spacing\":\"linear\","
                      "\"packing_fraction\":0.005,\"threads\":2}");
-    json_t *gs = run("{\"kind\":\"theory\",\"alpha\":0.8,\"beta\":-1,\"collisions\":30,"
+    json_t *gs = rg_test_run_job("{\"kind\":\"theory\",\"alpha\":0.8,\"beta\":-1,\"collisions\":30,"
                      "\"samples\":7,\"spacing\":\"linear\"}");
     if (md && gs) {
         double s_md = (at(md, "curves", "ln_T_t", 6) - at(md, "curves", "ln_T_t", 2)) / 20.0;
@@ -167,10 +154,10 @@ static void test_haff(void)
  * standard errors, at (α, β) = (0.9, 0.5). */
 static void test_vs_dsmc(void)
 {
-    json_t *md = run("{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0.5,\"particles\":2000,"
+    json_t *md = rg_test_run_job("{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0.5,\"particles\":2000,"
                      "\"replicas\":4,\"collisions\":40,\"samples\":60,"
                      "\"packing_fraction\":0.005,\"seed\":3,\"threads\":2}");
-    json_t *ds = run("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0.5,\"particles\":20000,"
+    json_t *ds = rg_test_run_job("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0.5,\"particles\":20000,"
                      "\"replicas\":4,\"collisions\":40,\"samples\":60,\"seed\":3,\"threads\":2}");
     static const char *const q[] = {"theta", "a20", "a02"};
     if (md && ds)
@@ -194,9 +181,9 @@ static void test_vs_dsmc(void)
 /* The same numbers for any thread count. */
 static void test_threads(void)
 {
-    json_t *a = run("{\"kind\":\"md\",\"alpha\":0.7,\"beta\":-0.5,\"particles\":1000,"
+    json_t *a = rg_test_run_job("{\"kind\":\"md\",\"alpha\":0.7,\"beta\":-0.5,\"particles\":1000,"
                     "\"replicas\":3,\"collisions\":5,\"samples\":6,\"threads\":1}");
-    json_t *b = run("{\"kind\":\"md\",\"alpha\":0.7,\"beta\":-0.5,\"particles\":1000,"
+    json_t *b = rg_test_run_job("{\"kind\":\"md\",\"alpha\":0.7,\"beta\":-0.5,\"particles\":1000,"
                     "\"replicas\":3,\"collisions\":5,\"samples\":6,\"threads\":3}");
     if (a && b) {
         char *ca = rg_json_dump(json_object_get(a, "curves")),
@@ -252,7 +239,7 @@ static void test_collapse(void)
     CHECK(s == RG_ENUMERIC && strstr(err.message, "inelastic collapse") != NULL,
           "alpha = 0: inelastic collapse reported (%d: %s)", s, err.message);
     json_decref(doc);
-    doc = run("{\"kind\":\"md\",\"alpha\":0.1,\"beta\":-1,\"particles\":2000,"
+    doc = rg_test_run_job("{\"kind\":\"md\",\"alpha\":0.1,\"beta\":-1,\"particles\":2000,"
               "\"replicas\":1,\"collisions\":50,\"samples\":10,\"packing_fraction\":0.2}");
     if (doc) {
         const json_t *h = json_object_get(json_object_get(doc, "md"), "homogeneity");

@@ -11,15 +11,6 @@
 #include "rng.h"
 #include "testlib.h"
 
-static double gauss(rg_rng *r)
-{
-    double x, y, s;
-    do {
-        x = 2 * rg_rng_uniform(r) - 1, y = 2 * rg_rng_uniform(r) - 1, s = x * x + y * y;
-    } while (s >= 1 || s == 0);
-    return x * sqrt(-2 * log(s) / s);
-}
-
 int main(void)
 {
     if (!rg_cpu_has_avx512()) /* what rg_moments_compute dispatches on */
@@ -28,19 +19,13 @@ int main(void)
     /* The first 1003 particles of test_dsmc_moments.c's sample (the same seed and draws, so the
      * same bits): a two-temperature Maxwellian, T_t = 2, T_r = 0.5, u = (3, 0, -1). */
     const size_t n = 1003;
-    const double kappa = 0.4, I = kappa / 4;
+    const double kappa = 0.4;
     double *v = malloc(n * 3 * sizeof(double)), *w = malloc(n * 3 * sizeof(double));
     if (!CHECK(v && w, "alloc")) {
         free(v), free(w);
         return rg_test_done();
     }
-    rg_rng rng;
-    rg_rng_seed(&rng, 2024);
-    for (size_t i = 0; i < n; i++)
-        for (int d = 0; d < 3; d++) {
-            v[3 * i + d] = (d == 0 ? 3.0 : d == 2 ? -1.0 : 0.0) + sqrt(2.0) * gauss(&rng);
-            w[3 * i + d] = sqrt(0.5 / I) * gauss(&rng);
-        }
+    rg_test_drifting_sample(v, w, n, kappa);
 
     /* The AVX-512 evaluation (where this CPU has it) gives the portable one's bits: the first
      * 1003 particles of the sample at strides 3 and 6 (a partial last block of 8), and 1..9. */

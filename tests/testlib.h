@@ -20,6 +20,21 @@ int rg_test_check(int cond, const char *file, int line, const char *fmt, ...)
 
 int rg_test_done(void);
 
+/* ---- helpers the physics tests share (testlib.c) */
+#include <jansson.h>
+
+#include "rng.h"
+
+/* Parses and runs one job (a failed check when it cannot); the document or NULL. */
+json_t *rg_test_run_job(const char *text);
+
+/* One standard normal deviate (polar method, the second deviate dropped). */
+double rg_test_gauss(rg_rng *r);
+
+/* The estimator tests' sample: n particles of a two-temperature Maxwellian with a drift, T_t = 2,
+ * T_r = 0.5 (θ = 1/4), u = (3, 0, −1), from seed 2024 (v, w: 3n each, packed xyz). */
+void rg_test_drifting_sample(double *v, double *w, size_t n, double kappa);
+
 /* The exit status of a test that cannot run here (ctest's SKIP_RETURN_CODE, shown "Skipped"). */
 #define RG_TEST_SKIP 77
 /* Prints "SKIP: why" and returns RG_TEST_SKIP, for `return rg_test_skip("...");` in main. */

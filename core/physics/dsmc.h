@@ -155,9 +155,7 @@ void rg_dsmc_maintain(rg_dsmc_system *sys);
 void rg_dsmc_measure(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
                      rg_histogram *hw);
 
-/* ln of the absolute T_t (T_r) whose value in the units of v (ω) is T_scaled: finite at any N. */
-double rg_dsmc_ln_T_t(const rg_dsmc_system *sys, double T_scaled);
-double rg_dsmc_ln_T_r(const rg_dsmc_system *sys, double T_scaled);
+/* (ln T_t, ln T_r at any N: rg_ln_T_unscaled of moments.h with scale_exp, scale_exp_w.) */
 
 /* A run of R replicas. */
 typedef struct {

@@ -65,6 +65,19 @@ static double now_seconds(void)
 }
 
 
+/* The moments of either engine into their slots; T_t, T_r and their logarithms in absolute
+ * units (the velocities were multiplied by 2^se, the spins by 2^sew): as doubles, 0 once they
+ * underflow (near N ≈ 700 at α = 0.5), and as logarithms, which hold at any N. */
+static void put_moments(double *q, const rg_moments *m, int se, int sew)
+{
+    q[RG_DQ_THETA] = m->theta, q[RG_DQ_A20] = m->a20, q[RG_DQ_A02] = m->a02;
+    q[RG_DQ_A11] = m->a11, q[RG_DQ_A00_1] = m->a00_1;
+    q[RG_DQ_T_T] = ldexp(m->T_t, -2 * se), q[RG_DQ_T_R] = ldexp(m->T_r, -2 * sew);
+    q[RG_DQ_LN_T_T] = rg_ln_T_unscaled(m->T_t, se);
+    q[RG_DQ_LN_T_R] = rg_ln_T_unscaled(m->T_r, sew);
+    q[RG_DQ_C6] = m->c6, q[RG_DQ_W6] = m->w6, q[RG_DQ_C8] = m->c8, q[RG_DQ_W8] = m->w8;
+}
+
 /* ---- DSMC replicas */
 
 static rg_status dsmc_alloc(void *sys, const rg_dsmc_config *cfg, rg_error *err)
@@ -108,15 +121,8 @@ static void dsmc_record(void *p, double *q, rg_histogram *hc, rg_histogram *hw)
     rg_moments m;
     dsmc_measure_scaled(sys, &m, hc, hw);
     dsmc_advance_tau(sys, m.T_t);
-    q[RG_DQ_THETA] = m.theta, q[RG_DQ_A20] = m.a20, q[RG_DQ_A02] = m.a02;
-    q[RG_DQ_A11] = m.a11, q[RG_DQ_A00_1] = m.a00_1;
-    /* Absolute temperatures: as doubles (0 once they underflow, near N ≈ 700 at α = 0.5) and
-     * as logarithms, which hold at any N. */
-    q[RG_DQ_T_T] = ldexp(m.T_t, -2 * sys->scale_exp);
-    q[RG_DQ_T_R] = ldexp(m.T_r, -2 * sys->scale_exp_w);
-    q[RG_DQ_LN_T_T] = rg_dsmc_ln_T_t(sys, m.T_t), q[RG_DQ_LN_T_R] = rg_dsmc_ln_T_r(sys, m.T_r);
+    put_moments(q, &m, sys->scale_exp, sys->scale_exp_w);
     q[RG_DQ_CANDIDATES] = (double)sys->candidates;
-    q[RG_DQ_C6] = m.c6, q[RG_DQ_W6] = m.w6, q[RG_DQ_C8] = m.c8, q[RG_DQ_W8] = m.w8;
     q[RG_DQ_TAU] = sys->tau;
     q[RG_DQ_FLOW] = q[RG_DQ_DENSVAR] = NAN;
 }
@@ -196,14 +202,8 @@ static void md_record(void *p, double *q, rg_histogram *hc, rg_histogram *hw)
     rg_md_system *sys = p;
     rg_moments m;
     rg_md_measure_scaled(sys, &m, hc, hw);
-    q[RG_DQ_THETA] = m.theta, q[RG_DQ_A20] = m.a20, q[RG_DQ_A02] = m.a02;
-    q[RG_DQ_A11] = m.a11, q[RG_DQ_A00_1] = m.a00_1;
-    q[RG_DQ_T_T] = ldexp(m.T_t, -2 * sys->scale_exp);
-    q[RG_DQ_T_R] = ldexp(m.T_r, -2 * sys->scale_exp_w);
-    q[RG_DQ_LN_T_T] = rg_md_ln_T(m.T_t, sys->scale_exp);
-    q[RG_DQ_LN_T_R] = rg_md_ln_T(m.T_r, sys->scale_exp_w);
+    put_moments(q, &m, sys->scale_exp, sys->scale_exp_w);
     q[RG_DQ_CANDIDATES] = (double)sys->events;
-    q[RG_DQ_C6] = m.c6, q[RG_DQ_W6] = m.w6, q[RG_DQ_C8] = m.c8, q[RG_DQ_W8] = m.w8;
     double phi = sys->phi;
     q[RG_DQ_TAU] = sys->tau_b * (1.0 - 0.5 * phi) / ((1.0 - phi) * (1.0 - phi) * (1.0 - phi));
     rg_md_homogeneity(sys, &q[RG_DQ_FLOW], &q[RG_DQ_DENSVAR]);

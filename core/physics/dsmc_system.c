@@ -74,20 +74,6 @@ void rg_dsmc_system_free(rg_dsmc_system *sys)
     sys->in_fast = NULL;
 }
 
-/* A pair of independent standard normal deviates (Marsaglia's polar method; setup only). */
-static void gauss2(rg_rng *r, double *a, double *b)
-{
-    double x, y, s;
-    do {
-        x = rg_rng_sym(r);
-        y = rg_rng_sym(r);
-        s = x * x + y * y;
-    } while (s >= 1.0 || s == 0.0);
-    double f = sqrt(-2.0 * log(s) / s);
-    *a = x * f;
-    *b = y * f;
-}
-
 /* W and what follows from it, for the current s_max, T₀ and C₁. */
 void dsmc_set_majorant(rg_dsmc_system *sys)
 {
@@ -116,9 +102,9 @@ rg_status rg_dsmc_system_init(rg_dsmc_system *sys, double alpha, double beta, do
         if ((i & 0xffff) == 0 && sys->cancel && __atomic_load_n(sys->cancel, __ATOMIC_RELAXED))
             return rg_fail(err, RG_ECANCELLED, "", "cancelled while drawing the initial state");
         double g[6];
-        gauss2(&sys->rng, &g[0], &g[1]);
-        gauss2(&sys->rng, &g[2], &g[3]);
-        gauss2(&sys->rng, &g[4], &g[5]);
+        rg_rng_gauss2(&sys->rng, &g[0], &g[1]);
+        rg_rng_gauss2(&sys->rng, &g[2], &g[3]);
+        rg_rng_gauss2(&sys->rng, &g[4], &g[5]);
         double *a = p + RG_DSMC_STRIDE * i;
         a[0] = g[0], a[1] = g[1], a[2] = g[2];
         a[3] = g[3], a[4] = g[4], a[5] = g[5];
@@ -280,23 +266,3 @@ void rg_dsmc_measure(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
     m->T_r = ldexp(m->T_r, -2 * sys->scale_exp_w);
 }
 
-/* ln of 4^-e T_scaled: from the absolute value while it is a normal double, so that when and by
- * how much the velocities were rescaled changes no bit; past that from the scaled value and the
- * exponent. */
-static double ln_absolute(double T_scaled, int e)
-{
-    double T = ldexp(T_scaled, -2 * e);
-    if (T >= DBL_MIN)
-        return log(T);
-    return log(T_scaled) - 2.0 * M_LN2 * (double)e;
-}
-
-double rg_dsmc_ln_T_t(const rg_dsmc_system *sys, double T_scaled)
-{
-    return ln_absolute(T_scaled, sys->scale_exp);
-}
-
-double rg_dsmc_ln_T_r(const rg_dsmc_system *sys, double T_scaled)
-{
-    return ln_absolute(T_scaled, sys->scale_exp_w);
-}

@@ -414,21 +414,6 @@ void rg_md_collide(rg_md_system *sys, uint64_t count)
     }
 }
 
-/* ---------------------------------------------------------------- set-up and maintenance */
-
-static void gauss2(rg_rng *r, double *a, double *b)
-{
-    double x, y, s;
-    do {
-        x = rg_rng_sym(r);
-        y = rg_rng_sym(r);
-        s = x * x + y * y;
-    } while (s >= 1.0 || s == 0.0);
-    double f = sqrt(-2.0 * log(s) / s);
-    *a = x * f;
-    *b = y * f;
-}
-
 /* Whether a sphere at x overlaps one already placed (the cells are filled as placed). */
 static int overlaps(const rg_md_system *sys, const double *x)
 {
@@ -488,9 +473,9 @@ rg_status rg_md_system_init(rg_md_system *sys, double alpha, double beta, double
     double sv[3] = {0, 0, 0}, sv2 = 0, sw2 = 0;
     for (int64_t i = 0; i < n; i++) {
         double g6[6];
-        gauss2(&g, &g6[0], &g6[1]);
-        gauss2(&g, &g6[2], &g6[3]);
-        gauss2(&g, &g6[4], &g6[5]);
+        rg_rng_gauss2(&g, &g6[0], &g6[1]);
+        rg_rng_gauss2(&g, &g6[2], &g6[3]);
+        rg_rng_gauss2(&g, &g6[4], &g6[5]);
         for (int d = 0; d < 3; d++) {
             sys->p[i].v[d] = g6[d];
             sys->p[i].w[d] = g6[3 + d];
@@ -595,14 +580,6 @@ void rg_md_measure_scaled(const rg_md_system *sys, rg_moments *m, rg_histogram *
                        (size_t)sys->n, sys->coeffs.kappa, m, hc, hw);
     if (sys->scale_exp != sys->scale_exp_w)
         m->theta = ldexp(m->theta, 2 * (sys->scale_exp - sys->scale_exp_w));
-}
-
-double rg_md_ln_T(double T_scaled, int scale_exp)
-{
-    double T = ldexp(T_scaled, -2 * scale_exp);
-    if (T >= DBL_MIN)
-        return log(T);
-    return log(T_scaled) - 2.0 * M_LN2 * (double)scale_exp;
 }
 
 void rg_md_homogeneity(const rg_md_system *sys, double *flow_excess, double *density_var)

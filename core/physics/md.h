@@ -99,7 +99,7 @@ void rg_md_maintain(rg_md_system *sys);
 /* Moments with T_t, T_r in the current units (see dsmc.h's measure); absolute ln T. */
 void rg_md_measure_scaled(const rg_md_system *sys, rg_moments *m, rg_histogram *hc,
                           rg_histogram *hw);
-double rg_md_ln_T(double T_scaled, int scale_exp);
+/* (ln T at any N: rg_ln_T_unscaled of moments.h.) */
 
 /* Homogeneity at the current time, on a coarse grid of ~64 particles per cell: the kinetic
  * energy of the coarse-grained flow over the total, divided by its value for independent

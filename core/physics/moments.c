@@ -3,6 +3,7 @@
 
 #include "cpu.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -234,4 +235,12 @@ void rg_histogram_density(const uint64_t *counts, int bins, double width, double
         x[i] = ((double)i + 0.5) * width;
         phi[i] = (double)counts[i] * f;
     }
+}
+
+double rg_ln_T_unscaled(double T_scaled, int e)
+{
+    double T = ldexp(T_scaled, -2 * e);
+    if (T >= DBL_MIN)
+        return log(T);
+    return log(T_scaled) - 2.0 * M_LN2 * (double)e;
 }

@@ -41,6 +41,11 @@ void rg_moments_compute(const double *v, const double *w, size_t stride, size_t 
 void rg_moments_compute_portable(const double *v, const double *w, size_t stride, size_t n,
                                  double kappa, rg_moments *m, rg_histogram *hc, rg_histogram *hw);
 
+/* ln of the absolute temperature 4^-e T_scaled of an engine that multiplied its velocities by
+ * 2^e: from the absolute value while it is a normal double (so that when and by how much the
+ * velocities were rescaled changes no bit), past that from T_scaled and e; finite at any N. */
+double rg_ln_T_unscaled(double T_scaled, int e);
+
 /* φ(x) from counts: counts[i] / (total · width) at bin centres x_i = (i + ½) width, so that
  * Σ φ_i width = 1 over all samples (the overflow counts in the total). x and phi have `bins`
  * entries. */

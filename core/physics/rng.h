@@ -8,6 +8,7 @@
 #ifndef RG_RNG_H
 #define RG_RNG_H
 
+#include <math.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -66,6 +67,20 @@ static inline double rg_rng_sym(rg_rng *r)
 
 /* Uniform integer in [0, n) by Lemire's multiply-shift on 64 bits: the bias is below n/2^64,
  * far below any statistical resolution, and there is no division or branch. */
+/* A pair of independent standard normal deviates (Marsaglia's polar method; set-up only). */
+static inline void rg_rng_gauss2(rg_rng *r, double *a, double *b)
+{
+    double x, y, s;
+    do {
+        x = rg_rng_sym(r);
+        y = rg_rng_sym(r);
+        s = x * x + y * y;
+    } while (s >= 1.0 || s == 0.0);
+    double f = sqrt(-2.0 * log(s) / s);
+    *a = x * f;
+    *b = y * f;
+}
+
 static inline uint64_t rg_rng_below(rg_rng *r, uint64_t n)
 {
     __extension__ typedef unsigned __int128 u128;
