@@ -12,7 +12,8 @@
  *     are intact; SIGTERM puts a running job back in the queue and exits 0;
  *   - every bad input of the table `bad_inputs` answers 4xx naming the field and changes nothing;
  *   - a database newer than the daemon is refused.
- * Parts that need an engine are skipped (with a line saying so) while the engine is a stub. */
+ * A local run that fails at start (the engines cannot run) is a failed check, and the parts that
+ * need that engine are then left out so that one failure does not cascade. */
 #include <curl/curl.h>
 #include <jansson.h>
 #include <math.h>
@@ -233,7 +234,9 @@ static const bad_case bad_inputs[] = {
     {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"samples\":1e9}", 400, "samples"},
     {"POST", "/v1/jobs", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":10000000,\"replicas\":200}", 400, "particles"},
     /* unknown kind, missing kind, unknown field */
-    {"POST", "/v1/jobs", "{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0}", 400, "kind"},
+    {"POST", "/v1/jobs", "{\"kind\":\"lbm\",\"alpha\":0.9,\"beta\":0}", 400, "kind"},
+    {"POST", "/v1/jobs", "{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0,\"packing_fraction\":0.4}", 400, "packing_fraction"},
+    {"POST", "/v1/jobs", "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"packing_fraction\":0.1}", 400, "packing_fraction"},
     {"POST", "/v1/jobs", "{\"alpha\":0.9,\"beta\":0}", 400, "kind"},
     {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"aplha\":0.9,\"beta\":0}", 400, "aplha"},
     {"POST", "/v1/jobs", "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"particles\":100}", 400, "particles"},
@@ -264,7 +267,7 @@ static const bad_case bad_inputs[] = {
     {"DELETE", "/metrics", NULL, 405, "method"},
     /* bad query arguments */
     {"GET", "/v1/jobs?status=bogus", NULL, 400, "status"},
-    {"GET", "/v1/jobs?kind=md", NULL, 400, "kind"},
+    {"GET", "/v1/jobs?kind=lbm", NULL, 400, "kind"},
     {"GET", "/v1/jobs?limit=0", NULL, 400, "limit"},
     {"GET", "/v1/jobs?limit=abc", NULL, 400, "limit"},
     {"GET", "/v1/jobs?after=-3", NULL, 400, "after"},
@@ -274,7 +277,7 @@ static const bad_case bad_inputs[] = {
     {"GET", "/v1/curves?alpha=abc", NULL, 400, "alpha"},
     {"GET", "/v1/curves?beta=nan", NULL, 400, "beta"},
     {"GET", "/v1/curves?kappa=inf", NULL, 400, "kappa"},
-    {"GET", "/v1/curves?kind=md", NULL, 400, "kind"},
+    {"GET", "/v1/curves?kind=lbm", NULL, 400, "kind"},
     {"GET", "/v1/curves?quantity=zeta", NULL, 400, "quantity"},
     /* bytes that are not UTF-8, echoed in the message: still a valid JSON 4xx */
     {"GET", "/v1/%ff%fe", NULL, 404, "path"},
@@ -832,6 +835,43 @@ static void t_dsmc_results(void)
     CHECK(db_int(sql) > 0, "histogram rows stored");
 }
 
+/* An MD job through the daemon like any other kind: stored, its curves (with the homogeneity
+ * diagnostics) served, its "md" object in the result, a cache hit on resubmission. */
+static void t_md_results(void)
+{
+    long st;
+    const char *body = "{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0.5,\"particles\":1000,"
+                       "\"replicas\":2,\"collisions\":3,\"samples\":5,\"seed\":4}";
+    long long id = submit(body, &st, NULL);
+    CHECK(st == 201, "MD job submitted (%ld)", st);
+    char state[16];
+    wait_job(id, 300, state);
+    CHECK(strcmp(state, "succeeded") == 0, "MD job succeeds (%s)", state);
+    char path[128];
+    snprintf(path, sizeof path, "/v1/jobs/%lld/result", id);
+    json_t *doc = http_json("GET", path, NULL, &st);
+    const json_t *md = json_object_get(doc, "md");
+    CHECK(st == 200 && !strcmp(jstr(doc, "engine_version"), "md-1") &&
+              json_is_number(json_object_get(md, "chi_cs")) &&
+              json_is_object(json_object_get(md, "homogeneity")),
+          "the MD document has its md object (%ld)", st);
+    json_decref(doc);
+    snprintf(path, sizeof path, "/v1/jobs/%lld/curves?quantity=theta,flow_energy_excess&format=csv",
+             id);
+    char *csv = http("GET", path, NULL, &st);
+    CHECK(st == 200 && strncmp(csv, "N,theta,theta_se,flow_energy_excess,flow_energy_excess_se\n",
+                               57) == 0,
+          "MD curves with the homogeneity diagnostic (%.60s)", csv);
+    free(csv);
+    int cached = 0;
+    long long again = submit(body, &st, &cached);
+    CHECK(again == id && st == 200 && cached, "the same MD job again: a cache hit (%ld)", st);
+    char sql[96];
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM curves WHERE job_id=%lld AND theta IS NOT NULL",
+             id);
+    CHECK(db_int(sql) == 5, "its curve rows are stored (%lld)", db_int(sql));
+}
+
 static void t_sigterm(void)
 {
     long st;
@@ -1026,6 +1066,7 @@ int main(int argc, char **argv)
         t_budget();
         t_kill9();
         t_dsmc_results();
+        t_md_results();
         t_sigterm();
     }
     t_pages();
