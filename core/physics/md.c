@@ -535,6 +535,24 @@ void rg_md_maintain(rg_md_system *sys)
         sys->broken = 1;
         return;
     }
+    /* Collisions conserve momentum to rounding, but the rounding of a hot gas stays while the gas
+     * cools, so the mean velocity grows relative to √T_t: removed (as in the DSMC) once it is
+     * noticeable. The velocities change, so every event is computed again. */
+    int respeed = 0;
+    if (um > 1e-9) {
+        for (int64_t i = 0; i < n; i++) {
+            advance(sys, (int32_t)i, sys->now);
+            for (int d = 0; d < 3; d++)
+                sys->p[i].v[d] -= u[d] / (double)n;
+        }
+        s2 = 0;
+        for (int64_t i = 0; i < n; i++)
+            for (int d = 0; d < 3; d++)
+                s2 += sys->p[i].v[d] * sys->p[i].v[d];
+        sys->sum_v2 = s2;
+        T = s2 / (3.0 * (double)n);
+        respeed = 1;
+    }
     /* Inelastic collapse: most collisions of the last n or more needed the TC model. */
     if (sys->coll_since >= (uint64_t)n) {
         if (sys->tc_since * 2 > sys->coll_since) {
@@ -569,6 +587,8 @@ void rg_md_maintain(rg_md_system *sys)
         return;
     }
     sys->tc = RG_MD_TC_FRACTION * mean_free_time(sys);
+    if (respeed)
+        schedule_all(sys);
 }
 
 /* ---------------------------------------------------------------- measurements */
