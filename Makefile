@@ -63,5 +63,12 @@ validate: build
 validate-fig2: build
 	@build/validate_fig2 20000 16 $(or $(PART),all)
 
+# Event-driven MD beside DSMC and GS: Fig. 1's evolution, Fig. 4's tail, the a02 peaks at two
+# densities, with each MD run's homogeneity, Enskog rate and TC checks (~10 minutes on 2 cores).
+# PART=evolution|tail|peak runs one block.
+.PHONY: validate-md
+validate-md: build
+	@build/validate_md 8000 8 $(or $(PART),all)
+
 clean:
 	rm -rf build

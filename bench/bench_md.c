@@ -26,35 +26,7 @@
 #include <time.h>
 
 #include "md.h"
-
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-/* The core clock in GHz, from a chain of dependent integer adds (one per cycle on current x86
- * cores); NaN elsewhere. Best of three. */
-static double clock_ghz(void)
-{
-#if defined(__x86_64__) && defined(__GNUC__)
-    double best = 0.0;
-    for (int rep = 0; rep < 3; rep++) {
-        const long n = 300000000;
-        unsigned long x = 0;
-        double t0 = now();
-        for (long i = 0; i < n; i++)
-            __asm__ volatile("add $1, %0" : "+r"(x));
-        double ghz = (double)n / (now() - t0) * 1e-9;
-        if (ghz > best && x == (unsigned long)n)
-            best = ghz;
-    }
-    return best;
-#else
-    return NAN;
-#endif
-}
+#include "bench_util.h"
 
 /* Bytes in use by malloc (small-block arenas and mmapped blocks). */
 static double malloc_in_use(void)

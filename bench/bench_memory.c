@@ -9,13 +9,7 @@
 #include <time.h>
 
 #include "dsmc.h"
-
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+#include "bench_util.h"
 
 #define NIDX (1 << 16)
 

@@ -24,41 +24,10 @@
 #include "gs.h"
 #include "job.h"
 #include "quantity.h"
+#include "bench_util.h"
 
 static int64_t g_particles = 100000;
 static int g_replicas = 4;
-
-static json_t *run(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-
-static json_t *run(const char *fmt, ...)
-{
-    char text[1024];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(text, sizeof text, fmt, ap);
-    va_end(ap);
-    rg_params p;
-    rg_error err;
-    json_t *doc = NULL;
-    if (rg_params_from_text(text, strlen(text), NULL, &p, &err) != RG_OK ||
-        rg_job_run(&p, NULL, &doc, &err) != RG_OK) {
-        fprintf(stderr, "job %s failed: %s (%s)\n", text, err.message, err.field);
-        return NULL;
-    }
-    return doc;
-}
-
-static double num(const json_t *o, const char *k)
-{
-    const json_t *v = json_object_get(o, k);
-    return json_is_number(v) ? json_number_value(v) : NAN;
-}
-
-static double at(const json_t *curves, const char *k, size_t i)
-{
-    const json_t *v = json_array_get(json_object_get(curves, k), i);
-    return json_is_number(v) ? json_number_value(v) : NAN;
-}
 
 /* The state's five, by their names in the quantity table. */
 #define Q rg_quantities
@@ -172,36 +141,6 @@ static void relax_beta0(double alpha)
     printf("  sixth/eighth moments N_r: c6 %.2f w6 %.2f c8 %.2f w8 %.2f\n", num(m, "c6"),
            num(m, "w6"), num(m, "c8"), num(m, "w8"));
     json_decref(d);
-}
-
-/* Least squares of y on (1, x) or (1, x, x²); returns the residual rms. */
-static double fit(const double *x, const double *y, int n, int quad, double *c)
-{
-    double A[3][4] = {{0}};
-    int m = quad ? 3 : 2;
-    for (int i = 0; i < n; i++) {
-        double b[3] = {1, x[i], x[i] * x[i]};
-        for (int r = 0; r < m; r++) {
-            for (int s = 0; s < m; s++)
-                A[r][s] += b[r] * b[s];
-            A[r][m] += b[r] * y[i];
-        }
-    }
-    for (int r = 0; r < m; r++) /* Gauss–Jordan on the small normal equations */
-        for (int s = 0; s < m; s++)
-            if (s != r) {
-                double f = A[s][r] / A[r][r];
-                for (int k = 0; k <= m; k++)
-                    A[s][k] -= f * A[r][k];
-            }
-    for (int r = 0; r < m; r++)
-        c[r] = A[r][m] / A[r][r];
-    double ss = 0;
-    for (int i = 0; i < n; i++) {
-        double e = y[i] - c[0] - c[1] * x[i] - (quad ? c[2] * x[i] * x[i] : 0);
-        ss += e * e;
-    }
-    return sqrt(ss / n);
 }
 
 static void tail(void)

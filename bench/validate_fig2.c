@@ -29,6 +29,7 @@
 #include "gs.h"
 #include "job.h"
 #include "relax.h"
+#include "bench_util.h"
 
 #define KAPPA 0.4
 #define THETA0 1.0
@@ -58,19 +59,6 @@ typedef struct {
     int arg_max, arg_res;
     double nmax, from, wall;
 } point;
-
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static double num(const json_t *o, const char *k)
-{
-    const json_t *v = json_object_get(o, k);
-    return json_is_number(v) ? json_number_value(v) : NAN;
-}
 
 /* The point's job, validated the way the service validates it (so every run is a legal job). */
 static int job_params(double alpha, double beta, double nmax, int64_t particles, int replicas,

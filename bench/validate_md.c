@@ -1,8 +1,8 @@
-/* validate_md.c — event-driven MD beside DSMC and the GS theory (~20 minutes on 2 cores; not part
+/* validate_md.c — event-driven MD beside DSMC and the GS theory (~10 minutes on 2 cores; not part
  * of make test).
  *
  *   build/validate_md [md_particles] [replicas] [part]
- *     md_particles  per MD replica (default 4000), replicas (default 8, for MD and DSMC alike;
+ *     md_particles  per MD replica (default 8000), replicas (default 8, for MD and DSMC alike;
  *                   DSMC replicas have 20000 particles), part  all (default) | evolution | tail |
  *                   peak
  *
@@ -11,7 +11,7 @@
  * spheres (κ = 2/5) from the two-temperature Maxwellian with θ0 = 1:
  *  evolution  θ and the four cumulants vs N at (α, β) = (0.7, −0.575) (paper Fig. 1), MD (φ =
  *             0.01) ± se beside DSMC ± se beside GS on a log grid to N = 60, at a handful of N,
- *             with (MD − DSMC) in units of their combined standard error;
+ *             with z = (MD − DSMC) over their combined standard error;
  *  tail       φ_c and φ_w at (0.9, −0.75) (paper Fig. 4), MD (φ = 0.01) and DSMC beside the
  *             Maxwellian 4/√π x² e^{−x²} and the GS marginals, on a log scale: ln φ averaged over
  *             bins 0.5 wide around x = 0.5, 1, 1.5, …, and straight-line fits of ln φ_w in the
@@ -23,9 +23,11 @@
  * returns; nothing is tuned to match anything. Each MD run also prints its own checks: the
  * homogeneity verdict of the document (a box that clusters or develops vortices no longer has
  * a homogeneous state, and its cumulants mean nothing), the collision rate N/τ_B against the
- * Enskog value χ_CS (1 − a20/16), the share of collisions the TC model made elastic, and the
- * events per collision. N_max of every stationary run is 3 × the GS relaxation period of the
- * state (rg_gs_relaxation_periods), so the document's window (from 2 × GS N_r) is stationary. */
+ * Enskog value χ_CS (1 − a20/16), the share of collisions the TC model made elastic, the events
+ * per collision and the momentum drift. N_max of every stationary run is 3 × the GS relaxation
+ * period of the state (rg_gs_relaxation_periods), so the document's window (from 2 × GS N_r) is
+ * stationary — except the MD at (0.9, −0.78), which stops earlier (see the comment above
+ * peak(): md.c does not remove the mean velocity that rounding leaves), said in the output. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -36,71 +38,60 @@
 #include "gs.h"
 #include "job.h"
 #include "quantity.h"
+#include "bench_util.h"
 
-static int64_t g_md_particles = 4000;
+static int64_t g_md_particles = 8000;
 static int g_replicas = 8;
 static const int64_t dsmc_particles = 20000;
 static const int threads = 2;
+/* A wall-time budget per MD job (max_seconds), so that a box that leaves the homogeneous state
+ * for an ordered one (collisions ever rarer among the cell crossings: seen in a 300-particle
+ * box) fails with time_limit, said in the output, instead of stalling the program. */
+static const double md_budget = 1800;
 
 #define Q rg_quantities
 
-static double now(void)
+/* The job's "average_from": a number, or the document's own choice ("auto") when from < 0. */
+static const char *window_field(double from, char *buf, size_t len)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    if (from >= 0)
+        snprintf(buf, len, ",\"average_from\":%.17g", from);
+    else
+        snprintf(buf, len, "%s", "");
+    return buf;
 }
 
-static json_t *run(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-
-static json_t *run(const char *fmt, ...)
+static json_t *md_from(double alpha, double beta, double phi, double nmax, int samples,
+                       const char *spacing, double from)
 {
-    char text[1024];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(text, sizeof text, fmt, ap);
-    va_end(ap);
-    rg_params p;
-    rg_error err;
-    json_t *doc = NULL;
-    if (rg_params_from_text(text, strlen(text), NULL, &p, &err) != RG_OK ||
-        rg_job_run(&p, NULL, &doc, &err) != RG_OK) {
-        printf("!! job %s failed: %s (%s)\n", text, err.message, err.field);
-        fflush(stdout);
-        return NULL;
-    }
-    return doc;
-}
-
-static double num(const json_t *o, const char *k)
-{
-    const json_t *v = json_object_get(o, k);
-    return json_is_number(v) ? json_number_value(v) : NAN;
-}
-
-static double at(const json_t *o, const char *k, size_t i)
-{
-    const json_t *v = json_array_get(json_object_get(o, k), i);
-    return json_is_number(v) ? json_number_value(v) : NAN;
+    char w[64];
+    return run("{\"kind\":\"md\",\"alpha\":%.17g,\"beta\":%.17g,\"particles\":%lld,"
+               "\"replicas\":%d,\"packing_fraction\":%.17g,\"collisions\":%.17g,\"samples\":%d,"
+               "\"spacing\":\"%s\",\"seed\":1,\"threads\":%d,\"max_seconds\":%g%s}",
+               alpha, beta, (long long)g_md_particles, g_replicas, phi, nmax, samples, spacing,
+               threads, md_budget, window_field(from, w, sizeof w));
 }
 
 static json_t *md(double alpha, double beta, double phi, double nmax, int samples,
                   const char *spacing)
 {
-    return run("{\"kind\":\"md\",\"alpha\":%.17g,\"beta\":%.17g,\"particles\":%lld,"
-               "\"replicas\":%d,\"packing_fraction\":%.17g,\"collisions\":%.17g,\"samples\":%d,"
-               "\"spacing\":\"%s\",\"seed\":1,\"threads\":%d}",
-               alpha, beta, (long long)g_md_particles, g_replicas, phi, nmax, samples, spacing,
-               threads);
+    return md_from(alpha, beta, phi, nmax, samples, spacing, -1);
+}
+
+static json_t *dsmc_from(double alpha, double beta, double nmax, int samples, const char *spacing,
+                         double from)
+{
+    char w[64];
+    return run("{\"kind\":\"dsmc\",\"alpha\":%.17g,\"beta\":%.17g,\"particles\":%lld,"
+               "\"replicas\":%d,\"collisions\":%.17g,\"samples\":%d,\"spacing\":\"%s\","
+               "\"seed\":1,\"threads\":%d%s}",
+               alpha, beta, (long long)dsmc_particles, g_replicas, nmax, samples, spacing,
+               threads, window_field(from, w, sizeof w));
 }
 
 static json_t *dsmc(double alpha, double beta, double nmax, int samples, const char *spacing)
 {
-    return run("{\"kind\":\"dsmc\",\"alpha\":%.17g,\"beta\":%.17g,\"particles\":%lld,"
-               "\"replicas\":%d,\"collisions\":%.17g,\"samples\":%d,\"spacing\":\"%s\","
-               "\"seed\":1,\"threads\":%d}",
-               alpha, beta, (long long)dsmc_particles, g_replicas, nmax, samples, spacing,
-               threads);
+    return dsmc_from(alpha, beta, nmax, samples, spacing, -1);
 }
 
 static json_t *theory(double alpha, double beta, double nmax, int samples, const char *spacing)
@@ -125,22 +116,35 @@ static void md_report(const json_t *d, const char *label)
     double rate = num(m, "collision_rate_over_boltzmann"),
            expect = num(m, "expected_rate_over_boltzmann");
     int homog = json_is_true(json_object_get(h, "homogeneous"));
-    printf("  MD %s: box L = %.1f, chi_CS = %.4f | homogeneity: %s (max flow-energy excess %.2f, "
-           "max density variance %.2f; threshold %.0f)\n",
-           label, num(m, "box_side"), num(m, "chi_cs"),
-           homog ? "HOMOGENEOUS throughout" : "LOST", num(h, "max_flow_energy_excess"),
-           num(h, "max_density_variance"), num(h, "threshold"));
-    if (!homog)
+    /* The diagnostics need a coarse grid of >= 2 cells per side (~64 particles each): with
+     * fewer particles the curves are null and the verdict says nothing. */
+    const json_t *fc = json_object_get(json_object_get(d, "curves"), "flow_energy_excess");
+    int measured = 0;
+    for (size_t i = 0; i < json_array_size(fc); i++)
+        measured |= json_is_number(json_array_get(fc, i));
+    double f_end = json_number_value(json_array_get(fc, json_array_size(fc) - 1));
+    printf("  MD %s: box L = %.1f (%.1f mean free paths), chi_CS = %.4f | homogeneity: %s (max "
+           "flow-energy excess %.2f, at N_max %.2f; max density variance %.2f; threshold %.0f)\n",
+           label, num(m, "box_side"),
+           num(m, "box_side") * M_SQRT2 * 6 * num(m, "packing_fraction") * num(m, "chi_cs"),
+           num(m, "chi_cs"),
+           !measured ? "NOT MEASURED (too few particles for the coarse grid)"
+           : homog   ? "homogeneous throughout"
+                     : "LOST",
+           num(h, "max_flow_energy_excess"), f_end, num(h, "max_density_variance"),
+           num(h, "threshold"));
+    if (measured && !homog)
         printf("  !! homogeneity lost at N = %.4g: this run's values past it are not those of "
                "a homogeneous state\n",
                num(h, "lost_at_N"));
     printf("     collision rate N/tau_B over the window [%.0f, %.0f] = %.4f, Enskog "
            "chi_CS(1 - a20/16) = %.4f (measured/expected - 1 = %+.2f%%)\n",
            num(w, "from"), num(w, "to"), rate, expect, 100 * (rate / expect - 1));
-    printf("     TC collisions %.0f (fraction %.3g), events/collision %.2f, %.3g collisions/s "
-           "(%d threads), wall %.1f s\n",
+    printf("     TC collisions %.0f (fraction %.3g), events/collision %.2f, momentum drift "
+           "|u|/sqrt(T_t) max %.2g, %.3g collisions/s (%d threads), wall %.1f s\n",
            num(m, "tc_collisions"), num(m, "tc_fraction"), num(m, "events_per_collision"),
-           num(d, "collisions_per_second"), (int)num(d, "threads_used"), num(d, "wall_seconds"));
+           num(d, "momentum_drift"), num(d, "collisions_per_second"), (int)num(d, "threads_used"),
+           num(d, "wall_seconds"));
 }
 
 /* ---------------------------------------------------------------- (a) evolution */
@@ -213,36 +217,6 @@ static void evolution(void)
 
 /* ---------------------------------------------------------------- (b) tail */
 
-/* Least squares of y on (1, x) or (1, x, x²); returns the residual rms. */
-static double fit(const double *x, const double *y, int n, int quad, double *c)
-{
-    double A[3][4] = {{0}};
-    int m = quad ? 3 : 2;
-    for (int i = 0; i < n; i++) {
-        double b[3] = {1, x[i], x[i] * x[i]};
-        for (int r = 0; r < m; r++) {
-            for (int s = 0; s < m; s++)
-                A[r][s] += b[r] * b[s];
-            A[r][m] += b[r] * y[i];
-        }
-    }
-    for (int r = 0; r < m; r++) /* Gauss–Jordan on the small normal equations */
-        for (int s = 0; s < m; s++)
-            if (s != r) {
-                double f = A[s][r] / A[r][r];
-                for (int k = 0; k <= m; k++)
-                    A[s][k] -= f * A[r][k];
-            }
-    for (int r = 0; r < m; r++)
-        c[r] = A[r][m] / A[r][r];
-    double ss = 0;
-    for (int i = 0; i < n; i++) {
-        double e = y[i] - c[0] - c[1] * x[i] - (quad ? c[2] * x[i] * x[i] : 0);
-        ss += e * e;
-    }
-    return sqrt(ss / n);
-}
-
 /* One histogram of a document, with the sample size behind it. */
 typedef struct {
     const json_t *x, *phi, *se;
@@ -280,12 +254,13 @@ static double rebin(const hist *h, double x0, double *se, double *counts)
     return s / k;
 }
 
-/* The Maxwellian 4/√π x² e^{−x²} averaged over [a, b] (its integral is erf x − 2x e^{−x²}/√π). */
+/* The Maxwellian 4/√π x² e^{−x²} averaged over [a, b], from its tail integral
+ * G(x) = ∫_x^∞ = erfc x + 2x e^{−x²}/√π (two positive terms: no cancellation far out). */
 static double maxwell_avg(double a, double b)
 {
-    double Fa = erf(a) - 2 / sqrt(M_PI) * a * exp(-a * a);
-    double Fb = erf(b) - 2 / sqrt(M_PI) * b * exp(-b * b);
-    return (Fb - Fa) / (b - a);
+    double Ga = erfc(a) + 2 / sqrt(M_PI) * a * exp(-a * a);
+    double Gb = erfc(b) + 2 / sqrt(M_PI) * b * exp(-b * b);
+    return (Ga - Gb) / (b - a);
 }
 
 /* A GS marginal (which: 0 φ_c, 1 φ_w) averaged over [a, b] (midpoint rule, 50 points). */
@@ -353,22 +328,25 @@ static void tail_fit(const char *label, const hist *h, double x_from)
     free(xs), free(ys);
 }
 
-static double gs_nr(double alpha, double beta, rg_gs_relaxation *gr)
+/* The GS relaxation period of the state (the max over the five; 100 when there is none), the
+ * five in *gr and the slowest characteristic time −1/Re(s) in *tau_slow. */
+static double gs_nr(double alpha, double beta, rg_gs_relaxation *gr, double *tau_slow)
 {
     gr->theta = gr->a20 = gr->a02 = gr->a11 = gr->a00_1 = gr->max = NAN;
-    double ts;
+    double ts = NAN;
     rg_error err;
-    if (rg_gs_relaxation_periods(alpha, beta, 0.4, 1.0, gr, &ts, &err) == RG_OK &&
-        isfinite(gr->max))
-        return gr->max;
-    return 100;
+    int ok = rg_gs_relaxation_periods(alpha, beta, 0.4, 1.0, gr, &ts, &err) == RG_OK &&
+             isfinite(gr->max);
+    if (tau_slow)
+        *tau_slow = ts;
+    return ok ? gr->max : 100;
 }
 
 static void tail(void)
 {
     const double alpha = 0.9, beta = -0.75, phi = 0.01;
     rg_gs_relaxation gr;
-    double nr = gs_nr(alpha, beta, &gr), nmax = ceil(fmin(800, fmax(60, 3 * nr)));
+    double nr = gs_nr(alpha, beta, &gr, NULL), nmax = ceil(fmin(800, fmax(60, 3 * nr)));
     int S = (int)nmax + 1; /* a snapshot per collision per particle */
     printf("\n== (b) tail, paper Fig. 4: phi_c and phi_w at alpha = %g, beta = %g, kappa = 0.4\n"
            "   GS N_r = %.1f (theta %.1f, a02 %.1f) -> N_max = %.0f (linear, %d points); MD %lld x "
@@ -460,45 +438,68 @@ static void z_row(const char *label, const json_t *A, const json_t *B)
     printf("\n");
 }
 
-static void peak(double alpha, double beta, double paper, double dsmc_before, double dsmc_before_se)
+/* md_nmax caps the MD runs (INFINITY: none). It was needed while md.c kept the centre-of-mass
+ * velocity that rounding leaves: it grew as 1/√T_t against the thermal speed and overtook it near
+ * N ≈ 400 at (0.9, −0.78). The maintenance now removes it (as the DSMC's does), so no run is
+ * capped; with a cap the MD runs average from ln(100) τ_slowest (the slowest GS mode decayed to
+ * 1 %) and the DSMC runs both so (like for like) and to 3 GS N_r. */
+static void peak(double alpha, double beta, double paper, double dsmc_before,
+                 double dsmc_before_se, double md_nmax)
 {
     rg_gs_relaxation gr;
-    double nr = gs_nr(alpha, beta, &gr), nmax = ceil(fmin(800, fmax(60, 3 * nr)));
+    double tau_slow;
+    double nr = gs_nr(alpha, beta, &gr, &tau_slow), nmax = ceil(fmin(800, fmax(60, 3 * nr)));
+    double mdmax = fmin(nmax, md_nmax), from = -1; /* auto: 2 GS N_r */
+    if (mdmax < nmax)
+        from = ceil(log(100.0) * tau_slow);
     const int S = 121;
     static const double phis[] = {0.005, 0.02};
     printf("\n== (c) a02 peak at alpha = %g, beta = %g, kappa = 0.4: GS N_r = %.1f (theta %.1f, "
-           "a20 %.1f, a02 %.1f, a11 %.1f, a00_1 %.1f) -> N_max = %.0f (linear, %d points)\n"
-           "   MD %lld x %d at phi = 0.005 and 0.02 | DSMC %lld x %d | GS\n",
-           alpha, beta, nr, gr.theta, gr.a20, gr.a02, gr.a11, gr.a00_1, nmax, S,
-           (long long)g_md_particles, g_replicas, (long long)dsmc_particles, g_replicas);
+           "a20 %.1f, a02 %.1f, a11 %.1f, a00_1 %.1f), tau_slowest %.1f -> N_max = %.0f\n"
+           "   MD %lld x %d at phi = 0.005 and 0.02 | DSMC %lld x %d | GS; linear grids of %d "
+           "points\n",
+           alpha, beta, nr, gr.theta, gr.a20, gr.a02, gr.a11, gr.a00_1, tau_slow, nmax,
+           (long long)g_md_particles, g_replicas, (long long)dsmc_particles, g_replicas, S);
+    if (mdmax < nmax)
+        printf("   !! MD stops at N = %.0f, not %.0f: MD and the like-for-like DSMC average over "
+               "[%.0f, %.0f] (ln(100) tau_slowest), the full DSMC over its own window\n",
+               mdmax, nmax, from, mdmax);
     fflush(stdout);
     json_t *m[2];
     for (int i = 0; i < 2; i++)
-        m[i] = md(alpha, beta, phis[i], nmax, S, "linear");
+        m[i] = md_from(alpha, beta, phis[i], mdmax, S, "linear", from);
     json_t *d = dsmc(alpha, beta, nmax, S, "linear");
+    json_t *dl = mdmax < nmax ? dsmc_from(alpha, beta, mdmax, S, "linear", from) : NULL;
+    json_t *dm = dl ? dl : d; /* the DSMC to compare the MD with */
     rg_gs_state gs;
     rg_error err;
     int have_gs = rg_gs_stationary(alpha, beta, 0.4, &gs, &err) == RG_OK;
     printf("%-15s", "run");
     for (int q = 0; q < RG_NSTATE; q++)
         printf(" | %-18s", Q[q].name);
-    printf(" | window      | (a02 mean, 1st/2nd half of window)\n");
+    printf(" | window      | a02 mean, 1st/2nd half of window\n");
     for (int i = 0; i < 2; i++)
         if (m[i]) {
             char l[32];
             snprintf(l, sizeof l, "MD phi=%g", phis[i]);
             state_row(l, m[i]);
         }
+    if (dl)
+        state_row("DSMC same win.", dl);
     if (d)
-        state_row("DSMC", d);
+        state_row("DSMC 3 GS N_r", d);
     if (have_gs)
         printf("%-15s | %8.4f %9s | %8.4f %9s | %8.4f %9s | %8.4f %9s | %8.4f\n", "GS", gs.theta,
                "", gs.a20, "", gs.a02, "", gs.a11, "", gs.a00_1);
-    double ds = d ? num(json_object_get(d, "stationary"), "a02") : NAN,
-           dse = d ? num(json_object_get(d, "stationary_se"), "a02") : NAN;
-    printf("a02: paper (main text, Fig. 3 maximum) ~ %.1f | this project's DSMC before (brief) "
-           "%.2f +- %.2f | DSMC now %.4f +- %.4f | GS %.4f\n",
-           paper, dsmc_before, dsmc_before_se, ds, dse, have_gs ? gs.a02 : NAN);
+    double ds = dm ? num(json_object_get(dm, "stationary"), "a02") : NAN,
+           dse = dm ? num(json_object_get(dm, "stationary_se"), "a02") : NAN;
+    printf("a02: the paper states ~ %.1f (its maximum near this beta) | this project's DSMC before "
+           "(brief): %.2f +- %.2f | measured now: DSMC %.4f +- %.4f",
+           paper, dsmc_before, dsmc_before_se, num(json_object_get(d, "stationary"), "a02"),
+           num(json_object_get(d, "stationary_se"), "a02"));
+    if (dl)
+        printf(" (same window as MD: %.4f +- %.4f)", ds, dse);
+    printf(" | GS %.4f\n", have_gs ? gs.a02 : NAN);
     for (int i = 0; i < 2; i++) {
         if (!m[i])
             continue;
@@ -511,12 +512,14 @@ static void peak(double alpha, double beta, double paper, double dsmc_before, do
     }
     if (m[0] && m[1])
         z_row("MD phi=0.005 - MD phi=0.02", m[0], m[1]);
-    for (int i = 0; i < 2 && d; i++)
+    for (int i = 0; i < 2 && dm; i++)
         if (m[i]) {
             char l[48];
-            snprintf(l, sizeof l, "MD phi=%g - DSMC", phis[i]);
-            z_row(l, m[i], d);
+            snprintf(l, sizeof l, "MD phi=%g - DSMC%s", phis[i], dl ? " (same window)" : "");
+            z_row(l, m[i], dm);
         }
+    if (dl && d)
+        z_row("DSMC same window - DSMC 3 GS N_r", dl, d);
     for (int i = 0; i < 2; i++)
         if (m[i]) {
             char l[32];
@@ -524,9 +527,9 @@ static void peak(double alpha, double beta, double paper, double dsmc_before, do
             md_report(m[i], l);
         }
     if (d)
-        printf("  DSMC: %.3g collisions/s, wall %.1f s\n", num(d, "collisions_per_second"),
-               num(d, "wall_seconds"));
-    json_decref(m[0]), json_decref(m[1]), json_decref(d);
+        printf("  DSMC: %.3g collisions/s, wall %.1f s (3 GS N_r)\n",
+               num(d, "collisions_per_second"), num(d, "wall_seconds"));
+    json_decref(m[0]), json_decref(m[1]), json_decref(d), json_decref(dl);
 }
 
 int main(int argc, char **argv)
@@ -559,10 +562,10 @@ int main(int argc, char **argv)
         fflush(stdout);
     }
     if (all || strcmp(part, "peak") == 0) {
-        peak(0.9, -0.78, 3.0, 1.97, 0.04);
+        peak(0.9, -0.78, 3.0, 1.97, 0.04, INFINITY);
         printf("[peak 0.9 done at %.0f s]\n", now() - t0);
         fflush(stdout);
-        peak(0.7, -0.58, 1.5, 1.13, 0.02);
+        peak(0.7, -0.58, 1.5, 1.13, 0.02, INFINITY);
         printf("[part peak done at %.0f s]\n", now() - t0);
     }
     printf("\nvalidate_md: total wall %.0f s\n", now() - t0);

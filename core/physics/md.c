@@ -634,11 +634,20 @@ void rg_md_homogeneity(const rg_md_system *sys, double *flow_excess, double *den
             total += sys->p[i].v[d] * sys->p[i].v[d];
         }
     }
+    /* Relative to the mean velocity, so that a drift of the whole box is no flow. */
+    double u[3] = {0, 0, 0};
+    for (size_t c = 0; c < C; c++)
+        for (int d = 0; d < 3; d++)
+            u[d] += acc[4 * c + 1 + d];
+    for (int d = 0; d < 3; d++)
+        u[d] /= (double)sys->n;
+    total -= (double)sys->n * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
     double flow = 0.0, mean = (double)sys->n / (double)C, var = 0.0;
     for (size_t c = 0; c < C; c++) {
         const double *a = acc + 4 * c;
         if (a[0] > 0)
-            flow += (a[1] * a[1] + a[2] * a[2] + a[3] * a[3]) / a[0];
+            for (int d = 0; d < 3; d++)
+                flow += (a[1 + d] - a[0] * u[d]) * (a[1 + d] - a[0] * u[d]) / a[0];
         var += (a[0] - mean) * (a[0] - mean);
     }
     free(acc);
