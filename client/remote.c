@@ -1,4 +1,4 @@
-/* remote.c — the commands over roughgasd's HTTP API (docs/DESIGN.md §3):
+/* remote.c — the commands over roughgasd's HTTP API (docs/DESIGN.md, "Jobs, documents and the API contract"):
  *
  *   submit  [--wait] (--name value … | -)       POST /v1/jobs
  *   status  ID                                    GET  /v1/jobs/ID

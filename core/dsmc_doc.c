@@ -1,4 +1,4 @@
-/* dsmc_doc.c — the DSMC job's result document (docs/DESIGN.md §3 and §4.2).
+/* dsmc_doc.c — the DSMC job's result document (docs/DESIGN.md, "The result document" and "DSMC").
  *
  * Runs the replicas of core/physics/dsmc_*.c on the job's grid and adds to the document:
  *   "stationary", "stationary_se"   time averages over the window (θ and the four cumulants);

@@ -1,4 +1,4 @@
-/* gs_doc.c — the theory job's result document (docs/DESIGN.md §3, the API contract):
+/* gs_doc.c — the theory job's result document (docs/DESIGN.md, "Jobs, documents and the API contract", the API contract):
  * theta_maxwell, stationary, eigenvalues, relaxation, curves and distributions, computed by the
  * GS theory of gs.c with one workspace per job.
  *

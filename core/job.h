@@ -1,7 +1,7 @@
 /* job.h — running a job and its result document.
  *
  * rg_job_run is the one entry point that `roughgas run --local`, the daemon's workers and batch
- * scripts share: it dispatches on the kind and returns the result document (docs/DESIGN.md §3, the
+ * scripts share: it dispatches on the kind and returns the result document (docs/DESIGN.md, "Jobs, documents and the API contract", the
  * API contract) as a jansson object:
  *   {"kind", "params" (normalized), "engine_version", … engine fields …}
  * The engines add their own fields to the document (see rg_theory_fill, rg_dsmc_fill). */

@@ -1,4 +1,4 @@
-/* http.c — the routes of the API (docs/DESIGN.md §3) over libmicrohttpd.
+/* http.c — the routes of the API (docs/DESIGN.md, "Jobs, documents and the API contract") over libmicrohttpd.
  *
  * MHD runs a pool of threads (internal polling, epoll where available); each request is
  * answered from the store and never runs a job. Bodies go into an rg_buf capped at 1 MiB: an

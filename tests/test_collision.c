@@ -1,5 +1,5 @@
 /* test_collision.c — the collision rule (core/physics/collision.h) against the exact identities of
- * docs/DESIGN.md §2, over random pre-collision states, unit vectors and coefficients:
+ * docs/DESIGN.md, "Physics conventions", over random pre-collision states, unit vectors and coefficients:
  *   σ̂·g' = −α σ̂·g;  g_ct' = −β g_ct;  v₁'+v₂' = v₁+v₂;  ω₁'−ω₁ = ω₂'−ω₂;
  *   energy ½v² + (κ/8)ω² conserved for α = 1, β = ±1, and in general the loss
  *   ΔE = −¼[(1−α²)(g·σ̂)² + κ/(1+κ)(1−β²)|g_ct|²] (reduced mass ½), never a gain;

@@ -1,4 +1,4 @@
-/* collision.h — the binary collision rule of inelastic rough hard spheres (docs/DESIGN.md §2;
+/* collision.h — the binary collision rule of inelastic rough hard spheres (docs/DESIGN.md, "Physics conventions";
  * supplement Eqs. 25b–27b in unreduced form), the one place it is written down. DSMC uses it
  * now and event-driven MD will use it later.
  *

@@ -1,5 +1,5 @@
 /* dsmc.h — direct simulation Monte Carlo of the homogeneous Boltzmann–Enskog equation for
- * inelastic rough hard spheres (docs/DESIGN.md §2 and §4.2).
+ * inelastic rough hard spheres (docs/DESIGN.md, "Physics conventions" and "DSMC").
  *
  * One homogeneous cell of n particles in which every pair can collide at the rate of the kernel
  * Θ(g·σ̂)(g·σ̂), i.e. at a rate ∝ |g| once σ̂ is drawn from the (ĝ·σ̂)-weighted hemisphere.

@@ -162,7 +162,7 @@ static double lane_total(const double x[RG_RNG_LANES])
  * present state: over the stretch since the last update each candidate adds 1/g_max with
  * g_max = 2W/n, the majorant of the uniform-pair scheme with the same acceptance per candidate
  * (dsmc.h); dτ per unit of that sum is (4/√π) √T_t / n (the candidates form a Poisson process of
- * rate n²πσ²χ g_max/(2V), against ν = 2nσ²χ√(πT_t), docs/DESIGN.md §2 "Time"); √T_t is taken as the
+ * rate n²πσ²χ g_max/(2V), against ν = 2nσ²χ√(πT_t), docs/DESIGN.md, "Time: N and τ"); √T_t is taken as the
  * logarithmic mean of its values at the two updates, exact for an exponential decay. */
 void dsmc_advance_tau(rg_dsmc_system *sys, double T_t)
 {

@@ -236,7 +236,7 @@ rg_status rg_gs_stationary(double alpha, double beta, double kappa, rg_gs_state 
 /* ------------------------------------------------------------------------------------------
  * Workspace and the ODE system in N.
  * y = (ln theta, ln(1+a20), ln(1+a02), ln(1+a11), ln(1+a11+5a00/2), tau);
- * dy/dN = (dy/dtau) / (1 - a20/16) and dtau/dN = 1/(1 - a20/16) (docs/DESIGN.md §2).
+ * dy/dN = (dy/dtau) / (1 - a20/16) and dtau/dN = 1/(1 - a20/16) (docs/DESIGN.md, "Physics conventions").
  * ------------------------------------------------------------------------------------------ */
 #define ODE_DIM (RG_GS_DIM + 1)
 

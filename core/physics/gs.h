@@ -5,7 +5,7 @@
  * The state is the temperature ratio theta = T_r/T_t and the four fourth-degree cumulants
  * a20, a02, a11, a00_1 (paper Eq. 7). Reduced time tau is the GS equations' own time
  * (d tau = nu dt, nu = 2 n sigma^2 chi sqrt(pi T_t/m)); N is collisions per particle
- * (docs/DESIGN.md §2) with dN/dtau = 1 - a20/16. Everything a caller sees is in N unless it says tau.
+ * (docs/DESIGN.md, "Physics conventions") with dN/dtau = 1 - a20/16. Everything a caller sees is in N unless it says tau.
  *
  * Smooth spheres (beta = -1, beta~ = 0) are a special case with a stationary point of the
  * cumulants but none of theta: every theta- and a02-dependent term of the moments carries a

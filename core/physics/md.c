@@ -503,7 +503,7 @@ rg_status rg_md_system_init(rg_md_system *sys, double alpha, double beta, double
         sys->count[i] = 0;
     }
     sys->now = 0.0;
-    sys->tau_b = sys->tau_b_tail = 0.0;
+    sys->tau_b = 0.0;
     sys->collisions = sys->events = sys->tc_collisions = 0;
     sys->tc_since = sys->coll_since = 0;
     sys->scale_exp = sys->scale_exp_w = 0;

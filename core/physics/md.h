@@ -1,6 +1,6 @@
 /* md.h — event-driven molecular dynamics (EDMD) of inelastic rough hard spheres in a periodic
  * cubic box: the paper's third method, which checks the molecular chaos that the Boltzmann–
- * Enskog equation (GS theory, DSMC) assumes (docs/DESIGN.md §4.3).
+ * Enskog equation (GS theory, DSMC) assumes (docs/DESIGN.md, "Event-driven MD").
  *
  * n spheres of diameter σ = 1 and mass 1 at packing fraction φ = nπ/(6L³). Between collisions
  * they fly freely; a collision applies the one collision rule of collision.h at contact, with
@@ -67,7 +67,6 @@ typedef struct {
     double tc;               /* the TC model's t_c */
     double sum_v2;           /* Σ|v|², kept current at every collision */
     double tau_b;            /* ∫ 2n√(πT_t) dt (T_t = sum_v2/(3n), u = 0) */
-    double tau_b_tail;       /* τ_B at the last maintenance (summed in pieces for precision) */
     uint64_t collisions, events, tc_collisions;
     uint64_t tc_since, coll_since; /* over the current maintenance interval (collapse test) */
     int scale_exp, scale_exp_w;

@@ -1,4 +1,4 @@
-/* moments.h — the estimators of a particle sample (docs/DESIGN.md §2; paper Eq. 7).
+/* moments.h — the estimators of a particle sample (docs/DESIGN.md, "Physics conventions"; paper Eq. 7).
  *
  * From velocities v and angular velocities ω (units m = 1, σ = 1, I = κ/4):
  *   T_t = ⅓⟨(v−u)²⟩, T_r = (I/3)⟨ω²⟩, θ = T_r/T_t, c = (v−u)/√(2T_t), w = ω/√(2T_r/I),
