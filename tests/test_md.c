@@ -35,7 +35,7 @@ static double energy(const rg_md_system *s)
     for (int64_t i = 0; i < s->n; i++)
         for (int d = 0; d < 3; d++)
             e += 0.5 * s->p[i].v[d] * s->p[i].v[d] +
-                 s->coeffs.kappa / 8.0 * s->p[i].w[d] * s->p[i].w[d];
+                 s->coeffs.kappa / 8.0 * s->b[i].w[d] * s->b[i].w[d];
     return ldexp(e, -2 * s->scale_exp);
 }
 

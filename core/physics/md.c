@@ -11,10 +11,11 @@
 
 /* ---------------------------------------------------------------- memory */
 
-/* The layout the cache-line arguments of md.h rely on (and the moments' stride in doubles). */
-_Static_assert(sizeof(rg_md_particle) == 96 && sizeof(rg_md_particle) % sizeof(double) == 0,
-               "rg_md_particle: 96 bytes, the hot 64 first");
-_Static_assert(sizeof(rg_md_event) == 64, "rg_md_event: one cache line");
+/* The layout the cache-line arguments of md.h rely on, and the moments' common stride. */
+_Static_assert(sizeof(rg_md_particle) == 64 && sizeof(rg_md_body) == 64 &&
+                   sizeof(rg_md_qentry) == 16,
+               "md records: 64, 64 and 16 bytes");
+#define MD_STRIDE (sizeof(rg_md_particle) / sizeof(double)) /* v and w, in doubles */
 
 rg_status rg_md_system_alloc(rg_md_system *sys, int64_t n, double phi, rg_error *err)
 {
@@ -45,22 +46,34 @@ rg_status rg_md_system_alloc(rg_md_system *sys, int64_t n, double phi, rg_error 
     sys->nc = nc;
     sys->cell = sys->L / nc;
     sys->inv_cell = 1.0 / sys->cell;
+    /* The bitmap's rows: nc + 2 bits (a copy of the last cell before the first and of the first
+     * after the last, so that a cell and its two periodic neighbours along x are 3 adjacent
+     * bits), and a spare byte for the 2-byte read of any 3 of them. */
+    sys->occ_shift = 0;
+    while (((size_t)1 << sys->occ_shift) < ((size_t)nc + 2 + 7) / 8 + 1)
+        sys->occ_shift++; /* (a power of two: a row's address is a shift) */
+    sys->occ_row = (size_t)1 << sys->occ_shift;
     size_t N = (size_t)n, C = (size_t)nc * (size_t)nc * (size_t)nc, B = 16;
+    size_t occ = ((size_t)nc * (size_t)nc * sys->occ_row + 63) / 64 * 64;
     while (B < N)
         B *= 2;
     sys->q_mask = (int64_t)B - 1;
-    size_t bytes = N * (sizeof(rg_md_event) + sizeof(rg_md_particle) + sizeof(int32_t)) +
-                   (C + B) * sizeof(int32_t);
+    size_t bytes = N * (sizeof(rg_md_particle) + sizeof(rg_md_body) + sizeof(rg_md_qentry) +
+                        sizeof(int32_t)) +
+                   (C + 1 + B) * sizeof(int32_t) + occ;
     sys->mem = aligned_alloc(64, (bytes + 63) / 64 * 64);
     if (sys->mem == NULL)
         return rg_fail(err, RG_ENOMEM, "particles", "out of memory for %lld particles",
                        (long long)n);
-    /* e first: mem is aligned to 64 bytes, a particle's event record to a cache line, and the
-     * hot first 64 bytes of a particle to one line or two halves */
-    sys->e = sys->mem;
-    sys->p = (rg_md_particle *)(void *)(sys->e + N);
-    int32_t *s = (int32_t *)(void *)(sys->p + N);
-    sys->q_heap = s, sys->head = s + N, sys->q_bucket = sys->head + C;
+    /* The records first, each array at a multiple of 64 bytes: a record never straddles a cache
+     * line. */
+    sys->p = sys->mem;
+    sys->b = (rg_md_body *)(void *)(sys->p + N);
+    sys->q = (rg_md_qentry *)(void *)(sys->b + N);
+    sys->occupied = (uint8_t *)(void *)(sys->q + N);
+    int32_t *s = (int32_t *)(void *)(sys->occupied + occ);
+    sys->q_heap = s, sys->head = s + N, sys->q_bucket = sys->head + C + 1;
+    sys->n_cells = C; /* head[C]: always −1, what a search reads for an empty cell */
     return RG_OK;
 }
 
@@ -102,29 +115,62 @@ static int32_t cell_of_pos(const rg_md_system *sys, const double *x)
     return cell_code(c[0], c[1], c[2]);
 }
 
-static void cell_insert(rg_md_system *sys, int32_t i, int32_t code)
+/* The occupancy bitmap: row (y, z) holds bit 1 + x for cell x, and the copies bit 0 (of x =
+ * nc − 1) and bit nc + 1 (of x = 0). A search reads it before the list heads: most cells of a
+ * dilute gas are empty, and the bitmap (nc³/8 bytes) stays in the first-level cache where the
+ * heads (4 bytes a cell) do not. */
+/* Row r = z·nc + y of the bitmap. */
+static inline uint8_t *occ_row(const rg_md_system *sys, size_t r)
 {
-    int32_t *head = &sys->head[cell_head(sys, code)];
+    return sys->occupied + (r << sys->occ_shift);
+}
+
+static inline void occ_bit(uint8_t *row, int bit, int on)
+{
+    uint8_t m = (uint8_t)(1u << (bit & 7));
+    row[bit >> 3] = on ? (uint8_t)(row[bit >> 3] | m) : (uint8_t)(row[bit >> 3] & ~m);
+}
+
+static inline __attribute__((always_inline)) void occ_set(rg_md_system *sys, const int *cc, int on)
+{
+    uint8_t *row = occ_row(sys, (size_t)cc[2] * (size_t)sys->nc + (size_t)cc[1]);
+    occ_bit(row, cc[0] + 1, on);
+    if (cc[0] == 0)
+        occ_bit(row, sys->nc + 1, on);
+    else if (cc[0] == sys->nc - 1)
+        occ_bit(row, 0, on);
+}
+
+/* Bits 0, 1, 2: whether cells x − 1, x, x + 1 (periodic) of the row are occupied. */
+static inline unsigned occ_triplet(const uint8_t *row, int x)
+{
+    unsigned w = (unsigned)row[x >> 3] | (unsigned)row[(x >> 3) + 1] << 8;
+    return w >> (x & 7) & 7u;
+}
+
+/* Puts i in cell cc (coordinates) at the head of its list. */
+static inline __attribute__((always_inline)) void cell_insert(rg_md_system *sys, int32_t i, const int *cc)
+{
+    int32_t code = cell_code(cc[0], cc[1], cc[2]), *head = &sys->head[cell_head(sys, code)];
     sys->p[i].cell_of = code;
-    sys->e[i].prev = -1;
     sys->p[i].next = *head;
-    if (*head >= 0)
-        sys->e[*head].prev = i;
+    if (*head < 0)
+        occ_set(sys, cc, 1);
     *head = i;
 }
 
-static void cell_remove(rg_md_system *sys, int32_t i)
+/* (Singly linked: a dilute cell holds a particle or two, so finding i's predecessor costs less
+ * than keeping back links in other particles' records.) */
+static inline __attribute__((always_inline)) void cell_remove(rg_md_system *sys, int32_t i, const int *cc)
 {
-    if (sys->e[i].prev >= 0)
-        sys->p[sys->e[i].prev].next = sys->p[i].next;
-    else
-        sys->head[cell_head(sys, sys->p[i].cell_of)] = sys->p[i].next;
-    if (sys->p[i].next >= 0)
-        sys->e[sys->p[i].next].prev = sys->e[i].prev;
+    int32_t *head = &sys->head[cell_head(sys, sys->p[i].cell_of)], *link = head;
+    while (*link != i)
+        link = &sys->p[*link].next;
+    *link = sys->p[i].next;
+    if (*head < 0)
+        occ_set(sys, cc, 0);
 }
 
-/* The list heads of the cells at offsets −1, 0, +1 along each axis from cell cc, periodic:
- * cell (a, b, c) of the 27 has its head at z[c] + y[b] + x[a]. */
 /* Along axis d (its stride mul in the heads): the rows at c − 1, c, c + 1, periodic. */
 static inline void axis_rows(const rg_md_system *sys, int c, size_t mul, size_t *out)
 {
@@ -132,20 +178,76 @@ static inline void axis_rows(const rg_md_system *sys, int c, size_t mul, size_t 
     out[0] = (size_t)lo * mul, out[1] = (size_t)c * mul, out[2] = (size_t)hi * mul;
 }
 
-static void neighbour_rows(const rg_md_system *sys, const int *cc, size_t *x, size_t *y,
-                           size_t *z)
+/* The first particles of the occupied cells among those at x offsets −1, 0, +1 from cc[0] in
+ * row r = z·nc + y, appended to first[m…]; the new count. Their records' loads are started
+ * here, together, so that the scan does not wait for them one after another. */
+static inline int row_firsts(const rg_md_system *sys, size_t r, const size_t *xs, int x,
+                             int32_t *first, int m)
 {
+    unsigned bits = occ_triplet(occ_row(sys, r), x);
+    const int32_t *head = sys->head;
     size_t nc = (size_t)sys->nc;
+    for (int a = 0; a < 3; a++) { /* (without branches: which cells are empty is random) */
+        size_t on = bits >> a & 1;
+        first[m] = head[((r * nc + xs[a]) & -on) | (sys->n_cells & (on - 1))];
+        m += (int)on;
+    }
+    return m;
+}
+
+/* The first particles of the occupied cells among the 27 around cc (z outer, x inner), into
+ * first[]; their count. */
+static inline int neighbour_firsts(const rg_md_system *sys, const int *cc, int32_t *first)
+{
+    size_t nc = (size_t)sys->nc, xs[3], ys[3], zs[3];
+    axis_rows(sys, cc[0], 1, xs);
+    axis_rows(sys, cc[1], 1, ys);
+    axis_rows(sys, cc[2], nc, zs);
+    int m = 0;
+    for (int c = 0; c < 3; c++)
+        for (int b = 0; b < 3; b++)
+            m = row_firsts(sys, zs[c] + ys[b], xs, cc[0], first, m);
+    return m;
+}
+
+/* The same for the 9 cells of the face ahead of cc after a crossing through wall dir: offset
+ * +1 (or −1) along its axis, every offset along the two others. */
+static inline int face_firsts(const rg_md_system *sys, const int *cc, int dir, int32_t *first)
+{
+    int m = 0, axis = dir >> 1, up = dir & 1, nc = sys->nc;
+    int f = up ? (cc[axis] == nc - 1 ? 0 : cc[axis] + 1) : (cc[axis] == 0 ? nc - 1 : cc[axis] - 1);
+    size_t xs[3], ys[3], zs[3];
+    axis_rows(sys, cc[1], 1, ys);
+    axis_rows(sys, cc[2], (size_t)nc, zs);
+    if (axis == 0) { /* single cells at x = f, y outer */
+        for (int b = 0; b < 3; b++)
+            for (int c = 0; c < 3; c++) {
+                size_t r = zs[c] + ys[b];
+                size_t on = occ_row(sys, r)[(f + 1) >> 3] >> ((f + 1) & 7) & 1;
+                first[m] = sys->head[((r * (size_t)nc + (size_t)f) & -on) |
+                                     (sys->n_cells & (on - 1))];
+                m += (int)on;
+            }
+        return m;
+    }
+    axis_rows(sys, cc[0], 1, xs);
+    if (axis == 1)
+        for (int c = 0; c < 3; c++)
+            m = row_firsts(sys, zs[c] + (size_t)f, xs, cc[0], first, m);
+    else
+        for (int b = 0; b < 3; b++)
+            m = row_firsts(sys, (size_t)f * (size_t)nc + ys[b], xs, cc[0], first, m);
+    return m;
+}
+
+/* The list heads of the 27 cells around cell cc, z outer, x inner (the slow paths: placement,
+ * checks). */
+static void neighbour_cells(const rg_md_system *sys, const int *cc, size_t *h)
+{
+    size_t nc = (size_t)sys->nc, x[3], y[3], z[3];
     axis_rows(sys, cc[0], 1, x);
     axis_rows(sys, cc[1], nc, y);
     axis_rows(sys, cc[2], nc * nc, z);
-}
-
-/* The list heads of the 27 cells around cell cc, z outer, x inner. */
-static inline void neighbour_cells(const rg_md_system *sys, const int *cc, size_t *h)
-{
-    size_t x[3], y[3], z[3];
-    neighbour_rows(sys, cc, x, y, z);
     for (int c = 0; c < 3; c++)
         for (int b = 0; b < 3; b++) {
             size_t zy = z[c] + y[b];
@@ -196,13 +298,13 @@ static void advance(rg_md_system *sys, int32_t i, double t)
  * heap over all particles, at O(1) per event instead of O(log n). w is set at every rebuild so
  * that a bucket holds a few events. */
 
-#define Q_IN_HEAP (-2)  /* q_next of a particle in the current heap (q_prev: its position) */
+#define Q_IN_HEAP (-2)  /* q_next of a particle in the current heap (q_pos: its position) */
 #define Q_NONE (-3)     /* q_next of a particle with no event (ev_t = ∞) */
 #define Q_FAR 0x1p60    /* bucket of events too far to count (rebuilt before they matter) */
 
 static int earlier(const rg_md_system *sys, int32_t a, int32_t b)
 {
-    return sys->e[a].ev_t < sys->e[b].ev_t || (sys->e[a].ev_t == sys->e[b].ev_t && a < b);
+    return sys->q[a].ev_t < sys->q[b].ev_t || (sys->q[a].ev_t == sys->q[b].ev_t && a < b);
 }
 
 static int64_t bucket_k(const rg_md_system *sys, double t)
@@ -214,7 +316,7 @@ static int64_t bucket_k(const rg_md_system *sys, double t)
 static void heap_put(rg_md_system *sys, int64_t k, int32_t i)
 {
     sys->q_heap[k] = i;
-    sys->e[i].q_prev = (int32_t)k;
+    sys->q[i].q_pos = (int32_t)k;
 }
 
 /* Moves the heap entry i at position k up or down to its place. */
@@ -239,68 +341,67 @@ static void heap_place(rg_md_system *sys, int64_t k, int32_t i)
     heap_put(sys, k, i);
 }
 
-/* Takes i out of the queue (before its ev_t changes). */
-static void queue_remove(rg_md_system *sys, int32_t i)
+/* Takes i out of the queue (before its ev_t changes). The bucket lists are singly linked: a
+ * bucket holds about two events, and most removals are of the heap's top. */
+static inline __attribute__((always_inline)) void queue_remove(rg_md_system *sys, int32_t i)
 {
-    int32_t nx = sys->e[i].q_next, pv = sys->e[i].q_prev;
+    int32_t nx = sys->q[i].q_next;
     if (nx == Q_NONE)
         return;
     if (nx == Q_IN_HEAP) {
         int32_t last = sys->q_heap[--sys->q_heap_n];
         if (last != i)
-            heap_place(sys, pv, last);
+            heap_place(sys, sys->q[i].q_pos, last);
     } else {
-        if (pv >= 0)
-            sys->e[pv].q_next = nx;
-        else
-            sys->q_bucket[bucket_k(sys, sys->e[i].ev_t) & sys->q_mask] = nx;
-        if (nx >= 0)
-            sys->e[nx].q_prev = pv;
+        int32_t *link = &sys->q_bucket[bucket_k(sys, sys->q[i].ev_t) & sys->q_mask];
+        while (*link != i)
+            link = &sys->q[*link].q_next;
+        *link = nx;
     }
-    sys->e[i].q_next = Q_NONE;
+    sys->q[i].q_next = Q_NONE;
     sys->q_count--;
 }
 
 /* Puts i in the queue by its ev_t. */
-static void queue_insert(rg_md_system *sys, int32_t i)
+static inline __attribute__((always_inline)) void queue_insert(rg_md_system *sys, int32_t i)
 {
-    double t = sys->e[i].ev_t;
+    double t = sys->q[i].ev_t;
     if (!(t < INFINITY)) {
-        sys->e[i].q_next = Q_NONE;
+        sys->q[i].q_next = Q_NONE;
         return;
     }
     sys->q_count++;
     int64_t k = bucket_k(sys, t);
     if (k <= sys->q_kc) {
-        sys->e[i].q_next = Q_IN_HEAP;
+        sys->q[i].q_next = Q_IN_HEAP;
         heap_place(sys, sys->q_heap_n++, i);
         return;
     }
     int32_t *head = &sys->q_bucket[k & sys->q_mask];
-    sys->e[i].q_prev = -1;
-    sys->e[i].q_next = *head;
-    if (*head >= 0)
-        sys->e[*head].q_prev = i;
+    sys->q[i].q_next = *head;
     *head = i;
 }
 
 /* Moves the events of bucket kc from its list into the (empty) heap. */
 static void queue_load(rg_md_system *sys)
 {
-    int32_t *head = &sys->q_bucket[sys->q_kc & sys->q_mask];
-    for (int32_t i = *head, nx; i >= 0; i = nx) {
-        nx = sys->e[i].q_next;
-        if (bucket_k(sys, sys->e[i].ev_t) != sys->q_kc)
-            continue; /* a later year's */
-        int32_t pv = sys->e[i].q_prev;
-        if (pv >= 0)
-            sys->e[pv].q_next = nx;
-        else
-            *head = nx;
-        if (nx >= 0)
-            sys->e[nx].q_prev = pv;
-        sys->e[i].q_next = Q_IN_HEAP;
+    int32_t *link = &sys->q_bucket[sys->q_kc & sys->q_mask];
+    for (int32_t i = *link; i >= 0; i = *link) {
+        if (bucket_k(sys, sys->q[i].ev_t) != sys->q_kc) {
+            link = &sys->q[i].q_next; /* a later year's */
+            continue;
+        }
+        *link = sys->q[i].q_next;
+        sys->q[i].q_next = Q_IN_HEAP;
         heap_place(sys, sys->q_heap_n++, i);
+        int32_t k = sys->b[i].coll_partner; /* (its count is read at the event) */
+        if (k >= 0)
+            __builtin_prefetch(&sys->b[k]);
+    }
+    /* The next bucket's particles are what the events after these read first. */
+    for (int32_t i = sys->q_bucket[(sys->q_kc + 1) & sys->q_mask]; i >= 0; i = sys->q[i].q_next) {
+        __builtin_prefetch(&sys->p[i]);
+        __builtin_prefetch(&sys->b[i]);
     }
 }
 
@@ -315,8 +416,8 @@ static int32_t queue_top(rg_md_system *sys)
             /* A whole year of empty buckets: jump to the earliest listed bucket. */
             int64_t kmin = INT64_MAX;
             for (int32_t i = 0; i < sys->n; i++)
-                if (sys->e[i].q_next != Q_NONE) {
-                    int64_t k = bucket_k(sys, sys->e[i].ev_t);
+                if (sys->q[i].q_next != Q_NONE) {
+                    int64_t k = bucket_k(sys, sys->q[i].ev_t);
                     kmin = k < kmin ? k : kmin;
                 }
             sys->q_kc = kmin;
@@ -337,8 +438,8 @@ static void queue_rebuild(rg_md_system *sys)
     double sum = 0.0;
     int64_t m = 0;
     for (int32_t i = 0; i < sys->n; i++)
-        if (sys->e[i].ev_t < INFINITY)
-            sum += sys->e[i].ev_t - sys->now, m++;
+        if (sys->q[i].ev_t < INFINITY)
+            sum += sys->q[i].ev_t - sys->now, m++;
     double D = m > 0 ? sum / (double)m : 0.0;
     double w = 2.0 * D / (double)(sys->q_mask + 1);
     sys->q_inv_w = w > 0.0 && isfinite(w) ? 1.0 / w : 1.0;
@@ -353,32 +454,37 @@ static void queue_rebuild(rg_md_system *sys)
 
 /* ---------------------------------------------------------------- events */
 
-/* The time from now until particle b and a sphere at xi with velocity vi touch while
- * approaching, or INFINITY. An overlapping pair that approaches collides at once (rounding after
- * a collision must not let two spheres pass through each other). Inline, the receding half
- * leaving after the dot product: this is the inner loop. */
-static inline __attribute__((always_inline)) double
-pair_time(const rg_md_system *sys, const double *xi, const double *vi, const rg_md_particle *b,
-          int wrap)
+/* The separation b − xi now and the relative velocity b − vi of particle b and a sphere at xi
+ * with velocity vi; with `wrap`, the minimum image (without branches: x − L or x + L by a
+ * multiple of L that is 0 or 1, the same bits as the tests). Inline: this is the inner loop. */
+static inline __attribute__((always_inline)) void
+pair_state(const rg_md_system *sys, const double *xi, const double *vi, const rg_md_particle *b,
+           int wrap, double *x, double *u)
 {
     double dt = sys->now - b->t;
     /* (written out per component: the compiler at -O2 leaves a loop of three as a loop) */
-    double x = b->r[0] + b->v[0] * dt - xi[0], y = b->r[1] + b->v[1] * dt - xi[1],
-           z = b->r[2] + b->v[2] * dt - xi[2];
-    if (wrap) { /* the minimum image */
+    x[0] = b->r[0] + b->v[0] * dt - xi[0];
+    x[1] = b->r[1] + b->v[1] * dt - xi[1];
+    x[2] = b->r[2] + b->v[2] * dt - xi[2];
+    if (wrap) {
         double L = sys->L, h = sys->half_L;
-        x = x > h ? x - L : x < -h ? x + L : x;
-        y = y > h ? y - L : y < -h ? y + L : y;
-        z = z > h ? z - L : z < -h ? z + L : z;
+        x[0] += (double)(x[0] < -h) * L - (double)(x[0] > h) * L;
+        x[1] += (double)(x[1] < -h) * L - (double)(x[1] > h) * L;
+        x[2] += (double)(x[2] < -h) * L - (double)(x[2] > h) * L;
     }
-    double u = b->v[0] - vi[0], v = b->v[1] - vi[1], w = b->v[2] - vi[2];
-    double bb = x * u + y * v + z * w;
-    if (bb >= 0.0)
-        return INFINITY; /* receding */
-    double r2 = x * x + y * y + z * z;
+    u[0] = b->v[0] - vi[0], u[1] = b->v[1] - vi[1], u[2] = b->v[2] - vi[2];
+}
+
+/* The time from now until the pair (x, u) of pair_state touches while approaching (x·u < 0, the
+ * caller's test), or INFINITY. An overlapping pair that approaches collides at once (rounding
+ * after a collision must not let two spheres pass through each other). */
+static inline __attribute__((always_inline)) double contact_time(const double *x, const double *u)
+{
+    double bb = x[0] * u[0] + x[1] * u[1] + x[2] * u[2];
+    double r2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
     if (r2 <= 1.0)
         return 0.0;
-    double v2 = u * u + v * v + w * w;
+    double v2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
     double disc = bb * bb - v2 * (r2 - 1.0);
     if (disc < 0.0)
         return INFINITY;
@@ -386,50 +492,78 @@ pair_time(const rg_md_system *sys, const double *xi, const double *vi, const rg_
     return (r2 - 1.0) / (sqrt(disc) - bb);
 }
 
-/* The earliest collision of i (at xi now) with the particles of the m cells whose lists start
- * at head[h[0..m-1]], into best, partner (one call a search: most cells are empty). */
+/* The earliest collision of i (at xi now) with the particles of the m cell lists that start at
+ * first[0..m-1], into best, partner. In two passes: the first keeps, without a branch, the
+ * particles that approach i (about half, at random: a branch would be mispredicted every other
+ * time), the second solves for their contact. (i itself, in its own cell, neither approaches
+ * nor recedes: x = u = 0.) */
+#define MD_NEAR 32
 static inline __attribute__((always_inline)) void
-scan_cells_with(const rg_md_system *sys, int32_t i, const double *xi, const size_t *h, int m,
+contacts(const rg_md_system *sys, int32_t i, const double *xi, const double *vi,
+         const int32_t *near, int k, double *bt, int32_t *bp, int wrap)
+{
+    for (int q = 0; q < k; q++) {
+        int32_t n = near[q];
+        if (n == i)
+            continue;
+        double x[3], u[3];
+        pair_state(sys, xi, vi, &sys->p[n], wrap, x, u);
+        double dt = contact_time(x, u);
+        if (dt < *bt)
+            *bt = dt, *bp = n;
+    }
+}
+
+static inline __attribute__((always_inline)) void
+scan_lists_with(const rg_md_system *sys, int32_t i, const double *xi, const int32_t *first, int m,
                 double *best, int32_t *partner, int wrap)
 {
     const double *vi = sys->p[i].v;
     double bt = *best;
-    int32_t bp = *partner;
+    int32_t bp = *partner, near[MD_NEAR];
     for (int c = 0; c < m; c++)
-        for (int32_t j = sys->head[h[c]]; j >= 0; j = sys->p[j].next) {
-            if (j == i)
-                continue;
-            double dt = pair_time(sys, xi, vi, &sys->p[j], wrap);
-            if (dt < bt)
-                bt = dt, bp = j;
+        __builtin_prefetch(&sys->p[first[c]]);
+    int k = 0;
+    for (int c = 0; c < m; c++)
+        for (int32_t j = first[c]; j >= 0; j = sys->p[j].next) {
+            double x[3], u[3];
+            pair_state(sys, xi, vi, &sys->p[j], wrap, x, u);
+            near[k] = j;
+            k += x[0] * u[0] + x[1] * u[1] + x[2] * u[2] < 0.0;
+            if (k == MD_NEAR) { /* (a crowd: solve those so far) */
+                contacts(sys, i, xi, vi, near, k, &bt, &bp, wrap);
+                k = 0;
+            }
         }
+    contacts(sys, i, xi, vi, near, k, &bt, &bp, wrap);
     *best = bt, *partner = bp;
 }
 
 /* The same, from a cell cc whose neighbours may lie across the box's walls (minimum images), or
  * not: with nc ≥ 5 and cc one cell away from every wall, every pair is nearer than L/2 along
  * each axis and the minimum image is the pair itself (the same bits, without the tests). */
-static void scan_cells(const rg_md_system *sys, int32_t i, const double *xi, const int *cc,
-                       const size_t *h, int m, double *best, int32_t *partner)
+static inline __attribute__((always_inline)) void scan_lists(const rg_md_system *sys, int32_t i, const double *xi, const int *cc,
+                       const int32_t *first, int m, double *best, int32_t *partner)
 {
     int nc = sys->nc;
     if (nc >= 5 && cc[0] > 0 && cc[0] < nc - 1 && cc[1] > 0 && cc[1] < nc - 1 && cc[2] > 0 &&
         cc[2] < nc - 1)
-        scan_cells_with(sys, i, xi, h, m, best, partner, 0);
+        scan_lists_with(sys, i, xi, first, m, best, partner, 0);
     else
-        scan_cells_with(sys, i, xi, h, m, best, partner, 1);
+        scan_lists_with(sys, i, xi, first, m, best, partner, 1);
 }
 
-/* Particle i's event from its earliest collision and crossing; updates its heap entry. */
-static void set_event(rg_md_system *sys, int32_t i)
+/* Particle i's event from its earliest collision and crossing; updates its queue entry. */
+static inline __attribute__((always_inline)) void set_event(rg_md_system *sys, int32_t i)
 {
     queue_remove(sys, i);
-    sys->e[i].ev_t = sys->e[i].coll_t < sys->e[i].cross_t ? sys->e[i].coll_t : sys->e[i].cross_t;
+    const rg_md_body *b = &sys->b[i];
+    sys->q[i].ev_t = b->coll_t < b->cross_t ? b->coll_t : b->cross_t;
     queue_insert(sys, i);
 }
 
 /* When i (at xi now, in cell cc) leaves its cell: the first wall it reaches. */
-static void schedule_crossing(rg_md_system *sys, int32_t i, const double *xi, const int *cc)
+static inline __attribute__((always_inline)) void schedule_crossing(rg_md_system *sys, int32_t i, const double *xi, const int *cc)
 {
     double best = INFINITY;
     int dir = 0;
@@ -443,8 +577,8 @@ static void schedule_crossing(rg_md_system *sys, int32_t i, const double *xi, co
         if (dt < best)
             best = dt, dir = 2 * d + (vd > 0.0);
     }
-    sys->e[i].cross_t = sys->now + best;
-    sys->e[i].cross_dir = (int8_t)dir;
+    sys->b[i].cross_t = sys->now + best;
+    sys->b[i].cross_dir = (int8_t)dir;
 }
 
 /* Particle i's events from now, searching all 27 cells around it (after a collision of i, or
@@ -455,15 +589,16 @@ static void schedule(rg_md_system *sys, int32_t i)
     position_at(sys, i, sys->now, xi);
     int cc[3];
     cell_coords(sys->p[i].cell_of, cc);
+    int32_t first[27];
+    int m = neighbour_firsts(sys, cc, first);
     schedule_crossing(sys, i, xi, cc);
     double best = INFINITY;
     int32_t partner = -1;
-    size_t h[27];
-    neighbour_cells(sys, cc, h);
-    scan_cells(sys, i, xi, cc, h, 27, &best, &partner);
-    sys->e[i].coll_t = sys->now + best;
-    sys->e[i].coll_partner = partner;
-    sys->e[i].coll_pcount = partner >= 0 ? sys->e[partner].count : 0;
+    scan_lists(sys, i, xi, cc, first, m, &best, &partner);
+    rg_md_body *b = &sys->b[i];
+    b->coll_t = sys->now + best;
+    b->coll_partner = partner;
+    b->coll_pcount = partner >= 0 ? sys->b[partner].count : 0;
     set_event(sys, i);
 }
 
@@ -471,38 +606,26 @@ static void schedule(rg_md_system *sys, int32_t i)
  * its partner has not collided since (i's own velocity is unchanged and no other old neighbour
  * changed without searching for i itself), so only the 9 cells that came into range are
  * searched; otherwise all 27. */
-static void schedule_after_crossing(rg_md_system *sys, int32_t i, int dir)
+static void schedule_after_crossing(rg_md_system *sys, int32_t i, int dir, const int *cc)
 {
-    int32_t k = sys->e[i].coll_partner;
-    if (k >= 0 && sys->e[i].coll_pcount != sys->e[k].count) {
+    rg_md_body *b = &sys->b[i];
+    int32_t k = b->coll_partner;
+    if (k >= 0 && b->coll_pcount != sys->b[k].count) {
         schedule(sys, i);
         return;
     }
+    int32_t first[9];
+    int m = face_firsts(sys, cc, dir, first);
     double xi[3];
     position_at(sys, i, sys->now, xi);
-    int cc[3];
-    cell_coords(sys->p[i].cell_of, cc);
     schedule_crossing(sys, i, xi, cc);
-    double best = sys->e[i].coll_t - sys->now;
+    double best = b->coll_t - sys->now;
     int32_t partner = k;
-    /* The face ahead: offset +1 (or −1) along the axis, every offset along the two others
-     * (the next axis outer); only these rows are needed. */
-    size_t nc = (size_t)sys->nc, mul[3] = {1, nc, nc * nc}, r1[3], r2[3], h[9];
-    int axis = dir >> 1, ax1 = axis == 2 ? 0 : axis + 1, ax2 = axis == 0 ? 2 : axis - 1;
-    int f = dir & 1 ? (cc[axis] == sys->nc - 1 ? 0 : cc[axis] + 1)
-                    : (cc[axis] == 0 ? sys->nc - 1 : cc[axis] - 1);
-    size_t face = (size_t)f * mul[axis];
-    axis_rows(sys, cc[ax1], mul[ax1], r1);
-    axis_rows(sys, cc[ax2], mul[ax2], r2);
-    for (int a = 0; a < 3; a++) {
-        size_t fa = face + r1[a];
-        h[3 * a] = fa + r2[0], h[3 * a + 1] = fa + r2[1], h[3 * a + 2] = fa + r2[2];
-    }
-    scan_cells(sys, i, xi, cc, h, 9, &best, &partner);
+    scan_lists(sys, i, xi, cc, first, m, &best, &partner);
     if (partner != k) {
-        sys->e[i].coll_t = sys->now + best;
-        sys->e[i].coll_partner = partner;
-        sys->e[i].coll_pcount = sys->e[partner].count;
+        b->coll_t = sys->now + best;
+        b->coll_partner = partner;
+        b->coll_pcount = sys->b[partner].count;
     }
     set_event(sys, i);
 }
@@ -512,9 +635,9 @@ static void schedule_all(rg_md_system *sys)
 {
     for (int32_t i = 0; i < sys->n; i++) {
         advance(sys, i, sys->now);
-        sys->e[i].ev_t = sys->e[i].coll_t = sys->e[i].cross_t = INFINITY;
-        sys->e[i].coll_partner = -1;
-        sys->e[i].q_next = Q_NONE;
+        sys->q[i].ev_t = sys->b[i].coll_t = sys->b[i].cross_t = INFINITY;
+        sys->b[i].coll_partner = -1;
+        sys->q[i].q_next = Q_NONE;
     }
     sys->q_count = sys->q_heap_n = 0;
     sys->q_inv_w = 0.0; /* (every event in the one bucket 0 until the rebuild) */
@@ -561,25 +684,27 @@ static void collide_pair(rg_md_system *sys, int32_t i, int32_t j)
     double before = vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2] + vj[0] * vj[0] +
                     vj[1] * vj[1] + vj[2] * vj[2];
     /* The TC model: a collision within t_c of either particle's previous one is elastic. */
-    int tc = sys->now - sys->p[i].t_last < sys->tc || sys->now - sys->p[j].t_last < sys->tc;
-    rg_collide(tc ? &sys->elastic : &sys->coeffs, s, vi, sys->p[i].w, vj, sys->p[j].w);
+    int tc = sys->now - sys->b[i].t_last < sys->tc || sys->now - sys->b[j].t_last < sys->tc;
+    rg_collide(tc ? &sys->elastic : &sys->coeffs, s, vi, sys->b[i].w, vj, sys->b[j].w);
     double after = vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2] + vj[0] * vj[0] +
                    vj[1] * vj[1] + vj[2] * vj[2];
     set_sum_v2(sys, sys->sum_v2 + (after - before));
     if (!isfinite(after))
         sys->broken = 1;
-    sys->p[i].t_last = sys->p[j].t_last = sys->now;
-    sys->e[i].count++, sys->e[j].count++;
+    sys->b[i].t_last = sys->b[j].t_last = sys->now;
+    sys->b[i].count++, sys->b[j].count++;
     sys->collisions++, sys->coll_since++;
     sys->tc_collisions += (uint64_t)tc, sys->tc_since += (uint64_t)tc;
 }
 
 /* Particle i leaves its cell through wall `dir` (2·axis + (v > 0)), wrapping at the box. */
-static void cross(rg_md_system *sys, int32_t i, int dir)
+/* Particle i leaves its cell through wall `dir` (2·axis + (v > 0)), wrapping at the box; cc
+ * becomes the new cell's coordinates. */
+static void cross(rg_md_system *sys, int32_t i, int dir, int *cc)
 {
     advance(sys, i, sys->now);
-    int cc[3];
     cell_coords(sys->p[i].cell_of, cc);
+    cell_remove(sys, i, cc);
     int d = dir / 2, up = dir % 2;
     cc[d] += up ? 1 : -1;
     if (cc[d] == sys->nc) {
@@ -589,8 +714,30 @@ static void cross(rg_md_system *sys, int32_t i, int dir)
         cc[d] = sys->nc - 1;
         sys->p[i].r[d] += sys->L;
     }
-    cell_remove(sys, i);
-    cell_insert(sys, i, cell_code(cc[0], cc[1], cc[2]));
+    cell_insert(sys, i, cc);
+}
+
+/* The particle whose event probably comes after the top's (the top's own event may change
+ * that), or -1: the second of the heap, or the first listed in the next bucket. */
+static inline int32_t queue_peek_next(const rg_md_system *sys)
+{
+    const int32_t *h = sys->q_heap;
+    if (sys->q_heap_n >= 3)
+        return earlier(sys, h[1], h[2]) ? h[1] : h[2];
+    if (sys->q_heap_n == 2)
+        return h[1];
+    return sys->q_bucket[(sys->q_kc + 1) & sys->q_mask];
+}
+
+/* Starts the loads of what the next event will read, so that they arrive while this one is
+ * processed: events follow each other in time, not in space, and each would otherwise wait
+ * for memory. */
+static inline void prefetch_event(const rg_md_system *sys, int32_t n)
+{
+    if (n < 0)
+        return;
+    __builtin_prefetch(&sys->p[n]);
+    __builtin_prefetch(&sys->b[n]);
 }
 
 void rg_md_collide(rg_md_system *sys, uint64_t count)
@@ -605,15 +752,18 @@ void rg_md_collide(rg_md_system *sys, uint64_t count)
             sys->broken = 1;
             break;
         }
-        double t = sys->e[i].ev_t;
+        prefetch_event(sys, queue_peek_next(sys));
+        double t = sys->q[i].ev_t;
         advance_clock(sys, t);
         sys->events++;
-        int32_t j = sys->e[i].coll_partner;
-        if (sys->e[i].cross_t <= sys->e[i].coll_t) {
-            int dir = sys->e[i].cross_dir;
-            cross(sys, i, dir);
-            schedule_after_crossing(sys, i, dir);
-        } else if (sys->e[i].coll_pcount != sys->e[j].count) {
+        const rg_md_body *bi = &sys->b[i];
+        int32_t j = bi->coll_partner;
+        if (bi->cross_t <= bi->coll_t) {
+            int dir = bi->cross_dir;
+            int cc[3];
+            cross(sys, i, dir, cc);
+            schedule_after_crossing(sys, i, dir, cc);
+        } else if (bi->coll_pcount != sys->b[j].count) {
             schedule(sys, i); /* the partner collided meanwhile: recompute */
         } else {
             collide_pair(sys, i, j);
@@ -652,8 +802,9 @@ rg_status rg_md_system_init(rg_md_system *sys, double alpha, double beta, double
     rg_rng g = *rng;
     int64_t n = sys->n;
     size_t C = (size_t)sys->nc * (size_t)sys->nc * (size_t)sys->nc;
-    for (size_t c = 0; c < C; c++)
+    for (size_t c = 0; c <= C; c++)
         sys->head[c] = -1;
+    memset(sys->occupied, 0, (size_t)sys->nc * (size_t)sys->nc << sys->occ_shift);
     /* Random sequential placement: each sphere at a uniform position that overlaps none placed
      * before (a few tries each well below φ = 0.3). */
     for (int32_t i = 0; i < n; i++) {
@@ -672,7 +823,9 @@ rg_status rg_md_system_init(rg_md_system *sys, double alpha, double beta, double
                     x[d] = 0.0;
             }
         } while (overlaps(sys, x));
-        cell_insert(sys, i, cell_of_pos(sys, x));
+        int cc[3];
+        cell_coords(cell_of_pos(sys, x), cc);
+        cell_insert(sys, i, cc);
     }
     /* Two-temperature Maxwellian: v ~ N(0, 1), ω ~ N(0, 4θ0/κ), then exact T_t = 1, T_r = θ0
      * and zero momentum. */
@@ -684,7 +837,7 @@ rg_status rg_md_system_init(rg_md_system *sys, double alpha, double beta, double
         rg_rng_gauss2(&g, &g6[4], &g6[5]);
         for (int d = 0; d < 3; d++) {
             sys->p[i].v[d] = g6[d];
-            sys->p[i].w[d] = g6[3 + d];
+            sys->b[i].w[d] = g6[3 + d];
             sv[d] += g6[d];
         }
     }
@@ -692,7 +845,7 @@ rg_status rg_md_system_init(rg_md_system *sys, double alpha, double beta, double
         for (int d = 0; d < 3; d++) {
             sys->p[i].v[d] -= sv[d] / (double)n;
             sv2 += sys->p[i].v[d] * sys->p[i].v[d];
-            sw2 += sys->p[i].w[d] * sys->p[i].w[d];
+            sw2 += sys->b[i].w[d] * sys->b[i].w[d];
         }
     double fv = 1.0 / sqrt(sv2 / (3.0 * (double)n)),
            fw = sqrt(theta0 / (kappa / 4.0 * sw2 / (3.0 * (double)n)));
@@ -700,14 +853,14 @@ rg_status rg_md_system_init(rg_md_system *sys, double alpha, double beta, double
     for (int64_t i = 0; i < n; i++)
         for (int d = 0; d < 3; d++) {
             sys->p[i].v[d] *= fv;
-            sys->p[i].w[d] *= fw;
+            sys->b[i].w[d] *= fw;
             s2 += sys->p[i].v[d] * sys->p[i].v[d];
         }
     set_sum_v2(sys, s2);
     for (int64_t i = 0; i < n; i++) {
         sys->p[i].t = 0.0;
-        sys->p[i].t_last = -INFINITY;
-        sys->e[i].count = 0;
+        sys->b[i].t_last = -INFINITY;
+        sys->b[i].count = 0;
     }
     sys->now = 0.0;
     sys->tau_b = 0.0;
@@ -778,11 +931,11 @@ void rg_md_maintain(rg_md_system *sys)
         for (int64_t i = 0; i < n; i++) {
             advance(sys, (int32_t)i, sys->now);
             sys->p[i].t = 0.0;
-            sys->p[i].t_last = (sys->p[i].t_last - sys->now) / f;
+            sys->b[i].t_last = (sys->b[i].t_last - sys->now) / f;
             for (int d = 0; d < 3; d++) {
                 sys->p[i].v[d] *= f;
                 if (!smooth)
-                    sys->p[i].w[d] *= f;
+                    sys->b[i].w[d] *= f;
             }
         }
         sys->now = 0.0;
@@ -805,7 +958,7 @@ void rg_md_maintain(rg_md_system *sys)
 void rg_md_measure_scaled(const rg_md_system *sys, rg_moments *m, rg_histogram *hc,
                           rg_histogram *hw)
 {
-    rg_moments_compute(sys->p[0].v, sys->p[0].w, sizeof(rg_md_particle) / sizeof(double),
+    rg_moments_compute(sys->p[0].v, sys->b[0].w, MD_STRIDE,
                        (size_t)sys->n, sys->coeffs.kappa, m, hc, hw);
     if (sys->scale_exp != sys->scale_exp_w)
         m->theta = ldexp(m->theta, 2 * (sys->scale_exp - sys->scale_exp_w));

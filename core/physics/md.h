@@ -15,6 +15,13 @@
  *     has not collided);
  *   - particles are advanced lazily (position at its own time);
  *   - an overlapping pair that approaches collides at once (stable detection after rounding).
+ * Speed (docs/DESIGN.md, "MD speed"): events come in time order, not in space, so each would wait
+ * for memory. A particle's flight, the rest of it and its queue entry are three records of 64,
+ * 64 and 16 bytes, each within a cache line; a bitmap of occupied cells (in the first-level
+ * cache) spares the list heads of empty cells; the loads of the next event's particles, and of
+ * the partners whose counts they will check, are started an event or a bucket ahead; the pair
+ * tests run in two passes so that the random approach/recede decision is not a branch. None of
+ * this changes an event: the trajectory is the same bit for bit.
  * Cooling without bound: T_t is kept within 2^±40 in the units of v by multiplying v and ω by a
  * power of two (exact) at the maintenance passes; times are then re-based and the events
  * recomputed. Inelastic collapse: the Luding–McNamara TC model — a collision of a particle
@@ -36,32 +43,36 @@
 
 #define RG_MD_TC_FRACTION 1e-6   /* t_c in units of the current mean free time */
 #define RG_MD_PHI_MAX 0.3        /* random sequential placement succeeds well below 0.38 */
-#define RG_MD_BYTES_PER_PARTICLE 178.0 /* 96 + 64-byte records, an int, 2.5 cell heads, 1 bucket */
+#define RG_MD_BYTES_PER_PARTICLE 163.0 /* 64 + 64 + 16-byte records, an int, 2.5 cells, 1 bucket */
 
-/* One particle's state, together, 96 bytes: a pair test reads the first 64 (its cell list's
- * next, r, t, v), one cache line or two halves. */
+/* A particle's flight, 64 bytes, one cache line: all that a pair test reads of its partner. */
 typedef struct {
+    double r[3], t, v[3];    /* position at its own time t, velocity */
     int32_t next;            /* the next particle in its cell's list (-1: none) */
     int32_t cell_of;         /* its cell's coordinates, 10 bits each */
-    double r[3], t, v[3];    /* position at its own time t, velocity */
-    double w[3];             /* spin */
-    double t_last;           /* the time of its last collision (TC model) */
 } rg_md_particle;
 
-/* One particle's event bookkeeping, together (64 bytes: one cache line, where an event reads
- * them). */
+/* The rest of a particle, 64 bytes, one cache line: its spin (at the same stride in doubles as
+ * v, for the moments), its collision history and its two candidate events. */
 typedef struct {
-    double ev_t;             /* its earliest event, min(coll_t, cross_t) */
+    double w[3];             /* spin */
+    double t_last;           /* the time of its last collision (TC model) */
     double coll_t;           /* its earliest collision (INFINITY: none) … */
     double cross_t;          /* when it leaves its cell … */
     int32_t coll_partner;    /* … with this partner … */
     uint32_t coll_pcount;    /* … whose count was this when it was computed */
     uint32_t count;          /* its collisions (event validity) */
-    int32_t prev;            /* the previous particle in its cell's list (-1: none) */
-    int32_t q_next, q_prev;  /* the event queue's list or heap position (md.c) */
     int8_t cross_dir;        /* … through which wall (2·axis + (v > 0)) */
-    char pad[15];
-} rg_md_event;
+    char pad[3];
+} rg_md_body;
+
+/* A particle's entry in the event queue (md.c), 16 bytes: four to a cache line, so that the
+ * queue's work reads few lines. */
+typedef struct {
+    double ev_t;             /* its earliest event, min(coll_t, cross_t) */
+    int32_t q_next;          /* the next entry of its bucket's list, or where it is (md.c) */
+    int32_t q_pos;           /* its position in the heap of the current bucket */
+} rg_md_qentry;
 
 typedef struct {
     rg_collision_coeffs coeffs, elastic; /* the job's rule, and the TC model's elastic one */
@@ -69,11 +80,16 @@ typedef struct {
     double phi, L, half_L, density; /* packing fraction, box side, L/2, number density n/L³ */
     int nc;                  /* cells per side */
     double cell, inv_cell;   /* cell side ≥ 1 */
-    rg_md_particle *p;       /* n: position (at the particle's own time t), velocity, spin */
-    rg_md_event *e;          /* n: each particle's events, a cache line each */
-    int32_t *head;           /* nc³ cell list heads */
+    rg_md_particle *p;       /* n: flight (position at the particle's own time t, velocity) */
+    rg_md_body *b;           /* n: spin, collision history, candidate events */
+    rg_md_qentry *q;         /* n: the event queue's entries */
+    int32_t *head;           /* nc³ cell list heads, and a last one always empty */
+    size_t n_cells;          /* nc³ */
+    uint8_t *occupied;       /* a bit per cell, rows padded (md.c): whether its list is empty */
+    size_t occ_row;          /* bytes per row of the bitmap, 2^occ_shift */
+    int occ_shift;
     /* The event queue (md.c): nb = q_mask + 1 buckets of width 1/q_inv_w in time, lists through
-     * e[].q_next, e[].q_prev; the current bucket q_kc's events in the heap q_heap (q_heap_n). */
+     * q[].q_next; the current bucket q_kc's events in the heap q_heap (q_heap_n). */
     int32_t *q_heap, *q_bucket;
     int64_t q_mask, q_kc, q_heap_n, q_count;
     double q_inv_w;
