@@ -46,21 +46,13 @@ rg_status rg_md_system_alloc(rg_md_system *sys, int64_t n, double phi, rg_error 
     sys->nc = nc;
     sys->cell = sys->L / nc;
     sys->inv_cell = 1.0 / sys->cell;
-    /* The bitmap's rows: nc + 2 bits (a copy of the last cell before the first and of the first
-     * after the last, so that a cell and its two periodic neighbours along x are 3 adjacent
-     * bits), and a spare byte for the 2-byte read of any 3 of them. */
-    sys->occ_shift = 0;
-    while (((size_t)1 << sys->occ_shift) < ((size_t)nc + 2 + 7) / 8 + 1)
-        sys->occ_shift++; /* (a power of two: a row's address is a shift) */
-    sys->occ_row = (size_t)1 << sys->occ_shift;
     size_t N = (size_t)n, C = (size_t)nc * (size_t)nc * (size_t)nc, B = 16;
-    size_t occ = ((size_t)nc * (size_t)nc * sys->occ_row + 63) / 64 * 64;
     while (B < N)
         B *= 2;
     sys->q_mask = (int64_t)B - 1;
     size_t bytes = N * (sizeof(rg_md_particle) + sizeof(rg_md_body) + sizeof(rg_md_qentry) +
                         sizeof(int32_t)) +
-                   (C + 1 + B) * sizeof(int32_t) + occ;
+                   (C + B) * sizeof(int32_t);
     sys->mem = aligned_alloc(64, (bytes + 63) / 64 * 64);
     if (sys->mem == NULL)
         return rg_fail(err, RG_ENOMEM, "particles", "out of memory for %lld particles",
@@ -70,10 +62,8 @@ rg_status rg_md_system_alloc(rg_md_system *sys, int64_t n, double phi, rg_error 
     sys->p = sys->mem;
     sys->b = (rg_md_body *)(void *)(sys->p + N);
     sys->q = (rg_md_qentry *)(void *)(sys->b + N);
-    sys->occupied = (uint8_t *)(void *)(sys->q + N);
-    int32_t *s = (int32_t *)(void *)(sys->occupied + occ);
-    sys->q_heap = s, sys->head = s + N, sys->q_bucket = sys->head + C + 1;
-    sys->n_cells = C; /* head[C]: always −1, what a search reads for an empty cell */
+    int32_t *s = (int32_t *)(void *)(sys->q + N);
+    sys->q_heap = s, sys->head = s + N, sys->q_bucket = sys->head + C;
     return RG_OK;
 }
 
@@ -115,60 +105,23 @@ static int32_t cell_of_pos(const rg_md_system *sys, const double *x)
     return cell_code(c[0], c[1], c[2]);
 }
 
-/* The occupancy bitmap: row (y, z) holds bit 1 + x for cell x, and the copies bit 0 (of x =
- * nc − 1) and bit nc + 1 (of x = 0). A search reads it before the list heads: most cells of a
- * dilute gas are empty, and the bitmap (nc³/8 bytes) stays in the first-level cache where the
- * heads (4 bytes a cell) do not. */
-/* Row r = z·nc + y of the bitmap. */
-static inline uint8_t *occ_row(const rg_md_system *sys, size_t r)
-{
-    return sys->occupied + (r << sys->occ_shift);
-}
-
-static inline void occ_bit(uint8_t *row, int bit, int on)
-{
-    uint8_t m = (uint8_t)(1u << (bit & 7));
-    row[bit >> 3] = on ? (uint8_t)(row[bit >> 3] | m) : (uint8_t)(row[bit >> 3] & ~m);
-}
-
-static inline __attribute__((always_inline)) void occ_set(rg_md_system *sys, const int *cc, int on)
-{
-    uint8_t *row = occ_row(sys, (size_t)cc[2] * (size_t)sys->nc + (size_t)cc[1]);
-    occ_bit(row, cc[0] + 1, on);
-    if (cc[0] == 0)
-        occ_bit(row, sys->nc + 1, on);
-    else if (cc[0] == sys->nc - 1)
-        occ_bit(row, 0, on);
-}
-
-/* Bits 0, 1, 2: whether cells x − 1, x, x + 1 (periodic) of the row are occupied. */
-static inline unsigned occ_triplet(const uint8_t *row, int x)
-{
-    unsigned w = (unsigned)row[x >> 3] | (unsigned)row[(x >> 3) + 1] << 8;
-    return w >> (x & 7) & 7u;
-}
-
 /* Puts i in cell cc (coordinates) at the head of its list. */
 static inline __attribute__((always_inline)) void cell_insert(rg_md_system *sys, int32_t i, const int *cc)
 {
     int32_t code = cell_code(cc[0], cc[1], cc[2]), *head = &sys->head[cell_head(sys, code)];
     sys->p[i].cell_of = code;
     sys->p[i].next = *head;
-    if (*head < 0)
-        occ_set(sys, cc, 1);
     *head = i;
 }
 
 /* (Singly linked: a dilute cell holds a particle or two, so finding i's predecessor costs less
  * than keeping back links in other particles' records.) */
-static inline __attribute__((always_inline)) void cell_remove(rg_md_system *sys, int32_t i, const int *cc)
+static inline __attribute__((always_inline)) void cell_remove(rg_md_system *sys, int32_t i)
 {
-    int32_t *head = &sys->head[cell_head(sys, sys->p[i].cell_of)], *link = head;
+    int32_t *link = &sys->head[cell_head(sys, sys->p[i].cell_of)];
     while (*link != i)
         link = &sys->p[*link].next;
     *link = sys->p[i].next;
-    if (*head < 0)
-        occ_set(sys, cc, 0);
 }
 
 /* Along axis d (its stride mul in the heads): the rows at c − 1, c, c + 1, periodic. */
@@ -178,19 +131,17 @@ static inline void axis_rows(const rg_md_system *sys, int c, size_t mul, size_t 
     out[0] = (size_t)lo * mul, out[1] = (size_t)c * mul, out[2] = (size_t)hi * mul;
 }
 
-/* The first particles of the occupied cells among those at x offsets −1, 0, +1 from cc[0] in
- * row r = z·nc + y, appended to first[m…]; the new count. Their records' loads are started
- * here, together, so that the scan does not wait for them one after another. */
-static inline int row_firsts(const rg_md_system *sys, size_t r, const size_t *xs, int x,
-                             int32_t *first, int m)
+/* The first particles of the cells at x offsets −1, 0, +1 (xs) of row r = z·nc + y that are not
+ * empty, appended to first[m…]; the new count. (Without branches: which cells are empty is
+ * random, and a mispredicted branch costs more than reading the head.) */
+static inline int row_firsts(const rg_md_system *sys, size_t r, const size_t *xs, int32_t *first,
+                             int m)
 {
-    unsigned bits = occ_triplet(occ_row(sys, r), x);
-    const int32_t *head = sys->head;
-    size_t nc = (size_t)sys->nc;
-    for (int a = 0; a < 3; a++) { /* (without branches: which cells are empty is random) */
-        size_t on = bits >> a & 1;
-        first[m] = head[((r * nc + xs[a]) & -on) | (sys->n_cells & (on - 1))];
-        m += (int)on;
+    const int32_t *head = sys->head + r * (size_t)sys->nc;
+    for (int a = 0; a < 3; a++) {
+        int32_t j = head[xs[a]];
+        first[m] = j;
+        m += j >= 0;
     }
     return m;
 }
@@ -206,7 +157,7 @@ static inline int neighbour_firsts(const rg_md_system *sys, const int *cc, int32
     int m = 0;
     for (int c = 0; c < 3; c++)
         for (int b = 0; b < 3; b++)
-            m = row_firsts(sys, zs[c] + ys[b], xs, cc[0], first, m);
+            m = row_firsts(sys, zs[c] + ys[b], xs, first, m);
     return m;
 }
 
@@ -222,21 +173,19 @@ static inline int face_firsts(const rg_md_system *sys, const int *cc, int dir, i
     if (axis == 0) { /* single cells at x = f, y outer */
         for (int b = 0; b < 3; b++)
             for (int c = 0; c < 3; c++) {
-                size_t r = zs[c] + ys[b];
-                size_t on = occ_row(sys, r)[(f + 1) >> 3] >> ((f + 1) & 7) & 1;
-                first[m] = sys->head[((r * (size_t)nc + (size_t)f) & -on) |
-                                     (sys->n_cells & (on - 1))];
-                m += (int)on;
+                int32_t j = sys->head[(zs[c] + ys[b]) * (size_t)nc + (size_t)f];
+                first[m] = j;
+                m += j >= 0;
             }
         return m;
     }
     axis_rows(sys, cc[0], 1, xs);
     if (axis == 1)
         for (int c = 0; c < 3; c++)
-            m = row_firsts(sys, zs[c] + (size_t)f, xs, cc[0], first, m);
+            m = row_firsts(sys, zs[c] + (size_t)f, xs, first, m);
     else
         for (int b = 0; b < 3; b++)
-            m = row_firsts(sys, (size_t)f * (size_t)nc + ys[b], xs, cc[0], first, m);
+            m = row_firsts(sys, (size_t)f * (size_t)nc + ys[b], xs, first, m);
     return m;
 }
 
@@ -704,7 +653,7 @@ static void cross(rg_md_system *sys, int32_t i, int dir, int *cc)
 {
     advance(sys, i, sys->now);
     cell_coords(sys->p[i].cell_of, cc);
-    cell_remove(sys, i, cc);
+    cell_remove(sys, i);
     int d = dir / 2, up = dir % 2;
     cc[d] += up ? 1 : -1;
     if (cc[d] == sys->nc) {
@@ -802,9 +751,8 @@ rg_status rg_md_system_init(rg_md_system *sys, double alpha, double beta, double
     rg_rng g = *rng;
     int64_t n = sys->n;
     size_t C = (size_t)sys->nc * (size_t)sys->nc * (size_t)sys->nc;
-    for (size_t c = 0; c <= C; c++)
+    for (size_t c = 0; c < C; c++)
         sys->head[c] = -1;
-    memset(sys->occupied, 0, (size_t)sys->nc * (size_t)sys->nc << sys->occ_shift);
     /* Random sequential placement: each sphere at a uniform position that overlaps none placed
      * before (a few tries each well below φ = 0.3). */
     for (int32_t i = 0; i < n; i++) {

@@ -17,10 +17,10 @@
  *   - an overlapping pair that approaches collides at once (stable detection after rounding).
  * Speed (docs/DESIGN.md, "MD speed"): events come in time order, not in space, so each would wait
  * for memory. A particle's flight, the rest of it and its queue entry are three records of 64,
- * 64 and 16 bytes, each within a cache line; a bitmap of occupied cells (in the first-level
- * cache) spares the list heads of empty cells; the loads of the next event's particles, and of
+ * 64 and 16 bytes, each within a cache line; the loads of the next event's particles, and of
  * the partners whose counts they will check, are started an event or a bucket ahead; the pair
- * tests run in two passes so that the random approach/recede decision is not a branch. None of
+ * tests run in two passes so that the random approach/recede decision is not a branch, nor
+ * whether a cell is empty. None of
  * this changes an event: the trajectory is the same bit for bit.
  * Cooling without bound: T_t is kept within 2^±40 in the units of v by multiplying v and ω by a
  * power of two (exact) at the maintenance passes; times are then re-based and the events
@@ -43,7 +43,7 @@
 
 #define RG_MD_TC_FRACTION 1e-6   /* t_c in units of the current mean free time */
 #define RG_MD_PHI_MAX 0.3        /* random sequential placement succeeds well below 0.38 */
-#define RG_MD_BYTES_PER_PARTICLE 163.0 /* 64 + 64 + 16-byte records, an int, 2.5 cells, 1 bucket */
+#define RG_MD_BYTES_PER_PARTICLE 162.0 /* 64 + 64 + 16-byte records, an int, 2.5 cells, 1 bucket */
 
 /* A particle's flight, 64 bytes, one cache line: all that a pair test reads of its partner. */
 typedef struct {
@@ -83,11 +83,7 @@ typedef struct {
     rg_md_particle *p;       /* n: flight (position at the particle's own time t, velocity) */
     rg_md_body *b;           /* n: spin, collision history, candidate events */
     rg_md_qentry *q;         /* n: the event queue's entries */
-    int32_t *head;           /* nc³ cell list heads, and a last one always empty */
-    size_t n_cells;          /* nc³ */
-    uint8_t *occupied;       /* a bit per cell, rows padded (md.c): whether its list is empty */
-    size_t occ_row;          /* bytes per row of the bitmap, 2^occ_shift */
-    int occ_shift;
+    int32_t *head;           /* nc³ cell list heads */
     /* The event queue (md.c): nb = q_mask + 1 buckets of width 1/q_inv_w in time, lists through
      * q[].q_next; the current bucket q_kc's events in the heap q_heap (q_heap_n). */
     int32_t *q_heap, *q_bucket;
