@@ -447,19 +447,16 @@ static inline __attribute__((always_inline)) double contact_time(const double *x
  * time), the second solves for their contact. (i itself, in its own cell, neither approaches
  * nor recedes: x = u = 0.) */
 #define MD_NEAR 32
+/* The second pass over the k approaching particles near[] and their pair states xu[][6]. */
 static inline __attribute__((always_inline)) void
-contacts(const rg_md_system *sys, int32_t i, const double *xi, const double *vi,
-         const int32_t *near, int k, double *bt, int32_t *bp, int wrap)
+contacts(int32_t i, const int32_t *near, double (*xu)[6], int k, double *bt, int32_t *bp)
 {
     for (int q = 0; q < k; q++) {
-        int32_t n = near[q];
-        if (n == i)
+        if (near[q] == i)
             continue;
-        double x[3], u[3];
-        pair_state(sys, xi, vi, &sys->p[n], wrap, x, u);
-        double dt = contact_time(x, u);
+        double dt = contact_time(xu[q], xu[q] + 3);
         if (dt < *bt)
-            *bt = dt, *bp = n;
+            *bt = dt, *bp = near[q];
     }
 }
 
@@ -470,21 +467,20 @@ scan_lists_with(const rg_md_system *sys, int32_t i, const double *xi, const int3
     const double *vi = sys->p[i].v;
     double bt = *best;
     int32_t bp = *partner, near[MD_NEAR];
-    for (int c = 0; c < m; c++)
-        __builtin_prefetch(&sys->p[first[c]]);
+    double xu[MD_NEAR][6];
     int k = 0;
     for (int c = 0; c < m; c++)
         for (int32_t j = first[c]; j >= 0; j = sys->p[j].next) {
-            double x[3], u[3];
+            double *x = xu[k], *u = xu[k] + 3;
             pair_state(sys, xi, vi, &sys->p[j], wrap, x, u);
             near[k] = j;
             k += x[0] * u[0] + x[1] * u[1] + x[2] * u[2] < 0.0;
             if (k == MD_NEAR) { /* (a crowd: solve those so far) */
-                contacts(sys, i, xi, vi, near, k, &bt, &bp, wrap);
+                contacts(i, near, xu, k, &bt, &bp);
                 k = 0;
             }
         }
-    contacts(sys, i, xi, vi, near, k, &bt, &bp, wrap);
+    contacts(i, near, xu, k, &bt, &bp);
     *best = bt, *partner = bp;
 }
 
@@ -494,9 +490,9 @@ scan_lists_with(const rg_md_system *sys, int32_t i, const double *xi, const int3
 static inline __attribute__((always_inline)) void scan_lists(const rg_md_system *sys, int32_t i, const double *xi, const int *cc,
                        const int32_t *first, int m, double *best, int32_t *partner)
 {
-    int nc = sys->nc;
-    if (nc >= 5 && cc[0] > 0 && cc[0] < nc - 1 && cc[1] > 0 && cc[1] < nc - 1 && cc[2] > 0 &&
-        cc[2] < nc - 1)
+    unsigned in = (unsigned)sys->nc - 2; /* (cc − 1 < nc − 2 unsigned: 0 < cc < nc − 1) */
+    if (sys->nc >= 5 && (unsigned)(cc[0] - 1) < in && (unsigned)(cc[1] - 1) < in &&
+        (unsigned)(cc[2] - 1) < in)
         scan_lists_with(sys, i, xi, first, m, best, partner, 0);
     else
         scan_lists_with(sys, i, xi, first, m, best, partner, 1);
@@ -514,20 +510,26 @@ static inline __attribute__((always_inline)) void set_event(rg_md_system *sys, i
 /* When i (at xi now, in cell cc) leaves its cell: the first wall it reaches. */
 static inline __attribute__((always_inline)) void schedule_crossing(rg_md_system *sys, int32_t i, const double *xi, const int *cc)
 {
-    double best = INFINITY;
-    int dir = 0;
+    /* Without branches (which wall comes first is random): the times to the three walls ahead
+     * (∞ along an axis without motion; a negative time, rounding having put it just across, is
+     * 0: cross now) are ≥ 0, and such doubles are ordered as their bits are as integers. */
+    const double *v = sys->p[i].v;
+    uint64_t t[3];
     for (int d = 0; d < 3; d++) {
-        double vd = sys->p[i].v[d];
-        if (vd == 0.0)
-            continue;
-        double dt = ((cc[d] + (vd > 0.0)) * sys->cell - xi[d]) / vd;
-        if (dt < 0.0)
-            dt = 0.0; /* rounding put it just across: cross now */
-        if (dt < best)
-            best = dt, dir = 2 * d + (vd > 0.0);
+        double vd = v[d], dt = ((cc[d] + (vd > 0.0)) * sys->cell - xi[d]) / (vd != 0.0 ? vd : 1.0);
+        dt = vd != 0.0 ? dt : INFINITY;
+        uint64_t bits;
+        memcpy(&bits, &dt, sizeof bits);
+        t[d] = bits & ~(uint64_t)((int64_t)bits >> 63); /* (a negative time's bits become 0) */
     }
+    int a01 = t[1] < t[0];
+    uint64_t m01 = a01 ? t[1] : t[0];
+    int a2 = t[2] < m01, axis = a2 ? 2 : a01;
+    uint64_t bits = a2 ? t[2] : m01;
+    double best;
+    memcpy(&best, &bits, sizeof best);
     sys->b[i].cross_t = sys->now + best;
-    sys->b[i].cross_dir = (int8_t)dir;
+    sys->b[i].cross_dir = (int8_t)(2 * axis + (v[axis] > 0.0));
 }
 
 /* Particle i's events from now, searching all 27 cells around it (after a collision of i, or
