@@ -20,6 +20,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "buf.h"
+
 typedef struct {
     const char *server;
     const char *token; /* --token: sent as Authorization: Bearer on every request */
@@ -57,25 +59,10 @@ static size_t discard(char *p, size_t s, size_t n, void *u)
     return s * n;
 }
 
-typedef struct {
-    char *data;
-    size_t len;
-} membuf;
-
+/* Appends to an rg_buf (16 MiB at most). */
 static size_t keep(char *p, size_t s, size_t n, void *u)
 {
-    membuf *b = u;
-    size_t k = s * n;
-    if (b->len + k > (size_t)16 << 20)
-        return 0;
-    char *d = realloc(b->data, b->len + k + 1);
-    if (d == NULL)
-        return 0;
-    memcpy(d + b->len, p, k);
-    b->data = d;
-    b->len += k;
-    b->data[b->len] = '\0';
-    return k;
+    return rg_buf_add(u, p, s * n) == RG_OK ? s * n : 0;
 }
 
 /* The headers of every request: JSON, and the token when one is given. */
@@ -105,7 +92,8 @@ static long request(const config *cf, const char *method, const char *path, cons
     CURL *h = curl_easy_init();
     if (h == NULL)
         return 0;
-    membuf b = {NULL, 0};
+    rg_buf b;
+    rg_buf_init(&b, (size_t)16 << 20);
     struct curl_slist *hd = headers(cf);
     curl_easy_setopt(h, CURLOPT_URL, url);
     curl_easy_setopt(h, CURLOPT_NOSIGNAL, 1L);
@@ -122,8 +110,8 @@ static long request(const config *cf, const char *method, const char *path, cons
     if (curl_easy_perform(h) == CURLE_OK)
         curl_easy_getinfo(h, CURLINFO_RESPONSE_CODE, &code);
     if (out)
-        *out = b.data ? json_loads(b.data, 0, NULL) : NULL;
-    free(b.data);
+        *out = b.data && !b.overflow ? json_loads(b.data, 0, NULL) : NULL;
+    rg_buf_free(&b);
     curl_slist_free_all(hd);
     curl_easy_cleanup(h);
     return code;

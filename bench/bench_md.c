@@ -18,7 +18,11 @@
  * wall clock on a possibly shared machine: every rate is the best of three runs (noise only ever
  * slows a run down).
  *   build/bench_md [collisions_per_particle] [--no-large]
- *     (default 5 collisions per particle timed; --no-large skips the 256 000 particles) */
+ *     (default 5 collisions per particle timed; --no-large skips the 256 000 particles)
+ *   build/bench_md [collisions_per_particle] --profile PHI
+ *     one run of 32 000 particles at PHI, nothing else (no best of three, no clock estimate, no
+ *     layout fit), for valgrind: its instruction and miss counts over the collisions printed
+ *     (warm-up included) are per-collision figures that noise does not touch. */
 #include <malloc.h>
 #include <math.h>
 #include <stdio.h>
@@ -177,17 +181,27 @@ static void print_num(const char *fmt, double x)
 
 int main(int argc, char **argv)
 {
-    double Nmax = 5.0;
+    double Nmax = 5.0, profile = 0.0;
     int large = 1;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--no-large") == 0)
             large = 0;
+        else if (strcmp(argv[i], "--profile") == 0 && i + 1 < argc && atof(argv[i + 1]) > 0)
+            profile = atof(argv[++i]);
         else if (atof(argv[i]) > 0)
             Nmax = atof(argv[i]);
         else {
-            fprintf(stderr, "usage: bench_md [collisions_per_particle] [--no-large]\n");
+            fprintf(stderr,
+                    "usage: bench_md [collisions_per_particle] [--no-large | --profile PHI]\n");
             return 2;
         }
+    }
+    if (profile > 0.0) {
+        md_figures f = loop_rate(32000, profile, Nmax);
+        printf("{\"profile\":{\"particles\":32000,\"phi\":%g,\"collisions\":%.0f,"
+               "\"events_per_collision\":%.4f,\"rate\":%.4g}}\n",
+               profile, (1.0 + Nmax) * 32000.0, f.events_per_coll, f.rate);
+        return isfinite(f.rate) ? 0 : 1;
     }
     static const double phis[] = {0.01, 0.05};
     static const int64_t sizes[] = {32000, 256000};

@@ -13,6 +13,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "buf.h"
+
 double rg_test_now(void)
 {
     struct timespec t;
@@ -28,25 +30,26 @@ void rg_test_nap(double s)
 
 /* ---- HTTP ---- */
 
-typedef struct {
-    char *data; /* always NUL-terminated */
-    size_t len;
-} membuf;
-
-/* libcurl's write callback: appends to the membuf; returning short makes curl fail the request
- * when the buffer cannot grow. */
+/* libcurl's write callback: appends to the buffer (the project's rg_buf, which grows by
+ * doubling: a buffer grown by each 16 KiB chunk copied a 9 MB listing ~500 times over, and under
+ * ASan on a loaded machine the client then read so slowly that the daemon's idle timeout ended
+ * the response); returning short makes curl fail the request. */
 static size_t keep(char *p, size_t size, size_t n, void *ud)
 {
-    membuf *b = ud;
-    size_t k = size * n;
-    char *d = realloc(b->data, b->len + k + 1);
-    if (d == NULL)
-        return 0;
-    memcpy(d + b->len, p, k);
-    b->data = d;
-    b->len += k;
-    d[b->len] = '\0';
-    return k;
+    return rg_buf_add(ud, p, size * n) == RG_OK ? size * n : 0;
+}
+
+/* What a buffer held, never NULL (a failed one: ""). */
+static char *taken(rg_buf *b)
+{
+    char *s = rg_buf_take(b);
+    if (s == NULL)
+        s = calloc(1, 1);
+    if (s == NULL) {
+        perror("rg_test_http");
+        exit(1);
+    }
+    return s;
 }
 
 long rg_test_http_ex(CURL *h, const char *base, const char *method, const char *path,
@@ -54,11 +57,9 @@ long rg_test_http_ex(CURL *h, const char *base, const char *method, const char *
 {
     char url[512];
     snprintf(url, sizeof url, "%s%s", base, path);
-    membuf b = {calloc(1, 1), 0}, hb = {calloc(1, 1), 0};
-    if (b.data == NULL || hb.data == NULL) {
-        perror("rg_test_http");
-        exit(1);
-    }
+    rg_buf b, hb;
+    rg_buf_init(&b, (size_t)1 << 30);
+    rg_buf_init(&hb, (size_t)1 << 20);
     curl_easy_reset(h);
     curl_easy_setopt(h, CURLOPT_URL, url);
     curl_easy_setopt(h, CURLOPT_NOSIGNAL, 1L);
@@ -96,10 +97,10 @@ long rg_test_http_ex(CURL *h, const char *base, const char *method, const char *
         curl_easy_getinfo(h, CURLINFO_RESPONSE_CODE, &status);
     curl_slist_free_all(hdr);
     if (opt && opt->headers_out)
-        *opt->headers_out = hb.data;
+        *opt->headers_out = taken(&hb);
     else
-        free(hb.data);
-    *out = b.data;
+        rg_buf_free(&hb);
+    *out = taken(&b);
     return status;
 }
 
