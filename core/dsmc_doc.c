@@ -479,6 +479,16 @@ static json_t *md_object(const rg_params *p, const rg_dsmc_result *res, const do
                  res->box_side, res->box_side / mfp, lc, lc_mfp);
         bad |= json_array_append_new(warnings, json_string(w));
     }
+    if (!bad && res->box_side < RG_MD_MIN_BOX_MFP * mfp) {
+        char w[400];
+        snprintf(w, sizeof w,
+                 "the box (side %.4g sigma) is only %.3g mean free paths across (less than %g): "
+                 "pairs meet again through the periodic images within a few free flights, which "
+                 "an unbounded gas does not do; use more particles for numbers to compare with "
+                 "the Boltzmann equation (DSMC, GS)",
+                 res->box_side, res->box_side / mfp, RG_MD_MIN_BOX_MFP);
+        bad |= json_array_append_new(warnings, json_string(w));
+    }
     bad |= json_object_set_new(o, "L_c", lco) | json_object_set_new(o, "warnings", warnings);
     if (bad) {
         json_decref(o);

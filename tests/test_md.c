@@ -231,6 +231,19 @@ static void test_critical_length(void)
     const char *small = "{\"kind\":\"md\",\"alpha\":0.7,\"beta\":-0.5,\"particles\":1000,"
                         "\"replicas\":1,\"collisions\":0.5,\"samples\":3,"
                         "\"packing_fraction\":0.05,\"threads\":1}";
+    /* 1000 particles at φ = 0.005: a box of 2 mean free paths. */
+    const char *narrow = "{\"kind\":\"md\",\"alpha\":0.7,\"beta\":-0.5,\"particles\":1000,"
+                         "\"replicas\":1,\"collisions\":0.5,\"samples\":3,"
+                         "\"packing_fraction\":0.005,\"threads\":1}";
+    json_t *nd = rg_test_run_job(narrow);
+    const json_t *nw = json_object_get(json_object_get(nd, "md"), "warnings");
+    double across = num2(json_object_get(nd, "md"), "L_c", "box_side_mean_free_paths");
+    CHECK(json_array_size(nw) == 1 &&
+              strstr(json_string_value(json_array_get(nw, 0)), "mean free paths across") &&
+              across < RG_MD_MIN_BOX_MFP,
+          "a box of %.3g mean free paths warns that it is narrow (%zu warning)", across,
+          json_array_size(nw));
+    json_decref(nd);
     for (int k = 0; k < 2; k++) {
         json_t *doc = rg_test_run_job(k ? small : big);
         const json_t *md = json_object_get(doc, "md");
