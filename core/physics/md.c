@@ -15,6 +15,8 @@
 _Static_assert(sizeof(rg_md_particle) == 64 && sizeof(rg_md_body) == 64 &&
                    sizeof(rg_md_qentry) == 16,
                "md records: 64, 64 and 16 bytes");
+/* The hot paths, inlined where the compiler would have called them. */
+#define MD_INLINE static inline __attribute__((always_inline))
 #define MD_STRIDE (sizeof(rg_md_particle) / sizeof(double)) /* v and w, in doubles */
 
 rg_status rg_md_system_alloc(rg_md_system *sys, int64_t n, double phi, rg_error *err)
@@ -106,7 +108,7 @@ static int32_t cell_of_pos(const rg_md_system *sys, const double *x)
 }
 
 /* Puts i in cell cc (coordinates) at the head of its list. */
-static inline __attribute__((always_inline)) void cell_insert(rg_md_system *sys, int32_t i, const int *cc)
+MD_INLINE void cell_insert(rg_md_system *sys, int32_t i, const int *cc)
 {
     int32_t code = cell_code(cc[0], cc[1], cc[2]), *head = &sys->head[cell_head(sys, code)];
     sys->p[i].cell_of = code;
@@ -116,7 +118,7 @@ static inline __attribute__((always_inline)) void cell_insert(rg_md_system *sys,
 
 /* (Singly linked: a dilute cell holds a particle or two, so finding i's predecessor costs less
  * than keeping back links in other particles' records.) */
-static inline __attribute__((always_inline)) void cell_remove(rg_md_system *sys, int32_t i)
+MD_INLINE void cell_remove(rg_md_system *sys, int32_t i)
 {
     int32_t *link = &sys->head[cell_head(sys, sys->p[i].cell_of)];
     while (*link != i)
@@ -292,7 +294,7 @@ static void heap_place(rg_md_system *sys, int64_t k, int32_t i)
 
 /* Takes i out of the queue (before its ev_t changes). The bucket lists are singly linked: a
  * bucket holds about two events, and most removals are of the heap's top. */
-static inline __attribute__((always_inline)) void queue_remove(rg_md_system *sys, int32_t i)
+MD_INLINE void queue_remove(rg_md_system *sys, int32_t i)
 {
     int32_t nx = sys->q[i].q_next;
     if (nx == Q_NONE)
@@ -312,7 +314,7 @@ static inline __attribute__((always_inline)) void queue_remove(rg_md_system *sys
 }
 
 /* Puts i in the queue by its ev_t. */
-static inline __attribute__((always_inline)) void queue_insert(rg_md_system *sys, int32_t i)
+MD_INLINE void queue_insert(rg_md_system *sys, int32_t i)
 {
     double t = sys->q[i].ev_t;
     if (!(t < INFINITY)) {
@@ -406,7 +408,7 @@ static void queue_rebuild(rg_md_system *sys)
 /* The separation b − xi now and the relative velocity b − vi of particle b and a sphere at xi
  * with velocity vi; with `wrap`, the minimum image (without branches: x − L or x + L by a
  * multiple of L that is 0 or 1, the same bits as the tests). Inline: this is the inner loop. */
-static inline __attribute__((always_inline)) void
+MD_INLINE void
 pair_state(const rg_md_system *sys, const double *xi, const double *vi, const rg_md_particle *b,
            int wrap, double *x, double *u)
 {
@@ -427,7 +429,7 @@ pair_state(const rg_md_system *sys, const double *xi, const double *vi, const rg
 /* The time from now until the pair (x, u) of pair_state touches while approaching (x·u < 0, the
  * caller's test), or INFINITY. An overlapping pair that approaches collides at once (rounding
  * after a collision must not let two spheres pass through each other). */
-static inline __attribute__((always_inline)) double contact_time(const double *x, const double *u)
+MD_INLINE double contact_time(const double *x, const double *u)
 {
     double bb = x[0] * u[0] + x[1] * u[1] + x[2] * u[2];
     double r2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
@@ -441,14 +443,9 @@ static inline __attribute__((always_inline)) double contact_time(const double *x
     return (r2 - 1.0) / (sqrt(disc) - bb);
 }
 
-/* The earliest collision of i (at xi now) with the particles of the m cell lists that start at
- * first[0..m-1], into best, partner. In two passes: the first keeps, without a branch, the
- * particles that approach i (about half, at random: a branch would be mispredicted every other
- * time), the second solves for their contact. (i itself, in its own cell, neither approaches
- * nor recedes: x = u = 0.) */
-#define MD_NEAR 32
+#define MD_NEAR 32 /* approaching particles kept before they are solved (a crowd: in turns) */
 /* The second pass over the k approaching particles near[] and their pair states xu[][6]. */
-static inline __attribute__((always_inline)) void
+MD_INLINE void
 contacts(int32_t i, const int32_t *near, double (*xu)[6], int k, double *bt, int32_t *bp)
 {
     for (int q = 0; q < k; q++) {
@@ -460,7 +457,12 @@ contacts(int32_t i, const int32_t *near, double (*xu)[6], int k, double *bt, int
     }
 }
 
-static inline __attribute__((always_inline)) void
+/* The earliest collision of i (at xi now) with the particles of the m cell lists that start at
+ * first[0..m-1], into best, partner. In two passes: the first keeps, without a branch, the
+ * particles that approach i (about half, at random: a branch would be mispredicted every other
+ * time), the second solves for their contact. (i itself, in its own cell, neither approaches
+ * nor recedes: x = u = 0.) */
+MD_INLINE void
 scan_lists_with(const rg_md_system *sys, int32_t i, const double *xi, const int32_t *first, int m,
                 double *best, int32_t *partner, int wrap)
 {
@@ -487,8 +489,8 @@ scan_lists_with(const rg_md_system *sys, int32_t i, const double *xi, const int3
 /* The same, from a cell cc whose neighbours may lie across the box's walls (minimum images), or
  * not: with nc ≥ 5 and cc one cell away from every wall, every pair is nearer than L/2 along
  * each axis and the minimum image is the pair itself (the same bits, without the tests). */
-static inline __attribute__((always_inline)) void scan_lists(const rg_md_system *sys, int32_t i, const double *xi, const int *cc,
-                       const int32_t *first, int m, double *best, int32_t *partner)
+MD_INLINE void scan_lists(const rg_md_system *sys, int32_t i, const double *xi, const int *cc,
+                          const int32_t *first, int m, double *best, int32_t *partner)
 {
     unsigned in = (unsigned)sys->nc - 2; /* (cc − 1 < nc − 2 unsigned: 0 < cc < nc − 1) */
     if (sys->nc >= 5 && (unsigned)(cc[0] - 1) < in && (unsigned)(cc[1] - 1) < in &&
@@ -499,7 +501,7 @@ static inline __attribute__((always_inline)) void scan_lists(const rg_md_system 
 }
 
 /* Particle i's event from its earliest collision and crossing; updates its queue entry. */
-static inline __attribute__((always_inline)) void set_event(rg_md_system *sys, int32_t i)
+MD_INLINE void set_event(rg_md_system *sys, int32_t i)
 {
     queue_remove(sys, i);
     const rg_md_body *b = &sys->b[i];
@@ -508,7 +510,7 @@ static inline __attribute__((always_inline)) void set_event(rg_md_system *sys, i
 }
 
 /* When i (at xi now, in cell cc) leaves its cell: the first wall it reaches. */
-static inline __attribute__((always_inline)) void schedule_crossing(rg_md_system *sys, int32_t i, const double *xi, const int *cc)
+MD_INLINE void schedule_crossing(rg_md_system *sys, int32_t i, const double *xi, const int *cc)
 {
     /* Without branches (which wall comes first is random): the times to the three walls ahead
      * (∞ along an axis without motion; a negative time, rounding having put it just across, is
