@@ -973,14 +973,14 @@ void rg_md_homogeneity(const rg_md_system *sys, double *flow_excess, double *den
 rg_status rg_md_critical_length(double alpha, double beta, double kappa, double phi, double chi,
                                 double *Lc_sigma, double *Lc_mfp, double *mfp, rg_error *err)
 {
-    *Lc_sigma = *Lc_mfp = *mfp = NAN;
+    *Lc_sigma = *Lc_mfp = NAN;
+    *mfp = 1.0 / (6.0 * M_SQRT2 * phi * chi); /* n = 6φ/π (whether or not L_c can be had) */
     rg_gs_state st;
     rg_status s = rg_gs_stationary(alpha, beta, kappa, &st, err);
     if (s != RG_OK)
         return s;
     rg_gs_moments mu;
     rg_gs_moments_eval(alpha, beta, kappa, &st, &mu); /* (θ is not read for smooth spheres) */
-    *mfp = 1.0 / (6.0 * M_SQRT2 * phi * chi); /* n = 6φ/π */
     *Lc_mfp = mu.mu20 > 0.0 ? 0.5 * M_PI * sqrt(15.0 * M_PI / mu.mu20) : INFINITY;
     *Lc_sigma = *Lc_mfp * *mfp;
     return RG_OK;

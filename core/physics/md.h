@@ -146,9 +146,9 @@ void rg_md_homogeneity(const rg_md_system *sys, double *flow_excess, double *den
  * (dτ = 2nσ²χ√(πT_t/m) dt), μ20 at the stationary state; η = η0/χ, the elastic first-Sonine
  * Chapman–Enskog viscosity of smooth spheres η0 = (5/16σ²)√(mT_t/π) in its kinetic part.
  * Then L_c/λ = (π/2)√(15π/μ20) in mean free paths λ = 1/(√2 πnσ²χ), whatever φ and T_t.
- * λ (σ) from φ and the contact value χ (the caller's Carnahan–Starling one). INFINITY for an
- * elastic gas (μ20 ≤ 0: no instability); RG_ENOROOT (from the GS theory) when it has no
- * stationary state. docs/DESIGN.md, "Event-driven MD", states the approximations' errors. */
+ * λ (σ) from φ and the contact value χ (the caller's Carnahan–Starling one), set in any case.
+ * INFINITY for an elastic gas (μ20 ≤ 0: no instability); RG_ENOROOT (from the GS theory) when it
+ * has no stationary state. docs/DESIGN.md, "Event-driven MD", states the approximations' errors. */
 rg_status rg_md_critical_length(double alpha, double beta, double kappa, double phi, double chi,
                                 double *Lc_sigma, double *Lc_mfp, double *mfp, rg_error *err);
 
