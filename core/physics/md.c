@@ -691,6 +691,19 @@ static inline void prefetch_event(const rg_md_system *sys, int32_t n)
         return;
     __builtin_prefetch(&sys->p[n]);
     __builtin_prefetch(&sys->b[n]);
+    /* A collision (1 event in 14 in a dilute gas): its two full searches read the records of
+     * the 27 cells around it (most of the partner's 27 are among them): the heads are read now
+     * and the records asked for. A crossing's face is not (measured: it cost more than it
+     * saved). */
+    const rg_md_body *b = &sys->b[n];
+    if (b->coll_t < b->cross_t) {
+        int cc[3];
+        int32_t first[27];
+        cell_coords(sys->p[n].cell_of, cc);
+        int m = neighbour_firsts(sys, cc, first);
+        for (int c = 0; c < m; c++)
+            __builtin_prefetch(&sys->p[first[c]]);
+    }
 }
 
 void rg_md_collide(rg_md_system *sys, uint64_t count)
