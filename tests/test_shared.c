@@ -693,6 +693,14 @@ int main(int argc, char **argv)
     if (!CHECK(argc > 1, "usage: test_shared BUILD_DIR"))
         return rg_test_done();
     snprintf(g_build, sizeof g_build, "%s", argv[1]);
+    /* The daemons' memory is measured (a bounded curves listing): in an ASan build, freed
+     * memory waits in a quarantine of 256 MiB before reuse, so the growth seen depended on how
+     * fast the pages were asked for. A 16 MiB quarantine leaves the daemon's own use. */
+    const char *asan = getenv("ASAN_OPTIONS");
+    char asan_opts[512];
+    snprintf(asan_opts, sizeof asan_opts, "%s%squarantine_size_mb=16", asan ? asan : "",
+             asan && *asan ? ":" : "");
+    setenv("ASAN_OPTIONS", asan_opts, 1);
     rg_test_daemon_init(&g_d, argv[1]);
     if (!CHECK(access(g_d.bin, X_OK) == 0, "the daemon %s is built", g_d.bin) ||
         !CHECK(rg_test_daemon_mkdir(&g_d, "/tmp/rg_shared_XXXXXX"), "mkdtemp"))
