@@ -287,19 +287,25 @@ rg_status rg_store_job_state(sqlite3 *db, int64_t id, rg_job_state *state)
     return rc;
 }
 
-rg_status rg_store_job_owner(sqlite3 *db, int64_t id, int64_t *user_id)
+/* One integer column of job id's row (sql: "SELECT col FROM jobs WHERE id=?1"), 0 when NULL or
+ * when there is no such job (RG_ENOTFOUND). */
+static rg_status job_integer(sqlite3 *db, const char *sql, int64_t id, int64_t *v)
 {
-    *user_id = 0;
-    sqlite3_stmt *s = store_prep(db, "SELECT user_id FROM jobs WHERE id=?1");
+    *v = 0;
+    sqlite3_stmt *s = store_prep(db, sql);
     if (s == NULL)
         return RG_ESTORE;
     sqlite3_bind_int64(s, 1, id);
     int step = sqlite3_step(s);
-    rg_status rc = step == SQLITE_ROW ? RG_OK : step == SQLITE_DONE ? RG_ENOTFOUND : RG_ESTORE;
     if (step == SQLITE_ROW)
-        *user_id = sqlite3_column_int64(s, 0);
+        *v = sqlite3_column_int64(s, 0);
     sqlite3_finalize(s);
-    return rc;
+    return step == SQLITE_ROW ? RG_OK : step == SQLITE_DONE ? RG_ENOTFOUND : RG_ESTORE;
+}
+
+rg_status rg_store_job_owner(sqlite3 *db, int64_t id, int64_t *user_id)
+{
+    return job_integer(db, "SELECT user_id FROM jobs WHERE id=?1", id, user_id);
 }
 
 static void bind_text_or_null(sqlite3_stmt *s, int i, const char *v)
@@ -425,16 +431,10 @@ done:
 
 rg_status rg_store_job_threads(sqlite3 *db, int64_t id, int *threads)
 {
-    *threads = 0;
-    sqlite3_stmt *s = store_prep(db, "SELECT threads FROM jobs WHERE id=?1");
-    if (s == NULL)
-        return RG_ESTORE;
-    sqlite3_bind_int64(s, 1, id);
-    int step = sqlite3_step(s);
-    if (step == SQLITE_ROW)
-        *threads = sqlite3_column_int(s, 0); /* NULL reads as 0 */
-    sqlite3_finalize(s);
-    return step == SQLITE_ROW ? RG_OK : step == SQLITE_DONE ? RG_ENOTFOUND : RG_ESTORE;
+    int64_t v;
+    rg_status rc = job_integer(db, "SELECT threads FROM jobs WHERE id=?1", id, &v);
+    *threads = (int)v; /* (a job's threads are validated small; NULL reads as 0) */
+    return rc;
 }
 
 rg_status rg_store_claim(sqlite3 *db, int64_t *id, char **params, int *attempts, double *max_seconds)
