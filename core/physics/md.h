@@ -45,7 +45,8 @@
 #define RG_MD_PHI_MAX 0.3        /* random sequential placement succeeds well below 0.38 */
 /* A box narrower than this many mean free paths warns (docs/DESIGN.md, "MD beside DSMC"): pairs
  * meet again through the periodic images within a few free flights. At (0.9, −0.78), φ = 0.005,
- * MD's θ sat 1 % above DSMC's in a box of 4 mean free paths, 0.4 % in one of 6.4. */
+ * MD's θ sat (1.0 ± 0.2) % above DSMC's in a box of 4 mean free paths, (0.4 ± 0.2) % in one
+ * of 6.4. */
 #define RG_MD_MIN_BOX_MFP 5.0
 #define RG_MD_BYTES_PER_PARTICLE 162.0 /* 64 + 64 + 16-byte records, an int, 2.5 cells, 1 bucket */
 
