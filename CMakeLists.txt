@@ -65,6 +65,10 @@ file(GLOB RG_PHYSICS_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/physics/*.c)
 add_library(rgphysics STATIC ${RG_PHYSICS_SRC})
 target_include_directories(rgphysics PUBLIC ${CMAKE_SOURCE_DIR}/core/physics)
 target_link_libraries(rgphysics PUBLIC PkgConfig::GSL Threads::Threads m)
+# The MD's inner loops without errno after sqrt nor traps assumed of FP operations: the same
+# IEEE results, bit for bit, in fewer instructions (docs/DESIGN.md, "MD speed").
+set_source_files_properties(${CMAKE_SOURCE_DIR}/core/physics/md.c PROPERTIES
+                            COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 file(GLOB RG_CORE_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/*.c)
 add_library(rgcore STATIC ${RG_CORE_SRC})
 target_include_directories(rgcore PUBLIC ${CMAKE_SOURCE_DIR}/core)

@@ -46,6 +46,21 @@ rg_status rg_md_system_alloc(rg_md_system *sys, int64_t n, double phi, rg_error 
     if (nc > 1024)
         nc = 1024;
     sys->nc = nc;
+    /* The offsets of the 27 neighbours' heads from a cell's, and of the 9 of each face, in the
+     * orders of neighbour_firsts and face_firsts (an interior cell's: no wrapping). */
+    int32_t ncz = nc * nc, k = 0;
+    for (int dz = -1; dz <= 1; dz++)
+        for (int dy = -1; dy <= 1; dy++)
+            for (int dx = -1; dx <= 1; dx++)
+                sys->near_off[k++] = dz * ncz + dy * nc + dx;
+    for (int dir = 0; dir < 6; dir++) {
+        int f = dir & 1 ? 1 : -1, m = 0;
+        for (int u = -1; u <= 1; u++)
+            for (int w = -1; w <= 1; w++)
+                sys->face_off[dir][m++] = dir >> 1 == 0   ? w * ncz + u * nc + f /* y outer, z inner */
+                                          : dir >> 1 == 1 ? u * ncz + f * nc + w /* z outer, x inner */
+                                                          : f * ncz + u * nc + w; /* y outer, x inner */
+    }
     sys->cell = sys->L / nc;
     sys->inv_cell = 1.0 / sys->cell;
     size_t N = (size_t)n, C = (size_t)nc * (size_t)nc * (size_t)nc, B = 16;
@@ -148,10 +163,35 @@ static inline int row_firsts(const rg_md_system *sys, size_t r, const size_t *xs
     return m;
 }
 
+/* Whether cell cc is one cell away from every wall of the box (its neighbours need no wrapping). */
+static inline int cell_interior(const rg_md_system *sys, const int *cc)
+{
+    unsigned in = (unsigned)sys->nc - 2; /* (cc − 1 < nc − 2 unsigned: 0 < cc < nc − 1) */
+    return (unsigned)(cc[0] - 1) < in && (unsigned)(cc[1] - 1) < in && (unsigned)(cc[2] - 1) < in;
+}
+
+/* The first particles of the occupied cells among those at offsets off[0..k-1] from the head of
+ * interior cell cc. */
+MD_INLINE int offset_firsts(const rg_md_system *sys, const int *cc, const int32_t *off, int k,
+                                int32_t *first)
+{
+    const int32_t *head = sys->head + cell_head(sys, cell_code(cc[0], cc[1], cc[2]));
+    int m = 0;
+#pragma GCC unroll 27
+    for (int a = 0; a < k; a++) {
+        int32_t j = head[off[a]];
+        first[m] = j;
+        m += j >= 0;
+    }
+    return m;
+}
+
 /* The first particles of the occupied cells among the 27 around cc (z outer, x inner), into
  * first[]; their count. */
 static inline int neighbour_firsts(const rg_md_system *sys, const int *cc, int32_t *first)
 {
+    if (cell_interior(sys, cc))
+        return offset_firsts(sys, cc, sys->near_off, 27, first);
     size_t nc = (size_t)sys->nc, xs[3], ys[3], zs[3];
     axis_rows(sys, cc[0], 1, xs);
     axis_rows(sys, cc[1], 1, ys);
@@ -167,6 +207,8 @@ static inline int neighbour_firsts(const rg_md_system *sys, const int *cc, int32
  * +1 (or −1) along its axis, every offset along the two others. */
 static inline int face_firsts(const rg_md_system *sys, const int *cc, int dir, int32_t *first)
 {
+    if (cell_interior(sys, cc))
+        return offset_firsts(sys, cc, sys->face_off[dir], 9, first);
     int m = 0, axis = dir >> 1, up = dir & 1, nc = sys->nc;
     int f = up ? (cc[axis] == nc - 1 ? 0 : cc[axis] + 1) : (cc[axis] == 0 ? nc - 1 : cc[axis] - 1);
     size_t xs[3], ys[3], zs[3];
@@ -243,14 +285,14 @@ static void advance(rg_md_system *sys, int32_t i, double t)
 
 /* A calendar queue over the particles' earliest events (one entry a particle; G. Paul, J.
  * Comput. Phys. 221, 615, 2007, in the form of R. Brown's calendar): time is cut into buckets of
- * width w, bucket k = ⌊t/w⌋ kept in list k mod nb (unsorted, doubly linked); the events of the
+ * width w, bucket k = ⌊t/w⌋ kept in list k mod nb (unsorted, singly linked); the events of the
  * current bucket kc are in a small binary heap. Every listed event has k > kc ≥ k of every heap
  * event, so the heap's top is the earliest event: the order is the (time, particle) order of a
  * heap over all particles, at O(1) per event instead of O(log n). w is set at every rebuild so
  * that a bucket holds a few events. */
 
-#define Q_IN_HEAP (-2)  /* q_next of a particle in the current heap (q_pos: its position) */
-#define Q_NONE (-3)     /* q_next of a particle with no event (ev_t = ∞) */
+#define Q_NONE (-2)                    /* q_next of a particle with no event (ev_t = ∞) */
+#define Q_HEAP(k) (-3 - (int32_t)(k))  /* q_next of a particle at position k of the heap */
 #define Q_FAR 0x1p60    /* bucket of events too far to count (rebuilt before they matter) */
 
 static int earlier(const rg_md_system *sys, int32_t a, int32_t b)
@@ -267,7 +309,7 @@ static int64_t bucket_k(const rg_md_system *sys, double t)
 static void heap_put(rg_md_system *sys, int64_t k, int32_t i)
 {
     sys->q_heap[k] = i;
-    sys->q[i].q_pos = (int32_t)k;
+    sys->q[i].q_next = Q_HEAP(k);
 }
 
 /* Moves the heap entry i at position k up or down to its place. */
@@ -299,10 +341,10 @@ MD_INLINE void queue_remove(rg_md_system *sys, int32_t i)
     int32_t nx = sys->q[i].q_next;
     if (nx == Q_NONE)
         return;
-    if (nx == Q_IN_HEAP) {
+    if (nx < Q_NONE) {
         int32_t last = sys->q_heap[--sys->q_heap_n];
         if (last != i)
-            heap_place(sys, sys->q[i].q_pos, last);
+            heap_place(sys, Q_HEAP(0) - nx, last);
     } else {
         int32_t *link = &sys->q_bucket[bucket_k(sys, sys->q[i].ev_t) & sys->q_mask];
         while (*link != i)
@@ -324,7 +366,6 @@ MD_INLINE void queue_insert(rg_md_system *sys, int32_t i)
     sys->q_count++;
     int64_t k = bucket_k(sys, t);
     if (k <= sys->q_kc) {
-        sys->q[i].q_next = Q_IN_HEAP;
         heap_place(sys, sys->q_heap_n++, i);
         return;
     }
@@ -343,9 +384,8 @@ static void queue_load(rg_md_system *sys)
             continue;
         }
         *link = sys->q[i].q_next;
-        sys->q[i].q_next = Q_IN_HEAP;
         heap_place(sys, sys->q_heap_n++, i);
-        int32_t k = sys->b[i].coll_partner; /* (its count is read at the event) */
+        int32_t k = sys->q[i].partner; /* (its count is read at the event) */
         if (k >= 0)
             __builtin_prefetch(&sys->b[k]);
     }
@@ -506,6 +546,7 @@ MD_INLINE void set_event(rg_md_system *sys, int32_t i)
     queue_remove(sys, i);
     const rg_md_body *b = &sys->b[i];
     sys->q[i].ev_t = b->coll_t < b->cross_t ? b->coll_t : b->cross_t;
+    sys->q[i].partner = b->coll_partner;
     queue_insert(sys, i);
 }
 
@@ -591,6 +632,7 @@ static void schedule_all(rg_md_system *sys)
         sys->q[i].ev_t = sys->b[i].coll_t = sys->b[i].cross_t = INFINITY;
         sys->b[i].coll_partner = -1;
         sys->q[i].q_next = Q_NONE;
+        sys->q[i].partner = -1;
     }
     sys->q_count = sys->q_heap_n = 0;
     sys->q_inv_w = 0.0; /* (every event in the one bucket 0 until the rebuild) */
@@ -691,10 +733,11 @@ static inline void prefetch_event(const rg_md_system *sys, int32_t n)
         return;
     __builtin_prefetch(&sys->p[n]);
     __builtin_prefetch(&sys->b[n]);
-    /* A collision (1 event in 14 in a dilute gas): its two full searches read the records of
-     * the 27 cells around it (most of the partner's 27 are among them): the heads are read now
-     * and the records asked for. A crossing's face is not (measured: it cost more than it
-     * saved). */
+    /* What its searches will read: the heads are read now and the records asked for. A
+     * collision (1 event in 14 in a dilute gas): its two full searches read the 27 cells around
+     * it (most of the partner's 27 are among them). A crossing: the 9 of the face ahead of the
+     * cell it enters (with the heads' offsets from a table: through the general face_firsts this
+     * cost more than it saved). */
     const rg_md_body *b = &sys->b[n];
     if (b->coll_t < b->cross_t) {
         int cc[3];
@@ -703,6 +746,16 @@ static inline void prefetch_event(const rg_md_system *sys, int32_t n)
         int m = neighbour_firsts(sys, cc, first);
         for (int c = 0; c < m; c++)
             __builtin_prefetch(&sys->p[first[c]]);
+    } else {
+        int cc[3], dir = b->cross_dir, axis = dir >> 1;
+        cell_coords(sys->p[n].cell_of, cc);
+        cc[axis] += dir & 1 ? 1 : -1;
+        if (cell_interior(sys, cc)) {
+            int32_t first[9];
+            int m = offset_firsts(sys, cc, sys->face_off[dir], 9, first);
+            for (int c = 0; c < m; c++)
+                __builtin_prefetch(&sys->p[first[c]]);
+        }
     }
 }
 

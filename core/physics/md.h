@@ -17,11 +17,12 @@
  *   - an overlapping pair that approaches collides at once (stable detection after rounding).
  * Speed (docs/DESIGN.md, "MD speed"): events come in time order, not in space, so each would wait
  * for memory. A particle's flight, the rest of it and its queue entry are three records of 64,
- * 64 and 16 bytes, each within a cache line; the loads of the next event's particles, and of
- * the partners whose counts they will check, are started an event or a bucket ahead; the pair
- * tests run in two passes so that the random approach/recede decision is not a branch, nor
- * whether a cell is empty. None of
- * this changes an event: the trajectory is the same bit for bit.
+ * 64 and 16 bytes, each within a cache line; the loads of the next event's particles and of
+ * the neighbours its search will read, and of the partners whose counts the events will check,
+ * are started an event or a bucket ahead; the neighbours' list heads are found from tables of
+ * offsets; the pair tests run in two passes so that the random approach/recede decision is not
+ * a branch, nor whether a cell is empty. None of this changes an event: the trajectory is the
+ * same bit for bit.
  * Cooling without bound: T_t is kept within 2^±40 in the units of v by multiplying v and ω by a
  * power of two (exact) at the maintenance passes; times are then re-based and the events
  * recomputed. Inelastic collapse: the Luding–McNamara TC model — a collision of a particle
@@ -75,8 +76,9 @@ typedef struct {
  * queue's work reads few lines. */
 typedef struct {
     double ev_t;             /* its earliest event, min(coll_t, cross_t) */
-    int32_t q_next;          /* the next entry of its bucket's list, or where it is (md.c) */
-    int32_t q_pos;           /* its position in the heap of the current bucket */
+    int32_t q_next;          /* the next entry of its bucket's list, or its place in the heap
+                              * or none (md.c) */
+    int32_t partner;         /* its coll_partner (the queue asks for that record early) */
 } rg_md_qentry;
 
 typedef struct {
@@ -85,6 +87,8 @@ typedef struct {
     double phi, L, half_L, density; /* packing fraction, box side, L/2, number density n/L³ */
     int nc;                  /* cells per side */
     double cell, inv_cell;   /* cell side ≥ 1 */
+    int32_t near_off[27];    /* an interior cell's neighbours, as offsets of their heads … */
+    int32_t face_off[6][9];  /* … and those of the face ahead after a crossing through wall dir */
     rg_md_particle *p;       /* n: flight (position at the particle's own time t, velocity) */
     rg_md_body *b;           /* n: spin, collision history, candidate events */
     rg_md_qentry *q;         /* n: the event queue's entries */
