@@ -389,11 +389,21 @@ static void queue_load(rg_md_system *sys)
         if (k >= 0)
             __builtin_prefetch(&sys->b[k]);
     }
-    /* The next bucket's particles are what the events after these read first. */
-    for (int32_t i = sys->q_bucket[(sys->q_kc + 1) & sys->q_mask]; i >= 0; i = sys->q[i].q_next) {
-        __builtin_prefetch(&sys->p[i]);
-        __builtin_prefetch(&sys->b[i]);
-    }
+    /* The next bucket's particles are what the events after these read first: its first two
+     * (a third is rare), whose entries were asked for at the last load, and the first entry of
+     * the bucket after it. Without branches (whether a bucket holds 0, 1 or 2 is random): an
+     * absent particle is replaced by particle 0, whose records are asked for for nothing. */
+    int32_t h1 = sys->q_bucket[(sys->q_kc + 1) & sys->q_mask];
+    h1 = h1 < 0 ? 0 : h1;
+    int32_t h2 = sys->q[h1].q_next;
+    h2 = h2 < 0 ? 0 : h2;
+    __builtin_prefetch(&sys->p[h1]);
+    __builtin_prefetch(&sys->b[h1]);
+    __builtin_prefetch(&sys->p[h2]);
+    __builtin_prefetch(&sys->b[h2]);
+    int32_t h3 = sys->q_bucket[(sys->q_kc + 2) & sys->q_mask];
+    __builtin_prefetch(&sys->q[h3 < 0 ? 0 : h3]);
+    __builtin_prefetch(&sys->q[h2]);
 }
 
 /* The particle with the earliest event, or -1 when no particle has one. */
@@ -499,9 +509,10 @@ contacts(int32_t i, const int32_t *near, double (*xu)[6], int k, double *bt, int
 
 /* The earliest collision of i (at xi now) with the particles of the m cell lists that start at
  * first[0..m-1], into best, partner. In two passes: the first keeps, without a branch, the
- * particles that approach i (about half, at random: a branch would be mispredicted every other
- * time), the second solves for their contact. (i itself, in its own cell, neither approaches
- * nor recedes: x = u = 0.) */
+ * particles that approach i and are on a course to touch it (about half approach, at random: a
+ * branch would be mispredicted every other time; and keeping only those that can touch leaves
+ * the second pass mostly empty, its loop predicted), the second solves for their contact. (i
+ * itself, in its own cell, neither approaches nor recedes: x = u = 0.) */
 MD_INLINE void
 scan_lists_with(const rg_md_system *sys, int32_t i, const double *xi, const int32_t *first, int m,
                 double *best, int32_t *partner, int wrap)
@@ -516,7 +527,11 @@ scan_lists_with(const rg_md_system *sys, int32_t i, const double *xi, const int3
             double *x = xu[k], *u = xu[k] + 3;
             pair_state(sys, xi, vi, &sys->p[j], wrap, x, u);
             near[k] = j;
-            k += x[0] * u[0] + x[1] * u[1] + x[2] * u[2] < 0.0;
+            /* Kept: approaching, and overlapping or on a course to touch (as contact_time). */
+            double bb = x[0] * u[0] + x[1] * u[1] + x[2] * u[2];
+            double r2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
+            double v2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+            k += (bb < 0.0) & ((r2 <= 1.0) | (bb * bb - v2 * (r2 - 1.0) >= 0.0));
             if (k == MD_NEAR) { /* (a crowd: solve those so far) */
                 contacts(i, near, xu, k, &bt, &bp);
                 k = 0;
@@ -567,8 +582,8 @@ MD_INLINE void schedule_crossing(rg_md_system *sys, int32_t i, const double *xi,
     }
     int a01 = t[1] < t[0];
     uint64_t m01 = a01 ? t[1] : t[0];
-    int a2 = t[2] < m01, axis = a2 ? 2 : a01;
-    uint64_t bits = a2 ? t[2] : m01;
+    int a2 = t[2] < m01, axis = a01 + a2 * (2 - a01); /* (arithmetic: gcc made a branch of ?:) */
+    uint64_t keep2 = -(uint64_t)a2, bits = (t[2] & keep2) | (m01 & ~keep2);
     double best;
     memcpy(&best, &bits, sizeof best);
     sys->b[i].cross_t = sys->now + best;
