@@ -80,7 +80,7 @@ rg_status rg_md_system_alloc(rg_md_system *sys, int64_t n, double phi, rg_error 
     sys->b = (rg_md_body *)(void *)(sys->p + N);
     sys->q = (rg_md_qentry *)(void *)(sys->b + N);
     int32_t *s = (int32_t *)(void *)(sys->q + N);
-    sys->q_heap = s, sys->head = s + N, sys->q_bucket = sys->head + C;
+    sys->q_cur = s, sys->head = s + N, sys->q_bucket = sys->head + C;
     return RG_OK;
 }
 
@@ -286,13 +286,15 @@ static void advance(rg_md_system *sys, int32_t i, double t)
 /* A calendar queue over the particles' earliest events (one entry a particle; G. Paul, J.
  * Comput. Phys. 221, 615, 2007, in the form of R. Brown's calendar): time is cut into buckets of
  * width w, bucket k = ⌊t/w⌋ kept in list k mod nb (unsorted, singly linked); the events of the
- * current bucket kc are in a small binary heap. Every listed event has k > kc ≥ k of every heap
- * event, so the heap's top is the earliest event: the order is the (time, particle) order of a
- * heap over all particles, at O(1) per event instead of O(log n). w is set at every rebuild so
- * that a bucket holds a few events. */
+ * current bucket kc are kept sorted, the earliest last. Every listed event has k > kc ≥ k of
+ * every current event, so the last current event is the earliest: the order is the (time,
+ * particle) order of a heap over all particles, at O(1) per event instead of O(log n). w is set
+ * at every rebuild so that a bucket holds about two events: then taking the earliest needs no
+ * branch and putting one in its place moves one or two (a binary heap there cost more: a call,
+ * and branches that went either way). */
 
 #define Q_NONE (-2)                    /* q_next of a particle with no event (ev_t = ∞) */
-#define Q_HEAP(k) (-3 - (int32_t)(k))  /* q_next of a particle at position k of the heap */
+#define Q_CUR(k) (-3 - (int32_t)(k))   /* q_next of the current event at position k */
 #define Q_FAR 0x1p60    /* bucket of events too far to count (rebuilt before they matter) */
 
 static int earlier(const rg_md_system *sys, int32_t a, int32_t b)
@@ -306,45 +308,34 @@ static int64_t bucket_k(const rg_md_system *sys, double t)
     return k < Q_FAR ? (int64_t)k : (int64_t)Q_FAR;
 }
 
-static void heap_put(rg_md_system *sys, int64_t k, int32_t i)
+static void cur_put(rg_md_system *sys, int64_t k, int32_t i)
 {
-    sys->q_heap[k] = i;
-    sys->q[i].q_next = Q_HEAP(k);
+    sys->q_cur[k] = i;
+    sys->q[i].q_next = Q_CUR(k);
 }
 
-/* Moves the heap entry i at position k up or down to its place. */
-static void heap_place(rg_md_system *sys, int64_t k, int32_t i)
+/* Puts i among the current events in its place (after those later than it). */
+static void cur_insert(rg_md_system *sys, int32_t i)
 {
-    int32_t *h = sys->q_heap;
-    while (k > 0 && earlier(sys, i, h[(k - 1) / 2])) {
-        heap_put(sys, k, h[(k - 1) / 2]);
-        k = (k - 1) / 2;
+    int64_t k = sys->q_cur_n++;
+    while (k > 0 && earlier(sys, sys->q_cur[k - 1], i)) {
+        cur_put(sys, k, sys->q_cur[k - 1]);
+        k--;
     }
-    for (;;) {
-        int64_t l = 2 * k + 1, m = l;
-        if (l >= sys->q_heap_n)
-            break;
-        if (l + 1 < sys->q_heap_n && earlier(sys, h[l + 1], h[l]))
-            m = l + 1;
-        if (!earlier(sys, h[m], i))
-            break;
-        heap_put(sys, k, h[m]);
-        k = m;
-    }
-    heap_put(sys, k, i);
+    cur_put(sys, k, i);
 }
 
 /* Takes i out of the queue (before its ev_t changes). The bucket lists are singly linked: a
- * bucket holds about two events, and most removals are of the heap's top. */
+ * bucket holds about two events, and most removals are of the earliest current event. */
 MD_INLINE void queue_remove(rg_md_system *sys, int32_t i)
 {
     int32_t nx = sys->q[i].q_next;
     if (nx == Q_NONE)
         return;
-    if (nx < Q_NONE) {
-        int32_t last = sys->q_heap[--sys->q_heap_n];
-        if (last != i)
-            heap_place(sys, Q_HEAP(0) - nx, last);
+    if (nx < Q_NONE) { /* a current event: those after it move down (none for the earliest) */
+        int64_t n = --sys->q_cur_n;
+        for (int64_t k = Q_CUR(0) - nx; k < n; k++)
+            cur_put(sys, k, sys->q_cur[k + 1]);
     } else {
         int32_t *link = &sys->q_bucket[bucket_k(sys, sys->q[i].ev_t) & sys->q_mask];
         while (*link != i)
@@ -366,7 +357,7 @@ MD_INLINE void queue_insert(rg_md_system *sys, int32_t i)
     sys->q_count++;
     int64_t k = bucket_k(sys, t);
     if (k <= sys->q_kc) {
-        heap_place(sys, sys->q_heap_n++, i);
+        cur_insert(sys, i);
         return;
     }
     int32_t *head = &sys->q_bucket[k & sys->q_mask];
@@ -374,7 +365,7 @@ MD_INLINE void queue_insert(rg_md_system *sys, int32_t i)
     *head = i;
 }
 
-/* Moves the events of bucket kc from its list into the (empty) heap. */
+/* Moves the events of bucket kc from its list into the (empty) current events. */
 static void queue_load(rg_md_system *sys)
 {
     int32_t *link = &sys->q_bucket[sys->q_kc & sys->q_mask];
@@ -384,7 +375,7 @@ static void queue_load(rg_md_system *sys)
             continue;
         }
         *link = sys->q[i].q_next;
-        heap_place(sys, sys->q_heap_n++, i);
+        cur_insert(sys, i);
         int32_t k = sys->q[i].partner; /* (its count is read at the event) */
         if (k >= 0)
             __builtin_prefetch(&sys->b[k]);
@@ -410,7 +401,7 @@ static void queue_load(rg_md_system *sys)
 static int32_t queue_top(rg_md_system *sys)
 {
     int64_t empty = 0;
-    while (sys->q_heap_n == 0) {
+    while (sys->q_cur_n == 0) {
         if (sys->q_count == 0)
             return -1;
         if (++empty > sys->q_mask) {
@@ -428,7 +419,7 @@ static int32_t queue_top(rg_md_system *sys)
         }
         queue_load(sys);
     }
-    return sys->q_heap[0];
+    return sys->q_cur[sys->q_cur_n - 1];
 }
 
 /* The queue anew from every particle's ev_t, with the bucket width from the events' mean
@@ -446,7 +437,7 @@ static void queue_rebuild(rg_md_system *sys)
     sys->q_inv_w = w > 0.0 && isfinite(w) ? 1.0 / w : 1.0;
     for (int64_t b = 0; b <= sys->q_mask; b++)
         sys->q_bucket[b] = -1;
-    sys->q_heap_n = 0;
+    sys->q_cur_n = 0;
     sys->q_count = 0;
     sys->q_kc = bucket_k(sys, sys->now);
     for (int32_t i = 0; i < sys->n; i++)
@@ -649,7 +640,7 @@ static void schedule_all(rg_md_system *sys)
         sys->q[i].q_next = Q_NONE;
         sys->q[i].partner = -1;
     }
-    sys->q_count = sys->q_heap_n = 0;
+    sys->q_count = sys->q_cur_n = 0;
     sys->q_inv_w = 0.0; /* (every event in the one bucket 0 until the rebuild) */
     sys->q_kc = -1, sys->q_bucket[0] = -1;
     for (int32_t i = 0; i < sys->n; i++)
@@ -727,15 +718,12 @@ static void cross(rg_md_system *sys, int32_t i, int dir, int *cc)
     cell_insert(sys, i, cc);
 }
 
-/* The particle whose event probably comes after the top's (the top's own event may change
- * that), or -1: the second of the heap, or the first listed in the next bucket. */
+/* The particle whose event probably comes after the earliest's (the earliest's own event may
+ * change that), or -1: the second current one, or the first listed in the next bucket. */
 static inline int32_t queue_peek_next(const rg_md_system *sys)
 {
-    const int32_t *h = sys->q_heap;
-    if (sys->q_heap_n >= 3)
-        return earlier(sys, h[1], h[2]) ? h[1] : h[2];
-    if (sys->q_heap_n == 2)
-        return h[1];
+    if (sys->q_cur_n >= 2)
+        return sys->q_cur[sys->q_cur_n - 2];
     return sys->q_bucket[(sys->q_kc + 1) & sys->q_mask];
 }
 

@@ -76,8 +76,8 @@ typedef struct {
  * queue's work reads few lines. */
 typedef struct {
     double ev_t;             /* its earliest event, min(coll_t, cross_t) */
-    int32_t q_next;          /* the next entry of its bucket's list, or its place in the heap
-                              * or none (md.c) */
+    int32_t q_next;          /* the next entry of its bucket's list, or its place among the
+                              * current events, or none (md.c) */
     int32_t partner;         /* its coll_partner (the queue asks for that record early) */
 } rg_md_qentry;
 
@@ -94,9 +94,9 @@ typedef struct {
     rg_md_qentry *q;         /* n: the event queue's entries */
     int32_t *head;           /* nc³ cell list heads */
     /* The event queue (md.c): nb = q_mask + 1 buckets of width 1/q_inv_w in time, lists through
-     * q[].q_next; the current bucket q_kc's events in the heap q_heap (q_heap_n). */
-    int32_t *q_heap, *q_bucket;
-    int64_t q_mask, q_kc, q_heap_n, q_count;
+     * q[].q_next; the current bucket q_kc's events sorted in q_cur (q_cur_n of them). */
+    int32_t *q_cur, *q_bucket;
+    int64_t q_mask, q_kc, q_cur_n, q_count;
     double q_inv_w;
     void *mem;
     double now;              /* the global time (units of the current velocities) */
