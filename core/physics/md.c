@@ -538,9 +538,7 @@ scan_lists_with(const rg_md_system *sys, int32_t i, const double *xi, const int3
 MD_INLINE void scan_lists(const rg_md_system *sys, int32_t i, const double *xi, const int *cc,
                           const int32_t *first, int m, double *best, int32_t *partner)
 {
-    unsigned in = (unsigned)sys->nc - 2; /* (cc − 1 < nc − 2 unsigned: 0 < cc < nc − 1) */
-    if (sys->nc >= 5 && (unsigned)(cc[0] - 1) < in && (unsigned)(cc[1] - 1) < in &&
-        (unsigned)(cc[2] - 1) < in)
+    if (sys->nc >= 5 && cell_interior(sys, cc))
         scan_lists_with(sys, i, xi, first, m, best, partner, 0);
     else
         scan_lists_with(sys, i, xi, first, m, best, partner, 1);
