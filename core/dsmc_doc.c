@@ -38,10 +38,6 @@
 /* The window starts at WINDOW_GS_FACTOR × the GS N_r: at N_r the deviations are still 5 %. */
 #define WINDOW_GS_FACTOR 2.0
 
-static json_t *num(double x)
-{
-    return isfinite(x) ? json_real(x) : json_null();
-}
 
 /* The engine's recorded slot (dsmc.h) of a quantity of the table, or -1 when it records none
  * (the acceptance is derived from the candidate counts). */
@@ -268,10 +264,10 @@ static rg_status fill_simulation(const rg_params *p, const rg_hooks *hooks, json
             bad |= json_object_set_new(nr, name, json_null());
             bad |= json_object_set_new(noise, name, json_null());
         } else if (i < RG_NSTATE) {
-            bad |= json_object_set_new(stat, name, num(xs));
-            bad |= json_object_set_new(stat_se, name, num(xse));
-            bad |= json_object_set_new(nr, name, num(t));
-            bad |= json_object_set_new(noise, name, num(rel));
+            bad |= json_object_set_new(stat, name, rg_json_number(xs));
+            bad |= json_object_set_new(stat_se, name, rg_json_number(xse));
+            bad |= json_object_set_new(nr, name, rg_json_number(t));
+            bad |= json_object_set_new(noise, name, rg_json_number(rel));
             if (isinf(t))
                 nr_unbounded = 1;
             else if (isfinite(t) && t > nr_max)
@@ -285,19 +281,19 @@ static rg_status fill_simulation(const rg_params *p, const rg_hooks *hooks, json
             else if (isfinite(t) && t > nr_rel)
                 nr_rel = t;
         } else {
-            bad |= json_object_set_new(mom_st, name, num(xs));
-            bad |= json_object_set_new(mom_se, name, num(xse));
-            bad |= json_object_set_new(mom_nr, name, num(t));
+            bad |= json_object_set_new(mom_st, name, rg_json_number(xs));
+            bad |= json_object_set_new(mom_se, name, rg_json_number(xse));
+            bad |= json_object_set_new(mom_nr, name, rg_json_number(t));
         }
     }
     if (!bad) {
-        bad |= json_object_set_new(nr, "max", nr_unbounded ? json_null() : num(nr_max));
-        bad |= json_object_set_new(nr, "max_resolved", rel_unbounded ? json_null() : num(nr_rel));
+        bad |= json_object_set_new(nr, "max", nr_unbounded ? json_null() : rg_json_number(nr_max));
+        bad |= json_object_set_new(nr, "max_resolved", rel_unbounded ? json_null() : rg_json_number(nr_rel));
         const double g[5] = {gsr.theta, gsr.a20, gsr.a02, gsr.a11, gsr.a00_1};
         for (int i = 0; i < RG_NSTATE; i++)
             bad |= json_object_set_new(gsnr, rg_quantity_name((rg_quantity)i),
-                                       have_gs ? num(g[i]) : json_null());
-        bad |= json_object_set_new(gsnr, "max", have_gs ? num(gsr.max) : json_null());
+                                       have_gs ? rg_json_number(g[i]) : json_null());
+        bad |= json_object_set_new(gsnr, "max", have_gs ? rg_json_number(gsr.max) : json_null());
     }
     json_t *window = json_pack("{s:f,s:f,s:s,s:i,s:b}", "from", from, "to", Nmax, "source", source,
                                "points", points, "after_simulated_N_r",
@@ -315,7 +311,7 @@ static rg_status fill_simulation(const rg_params *p, const rg_hooks *hooks, json
     json_t *relax = json_pack("{s:o,s:f,s:o,s:o,s:o,s:o,s:o}", "N_r", nr, "tol", RG_RELAX_TOL,
                               "relative_noise", noise, "noise_limited", limited, "N_r_moments",
                               mom_nr, "gs_N_r", gsnr, "gs_tau_slowest",
-                              num(have_gs ? tau_slow : NAN));
+                              rg_json_number(have_gs ? tau_slow : NAN));
     bad |= relax == NULL || json_object_set_new(doc, "relaxation", relax);
 
     /* Curves. */
@@ -383,12 +379,12 @@ static rg_status fill_simulation(const rg_params *p, const rg_hooks *hooks, json
     } else {
         bad |= json_object_set_new(doc, "candidates", json_integer((json_int_t)res.candidates));
         bad |= json_object_set_new(doc, "acceptance",
-                                   num((double)res.collisions / (double)res.candidates));
+                                   rg_json_number((double)res.collisions / (double)res.candidates));
     }
     bad |= json_object_set_new(doc, "wall_seconds", json_real(res.wall_seconds));
-    bad |= json_object_set_new(doc, "collisions_per_second", num(cps));
+    bad |= json_object_set_new(doc, "collisions_per_second", rg_json_number(cps));
     bad |= json_object_set_new(doc, "threads_used", json_integer(res.threads_used));
-    bad |= json_object_set_new(doc, "momentum_drift", num(res.max_mean_rel));
+    bad |= json_object_set_new(doc, "momentum_drift", rg_json_number(res.max_mean_rel));
     rg_dsmc_result_free(&res);
     free(N), free(m), free(se);
     if (bad)
@@ -441,12 +437,12 @@ static json_t *md_object(const rg_params *p, const rg_dsmc_result *res, const do
     json_t *o = json_pack(
         "{s:f,s:f,s:f,s:o,s:o,s:I,s:f,s:I,s:f,s:{s:b,s:o,s:f,s:f,s:f,s:s}}", "packing_fraction",
         p->packing_fraction, "box_side", res->box_side, "chi_cs", res->chi_cs,
-        "collision_rate_over_boltzmann", num(rate), "expected_rate_over_boltzmann",
-        num(res->chi_cs * (1.0 - a20_s / 16.0)), "tc_collisions", (json_int_t)res->tc_collisions,
+        "collision_rate_over_boltzmann", rg_json_number(rate), "expected_rate_over_boltzmann",
+        rg_json_number(res->chi_cs * (1.0 - a20_s / 16.0)), "tc_collisions", (json_int_t)res->tc_collisions,
         "tc_fraction", (double)res->tc_collisions / fmax(1.0, (double)res->collisions), "events",
         (json_int_t)res->candidates, "events_per_collision",
         (double)res->candidates / fmax(1.0, (double)res->collisions), "homogeneity",
-        "homogeneous", isnan(lost), "lost_at_N", num(lost), "threshold", MD_INHOMOGENEOUS,
+        "homogeneous", isnan(lost), "lost_at_N", rg_json_number(lost), "threshold", MD_INHOMOGENEOUS,
         "max_flow_energy_excess", flow_max, "max_density_variance", dens_max, "note",
         "flow_energy_excess and density_variance are about 1 in a homogeneous gas (curves); the "
         "homogeneous cooling state of a large box is unstable to clusters and vortices, and "
@@ -459,9 +455,9 @@ static json_t *md_object(const rg_params *p, const rg_dsmc_result *res, const do
     rg_error_clear(&lerr);
     int have_lc = rg_md_critical_length(p->alpha, p->beta, p->kappa, p->packing_fraction,
                                         res->chi_cs, &lc, &lc_mfp, &mfp, &lerr) == RG_OK;
-    json_t *lco = json_pack("{s:o,s:o,s:o,s:o,s:s}", "sigma", num(lc), "mean_free_paths",
-                            num(lc_mfp), "mean_free_path", num(mfp), "box_side_mean_free_paths",
-                            num(res->box_side / mfp), "estimate",
+    json_t *lco = json_pack("{s:o,s:o,s:o,s:o,s:s}", "sigma", rg_json_number(lc), "mean_free_paths",
+                            rg_json_number(lc_mfp), "mean_free_path", rg_json_number(mfp), "box_side_mean_free_paths",
+                            rg_json_number(res->box_side / mfp), "estimate",
                             "shear mode of the HCS: L_c/lambda = (pi/2) sqrt(15 pi/mu20), mu20 "
                             "from the GS stationary state, the elastic Chapman-Enskog viscosity "
                             "(docs/DESIGN.md, \"Event-driven MD\")");

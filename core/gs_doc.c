@@ -19,11 +19,6 @@
 #define DIST_POINTS 201
 #define DIST_MAX 5.0
 
-/* A number, or null where it is undefined (NaN, or infinite). */
-static json_t *num(double x)
-{
-    return isfinite(x) ? json_real(x) : json_null();
-}
 
 /* Quantity q (< RG_NSTATE) of a state: the table's state rows are rg_gs_state's fields. */
 static double state_value(const rg_gs_state *s, int q)
@@ -37,7 +32,7 @@ static json_t *state_obj(const rg_gs_state *s)
 {
     json_t *o = json_object();
     for (int q = 0; o && q < RG_NSTATE; q++)
-        if (json_object_set_new(o, rg_quantity_name((rg_quantity)q), num(state_value(s, q)))) {
+        if (json_object_set_new(o, rg_quantity_name((rg_quantity)q), rg_json_number(state_value(s, q)))) {
             json_decref(o);
             return NULL;
         }
@@ -130,15 +125,15 @@ rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
             eig = NULL;
         }
     int bad = eig == NULL;
-    bad |= json_object_set_new(doc, "theta_maxwell", num(rg_gs_theta_maxwell(al, be, ka)));
+    bad |= json_object_set_new(doc, "theta_maxwell", rg_json_number(rg_gs_theta_maxwell(al, be, ka)));
     json_t *so = state_obj(&stat);
     const rg_gs_state nr_state = {nr.theta, nr.a20, nr.a02, nr.a11, nr.a00_1};
     json_t *nro = state_obj(&nr_state);
-    if (nro && json_object_set_new(nro, "max", num(nr.max))) {
+    if (nro && json_object_set_new(nro, "max", rg_json_number(nr.max))) {
         json_decref(nro);
         nro = NULL;
     }
-    json_t *ro = nro ? json_pack("{s:o,s:o}", "tau_slowest", num(tau_slowest), "N_r", nro) : NULL;
+    json_t *ro = nro ? json_pack("{s:o,s:o}", "tau_slowest", rg_json_number(tau_slowest), "N_r", nro) : NULL;
     bad |= so == NULL || ro == NULL;
     if (smooth && !bad) {
         bad |= json_object_set_new(

@@ -73,14 +73,18 @@ char *rg_json_dump(const json_t *doc)
     return json_dumps(doc, JSON_COMPACT | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(15));
 }
 
+json_t *rg_json_number(double x)
+{
+    return isfinite(x) ? json_real(x) : json_null();
+}
+
 json_t *rg_json_array_of(const double *x, int n)
 {
     json_t *a = json_array();
     if (a == NULL)
         return NULL;
     for (int i = 0; i < n; i++) {
-        /* JSON has no NaN/Inf: a non-finite value (never expected) is written as null. */
-        json_t *v = isfinite(x[i]) ? json_real(x[i]) : json_null();
+        json_t *v = rg_json_number(x[i]);
         if (v == NULL || json_array_append_new(a, v)) {
             json_decref(a);
             return NULL;

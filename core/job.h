@@ -24,8 +24,11 @@ rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg
  * 15 significant digits: one formatting for local runs, the store and the API). malloc'd. */
 char *rg_json_dump(const json_t *doc);
 
-/* Helpers for engines building documents: a JSON array of n doubles (NULL on OOM). */
+/* Helpers for engines building documents: a JSON array of n doubles (NULL on OOM), non-finite
+ * values written as null. */
 json_t *rg_json_array_of(const double *x, int n);
+/* A number, or null where it is undefined (NaN or infinite): JSON has neither. */
+json_t *rg_json_number(double x);
 
 /* The curves of a result document restricted to `quantity` (comma-separated names; NULL or ""
  * for every array of "curves"): N, then each named curve and its "_se" twin where the document

@@ -133,8 +133,9 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
         return;
     rg_error err;
     rg_error_clear(&err);
-    if (p.kind == RG_KIND_DSMC)
-        p.threads = srv->job_threads;
+    /* Every simulation kind shares the cores among the workers (MD jobs once took one thread per
+     * core in every worker); theory jobs have no threads and ignore it. */
+    p.threads = srv->job_threads;
     /* The job's budget, else the daemon's (--max-job-seconds): no job holds a worker for ever. */
     p.max_seconds = max_seconds > 0.0 ? max_seconds : srv->limits.max_seconds;
     rg_log("job %lld queued -> running (%s, attempt %d)", (long long)id, rg_kind_name(p.kind),

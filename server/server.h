@@ -72,7 +72,7 @@ typedef struct rg_server {
     rg_store store;
     rg_limits limits;
     int n_workers;
-    int job_threads; /* engine threads per DSMC job: cores / workers, at least 1 */
+    int job_threads; /* engine threads per DSMC or MD job: cores / workers, at least 1 */
     pthread_t *workers;
     rg_slot *slots; /* one per worker */
     /* Workers sleep on cv until a submission (or a 1 s tick) and stop when stopping is set. */
