@@ -1,4 +1,5 @@
-/* test_golden.c — result documents of a fixed list of theory and DSMC jobs against stored copies.
+/* test_golden.c — result documents of a fixed list of theory, DSMC and MD jobs against stored
+ * copies.
  *
  * tests/golden/jobs.jsonl holds one job per line; tests/golden/NN.json the document that job
  * gave when the file was written (reals with 17 significant digits, so every bit is kept). A
@@ -8,6 +9,9 @@
  * count and the engine version are not compared. NN.dump holds the same document as every layer
  * serializes it (rg_json_dump, less timings and thread count): it must match byte for byte, so a
  * change of key order or formatting shows too (rewrite both when a document is meant to grow).
+ * A job runs with its own "threads" (2 when it has none); consecutive jobs that differ only in
+ * "threads" must give the same document byte for byte (less params.threads). One MD job runs
+ * long enough for its velocities to be rescaled by a power of two (T_t below 2^-40, md.c).
  *
  *   build/test_golden --write   rewrites the stored copies (only when numbers are meant to change,
  *                               saying why in the commit). */
@@ -72,6 +76,50 @@ static int subset_equal(const json_t *want, const json_t *got, char *path, size_
     return json_equal((json_t *)want, (json_t *)got);
 }
 
+/* The document less params.threads and the volatile keys, serialized. */
+static char *threadless_text(const json_t *doc)
+{
+    json_t *c = json_deep_copy(doc);
+    if (c == NULL)
+        return NULL;
+    json_object_del(json_object_get(c, "params"), "threads");
+    for (size_t v = 0; v < sizeof volatile_keys / sizeof *volatile_keys; v++)
+        json_object_del(c, volatile_keys[v]);
+    char *text = rg_json_dump(c);
+    json_decref(c);
+    return text;
+}
+
+/* A job whose cache key equals the previous one's (they differ in threads at most) must give
+ * the previous document byte for byte. */
+static void same_as_previous(const json_t *doc, int n, char **prev_key, char **prev_text)
+{
+    rg_params p;
+    rg_error err;
+    char *text = threadless_text(doc), *key = NULL;
+    json_t *params = json_object_get(doc, "params");
+    char *ptext = json_dumps(params, JSON_COMPACT);
+    if (ptext && rg_params_from_text(ptext, strlen(ptext), NULL, &p, &err) == RG_OK)
+        key = rg_params_canonical(&p);
+    free(ptext);
+    CHECK(text && key, "job %d: cannot serialize its document or key", n);
+    if (text && key && *prev_key && strcmp(key, *prev_key) == 0)
+        CHECK(strcmp(text, *prev_text) == 0,
+              "job %d: another thread count gave another document than job %d", n, n - 1);
+    free(*prev_key), free(*prev_text);
+    *prev_key = key, *prev_text = text;
+}
+
+/* 1 when an MD document's ln T_t went below ln 2^-40, where md.c rescales the velocities. */
+static int passed_rescaling(const json_t *doc)
+{
+    const char *kind = json_string_value(json_object_get(doc, "kind"));
+    const json_t *ln = json_object_get(json_object_get(doc, "curves"), "ln_T_t");
+    size_t n = json_array_size(ln);
+    return kind && strcmp(kind, "md") == 0 && n > 0 &&
+           json_number_value(json_array_get(ln, n - 1)) < -40.0 * log(2.0);
+}
+
 static json_t *run_job(const char *line, int lineno)
 {
     rg_params p;
@@ -80,7 +128,8 @@ static json_t *run_job(const char *line, int lineno)
     if (!CHECK(rg_params_from_text(line, strlen(line), NULL, &p, &err) == RG_OK,
                "job %d does not parse: %s", lineno, err.message))
         return NULL;
-    p.threads = 2; /* any thread count gives the same bits */
+    if (strstr(line, "\"threads\"") == NULL)
+        p.threads = 2; /* any thread count gives the same bits */
     if (!CHECK(rg_job_run(&p, NULL, &doc, &err) == RG_OK, "job %d failed: %s", lineno,
                err.message))
         return NULL;
@@ -97,7 +146,8 @@ int main(int argc, char **argv)
     if (!CHECK(f != NULL, "cannot open %s", path))
         return rg_test_done();
     char line[4096];
-    int n = 0;
+    int n = 0, rescaled = 0;
+    char *prev_key = NULL, *prev_text = NULL; /* the previous job's cache key and document */
     while (fgets(line, sizeof line, f)) {
         if (line[0] != '{')
             continue;
@@ -105,6 +155,8 @@ int main(int argc, char **argv)
         json_t *doc = run_job(line, n);
         if (doc == NULL)
             continue;
+        same_as_previous(doc, n, &prev_key, &prev_text);
+        rescaled |= passed_rescaling(doc);
         /* The document as every layer serializes it, less the volatile keys: byte for byte. */
         for (size_t v = 0; v < sizeof volatile_keys / sizeof *volatile_keys; v++)
             if (strcmp(volatile_keys[v], "engine_version") != 0)
@@ -152,6 +204,8 @@ int main(int argc, char **argv)
         json_decref(doc);
     }
     fclose(f);
-    CHECK(n >= 10, "only %d golden jobs", n);
+    free(prev_key), free(prev_text);
+    CHECK(n >= 16, "only %d golden jobs", n);
+    CHECK(rescaled, "no golden MD job runs long enough to rescale its velocities");
     return rg_test_done();
 }
