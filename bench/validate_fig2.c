@@ -9,7 +9,7 @@
  * Uniform spheres (κ = 2/5) from the Maxwellian with θ0 = 1. N_r of a quantity is the N after
  * which |(X − X_s)/X_s| < 5 % for ever (core/relax.h); the N_r of the state is the maximum over
  * θ, a20, a02, a11, a00_1. Each point is one run of rg_dsmc_run set up as a DSMC job does it
- * (core/dsmc_doc.c: the job's own grid, stationary window from 2 × GS N_r when that is ≤ 0.8 N_max,
+ * (core/sim_doc.c: the job's own grid, stationary window from 2 × GS N_r when that is ≤ 0.8 N_max,
  * else the last half), so the N_r printed is the document's "relaxation.N_r" (checked against
  * rg_job_run once at start-up). The run is called directly, not through rg_job_run, because the
  * error bar needs the replicas' own curves: se(N_r) is the jackknife over replicas (N_r of the
@@ -34,7 +34,7 @@
 #define KAPPA 0.4
 #define THETA0 1.0
 #define SAMPLES 150
-#define WINDOW_GS_FACTOR 2.0 /* as core/dsmc_doc.c: at N_r the deviations are still 5 % */
+#define WINDOW_GS_FACTOR 2.0 /* as core/sim_doc.c: at N_r the deviations are still 5 % */
 #define NMAX_MIN 40.0
 #define NMAX_GS_FACTOR 4.0
 #define NMAX_CAP 5000.0

@@ -4,7 +4,7 @@
  * scripts share: it dispatches on the kind and returns the result document (docs/DESIGN.md, "Jobs, documents and the API contract", the
  * API contract) as a jansson object:
  *   {"kind", "params" (normalized), "engine_version", … engine fields …}
- * The engines add their own fields to the document (see rg_theory_fill, rg_dsmc_fill). */
+ * The engines add their own fields to the document (see engine.h). */
 #ifndef RG_JOB_H
 #define RG_JOB_H
 

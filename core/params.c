@@ -2,6 +2,7 @@
 #include "params.h"
 
 #include "dsmc.h"
+#include "engine.h"
 #include "md.h"
 
 #include <math.h>
@@ -25,54 +26,48 @@ void rg_limits_default(rg_limits *lim)
 
 /* ---------------------------------------------------------------- the parameter table */
 
-#define ALL_KINDS ((1u << RG_KIND_THEORY) | (1u << RG_KIND_DSMC) | (1u << RG_KIND_MD))
-#define SIMULATIONS ((1u << RG_KIND_DSMC) | (1u << RG_KIND_MD))
-#define MD_ONLY (1u << RG_KIND_MD)
 #define P(field) offsetof(rg_params, field)
 
-/* Every parameter a job may carry, in the order of the normalized document. A field not listed
- * for the job's kind is refused, so a typo ("aplha") is an error rather than a silent default.
- * Ranges are checked first; a cap from rg_limits then refuses with `over` (RG_ETOOBIG for the
- * sizes, RG_EINVAL where the cap is the range itself). */
+/* Every parameter a job may carry, in the order of the normalized document. A field its kind's
+ * engine row (engine.c) does not list is refused, so a typo ("aplha") is an error rather than a
+ * silent default. Ranges are checked first; a cap from rg_limits then refuses with `over`
+ * (RG_ETOOBIG for the sizes, RG_EINVAL where the cap is the range itself). */
 static const rg_param_info params[] = {
-    {"kind", RG_PT_CHOICE, RG_PC_KIND, P(kind), ALL_KINDS, 1, 0, 0, 0, RG_CAP_NONE, RG_OK,
-     {0, 0, 0}, 1, 1, "the engine (engine.c's table)"},
-    {"alpha", RG_PT_REAL, RG_PC_DOUBLE, P(alpha), ALL_KINDS, 1, 0.0, 1.0, 0, RG_CAP_NONE, RG_OK,
-     {0, 0, 0}, 1, 1, "normal restitution α"},
-    {"beta", RG_PT_REAL, RG_PC_DOUBLE, P(beta), ALL_KINDS, 1, -1.0, 1.0, 0, RG_CAP_NONE, RG_OK,
-     {0, 0, 0}, 1, 1, "tangential restitution β (−1 smooth, +1 perfectly rough)"},
+    {"kind", RG_PT_CHOICE, RG_PC_KIND, P(kind), 1, 0, 0, 0, RG_CAP_NONE, RG_OK, 1, 1,
+     "the engine (engine.c's table)"},
+    {"alpha", RG_PT_REAL, RG_PC_DOUBLE, P(alpha), 1, 0.0, 1.0, 0, RG_CAP_NONE, RG_OK, 1, 1,
+     "normal restitution α"},
+    {"beta", RG_PT_REAL, RG_PC_DOUBLE, P(beta), 1, -1.0, 1.0, 0, RG_CAP_NONE, RG_OK, 1, 1,
+     "tangential restitution β (−1 smooth, +1 perfectly rough)"},
     /* κ → 0 puts all the mass at the centre: spins ~ 1/√κ overflow the estimators long before
      * it, so the range stops at 1e-3 (hollow shells are 2/3, uniform spheres 2/5). */
-    {"kappa", RG_PT_REAL, RG_PC_DOUBLE, P(kappa), ALL_KINDS, 0, RG_KAPPA_MIN, 2.0 / 3.0, 0,
-     RG_CAP_NONE, RG_OK, {0.4, 0.4, 0.4}, 1, 1, "reduced moment of inertia κ = 4I/(mσ²)"},
-    {"theta0", RG_PT_REAL, RG_PC_DOUBLE, P(theta0), ALL_KINDS, 0, 0.0, 1e6, 1, RG_CAP_NONE, RG_OK,
-     {1.0, 1.0, 1.0}, 1, 1, "initial temperature ratio T_r/T_t"},
-    {"collisions", RG_PT_REAL, RG_PC_DOUBLE, P(collisions), ALL_KINDS, 0, RG_COLLISIONS_MIN,
-     INFINITY, 0, RG_CAP_COLLISIONS, RG_ETOOBIG, {1000.0, 100.0, 50.0}, 1, 1,
-     "N_max, collisions per particle to run to"},
-    {"samples", RG_PT_INT, RG_PC_INT, P(samples), ALL_KINDS, 0, 2, INFINITY, 0, RG_CAP_SAMPLES,
-     RG_EINVAL, {200, 100, 100}, 1, 1, "points of the output grid in N"},
-    {"spacing", RG_PT_CHOICE, RG_PC_SPACING, P(spacing), ALL_KINDS, 0, 0, 0, 0, RG_CAP_NONE,
-     RG_OK, {RG_SPACING_LOG, RG_SPACING_LOG, RG_SPACING_LOG}, 1, 1, "the grid in N: \"log\" or \"linear\""},
-    {"particles", RG_PT_INT, RG_PC_INT64, P(particles), SIMULATIONS, 0, 2, 9.0e15, 0,
-     RG_CAP_PARTICLES, RG_ETOOBIG, {0, 100000, 10000}, 1, 1, "simulated particles per replica"},
-    {"replicas", RG_PT_INT, RG_PC_INT, P(replicas), SIMULATIONS, 0, 1, 1e9, 0, RG_CAP_REPLICAS,
-     RG_ETOOBIG, {0, 4, 4}, 1, 1, "independent replicas (they give the error bars)"},
-    {"seed", RG_PT_INT, RG_PC_UINT64, P(seed), SIMULATIONS, 0, 0, 9.2e18, 0, RG_CAP_NONE, RG_OK,
-     {0, 1, 1}, 1, 1, "the seed of every random stream"},
+    {"kappa", RG_PT_REAL, RG_PC_DOUBLE, P(kappa), 0, RG_KAPPA_MIN, 2.0 / 3.0, 0, RG_CAP_NONE,
+     RG_OK, 1, 1, "reduced moment of inertia κ = 4I/(mσ²)"},
+    {"theta0", RG_PT_REAL, RG_PC_DOUBLE, P(theta0), 0, 0.0, 1e6, 1, RG_CAP_NONE, RG_OK, 1, 1,
+     "initial temperature ratio T_r/T_t"},
+    {"collisions", RG_PT_REAL, RG_PC_DOUBLE, P(collisions), 0, RG_COLLISIONS_MIN, INFINITY, 0,
+     RG_CAP_COLLISIONS, RG_ETOOBIG, 1, 1, "N_max, collisions per particle to run to"},
+    {"samples", RG_PT_INT, RG_PC_INT, P(samples), 0, 2, INFINITY, 0, RG_CAP_SAMPLES, RG_EINVAL,
+     1, 1, "points of the output grid in N"},
+    {"spacing", RG_PT_CHOICE, RG_PC_SPACING, P(spacing), 0, 0, 0, 0, RG_CAP_NONE, RG_OK, 1, 1,
+     "the grid in N: \"log\" or \"linear\""},
+    {"particles", RG_PT_INT, RG_PC_INT64, P(particles), 0, 2, 9.0e15, 0, RG_CAP_PARTICLES,
+     RG_ETOOBIG, 1, 1, "simulated particles per replica"},
+    {"replicas", RG_PT_INT, RG_PC_INT, P(replicas), 0, 1, 1e9, 0, RG_CAP_REPLICAS, RG_ETOOBIG, 1,
+     1, "independent replicas (they give the error bars)"},
+    {"seed", RG_PT_INT, RG_PC_UINT64, P(seed), 0, 0, 9.2e18, 0, RG_CAP_NONE, RG_OK, 1, 1,
+     "the seed of every random stream"},
     /* Results are bit-identical for any thread count: not in the key. */
-    {"threads", RG_PT_INT, RG_PC_INT, P(threads), SIMULATIONS, 0, 0, INFINITY, 0, RG_CAP_THREADS,
-     RG_EINVAL, {0, 0, 0}, 0, 1, "worker threads for the replicas (0: one per core)"},
-    {"average_from", RG_PT_REAL_OR_AUTO, RG_PC_DOUBLE, P(average_from), SIMULATIONS, 0, 0.0,
-     INFINITY, 0, RG_CAP_NONE, RG_OK, {0.0, -1.0, -1.0}, 1, 1,
-     "start N of the stationary average window, or \"auto\""},
+    {"threads", RG_PT_INT, RG_PC_INT, P(threads), 0, 0, INFINITY, 0, RG_CAP_THREADS, RG_EINVAL,
+     0, 1, "worker threads for the replicas (0: one per core)"},
+    {"average_from", RG_PT_REAL_OR_AUTO, RG_PC_DOUBLE, P(average_from), 0, 0.0, INFINITY, 0,
+     RG_CAP_NONE, RG_OK, 1, 1, "start N of the stationary average window, or \"auto\""},
     /* The MD box: random placement succeeds well below φ = 0.3 (md.h). */
-    {"packing_fraction", RG_PT_REAL, RG_PC_DOUBLE, P(packing_fraction), MD_ONLY, 0, 0.0,
-     RG_MD_PHI_MAX, 1, RG_CAP_NONE, RG_OK, {0.0, 0.0, 0.01}, 1, 1,
-     "MD: the packing fraction φ of the periodic box"},
+    {"packing_fraction", RG_PT_REAL, RG_PC_DOUBLE, P(packing_fraction), 0, 0.0, RG_MD_PHI_MAX, 1,
+     RG_CAP_NONE, RG_OK, 1, 1, "MD: the packing fraction φ of the periodic box"},
     /* Bounds a run, not its numbers: not in the key, nor in the document. */
-    {"max_seconds", RG_PT_REAL, RG_PC_DOUBLE, P(max_seconds), ALL_KINDS, 0, 0.0, INFINITY, 1,
-     RG_CAP_SECONDS, RG_EINVAL, {0.0, 0.0, 0.0}, 0, 0, "wall-time budget of the run, s"},
+    {"max_seconds", RG_PT_REAL, RG_PC_DOUBLE, P(max_seconds), 0, 0.0, INFINITY, 1,
+     RG_CAP_SECONDS, RG_EINVAL, 0, 0, "wall-time budget of the run, s"},
 };
 
 #define NPARAMS ((int)(sizeof params / sizeof params[0]))
@@ -91,10 +86,19 @@ static const rg_param_info *find_param(const char *name)
     return NULL;
 }
 
-static int accepts(const rg_param_info *d, rg_kind kind)
+int rg_param_accepts(const rg_param_info *d, rg_kind kind)
 {
-    return (d->kinds & (1u << kind)) != 0;
+    const rg_engine *e = rg_engine_of(kind);
+    return e && rg_engine_param_named(e, d->name) != NULL;
 }
+
+double rg_param_default(const rg_param_info *d, rg_kind kind)
+{
+    const rg_engine *e = rg_engine_of(kind);
+    const rg_engine_param *q = e ? rg_engine_param_named(e, d->name) : NULL;
+    return q ? q->def : 0.0;
+}
+
 
 /* The value of a row in *p as a double, and back. */
 static double get_value(const rg_params *p, const rg_param_info *d)
@@ -124,13 +128,16 @@ static void set_value(rg_params *p, const rg_param_info *d, double x, int64_t i)
     }
 }
 
-/* The cap a row's rg_limits member sets for a kind (INFINITY: none). */
+/* The cap a row's rg_limits member sets for a kind (INFINITY: none): the engine's own cap of
+ * the field when it names one, else the table's. */
 static double cap_of(const rg_param_info *d, rg_kind kind, const rg_limits *lim)
 {
-    switch (d->cap) {
+    const rg_engine *e = rg_engine_of(kind);
+    const rg_engine_param *q = e ? rg_engine_param_named(e, d->name) : NULL;
+    switch (q && q->cap != RG_CAP_NONE ? q->cap : d->cap) {
     case RG_CAP_NONE: return INFINITY;
-    case RG_CAP_COLLISIONS:
-        return kind == RG_KIND_THEORY ? lim->max_theory_collisions : lim->max_collisions;
+    case RG_CAP_COLLISIONS: return lim->max_collisions;
+    case RG_CAP_THEORY_COLLISIONS: return lim->max_theory_collisions;
     case RG_CAP_SAMPLES: return lim->max_samples;
     case RG_CAP_PARTICLES: return (double)lim->max_particles;
     case RG_CAP_REPLICAS: return lim->max_replicas;
@@ -232,11 +239,12 @@ static rg_status read_param(const rg_param_info *d, const json_t *v, rg_kind kin
 
 double rg_params_memory_bytes(const rg_params *p)
 {
-    if (p->kind == RG_KIND_THEORY)
+    const rg_engine *e = rg_engine_of(p->kind);
+    if (e == NULL || e->replicas == NULL)
         return 0.0;
     /* The particles of the replicas running at once (at most all of them) and every
      * replica's samples, kept until the replicas are combined. */
-    double per = p->kind == RG_KIND_MD ? RG_MD_BYTES_PER_PARTICLE : RG_DSMC_BYTES_PER_PARTICLE;
+    double per = e->bytes_per_particle;
     return (double)p->replicas *
            ((double)p->particles * per + (double)p->samples * RG_DSMC_BYTES_PER_SAMPLE);
 }
@@ -268,7 +276,7 @@ rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_param
     const json_t *val;
     json_object_foreach((json_t *)body, key, val) {
         const rg_param_info *d = find_param(key);
-        if (d == NULL || !accepts(d, (rg_kind)kind))
+        if (d == NULL || !rg_param_accepts(d, (rg_kind)kind))
             return rg_fail(err, RG_EINVAL, key, "unknown field \"%s\" for a %s job", key,
                            rg_kind_name((rg_kind)kind));
     }
@@ -280,9 +288,9 @@ rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_param
         const rg_param_info *d = &params[i];
         if (d->ctype == RG_PC_KIND)
             continue;
-        double def = accepts(d, p.kind) ? d->def[kind] : 0.0;
+        double def = rg_param_default(d, p.kind);
         set_value(&p, d, def, (int64_t)def);
-        if (!accepts(d, p.kind))
+        if (!rg_param_accepts(d, p.kind))
             continue;
         const json_t *v = json_object_get(body, d->name);
         if (v == NULL) {
@@ -293,8 +301,8 @@ rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_param
         TRY(read_param(d, v, p.kind, lim, &p, err));
     }
 
-    /* Rules across fields. */
-    if (kind != RG_KIND_THEORY) {
+    /* Rules across fields, for the simulations. */
+    if (rg_engine_of(p.kind)->replicas != NULL) {
         /* The particles of the replicas running at once (at most all of them) and every
          * replica's samples, kept until the replicas are combined. */
         double mem = rg_params_memory_bytes(&p);
@@ -353,7 +361,7 @@ json_t *rg_params_to_json(const rg_params *p)
     if (o == NULL)
         return NULL;
     for (int i = 0; i < NPARAMS; i++)
-        if (params[i].in_doc && accepts(&params[i], p->kind) &&
+        if (params[i].in_doc && rg_param_accepts(&params[i], p->kind) &&
             json_object_set_new(o, params[i].name, value_json(p, &params[i]))) {
             json_decref(o);
             return NULL;
@@ -396,7 +404,7 @@ char *rg_params_canonical(const rg_params *p)
     /* The key rows of the kind, in sorted order of their names. */
     int idx[NPARAMS], n = 0;
     for (int i = 0; i < NPARAMS; i++)
-        if (params[i].in_key && accepts(&params[i], p->kind)) {
+        if (params[i].in_key && rg_param_accepts(&params[i], p->kind)) {
             int k = n++;
             while (k > 0 && strcmp(params[idx[k - 1]].name, params[i].name) > 0) {
                 idx[k] = idx[k - 1];

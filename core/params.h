@@ -26,7 +26,7 @@ typedef struct {
     double collisions;  /* N_max: collisions per particle to evolve to */
     int samples;        /* points of the output grid in N, N = 0 included */
     rg_spacing spacing; /* log (default) or linear grid in N */
-    /* DSMC and MD (zero for theory jobs). */
+    /* Simulations (zero for the kinds that do not take them: the engines' rows). */
     int64_t particles;
     int replicas;
     uint64_t seed;
@@ -58,14 +58,15 @@ void rg_limits_default(rg_limits *lim);
 #define RG_COLLISIONS_MIN 1e-6
 
 /* The parameter table (params.c): one row per field a job may carry, read by validation, the
- * normalized document, the canonical form (the cache key) and the documentation. */
+ * normalized document, the canonical form (the cache key) and the documentation. Which kinds
+ * take a field, and its default for each, are in the engines' rows (engine.c). */
 typedef enum { RG_PT_REAL, RG_PT_INT, RG_PT_CHOICE, RG_PT_REAL_OR_AUTO } rg_param_type;
 typedef enum {
     RG_PC_DOUBLE, RG_PC_INT, RG_PC_INT64, RG_PC_UINT64, RG_PC_SPACING, RG_PC_KIND
 } rg_param_ctype; /* how the value is stored in rg_params */
 typedef enum {
-    RG_CAP_NONE, RG_CAP_COLLISIONS, RG_CAP_SAMPLES, RG_CAP_PARTICLES, RG_CAP_REPLICAS,
-    RG_CAP_THREADS, RG_CAP_SECONDS
+    RG_CAP_NONE, RG_CAP_COLLISIONS, RG_CAP_THEORY_COLLISIONS, RG_CAP_SAMPLES, RG_CAP_PARTICLES,
+    RG_CAP_REPLICAS, RG_CAP_THREADS, RG_CAP_SECONDS
 } rg_param_cap; /* the rg_limits member that bounds a value further */
 
 typedef struct {
@@ -73,13 +74,11 @@ typedef struct {
     rg_param_type type;
     rg_param_ctype ctype;
     size_t offset;        /* offsetof(rg_params, …) */
-    unsigned kinds;       /* bit 1 << kind for each kind that accepts it */
     int required;
     double lo, hi;        /* the range [lo, hi] ((lo, hi] with open_lo) */
     int open_lo;
     rg_param_cap cap;     /* a cap from rg_limits … */
     rg_status over;       /* … refused with this code (RG_ETOOBIG for sizes) */
-    double def[RG_NKINDS]; /* the default, per kind */
     int in_key;           /* part of the canonical form, the cache key */
     int in_doc;           /* shown in the normalized parameters of documents */
     const char *meaning;
@@ -88,14 +87,18 @@ typedef struct {
 /* The table and its length. */
 const rg_param_info *rg_param_table(int *n);
 
+/* Whether a job of the kind takes the field, and its default there (0 when it does not). */
+int rg_param_accepts(const rg_param_info *d, rg_kind kind);
+double rg_param_default(const rg_param_info *d, rg_kind kind);
+
 /* Validates a job body (a JSON object) and fills *out with defaults. Unknown fields, wrong
  * types, NaN/Inf, out-of-range values and sizes over `lim` are refused with err->field naming
  * the field. lim may be NULL for the defaults. */
 rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_params *out,
                               rg_error *err);
 
-/* Bytes a simulation job holds at most (0 for theory): particles x replicas x the engine's
- * bytes per particle, and the replicas' samples. The memory cap checks it; the Slurm executor
+/* Bytes a simulation job holds at most (0 for an engine without particles): particles x
+ * replicas x the engine's bytes per particle, and the replicas' samples. The memory cap checks it; the Slurm executor
  * asks for it. */
 double rg_params_memory_bytes(const rg_params *p);
 
@@ -111,10 +114,10 @@ json_t *rg_params_to_json(const rg_params *p);
  * `threads` and `max_seconds` left out. Parsing it back gives bit-identical parameters. malloc'd; NULL on OOM. */
 char *rg_params_canonical(const rg_params *p);
 
-/* "theory" / "dsmc"; rg_kind_from_name returns -1 for an unknown name (from engine.c's table). */
+/* "theory", "dsmc", "md"; rg_kind_from_name returns -1 for an unknown name (engine.c's table). */
 const char *rg_kind_name(rg_kind kind);
 int rg_kind_from_name(const char *name);
-/* "\"theory\" or \"dsmc\"" into buf, for messages. */
+/* "\"theory\", \"dsmc\" or \"md\"" into buf, for messages. */
 void rg_kind_list(char *buf, size_t size);
 
 /* The engine version of a kind: part of the cache key; bumped whenever numbers could change. */

@@ -270,21 +270,22 @@ static void submit_form(rg_buf *b)
         esc(b, d->name);
         raw(b, "\" data-kinds=\"");
         for (int k = 0; k < RG_NKINDS; k++)
-            if (d->kinds & (1u << k))
+            if (rg_param_accepts(d, (rg_kind)k))
                 rg_buf_printf(b, "%s ", rg_kind_name((rg_kind)k));
         raw(b, "\"");
         /* The default of each kind, shown as the placeholder (app.js switches it with the kind). */
         if (!d->required && d->type != RG_PT_CHOICE)
             for (int k = 0; k < RG_NKINDS; k++) {
+                double def = rg_param_default(d, (rg_kind)k);
                 rg_buf_printf(b, " data-def-%s=\"", rg_kind_name((rg_kind)k));
-                if (d->type == RG_PT_REAL_OR_AUTO && d->def[k] < 0)
+                if (d->type == RG_PT_REAL_OR_AUTO && def < 0)
                     raw(b, "auto");
-                else if (strcmp(d->name, "max_seconds") == 0 && d->def[k] == 0)
+                else if (strcmp(d->name, "max_seconds") == 0 && def == 0)
                     raw(b, "the daemon's");
-                else if (strcmp(d->name, "threads") == 0 && d->def[k] == 0)
+                else if (strcmp(d->name, "threads") == 0 && def == 0)
                     raw(b, "one per core");
                 else
-                    rg_buf_printf(b, "%.15g", d->def[k]);
+                    rg_buf_printf(b, "%.15g", def);
                 raw(b, "\"");
             }
         raw(b, "><label for=\"f-");

@@ -6,7 +6,7 @@
  *   dsmc_system.c    memory, initial state, majorant weights, maintenance, measurements
  *   dsmc_portable.c  the collision loop, and the portable passes
  *   dsmc_avx512.c    the AVX-512 passes (same bits)
- *   dsmc_run.c       the replicas in threads
+ *   dsmc_replica.c   a system as a replica of the shared runner (sim.h, sim_run.c)
  *   dsmc_stats.c     means, errors, time averages */
 #ifndef RG_DSMC_INTERNAL_H
 #define RG_DSMC_INTERNAL_H

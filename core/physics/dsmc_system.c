@@ -1,7 +1,7 @@
 /* dsmc_system.c — one replica's system: its memory, the initial state, the majorant's weights,
  * the maintenance pass (mean velocity, speed bounds, fast list, the power-of-two rescaling, τ)
  * and the measurements in absolute units. The collision loop itself is in dsmc_portable.c and
- * dsmc_avx512.c; the replicas in dsmc_run.c. See dsmc.h for the method. */
+ * dsmc_avx512.c; the replicas in sim_run.c (dsmc_replica.c). See dsmc.h for the method. */
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>

@@ -35,12 +35,14 @@
 #ifndef RG_MD_H
 #define RG_MD_H
 
+#include <math.h>
 #include <stdint.h>
 
 #include "collision.h"
 #include "moments.h"
 #include "rg_error.h"
 #include "rng.h"
+#include "sim.h"
 
 #define RG_MD_TC_FRACTION 1e-6   /* t_c in units of the current mean free time */
 #define RG_MD_PHI_MAX 0.3        /* random sequential placement succeeds well below 0.38 */
@@ -160,5 +162,20 @@ rg_status rg_md_critical_length(double alpha, double beta, double kappa, double 
 /* Checks the invariants over all particles: no two spheres overlap by more than tol (relative),
  * every particle in its cell. Returns the number of violations (tests). */
 int64_t rg_md_check(const rg_md_system *sys, double tol);
+
+/* The box side L = (nπ/6φ)^(1/3) of n spheres at packing fraction φ, and the Carnahan–Starling
+ * contact value χ_CS = (1 − φ/2)/(1 − φ)³. */
+static inline double rg_md_box_side(int64_t n, double phi)
+{
+    return cbrt((double)n * M_PI / (6.0 * phi));
+}
+
+static inline double rg_md_chi_cs(double phi)
+{
+    return (1.0 - 0.5 * phi) / ((1.0 - phi) * (1.0 - phi) * (1.0 - phi));
+}
+
+/* MD's replicas for the shared runner (sim.h; md_replica.c). */
+extern const rg_replica_ops rg_md_replicas;
 
 #endif

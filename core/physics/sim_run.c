@@ -1,9 +1,9 @@
-/* dsmc_run.c — R replicas of one job in parallel threads (rg_dsmc_run): each replica's streams
- * from the job's seed, its run over the output grid with the maintenance passes, the recorded
- * quantities at every grid point, progress and cancellation through the hooks. Results do not
- * depend on the thread count: replica r's numbers depend on (seed, r, parameters) only. The
- * replicas are DSMC systems or event-driven MD systems (md.h), through one small table of what
- * a replica does (replica_ops), so both engines share this runner and the statistics. */
+/* sim_run.c — R replicas of one job in parallel threads (rg_dsmc_run, sim.h): each replica's
+ * streams from the job's seed, its run over the output grid with the maintenance passes, the
+ * recorded quantities at every grid point, progress and cancellation through the hooks. Results
+ * do not depend on the thread count: replica r's numbers depend on (seed, r, parameters) only.
+ * What a replica is (a DSMC system, an event-driven MD system, …) comes from the engine's
+ * rg_replica_ops, so every simulation engine shares this runner and the statistics. */
 #include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
@@ -11,26 +11,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "dsmc_internal.h"
-#include "md.h"
-
-/* What a replica does, for either engine. */
-typedef struct {
-    rg_status (*alloc)(void *sys, const rg_dsmc_config *cfg, rg_error *err);
-    void (*free)(void *sys);
-    rg_status (*init)(void *sys, const rg_dsmc_config *cfg, const rg_rng *rng, const int *cancel,
-                      rg_error *err);
-    void (*collide)(void *sys, uint64_t count);
-    void (*maintain)(void *sys);
-    /* The quantities of the current state into q[RG_DSMC_NQ], adding to the histograms. */
-    void (*record)(void *sys, double *q, rg_histogram *hc, rg_histogram *hw);
-    uint64_t (*collisions)(const void *sys);
-    uint64_t (*candidates)(const void *sys);
-    uint64_t (*tc_collisions)(const void *sys);
-    double (*max_mean_rel)(const void *sys);
-    int (*broken)(const void *sys);
-    const char *(*why)(const void *sys); /* what broke */
-} replica_ops;
+#include "dsmc.h"
 
 typedef struct {
     const rg_dsmc_config *cfg;
@@ -49,7 +30,7 @@ typedef struct {
     uint64_t candidates;        /* under lock */
     uint64_t tc_collisions;     /* under lock */
     double max_mean_rel;        /* under lock */
-    const replica_ops *ops;     /* DSMC or MD */
+    const rg_replica_ops *ops;  /* what a replica is */
 } run_state;
 
 static int cancelled(run_state *st)
@@ -65,10 +46,7 @@ static double now_seconds(void)
 }
 
 
-/* The moments of either engine into their slots; T_t, T_r and their logarithms in absolute
- * units (the velocities were multiplied by 2^se, the spins by 2^sew): as doubles, 0 once they
- * underflow (near N ≈ 700 at α = 0.5), and as logarithms, which hold at any N. */
-static void put_moments(double *q, const rg_moments *m, int se, int sew)
+void rg_replica_put_moments(double *q, const rg_moments *m, int se, int sew)
 {
     q[RG_DQ_THETA] = m->theta, q[RG_DQ_A20] = m->a20, q[RG_DQ_A02] = m->a02;
     q[RG_DQ_A11] = m->a11, q[RG_DQ_A00_1] = m->a00_1;
@@ -77,174 +55,6 @@ static void put_moments(double *q, const rg_moments *m, int se, int sew)
     q[RG_DQ_LN_T_R] = rg_ln_T_unscaled(m->T_r, sew);
     q[RG_DQ_C6] = m->c6, q[RG_DQ_W6] = m->w6, q[RG_DQ_C8] = m->c8, q[RG_DQ_W8] = m->w8;
 }
-
-/* ---- DSMC replicas */
-
-static rg_status dsmc_alloc(void *sys, const rg_dsmc_config *cfg, rg_error *err)
-{
-    rg_status s = rg_dsmc_system_alloc(sys, cfg->particles, err);
-    if (s == RG_OK && cfg->portable)
-        ((rg_dsmc_system *)sys)->simd = 0;
-    return s;
-}
-
-static void dsmc_free(void *sys)
-{
-    rg_dsmc_system_free(sys);
-}
-
-static rg_status dsmc_init(void *p, const rg_dsmc_config *cfg, const rg_rng *rng,
-                           const int *cancel, rg_error *err)
-{
-    rg_dsmc_system *sys = p;
-    sys->rescale_below = cfg->rescale_below;
-    sys->cancel = cancel;
-    return rg_dsmc_system_init(sys, cfg->alpha, cfg->beta, cfg->kappa, cfg->theta0, rng, err);
-}
-
-static void dsmc_collide(void *sys, uint64_t count)
-{
-    rg_dsmc_collide(sys, count);
-}
-
-static void dsmc_maintain(void *sys)
-{
-    rg_dsmc_maintain(sys);
-}
-
-/* Brings τ up to date with the measured T_t first (the majorant is left as the last maintenance
- * pass made it: refreshing it at every point of a dense grid would cost a pass over the
- * particles each time). */
-static void dsmc_record(void *p, double *q, rg_histogram *hc, rg_histogram *hw)
-{
-    rg_dsmc_system *sys = p;
-    rg_moments m;
-    dsmc_measure_scaled(sys, &m, hc, hw);
-    dsmc_advance_tau(sys, m.T_t);
-    put_moments(q, &m, sys->scale_exp, sys->scale_exp_w);
-    q[RG_DQ_CANDIDATES] = (double)sys->candidates;
-    q[RG_DQ_TAU] = sys->tau;
-    q[RG_DQ_FLOW] = q[RG_DQ_DENSVAR] = NAN;
-}
-
-static uint64_t dsmc_collisions(const void *sys)
-{
-    return ((const rg_dsmc_system *)sys)->collisions;
-}
-
-static uint64_t dsmc_candidates(const void *sys)
-{
-    return ((const rg_dsmc_system *)sys)->candidates;
-}
-
-static uint64_t zero(const void *sys)
-{
-    (void)sys;
-    return 0;
-}
-
-static double dsmc_max_mean_rel(const void *sys)
-{
-    return ((const rg_dsmc_system *)sys)->max_mean_rel;
-}
-
-static int dsmc_broken(const void *sys)
-{
-    return ((const rg_dsmc_system *)sys)->broken;
-}
-
-static const char *dsmc_why(const void *sys)
-{
-    (void)sys;
-    return "the velocities stopped being finite";
-}
-
-static const replica_ops dsmc_replicas = {dsmc_alloc,       dsmc_free,       dsmc_init,
-                                          dsmc_collide,     dsmc_maintain,   dsmc_record,
-                                          dsmc_collisions,  dsmc_candidates, zero,
-                                          dsmc_max_mean_rel, dsmc_broken,    dsmc_why};
-
-/* ---- MD replicas */
-
-static rg_status md_alloc(void *sys, const rg_dsmc_config *cfg, rg_error *err)
-{
-    return rg_md_system_alloc(sys, cfg->particles, cfg->packing_fraction, err);
-}
-
-static void md_free(void *sys)
-{
-    rg_md_system_free(sys);
-}
-
-static rg_status md_init(void *p, const rg_dsmc_config *cfg, const rg_rng *rng,
-                         const int *cancel, rg_error *err)
-{
-    rg_md_system *sys = p;
-    sys->rescale_below = cfg->rescale_below;
-    sys->cancel = cancel;
-    return rg_md_system_init(sys, cfg->alpha, cfg->beta, cfg->kappa, cfg->theta0, rng, err);
-}
-
-static void md_collide(void *sys, uint64_t count)
-{
-    rg_md_collide(sys, count);
-}
-
-static void md_maintain(void *sys)
-{
-    rg_md_maintain(sys);
-}
-
-/* τ is τ_B χ_CS: the reduced time with the Carnahan–Starling Enskog rate (the document also
- * gives the measured N/τ_B). */
-static void md_record(void *p, double *q, rg_histogram *hc, rg_histogram *hw)
-{
-    rg_md_system *sys = p;
-    rg_moments m;
-    rg_md_measure_scaled(sys, &m, hc, hw);
-    put_moments(q, &m, sys->scale_exp, sys->scale_exp_w);
-    q[RG_DQ_CANDIDATES] = (double)sys->events;
-    double phi = sys->phi;
-    q[RG_DQ_TAU] = sys->tau_b * (1.0 - 0.5 * phi) / ((1.0 - phi) * (1.0 - phi) * (1.0 - phi));
-    rg_md_homogeneity(sys, &q[RG_DQ_FLOW], &q[RG_DQ_DENSVAR]);
-}
-
-static uint64_t md_collisions(const void *sys)
-{
-    return ((const rg_md_system *)sys)->collisions;
-}
-
-static uint64_t md_events(const void *sys)
-{
-    return ((const rg_md_system *)sys)->events;
-}
-
-static uint64_t md_tc(const void *sys)
-{
-    return ((const rg_md_system *)sys)->tc_collisions;
-}
-
-static double md_max_mean_rel(const void *sys)
-{
-    return ((const rg_md_system *)sys)->max_mean_rel;
-}
-
-static int md_broken(const void *sys)
-{
-    return ((const rg_md_system *)sys)->broken;
-}
-
-static const char *md_why(const void *sys)
-{
-    return ((const rg_md_system *)sys)->broken == 2
-               ? "inelastic collapse: most collisions of a maintenance interval came within t_c "
-                 "of a particle's previous one (the TC model had to make them elastic)"
-               : "the velocities stopped being finite, or nothing was left to collide";
-}
-
-static const replica_ops md_replicas = {md_alloc,      md_free,       md_init,      md_collide,
-                                        md_maintain,   md_record,     md_collisions, md_events,
-                                        md_tc,         md_max_mean_rel, md_broken,  md_why};
 
 /* Records grid point k of replica r. */
 static void record(run_state *st, void *sys, int r, int k)
@@ -258,7 +68,7 @@ static void record(run_state *st, void *sys, int r, int k)
         hw.counts = res->hist_w + (size_t)r * (size_t)(res->hist_w_bins + 1);
         phc = &hc, phw = &hw;
     }
-    st->ops->record(sys, res->q + ((size_t)r * (size_t)res->samples + (size_t)k) * RG_DSMC_NQ,
+    st->ops->measure(sys, res->q + ((size_t)r * (size_t)res->samples + (size_t)k) * RG_DSMC_NQ,
                     phc, phw);
 }
 
@@ -266,7 +76,7 @@ static void record(run_state *st, void *sys, int r, int k)
 static int run_replica(run_state *st, void *sys, int r)
 {
     const rg_dsmc_config *cfg = st->cfg;
-    const replica_ops *ops = st->ops;
+    const rg_replica_ops *ops = st->ops;
     rg_rng rng = st->base;
     for (int i = 0; i < r; i++)
         rg_rng_long_jump(&rng);
@@ -295,7 +105,7 @@ static int run_replica(run_state *st, void *sys, int r)
             next = next_maint;
         if (cur + st->chunk < next)
             next = cur + st->chunk;
-        ops->collide(sys, next - cur);
+        ops->advance(sys, next - cur);
         __atomic_fetch_add(&st->progress, ops->collisions(sys) - cur, __ATOMIC_RELAXED);
         if (cancelled(st))
             return 1;
@@ -323,12 +133,10 @@ static int run_replica(run_state *st, void *sys, int r)
 static void *worker(void *arg)
 {
     run_state *st = arg;
-    union {
-        rg_dsmc_system dsmc;
-        rg_md_system md;
-    } sys;
     rg_error e;
-    rg_status s = st->ops->alloc(&sys, st->cfg, &e);
+    void *sys = calloc(1, st->ops->system_size);
+    rg_status s = sys ? st->ops->alloc(sys, st->cfg, &e)
+                      : rg_fail(&e, RG_ENOMEM, "particles", "out of memory for a replica");
     uint64_t cand = 0, tc = 0;
     double mm = 0.0;
     for (;;) {
@@ -342,15 +150,16 @@ static void *worker(void *arg)
         pthread_mutex_unlock(&st->lock);
         if (s != RG_OK || r >= st->cfg->replicas || cancelled(st))
             break;
-        if (run_replica(st, &sys, r))
+        if (run_replica(st, sys, r))
             break;
-        cand += st->ops->candidates(&sys);
-        tc += st->ops->tc_collisions(&sys);
-        if (st->ops->max_mean_rel(&sys) > mm)
-            mm = st->ops->max_mean_rel(&sys);
+        cand += st->ops->candidates(sys);
+        tc += st->ops->tc_collisions ? st->ops->tc_collisions(sys) : 0;
+        if (st->ops->max_mean_rel(sys) > mm)
+            mm = st->ops->max_mean_rel(sys);
     }
     if (s == RG_OK)
-        st->ops->free(&sys);
+        st->ops->free(sys);
+    free(sys);
     pthread_mutex_lock(&st->lock);
     st->candidates += cand;
     st->tc_collisions += tc;
@@ -434,7 +243,7 @@ rg_status rg_dsmc_run(const rg_dsmc_config *cfg, const rg_hooks *hooks, rg_dsmc_
     st.chunk = 1 << 16;
     st.cfg = cfg;
     st.res = res;
-    st.ops = cfg->md ? &md_replicas : &dsmc_replicas;
+    st.ops = cfg->ops ? cfg->ops : &rg_dsmc_replicas;
     rg_rng_seed(&st.base, cfg->seed);
     st.status = RG_OK;
     pthread_mutex_init(&st.lock, NULL);
@@ -499,16 +308,11 @@ rg_status rg_dsmc_run(const rg_dsmc_config *cfg, const rg_hooks *hooks, rg_dsmc_
     }
     if (cancelled(&st)) {
         rg_dsmc_result_free(res);
-        return rg_fail(err, RG_ECANCELLED, "", "the DSMC run was cancelled");
+        return rg_fail(err, RG_ECANCELLED, "", "the simulation was cancelled");
     }
     res->collisions = st.progress;
     res->candidates = st.candidates;
     res->tc_collisions = st.tc_collisions;
-    if (cfg->md) {
-        double phi = cfg->packing_fraction;
-        res->box_side = cbrt((double)cfg->particles * M_PI / (6.0 * phi));
-        res->chi_cs = (1.0 - 0.5 * phi) / ((1.0 - phi) * (1.0 - phi) * (1.0 - phi));
-    }
     res->max_mean_rel = st.max_mean_rel;
     res->threads_used = started;
     res->wall_seconds = now_seconds() - t_start;

@@ -1,0 +1,120 @@
+/* sim.h — the runner that DSMC and MD share (sim_run.c): R replicas of one job in parallel
+ * threads on independent streams, recorded at every point of the output grid, and their
+ * statistics (dsmc_stats.c). What a replica is comes from its engine's rg_replica_ops. */
+#ifndef RG_SIM_H
+#define RG_SIM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "hooks.h"
+#include "moments.h"
+#include "rg_error.h"
+#include "rng.h"
+
+/* The quantities recorded at every output point of every replica. */
+enum {
+    RG_DQ_THETA, RG_DQ_A20, RG_DQ_A02, RG_DQ_A11, RG_DQ_A00_1, /* the theory's five */
+    RG_DQ_T_T, RG_DQ_T_R,                                       /* absolute temperatures */
+    RG_DQ_C6, RG_DQ_W6, RG_DQ_C8, RG_DQ_W8,                     /* ⟨c⁶⟩ ⟨w⁶⟩ ⟨c⁸⟩ ⟨w⁸⟩ */
+    RG_DQ_TAU,      /* reduced time τ = ∫ν dt from the measured collision rate */
+    RG_DQ_LN_T_T, RG_DQ_LN_T_R, /* ln T_t, ln T_r: the absolute scale where a double underflows */
+    RG_DQ_CANDIDATES,           /* candidates tested by this replica so far (the acceptance) */
+    RG_DQ_FLOW, RG_DQ_DENSVAR,  /* MD: homogeneity (md.h rg_md_homogeneity); NaN for DSMC */
+    RG_DSMC_NQ
+};
+
+/* Bytes of particle state per particle, and of recorded quantities per replica and grid point
+ * (RG_DSMC_NQ doubles): what the job layer's memory cap counts. */
+#define RG_DSMC_BYTES_PER_PARTICLE 57.0
+#define RG_DSMC_BYTES_PER_SAMPLE 136.0
+
+/* A run of R replicas. */
+struct rg_replica_ops;
+typedef struct rg_replica_ops rg_replica_ops;
+
+typedef struct {
+    double alpha, beta, kappa, theta0;
+    int64_t particles;
+    int replicas;
+    uint64_t seed;
+    int threads;          /* 0 = one per online core; never more than replicas */
+    const double *N;      /* the output grid: N[0] = 0, non-decreasing, samples ≥ 1 points */
+    int samples;
+    double hist_from;     /* histograms add up the grid points with N ≥ hist_from */
+    int hist_c_bins, hist_w_bins;        /* 0: defaults (|c| < 6 and |w| < 20, width 0.05) */
+    double hist_c_width, hist_w_width;
+    double maintain_every; /* N between maintenance passes; 0: 0.5 */
+    double rescale_below;  /* 0: RG_DSMC_RESCALE_BELOW */
+    int portable;          /* 1: the scalar path even where AVX-512 runs (same numbers) */
+    const rg_replica_ops *ops; /* what a replica is (an engine row's); NULL: DSMC */
+    double packing_fraction; /* MD only */
+} rg_dsmc_config;
+
+typedef struct {
+    int samples, replicas;
+    double *q;                 /* q[(r * samples + k) * RG_DSMC_NQ + quantity] */
+    uint64_t *hist_c, *hist_w; /* per replica: [r * (bins + 1) + i], bins+1 = overflow */
+    int hist_c_bins, hist_w_bins;
+    double hist_c_width, hist_w_width;
+    int hist_points;           /* grid points that went into the histograms */
+    uint64_t collisions, candidates; /* all replicas (MD: candidates = events) */
+    uint64_t tc_collisions;    /* MD: collisions made elastic by the TC model, all replicas */
+    double max_mean_rel;       /* momentum check: largest |u|/√T_t removed by maintenance */
+    double wall_seconds;
+    int threads_used;
+} rg_dsmc_result;
+
+/* Runs the replicas (cfg->ops: DSMC when NULL). hooks->progress is called only from the
+ * calling thread, every ~0.1 s;
+ * a nonzero return stops all replicas within a few milliseconds and gives RG_ECANCELLED.
+ * On success *res owns its arrays (rg_dsmc_result_free). */
+rg_status rg_dsmc_run(const rg_dsmc_config *cfg, const rg_hooks *hooks, rg_dsmc_result *res,
+                      rg_error *err);
+void rg_dsmc_result_free(rg_dsmc_result *res);
+
+/* Value of quantity q at grid point k of replica r. */
+static inline double rg_dsmc_q(const rg_dsmc_result *res, int r, int k, int q)
+{
+    return res->q[((int64_t)r * res->samples + k) * RG_DSMC_NQ + q];
+}
+
+/* Replica mean and standard error (sd/√R; NaN when R = 1) of quantity q at every grid point. */
+void rg_dsmc_curve(const rg_dsmc_result *res, int q, double *mean, double *se);
+
+/* Time average of quantity q over the grid points with N ≥ from (trapezoidal in N), averaged over
+ * replicas, with its standard error: across the replicas' own time averages when R ≥ 2, else from
+ * batch means (5 batches in N). Returns the number of grid points used (0: none). */
+int rg_dsmc_time_average(const rg_dsmc_result *res, const double *N, int q, double from,
+                         double *mean, double *se);
+
+
+/* What a replica of an engine does, for the shared runner (sim_run.c): an engine's row
+ * (core/engine.c) points at one of these (dsmc_replica.c, md_replica.c). Rows are written with
+ * designated initializers, so an operation added here (a state save/restore pair for
+ * checkpoints, say) leaves every engine that lacks it at NULL without an edit. */
+struct rg_replica_ops {
+    size_t system_size; /* bytes of the engine's system struct (one per worker thread) */
+    rg_status (*alloc)(void *sys, const rg_dsmc_config *cfg, rg_error *err);
+    void (*free)(void *sys);
+    /* The initial state of a replica from its own stream; RG_ECANCELLED when *cancel is set. */
+    rg_status (*init)(void *sys, const rg_dsmc_config *cfg, const rg_rng *rng, const int *cancel,
+                      rg_error *err);
+    void (*advance)(void *sys, uint64_t collisions); /* that many more binary collisions */
+    void (*maintain)(void *sys);                     /* every cfg->maintain_every */
+    /* The quantities of the current state into q[RG_DSMC_NQ], adding to the histograms. */
+    void (*measure)(void *sys, double *q, rg_histogram *hc, rg_histogram *hw);
+    uint64_t (*collisions)(const void *sys);
+    uint64_t (*candidates)(const void *sys);    /* DSMC: candidates; MD: events */
+    uint64_t (*tc_collisions)(const void *sys); /* NULL: none */
+    double (*max_mean_rel)(const void *sys);
+    int (*broken)(const void *sys);
+    const char *(*why)(const void *sys); /* what broke */
+};
+
+/* The moments into their slots of q; T_t, T_r and their logarithms in absolute units (the
+ * velocities were multiplied by 2^se, the spins by 2^sew): as doubles, 0 once they underflow,
+ * and as logarithms, which hold at any N (for the engines' measure). */
+void rg_replica_put_moments(double *q, const rg_moments *m, int se, int sew);
+
+#endif

@@ -1,0 +1,381 @@
+/* sim_doc.c — the result document of a simulation job, shared by DSMC and MD (docs/DESIGN.md,
+ * "The result document", "DSMC" and "Event-driven MD").
+ *
+ * Runs the engine's replicas (core/physics/sim.h) on the job's grid and adds to the document:
+ *   "stationary", "stationary_se"   time averages over the window (θ and the four cumulants);
+ *   "average_window"                {"from","to","source","points", …}: where the window starts
+ *                                   and why ("job": average_from; "gs_N_r": twice the GS relaxation
+ *                                   period of the state; "last_half": the second half of the run,
+ *                                   when there is no GS N_r or the run is shorter than 2 N_r/0.8);
+ *   "relaxation"                    simulated N_r (paper's 5 % criterion, core/physics/relax.h) of the
+ *                                   replica-averaged curves against the stationary values (null:
+ *                                   still outside at the end), "max" over the five, the relative
+ *                                   noise of each curve (mean se over the window / |X_s|),
+ *                                   "noise_limited": the quantities whose noise is not below a
+ *                                   third of the 5 % band (their N_r means little; "max_resolved"
+ *                                   leaves them out), N_r of the sixth/eighth moments, and the
+ *                                   GS N_r beside;
+ *   "curves"                        N, tau, θ, a20, a02, a11, a00_1, T_t, T_r, ln_T_t, ln_T_r, each
+ *                                   with "<q>_se"; "acceptance" (collisions per candidate since
+ *                                   the previous point, all replicas);
+ *   "moments"                       ⟨c⁶⟩ ⟨w⁶⟩ ⟨c⁸⟩ ⟨w⁸⟩: stationary (+ se), Maxwellian values, curves;
+ *   "histograms"                    φ_c, φ_w at bin centres, averaged over the window (+ se);
+ *   "collisions", the engine's own keys (DSMC: "candidates", "acceptance"; MD: "events", "md"),
+ *   "wall_seconds", "collisions_per_second", "threads_used", "momentum_drift".
+ * Standard errors are across replicas (null with one replica, except the stationary values,
+ * which then use batch means). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dsmc.h"
+#include "gs.h"
+#include "engine.h"
+#include "job.h"
+#include "quantity.h"
+#include "relax.h"
+
+/* The window starts at WINDOW_GS_FACTOR × the GS N_r: at N_r the deviations are still 5 %. */
+#define WINDOW_GS_FACTOR 2.0
+
+
+/* The engine's recorded slot (dsmc.h) of a quantity of the table, or -1 when it records none
+ * (the acceptance is derived from the candidate counts). */
+static int slot(rg_quantity q)
+{
+    switch (q) {
+    case RG_Q_THETA: return RG_DQ_THETA;
+    case RG_Q_A20: return RG_DQ_A20;
+    case RG_Q_A02: return RG_DQ_A02;
+    case RG_Q_A11: return RG_DQ_A11;
+    case RG_Q_A00_1: return RG_DQ_A00_1;
+    case RG_Q_TAU: return RG_DQ_TAU;
+    case RG_Q_T_T: return RG_DQ_T_T;
+    case RG_Q_T_R: return RG_DQ_T_R;
+    case RG_Q_LN_T_T: return RG_DQ_LN_T_T;
+    case RG_Q_LN_T_R: return RG_DQ_LN_T_R;
+    case RG_Q_C6: return RG_DQ_C6;
+    case RG_Q_W6: return RG_DQ_W6;
+    case RG_Q_C8: return RG_DQ_C8;
+    case RG_Q_W8: return RG_DQ_W8;
+    case RG_Q_FLOW_EXCESS: return RG_DQ_FLOW;
+    case RG_Q_DENSITY_VARIANCE: return RG_DQ_DENSVAR;
+    default: return -1;
+    }
+}
+
+/* The Maxwellian value of a moment quantity: <c^2k> = (2k+1)!!/2^k for k = 3, 4. */
+static double maxwellian(rg_quantity q)
+{
+    return q == RG_Q_C6 || q == RG_Q_W6 ? 105.0 / 8 : 945.0 / 16;
+}
+
+/* Adds "<name>" and "<name>_se" curves of quantity q to o. */
+static int add_curve(json_t *o, const rg_dsmc_result *res, int q, const char *name, double *m,
+                     double *se)
+{
+    char key[32];
+    rg_dsmc_curve(res, q, m, se);
+    snprintf(key, sizeof key, "%s_se", name);
+    int bad = json_object_set_new(o, name, rg_json_array_of(m, res->samples));
+    bad |= json_object_set_new(o, key, rg_json_array_of(se, res->samples));
+    return bad;
+}
+
+/* Histogram of one variable, averaged over the window: φ from the replicas' summed counts, the
+ * se from the spread of the replicas' own φ; trimmed after the last non-empty bin. */
+static json_t *histogram(const uint64_t *counts, int R, int bins, double width, const char *xname,
+                         const char *phiname, const char *widthname, const char *beyondname)
+{
+    uint64_t *sum = calloc((size_t)bins + 1, sizeof *sum);
+    double *x = malloc((size_t)bins * sizeof *x), *phi = malloc((size_t)bins * sizeof *phi);
+    double *pr = malloc((size_t)bins * (size_t)R * sizeof *pr), *se = malloc((size_t)bins * sizeof *se);
+    json_t *o = NULL;
+    if (sum && x && phi && pr && se) {
+        for (int r = 0; r < R; r++) {
+            const uint64_t *c = counts + (size_t)r * (size_t)(bins + 1);
+            for (int i = 0; i <= bins; i++)
+                sum[i] += c[i];
+            rg_histogram_density(c, bins, width, x, pr + (size_t)r * (size_t)bins);
+        }
+        rg_histogram_density(sum, bins, width, x, phi);
+        int last = 0;
+        for (int i = 0; i < bins; i++)
+            if (sum[i])
+                last = i + 1;
+        for (int i = 0; i < bins; i++) {
+            double ss = 0;
+            for (int r = 0; r < R; r++) {
+                double d = pr[(size_t)r * (size_t)bins + i] - phi[i];
+                ss += d * d;
+            }
+            se[i] = R > 1 ? sqrt(ss / (R - 1) / R) : NAN;
+        }
+        char sekey[32];
+        snprintf(sekey, sizeof sekey, "%s_se", phiname);
+        o = json_object();
+        if (o && (json_object_set_new(o, xname, rg_json_array_of(x, last)) ||
+                  json_object_set_new(o, phiname, rg_json_array_of(phi, last)) ||
+                  json_object_set_new(o, sekey, rg_json_array_of(se, last)) ||
+                  json_object_set_new(o, widthname, json_real(width)) ||
+                  json_object_set_new(o, beyondname, json_integer((json_int_t)sum[bins])))) {
+            json_decref(o);
+            o = NULL;
+        }
+    }
+    free(sum), free(x), free(phi), free(pr), free(se);
+    return o;
+}
+
+/* The acceptance per candidate between consecutive grid points, over all replicas: the engine's
+ * own counters (collisions / candidates), so a majorant that stops fitting the cooling gas shows
+ * here whatever the machine's speed. NaN at N = 0 and between two points at the same N. */
+static void acceptance_curve(const rg_dsmc_result *res, const double *N, int64_t particles,
+                             double *acc)
+{
+    acc[0] = NAN;
+    for (int k = 1; k < res->samples; k++) {
+        double cand = 0;
+        for (int r = 0; r < res->replicas; r++)
+            cand += rg_dsmc_q(res, r, k, RG_DQ_CANDIDATES) - rg_dsmc_q(res, r, k - 1, RG_DQ_CANDIDATES);
+        double coll = ((double)llround(N[k] * (double)particles) -
+                       (double)llround(N[k - 1] * (double)particles)) * res->replicas;
+        acc[k] = cand > 0 ? coll / cand : NAN;
+    }
+}
+
+/* Merges the members of src into dst (src is consumed). */
+static int merge(json_t *dst, json_t *src)
+{
+    if (src == NULL)
+        return -1;
+    int bad = json_object_update(dst, src);
+    json_decref(src);
+    return bad;
+}
+
+/* The document of a simulation (DSMC, event-driven MD, …): the same run machinery, statistics
+ * and keys for every engine whose row has replicas, plus the engine's own keys (its row's
+ * `keys`: core/dsmc_doc.c, core/md_doc.c). */
+rg_status rg_simulation_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
+                             rg_error *err)
+{
+    const rg_engine *e = rg_engine_of(p->kind);
+    if (e == NULL || e->replicas == NULL || e->keys == NULL)
+        return rg_fail(err, RG_EINVAL, "kind", "%s is no simulation", rg_kind_name(p->kind));
+    int S = p->samples, R = p->replicas;
+    double *N = malloc((size_t)S * sizeof *N), *m = malloc((size_t)S * sizeof *m);
+    double *se = malloc((size_t)S * sizeof *se);
+    if (!N || !m || !se) {
+        free(N), free(m), free(se);
+        return rg_fail(err, RG_ENOMEM, "samples", "out of memory for %d samples", S);
+    }
+    rg_grid_fill(p, N);
+    double Nmax = N[S - 1];
+
+    /* The averaging window, fixed before the run so the histograms can be summed on the fly. */
+    double from;
+    const char *source;
+    char note[320] = "";
+    rg_gs_relaxation gsr;
+    double tau_slow = NAN;
+    rg_error gerr;
+    rg_error_clear(&gerr);
+    int have_gs = rg_gs_relaxation_periods(p->alpha, p->beta, p->kappa, p->theta0, &gsr,
+                                           &tau_slow, &gerr) == RG_OK &&
+                  isfinite(gsr.max);
+    if (p->average_from >= 0.0) {
+        from = p->average_from;
+        source = "job";
+    } else if (have_gs && WINDOW_GS_FACTOR * gsr.max <= 0.8 * Nmax) {
+        from = WINDOW_GS_FACTOR * gsr.max;
+        source = "gs_N_r";
+    } else {
+        from = 0.5 * Nmax;
+        source = "last_half";
+        if (have_gs)
+            snprintf(note, sizeof note,
+                     "the run (N = %g) is shorter than %g x the GS relaxation period N_r = %.3g: "
+                     "the averages may not be stationary",
+                     Nmax, WINDOW_GS_FACTOR / 0.8, gsr.max);
+        else
+            snprintf(note, sizeof note, "no GS relaxation period: %.250s", gerr.message);
+    }
+
+    rg_dsmc_config cfg;
+    memset(&cfg, 0, sizeof cfg);
+    cfg.alpha = p->alpha, cfg.beta = p->beta, cfg.kappa = p->kappa, cfg.theta0 = p->theta0;
+    cfg.particles = p->particles, cfg.replicas = R, cfg.seed = p->seed, cfg.threads = p->threads;
+    cfg.N = N, cfg.samples = S, cfg.hist_from = from;
+    cfg.ops = e->replicas, cfg.packing_fraction = p->packing_fraction;
+    rg_dsmc_result res;
+    rg_status s = rg_dsmc_run(&cfg, hooks, &res, err);
+    if (s != RG_OK) {
+        free(N), free(m), free(se);
+        return s;
+    }
+
+    int bad = 0;
+    /* Stationary values and the simulated relaxation periods. */
+    json_t *stat = json_object(), *stat_se = json_object(), *nr = json_object(),
+           *noise = json_object(), *gsnr = json_object();
+    json_t *mom_st = json_object(), *mom_se = json_object(), *mom_nr = json_object();
+    bad |= !stat || !stat_se || !nr || !noise || !gsnr || !mom_st || !mom_se || !mom_nr;
+    double nr_max = -INFINITY, nr_rel = -INFINITY;
+    int points = 0, nr_unbounded = 0, rel_unbounded = 0;
+    /* rg_gs_is_smooth: β = −1, where θ grows without bound unless α = 1. */
+    int theta_grows = rg_gs_is_smooth(p->beta) && p->alpha < 1.0;
+    json_t *limited = json_array();
+    bad |= limited == NULL;
+    /* The state's five (stationary, N_r), then the moments (moments.stationary, curves). */
+    rg_quantity quantity_of[RG_NQUANTITIES];
+    int nq = 0;
+    for (int q = 0; q < RG_NQUANTITIES; q++)
+        if (rg_quantities[q].flags & RG_QF_STATE)
+            quantity_of[nq++] = (rg_quantity)q;
+    for (int q = 0; q < RG_NQUANTITIES; q++)
+        if ((rg_quantities[q].flags & RG_QF_MOMENT) && rg_engine_gives(e, (rg_quantity)q))
+            quantity_of[nq++] = (rg_quantity)q;
+    for (int i = 0; i < nq && !bad; i++) {
+        int q = slot(quantity_of[i]);
+        const char *name = rg_quantity_name(quantity_of[i]);
+        double xs, xse;
+        points = rg_dsmc_time_average(&res, N, q, from, &xs, &xse);
+        rg_dsmc_curve(&res, q, m, se);
+        double t = rg_relaxation_period(N, m, S, xs, RG_RELAX_TOL);
+        /* How noisy the curve is against the 5 % band: mean se over the window / |X_s|. */
+        double ns = 0;
+        int cnt = 0;
+        for (int k = 0; k < S; k++)
+            if (N[k] >= from && isfinite(se[k]))
+                ns += se[k], cnt++;
+        double rel = cnt ? ns / cnt / fabs(xs) : NAN;
+        if (quantity_of[i] == RG_Q_THETA && theta_grows) {
+            /* Smooth spheres: T_r stays while T_t cools, so θ has no stationary value and its
+             * window average would mean nothing. */
+            bad |= json_object_set_new(stat, name, json_null());
+            bad |= json_object_set_new(stat_se, name, json_null());
+            bad |= json_object_set_new(nr, name, json_null());
+            bad |= json_object_set_new(noise, name, json_null());
+        } else if (i < RG_NSTATE) {
+            bad |= json_object_set_new(stat, name, rg_json_number(xs));
+            bad |= json_object_set_new(stat_se, name, rg_json_number(xse));
+            bad |= json_object_set_new(nr, name, rg_json_number(t));
+            bad |= json_object_set_new(noise, name, rg_json_number(rel));
+            if (isinf(t))
+                nr_unbounded = 1;
+            else if (isfinite(t) && t > nr_max)
+                nr_max = t;
+            /* A curve whose noise is not well inside the 5 % band cannot give its N_r. */
+            int noisy = !(rel < RG_RELAX_TOL / 3);
+            if (noisy)
+                bad |= json_array_append_new(limited, json_string(name));
+            else if (isinf(t))
+                rel_unbounded = 1;
+            else if (isfinite(t) && t > nr_rel)
+                nr_rel = t;
+        } else {
+            bad |= json_object_set_new(mom_st, name, rg_json_number(xs));
+            bad |= json_object_set_new(mom_se, name, rg_json_number(xse));
+            bad |= json_object_set_new(mom_nr, name, rg_json_number(t));
+        }
+    }
+    if (!bad) {
+        bad |= json_object_set_new(nr, "max", nr_unbounded ? json_null() : rg_json_number(nr_max));
+        bad |= json_object_set_new(nr, "max_resolved", rel_unbounded ? json_null() : rg_json_number(nr_rel));
+        const double g[5] = {gsr.theta, gsr.a20, gsr.a02, gsr.a11, gsr.a00_1};
+        for (int i = 0; i < RG_NSTATE; i++)
+            bad |= json_object_set_new(gsnr, rg_quantity_name((rg_quantity)i),
+                                       have_gs ? rg_json_number(g[i]) : json_null());
+        bad |= json_object_set_new(gsnr, "max", have_gs ? rg_json_number(gsr.max) : json_null());
+    }
+    json_t *window = json_pack("{s:f,s:f,s:s,s:i,s:b}", "from", from, "to", Nmax, "source", source,
+                               "points", points, "after_simulated_N_r",
+                               !nr_unbounded && isfinite(nr_max) && from >= nr_max);
+    if (window && note[0])
+        bad |= json_object_set_new(window, "note", json_string(note));
+    bad |= window == NULL;
+    if (theta_grows && stat)
+        bad |= json_object_set_new(stat, "note",
+                                   json_string("smooth spheres: theta = T_r/T_t grows without "
+                                               "bound (T_r is conserved); see curves.theta"));
+    bad |= json_object_set_new(doc, "stationary", stat);
+    bad |= json_object_set_new(doc, "stationary_se", stat_se);
+    bad |= json_object_set_new(doc, "average_window", window);
+    json_t *relax = json_pack("{s:o,s:f,s:o,s:o,s:o,s:o,s:o}", "N_r", nr, "tol", RG_RELAX_TOL,
+                              "relative_noise", noise, "noise_limited", limited, "N_r_moments",
+                              mom_nr, "gs_N_r", gsnr, "gs_tau_slowest",
+                              rg_json_number(have_gs ? tau_slow : NAN));
+    bad |= relax == NULL || json_object_set_new(doc, "relaxation", relax);
+
+    /* Curves. */
+    json_t *curves = json_object();
+    bad |= curves == NULL;
+    if (!bad) {
+        /* N, τ first (the CSV's first columns), then the table's order. */
+        bad |= json_object_set_new(curves, "N", rg_json_array_of(N, S));
+        rg_dsmc_curve(&res, RG_DQ_TAU, m, se);
+        bad |= json_object_set_new(curves, rg_quantity_name(RG_Q_TAU), rg_json_array_of(m, S));
+        for (int q = 0; q < RG_NQUANTITIES && !bad; q++) {
+            unsigned f = rg_quantities[q].flags;
+            if (!rg_engine_gives(e, (rg_quantity)q) || q == RG_Q_TAU || (f & RG_QF_MOMENT))
+                continue;
+            if (q == RG_Q_ACCEPTANCE) {
+                acceptance_curve(&res, N, p->particles, m);
+                bad |= json_object_set_new(curves, rg_quantity_name(RG_Q_ACCEPTANCE),
+                                           rg_json_array_of(m, S));
+            } else {
+                bad |= add_curve(curves, &res, slot((rg_quantity)q), rg_quantity_name((rg_quantity)q),
+                                 m, se);
+            }
+        }
+    }
+    bad |= json_object_set_new(doc, "curves", curves);
+
+    /* Sixth and eighth moments. */
+    json_t *mcurves = json_object();
+    bad |= mcurves == NULL;
+    json_t *maxw = json_object();
+    bad |= maxw == NULL;
+    for (int i = RG_NSTATE; i < nq && !bad; i++) {
+        bad |= add_curve(mcurves, &res, slot(quantity_of[i]), rg_quantity_name(quantity_of[i]), m,
+                         se);
+        bad |= json_object_set_new(maxw, rg_quantity_name(quantity_of[i]),
+                                   json_real(maxwellian(quantity_of[i])));
+    }
+    json_t *moments = json_pack("{s:o,s:o,s:o,s:o}", "stationary", mom_st, "stationary_se", mom_se,
+                                "maxwellian", maxw, "curves", mcurves);
+    bad |= moments == NULL || json_object_set_new(doc, "moments", moments);
+
+    /* Histograms over the window. */
+    /* Snapshots at the grid points of the window, each counted once (unlike the stationary
+     * values, which are trapezoid averages in N): said in the document. */
+    json_t *hist = json_pack("{s:f,s:i,s:s}", "from", from, "points", res.hist_points,
+                             "weighting", "each grid point of the window counted once");
+    bad |= hist == NULL;
+    if (!bad) {
+        json_t *hc = histogram(res.hist_c, R, res.hist_c_bins, res.hist_c_width, "c", "phi_c",
+                               "width_c", "beyond_c");
+        json_t *hw = histogram(res.hist_w, R, res.hist_w_bins, res.hist_w_width, "w", "phi_w",
+                               "width_w", "beyond_w");
+        bad |= merge(hist, hc);
+        bad |= merge(hist, hw);
+    }
+    bad |= json_object_set_new(doc, "histograms", hist);
+
+    double cps = res.wall_seconds > 0 ? (double)res.collisions / res.wall_seconds : NAN;
+    bad |= json_object_set_new(doc, "collisions", json_integer((json_int_t)res.collisions));
+    if (!bad)
+        bad |= e->keys(p, &res, N, from, doc, m, se);
+    bad |= json_object_set_new(doc, "wall_seconds", json_real(res.wall_seconds));
+    bad |= json_object_set_new(doc, "collisions_per_second", rg_json_number(cps));
+    bad |= json_object_set_new(doc, "threads_used", json_integer(res.threads_used));
+    bad |= json_object_set_new(doc, "momentum_drift", rg_json_number(res.max_mean_rel));
+    rg_dsmc_result_free(&res);
+    free(N), free(m), free(se);
+    if (bad)
+        return rg_fail(err, RG_ENOMEM, "", "out of memory building the %s document",
+                       rg_kind_name(p->kind));
+    return RG_OK;
+}
+
