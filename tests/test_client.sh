@@ -242,8 +242,7 @@ check "the earlier theory result is intact after kill -9" \
 kill -TERM "$DPID"; wait "$DPID"; drc=$?; DPID=
 check "roughgasd exits 0 on SIGTERM (rc=$drc)" [ "$drc" -eq 0 ]
 
-echo "$passed passed, $failed failed"
-if [ "$failed" -ne 0 ]; then
+if ! rg_test_done; then
   echo "--- daemon log (tail)" >&2
   tail -n 30 "$tmp/daemon.log" >&2
   exit 1

@@ -348,8 +348,7 @@ stop_daemon
 cat "$SDB.slurm"/log/*.out >"$tmp/tasks.log" 2>/dev/null
 check "no sanitizer report in the daemon's or the tasks' logs" \
   not grep -qE "ERROR: (Address|Leak)Sanitizer|runtime error:|WARNING: ThreadSanitizer" "$tmp/slurm.log" "$tmp/local.log" "$tmp/tasks.log"
-echo "test_slurm: $passed passed, $failed failed"
 if [ "$failed" -ne 0 ]; then
   echo "--- daemon log (tail)" >&2; tail -40 "$tmp/slurm.log" >&2
 fi
-[ "$failed" -eq 0 ]
+rg_test_done test_slurm

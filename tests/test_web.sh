@@ -272,5 +272,4 @@ for f in index job sweep form; do
   check "screenshot $f.png is a PNG" [ "$(head -c 4 "$SHOTS/$f.png" | od -An -c | tr -d ' ')" = '211PNG' ]
 done
 echo "screenshots: $SHOTS/{index,job,sweep,form}.png"
-echo "test_web: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+rg_test_done test_web

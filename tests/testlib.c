@@ -30,6 +30,11 @@ int rg_test_check(int cond, const char *file, int line, const char *fmt, ...)
 int rg_test_done(void)
 {
     printf("%d passed, %d failed\n", rg_test_passed, rg_test_failed);
+    if (rg_test_passed == 0 && rg_test_failed == 0) {
+        /* A test that checks nothing proves nothing (one that cannot run returns rg_test_skip). */
+        printf("FAIL: no check ran\n");
+        return 1;
+    }
     return rg_test_failed ? 1 : 0;
 }
 

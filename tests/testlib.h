@@ -1,5 +1,6 @@
 /* testlib.h — a tiny assertion kit for the ctest programs. Each check prints one line on
- * failure; rg_test_done() prints "N passed, M failed" and gives the exit status. */
+ * failure; rg_test_done() prints "N passed, M failed" and gives the exit status: a failure when
+ * a check failed, and when no check ran at all. */
 #ifndef RG_TESTLIB_H
 #define RG_TESTLIB_H
 

@@ -6,6 +6,17 @@ ok() { passed=$((passed + 1)); }
 bad() { failed=$((failed + 1)); echo "FAIL: $*" >&2; }
 # check DESCRIPTION COMMAND… : one assertion.
 check() { local d=$1; shift; if "$@"; then ok; else bad "$d"; fi; }
+# rg_test_done [NAME] : prints "[NAME: ]N passed, M failed" and returns the test's status: 1 when a
+# check failed, and 1 when none ran (a test that checks nothing proves nothing; one that cannot
+# run exits 77 before this).
+rg_test_done() {
+  echo "${1:+$1: }$passed passed, $failed failed"
+  if [ "$passed" -eq 0 ] && [ "$failed" -eq 0 ]; then
+    echo "FAIL: no check ran" >&2
+    return 1
+  fi
+  [ "$failed" -eq 0 ]
+}
 
 # A free loopback TCP port (nothing answers on it).
 free_port() {
