@@ -47,8 +47,8 @@ static json_t *md_object(const rg_params *p, const rg_dsmc_result *res, const do
         free(f), free(dv);
         return NULL;
     }
-    rg_dsmc_curve(res, RG_DQ_FLOW, f, se);
-    rg_dsmc_curve(res, RG_DQ_DENSVAR, dv, se);
+    rg_dsmc_curve(res, RG_DQ_FLOW_EXCESS, f, se);
+    rg_dsmc_curve(res, RG_DQ_DENSITY_VARIANCE, dv, se);
     for (int k = 0; k < S; k++) {
         flow_max = fmax(flow_max, f[k]), dens_max = fmax(dens_max, dv[k]);
         if (isnan(lost) && (f[k] > MD_INHOMOGENEOUS || dv[k] > MD_INHOMOGENEOUS))

@@ -5,7 +5,7 @@
 #include <string.h>
 
 const rg_quantity_info rg_quantities[RG_NQUANTITIES] = {
-#define RG_Q_ROW(id, name, symbol, meaning, flags) {name, symbol, meaning, flags},
+#define RG_Q_ROW(id, name, symbol, meaning, flags, slot) {name, symbol, meaning, flags},
     RG_QUANTITY_MAP(RG_Q_ROW)
 #undef RG_Q_ROW
 };

@@ -39,29 +39,17 @@
 #define WINDOW_GS_FACTOR 2.0
 
 
-/* The engine's recorded slot (dsmc.h) of a quantity of the table, or -1 when it records none
- * (the acceptance is derived from the candidate counts). */
+/* The runner's recorded slot (sim.h) of each quantity of the table, or -1 when it records none
+ * (the acceptance is derived from the candidate counts): the table's slot column. */
+#define RG_Q_SLOT_R(id) RG_DQ_##id,
+#define RG_Q_SLOT_N(id) -1,
+#define RG_Q_SLOT(id, name, symbol, meaning, flags, slot) RG_Q_SLOT_##slot(id)
+static const int slots[RG_NQUANTITIES] = {RG_QUANTITY_MAP(RG_Q_SLOT)};
+#undef RG_Q_SLOT
+
 static int slot(rg_quantity q)
 {
-    switch (q) {
-    case RG_Q_THETA: return RG_DQ_THETA;
-    case RG_Q_A20: return RG_DQ_A20;
-    case RG_Q_A02: return RG_DQ_A02;
-    case RG_Q_A11: return RG_DQ_A11;
-    case RG_Q_A00_1: return RG_DQ_A00_1;
-    case RG_Q_TAU: return RG_DQ_TAU;
-    case RG_Q_T_T: return RG_DQ_T_T;
-    case RG_Q_T_R: return RG_DQ_T_R;
-    case RG_Q_LN_T_T: return RG_DQ_LN_T_T;
-    case RG_Q_LN_T_R: return RG_DQ_LN_T_R;
-    case RG_Q_C6: return RG_DQ_C6;
-    case RG_Q_W6: return RG_DQ_W6;
-    case RG_Q_C8: return RG_DQ_C8;
-    case RG_Q_W8: return RG_DQ_W8;
-    case RG_Q_FLOW_EXCESS: return RG_DQ_FLOW;
-    case RG_Q_DENSITY_VARIANCE: return RG_DQ_DENSVAR;
-    default: return -1;
-    }
+    return slots[q];
 }
 
 /* The Maxwellian value of a moment quantity: <c^2k> = (2k+1)!!/2^k for k = 3, 4. */

@@ -48,7 +48,7 @@ static void dsmc_record(void *p, double *q, rg_histogram *hc, rg_histogram *hw)
     rg_replica_put_moments(q, &m, sys->scale_exp, sys->scale_exp_w);
     q[RG_DQ_CANDIDATES] = (double)sys->candidates;
     q[RG_DQ_TAU] = sys->tau;
-    q[RG_DQ_FLOW] = q[RG_DQ_DENSVAR] = NAN;
+    q[RG_DQ_FLOW_EXCESS] = q[RG_DQ_DENSITY_VARIANCE] = NAN;
 }
 
 static uint64_t dsmc_collisions(const void *sys)

@@ -45,7 +45,7 @@ static void md_record(void *p, double *q, rg_histogram *hc, rg_histogram *hw)
     q[RG_DQ_CANDIDATES] = (double)sys->events;
     double phi = sys->phi;
     q[RG_DQ_TAU] = sys->tau_b * (1.0 - 0.5 * phi) / ((1.0 - phi) * (1.0 - phi) * (1.0 - phi));
-    rg_md_homogeneity(sys, &q[RG_DQ_FLOW], &q[RG_DQ_DENSVAR]);
+    rg_md_homogeneity(sys, &q[RG_DQ_FLOW_EXCESS], &q[RG_DQ_DENSITY_VARIANCE]);
 }
 
 static uint64_t md_collisions(const void *sys)

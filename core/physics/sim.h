@@ -9,20 +9,22 @@
 
 #include "hooks.h"
 #include "moments.h"
+#include "quantity_map.h"
 #include "rg_error.h"
 #include "rng.h"
 
-/* The quantities recorded at every output point of every replica. */
+/* The quantities recorded at every output point of every replica: a slot for each quantity of
+ * the table (quantity_map.h) whose slot column is R, in the table's order, then the candidate
+ * count (DSMC: candidates tested by this replica so far, for the acceptance; MD: events). */
+#define RG_DQ_SLOT_R(id) RG_DQ_##id,
+#define RG_DQ_SLOT_N(id)
+#define RG_DQ_ENUM(id, name, symbol, meaning, flags, slot) RG_DQ_SLOT_##slot(id)
 enum {
-    RG_DQ_THETA, RG_DQ_A20, RG_DQ_A02, RG_DQ_A11, RG_DQ_A00_1, /* the theory's five */
-    RG_DQ_T_T, RG_DQ_T_R,                                       /* absolute temperatures */
-    RG_DQ_C6, RG_DQ_W6, RG_DQ_C8, RG_DQ_W8,                     /* ⟨c⁶⟩ ⟨w⁶⟩ ⟨c⁸⟩ ⟨w⁸⟩ */
-    RG_DQ_TAU,      /* reduced time τ = ∫ν dt from the measured collision rate */
-    RG_DQ_LN_T_T, RG_DQ_LN_T_R, /* ln T_t, ln T_r: the absolute scale where a double underflows */
-    RG_DQ_CANDIDATES,           /* candidates tested by this replica so far (the acceptance) */
-    RG_DQ_FLOW, RG_DQ_DENSVAR,  /* MD: homogeneity (md.h rg_md_homogeneity); NaN for DSMC */
+    RG_QUANTITY_MAP(RG_DQ_ENUM)
+    RG_DQ_CANDIDATES,
     RG_DSMC_NQ
 };
+#undef RG_DQ_ENUM
 
 /* Bytes of particle state per particle, and of recorded quantities per replica and grid point
  * (RG_DSMC_NQ doubles): what the job layer's memory cap counts. */
