@@ -1,8 +1,11 @@
 /* test_store_migrate.c — the schema migrations on a database that already holds data: a version-1
  * database (schema/001_init.sql alone, as the first daemons wrote it) with a job, its result, its
- * curves and a sweep is opened by this build, which applies 002 (max_seconds) and 003 (the jobs
- * table rebuilt for kind 'md'); every row must be there afterwards, the references intact, and an
- * MD job must then be accepted. */
+ * curves and a sweep is opened by this build, which applies 002 (max_seconds), 003 (the jobs
+ * table rebuilt for kind 'md') and the rest; every row must be there afterwards, the references
+ * intact, and an MD job must then be accepted. Then a version-6 database (001–006, the last
+ * before 007 rebuilt jobs without a CHECK on kind) with every jobs column filled, an account and
+ * a Slurm task: every value must survive 007, and the kind is no longer checked by SQLite (the
+ * engine table is: core/engine.c). */
 #include <sqlite3.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -36,6 +39,25 @@ static char *read_file(const char *path)
     return s;
 }
 
+/* Applies schema/NNN_*.sql for NNN = 1..upto to db, in order; 0 on success. */
+static int apply_schema(sqlite3 *db, int upto)
+{
+    static const char *const files[] = {"001_init", "002_max_seconds", "003_md", "004_accounts",
+                                        "005_slurm", "006_job_columns"};
+    for (int i = 0; i < upto && i < (int)(sizeof files / sizeof *files); i++) {
+        char path[512];
+        snprintf(path, sizeof path, "%s/schema/%s.sql", RG_SOURCE_DIR, files[i]);
+        char *sql = read_file(path), *e = NULL;
+        int ok = sql && sqlite3_exec(db, sql, NULL, NULL, &e) == SQLITE_OK;
+        CHECK(ok, "schema %s applies: %s", files[i], e ? e : "(unreadable)");
+        sqlite3_free(e);
+        free(sql);
+        if (!ok)
+            return -1;
+    }
+    return 0;
+}
+
 static long long count(sqlite3 *db, const char *sql)
 {
     sqlite3_stmt *s;
@@ -44,6 +66,80 @@ static long long count(sqlite3 *db, const char *sql)
         n = sqlite3_column_int64(s, 0);
     sqlite3_finalize(s);
     return n;
+}
+
+/* A version-6 database with every jobs column filled keeps every value through 007. */
+static void from_version_6(const char *dir)
+{
+    char path[128];
+    snprintf(path, sizeof path, "%s/v6.db", dir);
+    sqlite3 *db;
+    if (!CHECK(sqlite3_open(path, &db) == SQLITE_OK, "create the version-6 database"))
+        return;
+    const char *data =
+        "PRAGMA foreign_keys=ON;"
+        "INSERT INTO users (id, name, role, token_hash, created_at) VALUES (7, 'ada', 'member',"
+        " 'h', 1);"
+        "INSERT INTO jobs (id, kind, params, engine_version, cache_key, alpha, beta, kappa, state,"
+        " progress, eta_seconds, attempts, cancel_requested, created_at, started_at, finished_at,"
+        " error_code, error_field, error_message, max_seconds, user_id, label, cost_seconds,"
+        " threads, params_doc) VALUES (5, 'md', '{\"alpha\":0.7}', 'md-1', 'k5', 0.7, 0.2, 0.3,"
+        " 'failed', 0.25, 9.5, 2, 1, 10, 11, 12, 'numeric', 'alpha', 'it broke', 60, 7, 'run a',"
+        " 3.5, 2, '{\"kind\":\"md\"}');"
+        "INSERT INTO jobs (id, kind, params, engine_version, cache_key, alpha, beta, kappa,"
+        " created_at) VALUES (6, 'dsmc', '{}', 'dsmc-5', 'k6', 0.8, 0.1, 0.4, 13);"
+        "INSERT INTO results (job_id, document, stored_at) VALUES (5, '{\"kind\":\"md\"}', 12);"
+        "INSERT INTO slurm_submissions (id, tasks, cpus, mem_mb, time_minutes, submitted_at)"
+        " VALUES (1, 1, 1, 100, 10, 13);"
+        "INSERT INTO slurm_jobs (job_id, submission, array_index, attempt) VALUES (6, 1, 0, 1);";
+    char *e = NULL;
+    int ok = apply_schema(db, 6) == 0 && sqlite3_exec(db, data, NULL, NULL, &e) == SQLITE_OK;
+    CHECK(ok, "version-6 rows inserted: %s", e ? e : "");
+    sqlite3_free(e);
+    CHECK(count(db, "PRAGMA user_version") == 6, "the database is version 6");
+    CHECK(sqlite3_exec(db, "INSERT INTO jobs (kind, params, engine_version, cache_key, alpha,"
+                           " beta, kappa, created_at) VALUES ('toy', '{}', 'toy-1', 'k9', 1, 1,"
+                           " 0.4, 5)",
+                       NULL, NULL, NULL) != SQLITE_OK,
+          "version 6 refuses an unknown kind (its CHECK)");
+    sqlite3_close(db);
+
+    rg_store st;
+    rg_error err;
+    if (!CHECK(rg_store_open(&st, path, &err) == RG_OK, "the store opens version 6: %s",
+               err.message))
+        return;
+    sqlite3 *c = rg_store_get(&st);
+    CHECK(count(c, "PRAGMA user_version") == rg_store_schema_version() &&
+              rg_store_schema_version() >= 7,
+          "version 6 migrated to %lld", count(c, "PRAGMA user_version"));
+    CHECK(count(c, "SELECT count(*) FROM jobs WHERE id=5 AND kind='md' AND params='{\"alpha\":0.7}'"
+                   " AND engine_version='md-1' AND cache_key='k5' AND alpha=0.7 AND beta=0.2 AND"
+                   " kappa=0.3 AND state='failed' AND progress=0.25 AND eta_seconds=9.5 AND"
+                   " attempts=2 AND cancel_requested=1 AND created_at=10 AND started_at=11 AND"
+                   " finished_at=12 AND error_code='numeric' AND error_field='alpha' AND"
+                   " error_message='it broke' AND max_seconds=60 AND user_id=7 AND label='run a'"
+                   " AND cost_seconds=3.5 AND threads=2 AND params_doc='{\"kind\":\"md\"}'") == 1,
+          "every column of the version-6 job kept");
+    CHECK(count(c, "SELECT count(*) FROM jobs") == 2 &&
+              count(c, "SELECT count(*) FROM results WHERE job_id=5") == 1 &&
+              count(c, "SELECT count(*) FROM slurm_jobs WHERE job_id=6") == 1,
+          "both jobs, the result and the Slurm task kept");
+    CHECK(count(c, "SELECT count(*) FROM pragma_foreign_key_check") == 0, "no reference dangles");
+    CHECK(count(c, "SELECT count(*) FROM sqlite_master WHERE type='index' AND name IN"
+                   " ('jobs_by_state', 'jobs_by_point', 'jobs_by_user')") == 3,
+          "the jobs indexes rebuilt");
+    CHECK(count(c, "SELECT count(*) FROM sqlite_master WHERE name='jobs' AND sql LIKE"
+                   " '%CHECK (kind%'") == 0,
+          "no CHECK on kind is left (the engine table validates kinds)");
+    CHECK(sqlite3_exec(c, "DELETE FROM users WHERE id=7", NULL, NULL, NULL) == SQLITE_OK &&
+              count(c, "SELECT count(*) FROM jobs WHERE id=5 AND user_id IS NULL") == 1,
+          "ON DELETE SET NULL of the owner still works");
+    CHECK(sqlite3_exec(c, "DELETE FROM jobs WHERE id=6", NULL, NULL, NULL) == SQLITE_OK &&
+              count(c, "SELECT count(*) FROM slurm_jobs") == 0,
+          "ON DELETE CASCADE to the Slurm tasks still works");
+    rg_store_put(&st, c);
+    rg_store_close(&st);
 }
 
 int main(void)
@@ -143,6 +239,8 @@ int main(void)
     CHECK(count(c, "SELECT count(*) FROM jobs") == 2, "still two jobs");
     rg_store_put(&st, c);
     rg_store_close(&st);
+
+    from_version_6(dir);
 
     char cmd[256];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
