@@ -142,103 +142,87 @@ static int merge(json_t *dst, json_t *src)
     return bad;
 }
 
-/* The document of a simulation (DSMC, event-driven MD, …): the same run machinery, statistics
- * and keys for every engine whose row has replicas, plus the engine's own keys (its row's
- * `keys`: core/dsmc_doc.c, core/md_doc.c). */
-rg_status rg_simulation_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
-                             rg_error *err)
-{
-    const rg_engine *e = rg_engine_of(p->kind);
-    if (e == NULL || e->replicas == NULL || e->keys == NULL)
-        return rg_fail(err, RG_EINVAL, "kind", "%s is no simulation", rg_kind_name(p->kind));
-    int S = p->samples, R = p->replicas;
-    double *N = malloc((size_t)S * sizeof *N), *m = malloc((size_t)S * sizeof *m);
-    double *se = malloc((size_t)S * sizeof *se);
-    if (!N || !m || !se) {
-        free(N), free(m), free(se);
-        return rg_fail(err, RG_ENOMEM, "samples", "out of memory for %d samples", S);
-    }
-    rg_grid_fill(p, N);
-    double Nmax = N[S - 1];
-
-    /* The averaging window, fixed before the run so the histograms can be summed on the fly. */
-    double from;
+/* What the parts of a simulation's document share: the job, its grid and run, the averaging
+ * window and the GS relaxation periods it was chosen from, the quantities with a stationary
+ * value (the state's five, then the engine's moments) and two scratch arrays of S doubles. */
+typedef struct {
+    const rg_params *p;
+    const rg_engine *e;
+    const double *N;
+    int S, R;
+    double Nmax, from;
     const char *source;
-    char note[320] = "";
+    char note[320];
     rg_gs_relaxation gsr;
-    double tau_slow = NAN;
+    double tau_slow;
+    int have_gs;
+    rg_dsmc_result res;
+    rg_quantity quantity_of[RG_NQUANTITIES];
+    int nq;
+    double *m, *se;
+} sim_doc;
+
+/* The averaging window, fixed before the run so the histograms can be summed on the fly. */
+static void choose_window(sim_doc *d)
+{
+    const rg_params *p = d->p;
     rg_error gerr;
     rg_error_clear(&gerr);
-    int have_gs = rg_gs_relaxation_periods(p->alpha, p->beta, p->kappa, p->theta0, &gsr,
-                                           &tau_slow, &gerr) == RG_OK &&
-                  isfinite(gsr.max);
+    d->tau_slow = NAN;
+    d->note[0] = '\0';
+    d->have_gs = rg_gs_relaxation_periods(p->alpha, p->beta, p->kappa, p->theta0, &d->gsr,
+                                          &d->tau_slow, &gerr) == RG_OK &&
+                 isfinite(d->gsr.max);
     if (p->average_from >= 0.0) {
-        from = p->average_from;
-        source = "job";
-    } else if (have_gs && WINDOW_GS_FACTOR * gsr.max <= 0.8 * Nmax) {
-        from = WINDOW_GS_FACTOR * gsr.max;
-        source = "gs_N_r";
+        d->from = p->average_from;
+        d->source = "job";
+    } else if (d->have_gs && WINDOW_GS_FACTOR * d->gsr.max <= 0.8 * d->Nmax) {
+        d->from = WINDOW_GS_FACTOR * d->gsr.max;
+        d->source = "gs_N_r";
     } else {
-        from = 0.5 * Nmax;
-        source = "last_half";
-        if (have_gs)
-            snprintf(note, sizeof note,
+        d->from = 0.5 * d->Nmax;
+        d->source = "last_half";
+        if (d->have_gs)
+            snprintf(d->note, sizeof d->note,
                      "the run (N = %g) is shorter than %g x the GS relaxation period N_r = %.3g: "
                      "the averages may not be stationary",
-                     Nmax, WINDOW_GS_FACTOR / 0.8, gsr.max);
+                     d->Nmax, WINDOW_GS_FACTOR / 0.8, d->gsr.max);
         else
-            snprintf(note, sizeof note, "no GS relaxation period: %.250s", gerr.message);
+            snprintf(d->note, sizeof d->note, "no GS relaxation period: %.250s", gerr.message);
     }
+}
 
-    rg_dsmc_config cfg;
-    memset(&cfg, 0, sizeof cfg);
-    cfg.alpha = p->alpha, cfg.beta = p->beta, cfg.kappa = p->kappa, cfg.theta0 = p->theta0;
-    cfg.particles = p->particles, cfg.replicas = R, cfg.seed = p->seed, cfg.threads = p->threads;
-    cfg.N = N, cfg.samples = S, cfg.hist_from = from;
-    cfg.ops = e->replicas, cfg.packing_fraction = p->packing_fraction;
-    rg_dsmc_result res;
-    rg_status s = rg_dsmc_run(&cfg, hooks, &res, err);
-    if (s != RG_OK) {
-        free(N), free(m), free(se);
-        return s;
-    }
-
-    int bad = 0;
-    /* Stationary values and the simulated relaxation periods. */
+/* "stationary", "stationary_se", "average_window" and "relaxation"; the moments' stationary
+ * values, errors and N_r into mom_st, mom_se, mom_nr. Returns nonzero when out of memory. */
+static int add_stationary(sim_doc *d, json_t *doc, json_t *mom_st, json_t *mom_se,
+                          json_t *mom_nr)
+{
+    const double *N = d->N;
+    int S = d->S, bad = 0;
     json_t *stat = json_object(), *stat_se = json_object(), *nr = json_object(),
            *noise = json_object(), *gsnr = json_object();
-    json_t *mom_st = json_object(), *mom_se = json_object(), *mom_nr = json_object();
-    bad |= !stat || !stat_se || !nr || !noise || !gsnr || !mom_st || !mom_se || !mom_nr;
+    bad |= !stat || !stat_se || !nr || !noise || !gsnr;
     double nr_max = -INFINITY, nr_rel = -INFINITY;
     int points = 0, nr_unbounded = 0, rel_unbounded = 0;
     /* rg_gs_is_smooth: β = −1, where θ grows without bound unless α = 1. */
-    int theta_grows = rg_gs_is_smooth(p->beta) && p->alpha < 1.0;
+    int theta_grows = rg_gs_is_smooth(d->p->beta) && d->p->alpha < 1.0;
     json_t *limited = json_array();
     bad |= limited == NULL;
-    /* The state's five (stationary, N_r), then the moments (moments.stationary, curves). */
-    rg_quantity quantity_of[RG_NQUANTITIES];
-    int nq = 0;
-    for (int q = 0; q < RG_NQUANTITIES; q++)
-        if (rg_quantities[q].flags & RG_QF_STATE)
-            quantity_of[nq++] = (rg_quantity)q;
-    for (int q = 0; q < RG_NQUANTITIES; q++)
-        if ((rg_quantities[q].flags & RG_QF_MOMENT) && rg_engine_gives(e, (rg_quantity)q))
-            quantity_of[nq++] = (rg_quantity)q;
-    for (int i = 0; i < nq && !bad; i++) {
-        int q = slot(quantity_of[i]);
-        const char *name = rg_quantity_name(quantity_of[i]);
+    for (int i = 0; i < d->nq && !bad; i++) {
+        int q = slot(d->quantity_of[i]);
+        const char *name = rg_quantity_name(d->quantity_of[i]);
         double xs, xse;
-        points = rg_dsmc_time_average(&res, N, q, from, &xs, &xse);
-        rg_dsmc_curve(&res, q, m, se);
-        double t = rg_relaxation_period(N, m, S, xs, RG_RELAX_TOL);
+        points = rg_dsmc_time_average(&d->res, N, q, d->from, &xs, &xse);
+        rg_dsmc_curve(&d->res, q, d->m, d->se);
+        double t = rg_relaxation_period(N, d->m, S, xs, RG_RELAX_TOL);
         /* How noisy the curve is against the 5 % band: mean se over the window / |X_s|. */
         double ns = 0;
         int cnt = 0;
         for (int k = 0; k < S; k++)
-            if (N[k] >= from && isfinite(se[k]))
-                ns += se[k], cnt++;
+            if (N[k] >= d->from && isfinite(d->se[k]))
+                ns += d->se[k], cnt++;
         double rel = cnt ? ns / cnt / fabs(xs) : NAN;
-        if (quantity_of[i] == RG_Q_THETA && theta_grows) {
+        if (d->quantity_of[i] == RG_Q_THETA && theta_grows) {
             /* Smooth spheres: T_r stays while T_t cools, so θ has no stationary value and its
              * window average would mean nothing. */
             bad |= json_object_set_new(stat, name, json_null());
@@ -271,17 +255,18 @@ rg_status rg_simulation_fill(const rg_params *p, const rg_hooks *hooks, json_t *
     if (!bad) {
         bad |= json_object_set_new(nr, "max", nr_unbounded ? json_null() : rg_json_number(nr_max));
         bad |= json_object_set_new(nr, "max_resolved", rel_unbounded ? json_null() : rg_json_number(nr_rel));
-        const double g[5] = {gsr.theta, gsr.a20, gsr.a02, gsr.a11, gsr.a00_1};
+        const rg_gs_relaxation *g = &d->gsr;
+        const double gv[5] = {g->theta, g->a20, g->a02, g->a11, g->a00_1};
         for (int i = 0; i < RG_NSTATE; i++)
             bad |= json_object_set_new(gsnr, rg_quantity_name((rg_quantity)i),
-                                       have_gs ? rg_json_number(g[i]) : json_null());
-        bad |= json_object_set_new(gsnr, "max", have_gs ? rg_json_number(gsr.max) : json_null());
+                                       d->have_gs ? rg_json_number(gv[i]) : json_null());
+        bad |= json_object_set_new(gsnr, "max", d->have_gs ? rg_json_number(g->max) : json_null());
     }
-    json_t *window = json_pack("{s:f,s:f,s:s,s:i,s:b}", "from", from, "to", Nmax, "source", source,
-                               "points", points, "after_simulated_N_r",
-                               !nr_unbounded && isfinite(nr_max) && from >= nr_max);
-    if (window && note[0])
-        bad |= json_object_set_new(window, "note", json_string(note));
+    json_t *window = json_pack("{s:f,s:f,s:s,s:i,s:b}", "from", d->from, "to", d->Nmax, "source",
+                               d->source, "points", points, "after_simulated_N_r",
+                               !nr_unbounded && isfinite(nr_max) && d->from >= nr_max);
+    if (window && d->note[0])
+        bad |= json_object_set_new(window, "note", json_string(d->note));
     bad |= window == NULL;
     if (theta_grows && stat)
         bad |= json_object_set_new(stat, "note",
@@ -290,80 +275,147 @@ rg_status rg_simulation_fill(const rg_params *p, const rg_hooks *hooks, json_t *
     bad |= json_object_set_new(doc, "stationary", stat);
     bad |= json_object_set_new(doc, "stationary_se", stat_se);
     bad |= json_object_set_new(doc, "average_window", window);
+    json_incref(mom_nr); /* (the caller keeps its reference) */
     json_t *relax = json_pack("{s:o,s:f,s:o,s:o,s:o,s:o,s:o}", "N_r", nr, "tol", RG_RELAX_TOL,
                               "relative_noise", noise, "noise_limited", limited, "N_r_moments",
                               mom_nr, "gs_N_r", gsnr, "gs_tau_slowest",
-                              rg_json_number(have_gs ? tau_slow : NAN));
+                              rg_json_number(d->have_gs ? d->tau_slow : NAN));
     bad |= relax == NULL || json_object_set_new(doc, "relaxation", relax);
+    return bad;
+}
 
-    /* Curves. */
+/* "curves": N, τ first (the CSV's first columns), then the engine's quantities in the table's
+ * order (the moments are in "moments"). */
+static int add_curves(sim_doc *d, json_t *doc)
+{
     json_t *curves = json_object();
-    bad |= curves == NULL;
+    int bad = curves == NULL, S = d->S;
     if (!bad) {
-        /* N, τ first (the CSV's first columns), then the table's order. */
-        bad |= json_object_set_new(curves, "N", rg_json_array_of(N, S));
-        rg_dsmc_curve(&res, RG_DQ_TAU, m, se);
-        bad |= json_object_set_new(curves, rg_quantity_name(RG_Q_TAU), rg_json_array_of(m, S));
+        bad |= json_object_set_new(curves, "N", rg_json_array_of(d->N, S));
+        rg_dsmc_curve(&d->res, RG_DQ_TAU, d->m, d->se);
+        bad |= json_object_set_new(curves, rg_quantity_name(RG_Q_TAU), rg_json_array_of(d->m, S));
         for (int q = 0; q < RG_NQUANTITIES && !bad; q++) {
             unsigned f = rg_quantities[q].flags;
-            if (!rg_engine_gives(e, (rg_quantity)q) || q == RG_Q_TAU || (f & RG_QF_MOMENT))
+            if (!rg_engine_gives(d->e, (rg_quantity)q) || q == RG_Q_TAU || (f & RG_QF_MOMENT))
                 continue;
             if (q == RG_Q_ACCEPTANCE) {
-                acceptance_curve(&res, N, p->particles, m);
+                acceptance_curve(&d->res, d->N, d->p->particles, d->m);
                 bad |= json_object_set_new(curves, rg_quantity_name(RG_Q_ACCEPTANCE),
-                                           rg_json_array_of(m, S));
+                                           rg_json_array_of(d->m, S));
             } else {
-                bad |= add_curve(curves, &res, slot((rg_quantity)q), rg_quantity_name((rg_quantity)q),
-                                 m, se);
+                bad |= add_curve(curves, &d->res, slot((rg_quantity)q),
+                                 rg_quantity_name((rg_quantity)q), d->m, d->se);
             }
         }
     }
-    bad |= json_object_set_new(doc, "curves", curves);
+    return bad | json_object_set_new(doc, "curves", curves);
+}
 
-    /* Sixth and eighth moments. */
-    json_t *mcurves = json_object();
-    bad |= mcurves == NULL;
-    json_t *maxw = json_object();
-    bad |= maxw == NULL;
-    for (int i = RG_NSTATE; i < nq && !bad; i++) {
-        bad |= add_curve(mcurves, &res, slot(quantity_of[i]), rg_quantity_name(quantity_of[i]), m,
-                         se);
-        bad |= json_object_set_new(maxw, rg_quantity_name(quantity_of[i]),
-                                   json_real(maxwellian(quantity_of[i])));
+/* "moments": the sixth and eighth moments' stationary values (+ se), Maxwellian values and
+ * curves (mom_st and mom_se are consumed). */
+static int add_moments(sim_doc *d, json_t *doc, json_t *mom_st, json_t *mom_se)
+{
+    json_t *mcurves = json_object(), *maxw = json_object();
+    int bad = mcurves == NULL || maxw == NULL;
+    for (int i = RG_NSTATE; i < d->nq && !bad; i++) {
+        rg_quantity q = d->quantity_of[i];
+        bad |= add_curve(mcurves, &d->res, slot(q), rg_quantity_name(q), d->m, d->se);
+        bad |= json_object_set_new(maxw, rg_quantity_name(q), json_real(maxwellian(q)));
     }
     json_t *moments = json_pack("{s:o,s:o,s:o,s:o}", "stationary", mom_st, "stationary_se", mom_se,
                                 "maxwellian", maxw, "curves", mcurves);
-    bad |= moments == NULL || json_object_set_new(doc, "moments", moments);
+    return bad | (moments == NULL || json_object_set_new(doc, "moments", moments));
+}
 
-    /* Histograms over the window. */
-    /* Snapshots at the grid points of the window, each counted once (unlike the stationary
-     * values, which are trapezoid averages in N): said in the document. */
-    json_t *hist = json_pack("{s:f,s:i,s:s}", "from", from, "points", res.hist_points,
+/* "histograms" over the window: snapshots at the grid points of the window, each counted once
+ * (unlike the stationary values, which are trapezoid averages in N): said in the document. */
+static int add_histograms(sim_doc *d, json_t *doc)
+{
+    const rg_dsmc_result *res = &d->res;
+    json_t *hist = json_pack("{s:f,s:i,s:s}", "from", d->from, "points", res->hist_points,
                              "weighting", "each grid point of the window counted once");
-    bad |= hist == NULL;
+    int bad = hist == NULL;
     if (!bad) {
-        json_t *hc = histogram(res.hist_c, R, res.hist_c_bins, res.hist_c_width, "c", "phi_c",
-                               "width_c", "beyond_c");
-        json_t *hw = histogram(res.hist_w, R, res.hist_w_bins, res.hist_w_width, "w", "phi_w",
-                               "width_w", "beyond_w");
+        json_t *hc = histogram(res->hist_c, d->R, res->hist_c_bins, res->hist_c_width, "c",
+                               "phi_c", "width_c", "beyond_c");
+        json_t *hw = histogram(res->hist_w, d->R, res->hist_w_bins, res->hist_w_width, "w",
+                               "phi_w", "width_w", "beyond_w");
         bad |= merge(hist, hc);
         bad |= merge(hist, hw);
     }
-    bad |= json_object_set_new(doc, "histograms", hist);
-
-    double cps = res.wall_seconds > 0 ? (double)res.collisions / res.wall_seconds : NAN;
-    bad |= json_object_set_new(doc, "collisions", json_integer((json_int_t)res.collisions));
-    if (!bad)
-        bad |= e->keys(p, &res, N, from, doc, m, se);
-    bad |= json_object_set_new(doc, "wall_seconds", json_real(res.wall_seconds));
-    bad |= json_object_set_new(doc, "collisions_per_second", rg_json_number(cps));
-    bad |= json_object_set_new(doc, "threads_used", json_integer(res.threads_used));
-    bad |= json_object_set_new(doc, "momentum_drift", rg_json_number(res.max_mean_rel));
-    rg_dsmc_result_free(&res);
-    free(N), free(m), free(se);
-    if (bad)
-        return rg_fail(err, RG_ENOMEM, "", "out of memory building the %s document",
-                       rg_kind_name(p->kind));
-    return RG_OK;
+    return bad | json_object_set_new(doc, "histograms", hist);
 }
 
+/* The document's parts after the run, in the document's order. */
+static int add_results(sim_doc *d, json_t *doc)
+{
+    const rg_dsmc_result *res = &d->res;
+    /* The state's five (stationary, N_r), then the moments (moments.stationary, curves). */
+    d->nq = 0;
+    for (int q = 0; q < RG_NQUANTITIES; q++)
+        if (rg_quantities[q].flags & RG_QF_STATE)
+            d->quantity_of[d->nq++] = (rg_quantity)q;
+    for (int q = 0; q < RG_NQUANTITIES; q++)
+        if ((rg_quantities[q].flags & RG_QF_MOMENT) && rg_engine_gives(d->e, (rg_quantity)q))
+            d->quantity_of[d->nq++] = (rg_quantity)q;
+    json_t *mom_st = json_object(), *mom_se = json_object(), *mom_nr = json_object();
+    int bad = !mom_st || !mom_se || !mom_nr;
+    bad = bad || add_stationary(d, doc, mom_st, mom_se, mom_nr);
+    json_decref(mom_nr);
+    if (bad) {
+        json_decref(mom_st), json_decref(mom_se);
+        return 1;
+    }
+    bad |= add_curves(d, doc);
+    bad |= add_moments(d, doc, mom_st, mom_se);
+    bad |= add_histograms(d, doc);
+    double cps = res->wall_seconds > 0 ? (double)res->collisions / res->wall_seconds : NAN;
+    bad |= json_object_set_new(doc, "collisions", json_integer((json_int_t)res->collisions));
+    if (!bad)
+        bad |= d->e->keys(d->p, res, d->N, d->from, doc, d->m, d->se);
+    bad |= json_object_set_new(doc, "wall_seconds", json_real(res->wall_seconds));
+    bad |= json_object_set_new(doc, "collisions_per_second", rg_json_number(cps));
+    bad |= json_object_set_new(doc, "threads_used", json_integer(res->threads_used));
+    bad |= json_object_set_new(doc, "momentum_drift", rg_json_number(res->max_mean_rel));
+    return bad;
+}
+
+/* The document of a simulation (DSMC, event-driven MD, …): the same run machinery, statistics
+ * and keys for every engine whose row has replicas, plus the engine's own keys (its row's
+ * `keys`: core/dsmc_doc.c, core/md_doc.c). */
+rg_status rg_simulation_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
+                             rg_error *err)
+{
+    const rg_engine *e = rg_engine_of(p->kind);
+    if (e == NULL || e->replicas == NULL || e->keys == NULL)
+        return rg_fail(err, RG_EINVAL, "kind", "%s is no simulation", rg_kind_name(p->kind));
+    sim_doc d;
+    memset(&d, 0, sizeof d);
+    d.p = p, d.e = e, d.S = p->samples, d.R = p->replicas;
+    double *N = malloc((size_t)d.S * sizeof *N);
+    d.m = malloc((size_t)d.S * sizeof *d.m);
+    d.se = malloc((size_t)d.S * sizeof *d.se);
+    if (!N || !d.m || !d.se) {
+        free(N), free(d.m), free(d.se);
+        return rg_fail(err, RG_ENOMEM, "samples", "out of memory for %d samples", d.S);
+    }
+    rg_grid_fill(p, N);
+    d.N = N, d.Nmax = N[d.S - 1];
+    choose_window(&d);
+
+    rg_dsmc_config cfg;
+    memset(&cfg, 0, sizeof cfg);
+    cfg.alpha = p->alpha, cfg.beta = p->beta, cfg.kappa = p->kappa, cfg.theta0 = p->theta0;
+    cfg.particles = p->particles, cfg.replicas = d.R, cfg.seed = p->seed, cfg.threads = p->threads;
+    cfg.N = N, cfg.samples = d.S, cfg.hist_from = d.from;
+    cfg.ops = e->replicas, cfg.packing_fraction = p->packing_fraction;
+    rg_status s = rg_dsmc_run(&cfg, hooks, &d.res, err);
+    if (s == RG_OK) {
+        if (add_results(&d, doc))
+            s = rg_fail(err, RG_ENOMEM, "", "out of memory building the %s document",
+                        rg_kind_name(p->kind));
+        rg_dsmc_result_free(&d.res);
+    }
+    free(N), free(d.m), free(d.se);
+    return s;
+}
