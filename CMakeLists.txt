@@ -173,6 +173,7 @@ set(RG_TEST_LABELS
   "test_moments_simd     physics fast"
   "test_params           api fast"
   "test_slurm            api concurrency slow"
+  "test_toy_engine       physics api fast"
 )
 set(RG_KNOWN_LABELS fast slow physics api cli concurrency)
 set(RG_LABELLED_TESTS "")
@@ -210,6 +211,19 @@ function(rg_test_properties name)
 endfunction()
 enable_testing()
 file(GLOB RG_TEST_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.c)
+# test_toy_engine links the core built once more with a toy engine's row (docs/DESIGN.md,
+# "Adding an engine"): its own library, not rgcore.
+list(FILTER RG_TEST_SRC EXCLUDE REGEX ".*/tests/test_toy_engine\\.c$")
+add_library(rgcore_toy STATIC EXCLUDE_FROM_ALL ${RG_CORE_SRC} ${CMAKE_SOURCE_DIR}/tests/toy_engine.c)
+target_include_directories(rgcore_toy PUBLIC ${CMAKE_SOURCE_DIR}/core ${CMAKE_SOURCE_DIR}/tests)
+target_link_libraries(rgcore_toy PUBLIC rgphysics PkgConfig::JANSSON)
+target_compile_definitions(rgcore_toy PUBLIC RG_VERSION="${PROJECT_VERSION}"
+                           RG_EXTRA_KIND=RG_KIND_TOY RG_EXTRA_ENGINE_H="toy_engine.h")
+add_executable(test_toy_engine ${CMAKE_SOURCE_DIR}/tests/test_toy_engine.c ${CMAKE_SOURCE_DIR}/tests/testlib.c)
+target_link_libraries(test_toy_engine PRIVATE rgcore_toy)
+add_test(NAME test_toy_engine COMMAND test_toy_engine ${CMAKE_BINARY_DIR})
+rg_test_properties(test_toy_engine)
+list(APPEND RG_ALL_TESTS test_toy_engine)
 foreach(src ${RG_TEST_SRC})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src} ${CMAKE_SOURCE_DIR}/tests/testlib.c ${CMAKE_SOURCE_DIR}/tests/testlib_http.c)

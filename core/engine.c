@@ -6,6 +6,9 @@
 #include "buf.h"
 #include "dsmc.h"
 #include "md.h"
+#ifdef RG_EXTRA_ENGINE_H
+#include RG_EXTRA_ENGINE_H /* a test build's extra row, RG_EXTRA_ENGINE_ROW (test_toy_engine.c) */
+#endif
 
 /* The parameters every kind takes (defaults: N_max, grid points), and those of every simulation
  * (particles, replicas; seed 1, threads 0 = one per core, the window chosen automatically). */
@@ -52,8 +55,8 @@ static const rg_engine engines[] = {
      .fill = rg_simulation_fill, .seconds_per_job = 0.1, .seconds_per_collision = 1.0 / 1e5,
      .bytes_per_particle = RG_MD_BYTES_PER_PARTICLE, .replicas = &rg_md_replicas,
      .keys = rg_md_keys},
-#ifdef RG_TOY_ENGINE
-    RG_TOY_ENGINE,
+#ifdef RG_EXTRA_ENGINE_ROW
+    RG_EXTRA_ENGINE_ROW,
 #endif
 };
 

@@ -14,7 +14,17 @@
 
 #include "rg_error.h"
 
-typedef enum { RG_KIND_THEORY = 0, RG_KIND_DSMC = 1, RG_KIND_MD = 2, RG_NKINDS } rg_kind;
+/* The kinds, one per row of the engine table (engine.c). RG_EXTRA_KIND: one more, for a test
+ * build with an extra engine row (tests/test_toy_engine.c). */
+typedef enum {
+    RG_KIND_THEORY = 0,
+    RG_KIND_DSMC = 1,
+    RG_KIND_MD = 2,
+#ifdef RG_EXTRA_KIND
+    RG_EXTRA_KIND,
+#endif
+    RG_NKINDS
+} rg_kind;
 typedef enum { RG_SPACING_LOG = 0, RG_SPACING_LINEAR = 1 } rg_spacing;
 
 typedef struct {
