@@ -49,6 +49,9 @@
 #include "rng.h"
 #include "sim.h"
 
+/* Bytes of particle state per particle (the memory cap of the job layer). */
+#define RG_DSMC_BYTES_PER_PARTICLE 57.0
+
 #define RG_DSMC_BATCH 64 /* candidates drawn and tested together (8 groups of 8) */
 #define RG_DSMC_AHEAD 4  /* batches drawn ahead of use, their particles prefetched */
 #define RG_DSMC_EBUF 64  /* random unit vectors drawn ahead (at least this many per refill) */

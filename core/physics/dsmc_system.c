@@ -11,11 +11,8 @@
 #include "cpu.h"
 #include "dsmc_internal.h"
 
-/* The memory cap in params.c counts the recorded samples with this size. */
-_Static_assert(RG_DSMC_NQ * sizeof(double) == (size_t)RG_DSMC_BYTES_PER_SAMPLE,
-               "RG_DSMC_BYTES_PER_SAMPLE must match the quantities recorded per sample");
-/* ... and the particles with this size: the state, the speed bound, a slot of the fast list and
- * its flag. */
+/* The memory cap in params.c counts the particles with this size: the state, the speed bound,
+ * a slot of the fast list and its flag. */
 _Static_assert(RG_DSMC_STRIDE * sizeof(double) + sizeof(float) + sizeof(uint32_t) +
                        sizeof(uint8_t) ==
                    (size_t)RG_DSMC_BYTES_PER_PARTICLE,

@@ -26,9 +26,8 @@ enum {
 };
 #undef RG_DQ_ENUM
 
-/* Bytes of particle state per particle, and of recorded quantities per replica and grid point
- * (RG_DSMC_NQ doubles): what the job layer's memory cap counts. */
-#define RG_DSMC_BYTES_PER_PARTICLE 57.0
+/* Bytes of recorded quantities per replica and grid point (RG_DSMC_NQ doubles): what the job
+ * layer's memory cap counts beside the engine's bytes per particle. */
 #define RG_DSMC_BYTES_PER_SAMPLE 136.0
 
 /* A run of R replicas. */

@@ -13,6 +13,10 @@
 
 #include "dsmc.h"
 
+/* The memory cap in params.c counts the recorded samples with this size. */
+_Static_assert(RG_DSMC_NQ * sizeof(double) == (size_t)RG_DSMC_BYTES_PER_SAMPLE,
+               "RG_DSMC_BYTES_PER_SAMPLE must match the quantities recorded per sample");
+
 typedef struct {
     const rg_dsmc_config *cfg;
     rg_dsmc_result *res;
