@@ -1,9 +1,10 @@
-/* metrics.c — /metrics in Prometheus' text format: the store's job counts and this process's
- * counters. */
+/* metrics.c — the daemon's own routes: /healthz, and /metrics in Prometheus' text format (the
+ * store's job counts and this process's counters). */
 #include <stdatomic.h>
 
 #include "buf.h"
 #include "jobstate.h"
+#include "api.h"
 #include "server.h"
 
 rg_status rg_metrics_text(rg_server *srv, sqlite3 *db, char **out)
@@ -64,3 +65,29 @@ rg_status rg_metrics_text(rg_server *srv, sqlite3 *db, char **out)
     return *out ? RG_OK : RG_ENOMEM;
 }
 
+void rg_api_healthz(rg_call *k)
+{
+    rg_server *srv = k->srv;
+    sqlite3 *db = k->db;
+    rg_reply *rp = k->rp;
+    if (rg_store_ping(db) != RG_OK) {
+        rg_reply_store_error(rp, RG_ESTORE);
+        return;
+    }
+    rg_reply_json(rp, 200, json_pack("{s:s,s:i,s:i,s:f}", "status", "ok", "schema_version",
+                                  rg_store_schema_version(), "workers", srv->n_workers,
+                                  "uptime_seconds", rg_now() - srv->started_at));
+}
+
+void rg_api_metrics(rg_call *k)
+{
+    rg_server *srv = k->srv;
+    sqlite3 *db = k->db;
+    rg_reply *rp = k->rp;
+    char *text;
+    rg_status st = rg_metrics_text(srv, db, &text);
+    if (st != RG_OK)
+        rg_reply_store_error(rp, st);
+    else
+        rg_reply_text(rp, 200, text, "text/plain; version=0.0.4");
+}

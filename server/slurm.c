@@ -603,7 +603,7 @@ static int submit_queued(rg_server *srv, sqlite3 *db, int in_flight)
 
 static rg_status status_from_name(const char *name)
 {
-#define RG_STATUS_BY_NAME(id, value, nm, http) if (strcmp(name, nm) == 0) return RG_##id;
+#define RG_STATUS_BY_NAME(id, value, nm) if (strcmp(name, nm) == 0) return RG_##id;
     RG_STATUS_MAP(RG_STATUS_BY_NAME)
 #undef RG_STATUS_BY_NAME
     return RG_EINTERNAL;

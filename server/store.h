@@ -15,6 +15,7 @@
 #include <stdint.h>
 
 #include "auth.h"
+#include "errors.h"
 #include "jobstate.h"
 #include "params.h"
 #include "rg_error.h"

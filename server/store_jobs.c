@@ -511,7 +511,7 @@ rg_status rg_store_finish_err(sqlite3 *db, int64_t id, rg_job_state state, const
     sqlite3_bind_int64(s, 1, id);
     sqlite3_bind_text(s, 2, rg_job_state_name(state), -1, SQLITE_STATIC);
     sqlite3_bind_double(s, 3, rg_now());
-    sqlite3_bind_text(s, 4, rg_status_name(err->code), -1, SQLITE_STATIC);
+    sqlite3_bind_text(s, 4, rg_code_name(err->code), -1, SQLITE_STATIC);
     sqlite3_bind_text(s, 5, err->field, -1, SQLITE_STATIC);
     sqlite3_bind_text(s, 6, err->message, -1, SQLITE_STATIC);
     return store_run(db, s);
@@ -539,7 +539,7 @@ rg_status rg_store_stopped(sqlite3 *db, int64_t id, const rg_error *err, int *ca
     if (s) {
         sqlite3_bind_int64(s, 1, id);
         sqlite3_bind_double(s, 2, rg_now());
-        sqlite3_bind_text(s, 3, rg_status_name(err->code), -1, SQLITE_STATIC);
+        sqlite3_bind_text(s, 3, rg_code_name(err->code), -1, SQLITE_STATIC);
         sqlite3_bind_text(s, 4, err->field, -1, SQLITE_STATIC);
         sqlite3_bind_text(s, 5, err->message, -1, SQLITE_STATIC);
     }

@@ -83,23 +83,11 @@ void rg_error_clear(rg_error *err)
 const char *rg_status_name(rg_status code)
 {
     switch (code) {
-#define RG_STATUS_NAME(id, value, name, http)                                                      \
+#define RG_STATUS_NAME(id, value, name)                                                            \
     case RG_##id:                                                                                  \
         return name;
         RG_STATUS_MAP(RG_STATUS_NAME)
 #undef RG_STATUS_NAME
     }
     return "unknown";
-}
-
-int rg_status_http(rg_status code)
-{
-    switch (code) {
-#define RG_STATUS_HTTP(id, value, name, http)                                                      \
-    case RG_##id:                                                                                  \
-        return http;
-        RG_STATUS_MAP(RG_STATUS_HTTP)
-#undef RG_STATUS_HTTP
-    }
-    return 500;
 }

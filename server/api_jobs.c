@@ -1,0 +1,225 @@
+/* api_jobs.c — the routes of /v1/jobs: submit, list, read, cancel, and a job's result. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "api.h"
+#include "job.h"
+#include "jobstate.h"
+
+/* A job's JSON with "cached" and, when it has one, its result document spliced in. */
+static void reply_job_with_result(rg_reply *rp, sqlite3 *db, int64_t id, int status, int cached)
+{
+    json_t *j;
+    rg_status rc = rg_store_job_json(db, id, &j);
+    if (rc != RG_OK) {
+        rg_reply_store_error(rp, rc);
+        return;
+    }
+    json_object_set_new(j, "cached", json_boolean(cached));
+    char *doc = NULL;
+    rg_job_state state;
+    if (cached && rg_store_result_text(db, id, &doc, &state) == RG_OK) {
+        char *head = rg_json_dump(j);
+        size_t hl = head ? strlen(head) : 0, dl = strlen(doc);
+        char *text = head ? malloc(hl + dl + 16) : NULL;
+        if (text) {
+            memcpy(text, head, hl - 1); /* without the closing brace */
+            memcpy(text + hl - 1, ",\"result\":", 10);
+            memcpy(text + hl + 9, doc, dl);
+            memcpy(text + hl + 9 + dl, "}", 2);
+        }
+        free(head);
+        free(doc);
+        json_decref(j);
+        if (text == NULL) {
+            rg_reply_error(rp, RG_ENOMEM, "", "out of memory");
+            return;
+        }
+        rg_reply_text(rp, status, text, "application/json");
+        return;
+    }
+    free(doc);
+    rg_reply_json(rp, status, j);
+}
+
+void rg_api_post_job(rg_call *k)
+{
+    rg_server *srv = k->srv;
+    sqlite3 *db = k->db;
+    rg_reply *rp = k->rp;
+    json_t *body = rg_body_json(k->r, rp);
+    if (body == NULL)
+        return;
+    char label[129];
+    if (rg_take_label(body, label, rp)) {
+        json_decref(body);
+        return;
+    }
+    rg_params p;
+    rg_error err;
+    rg_error_clear(&err);
+    rg_status s = rg_params_from_json(body, &srv->limits, &p, &err);
+    json_decref(body);
+    if (s != RG_OK) {
+        rg_reply_core_error(rp, &err);
+        return;
+    }
+    int64_t id;
+    int outcome;
+    rg_submitter who = rg_submitter_of(srv, k->r, label);
+    rg_quota_excess ex;
+    s = rg_store_submit(db, &p, 0, &who, &id, &outcome, &ex);
+    if (s == RG_EQUOTA) {
+        rg_reply_quota(srv, rp, &ex);
+        return;
+    }
+    if (s != RG_OK) {
+        rg_reply_store_error(rp, RG_ESTORE);
+        return;
+    }
+    if (outcome != RG_SUBMIT_CACHED) {
+        rg_log("job %lld %s (%s)", (long long)id, outcome == RG_SUBMIT_NEW ? "-> queued"
+                                                    : "re-run -> queued", rg_kind_name(p.kind));
+        rg_server_kick(srv);
+    }
+    snprintf(rp->location, sizeof rp->location, "/v1/jobs/%lld", (long long)id);
+    reply_job_with_result(rp, db, id, outcome == RG_SUBMIT_CACHED ? 200 : 201,
+                          outcome == RG_SUBMIT_CACHED);
+}
+
+void rg_api_list_jobs(rg_call *k)
+{
+    struct MHD_Connection *c = k->c;
+    rg_reply *rp = k->rp;
+    const char *state = rg_arg(c, "status"), *kind;
+    if (state && rg_job_state_from_name(state) < 0) {
+        char states[96];
+        rg_job_state_list(states, sizeof states);
+        rg_reply_error(rp, RG_EINVAL, "status", "status must be %s", states);
+        return;
+    }
+    if (rg_kind_arg(c, rp, &kind))
+        return;
+    long long limit = 100, after = 0;
+    rg_job_filter f = {state, kind, rg_arg(c, "user"), rg_arg(c, "label"), NAN, NAN};
+    if (rg_page_args(c, rp, &limit, &after) || rg_real_args(c, rp, &f.alpha, &f.beta, NULL))
+        return;
+    json_t *o;
+    if (rg_store_list_jobs(k->db, &f, (int)limit, after, &o) != RG_OK) {
+        rg_reply_store_error(rp, RG_ESTORE);
+        return;
+    }
+    rg_reply_json(rp, 200, o);
+}
+
+void rg_api_get_job(rg_call *k)
+{
+    json_t *j;
+    rg_status rc = rg_store_job_json(k->db, k->id, &j);
+    if (rc == RG_ENOTFOUND)
+        rg_reply_not_found(k->rp, "job", k->id);
+    else if (rc != RG_OK)
+        rg_reply_store_error(k->rp, rc);
+    else
+        rg_reply_json(k->rp, 200, j);
+}
+
+void rg_api_cancel_job(rg_call *k)
+{
+    sqlite3 *db = k->db;
+    const rg_req *r = k->r;
+    long long id = k->id;
+    rg_reply *rp = k->rp;
+    rg_job_state state = RG_JOB_QUEUED;
+    rg_status rc;
+    if (r->user.id > 0 && r->user.role != RG_ROLE_ADMIN) {
+        int64_t owner = 0;
+        rc = rg_store_job_owner(db, id, &owner);
+        if (rc == RG_ENOTFOUND) {
+            rg_reply_not_found(rp, "job", id);
+            return;
+        }
+        if (rc != RG_OK) {
+            rg_reply_store_error(rp, rc);
+            return;
+        }
+        if (owner != r->user.id) {
+            rg_reply_error(rp, RG_EFORBIDDEN, "id",
+                        "job %lld was submitted by another user: only they or an admin can "
+                        "cancel it", id);
+            return;
+        }
+    }
+    rc = rg_store_cancel(db, id, &state);
+    if (rc == RG_ENOTFOUND) {
+        rg_reply_not_found(rp, "job", id);
+        return;
+    }
+    if (rc == RG_ECONFLICT && state != RG_JOB_CANCELLED) {
+        rg_reply_error(rp, RG_ECONFLICT, "id", "job %lld already %s: nothing to cancel", id,
+                    rg_job_state_name(state));
+        return;
+    }
+    if (rc != RG_OK && rc != RG_ECONFLICT) {
+        rg_reply_store_error(rp, rc);
+        return;
+    }
+    if (rc == RG_OK) {
+        rg_log("job %lld cancel requested (%s)", id, rg_job_state_name(state));
+        if (state == RG_JOB_RUNNING)
+            rg_workers_cancel(k->srv, id);
+    }
+    /* 202: a running job stops within a second; poll GET /v1/jobs/{id}. */
+    json_t *j;
+    rc = rg_store_job_json(db, id, &j);
+    if (rc != RG_OK)
+        rg_reply_store_error(rp, rc);
+    else
+        rg_reply_json(rp, state == RG_JOB_RUNNING ? 202 : 200, j);
+}
+
+json_t *rg_api_load_doc(sqlite3 *db, long long id, rg_reply *rp)
+{
+    char *text = NULL;
+    rg_job_state state = RG_JOB_QUEUED;
+    rg_status rc = rg_store_result_text(db, id, &text, &state);
+    if (rc == RG_ENOTFOUND) {
+        rg_reply_not_found(rp, "job", id);
+        return NULL;
+    }
+    if (rc == RG_ECONFLICT) {
+        int done = rg_job_state_final(state);
+        rg_reply_error(rp, done ? RG_ENORESULT : RG_ENOTREADY, "id",
+                    done ? "job %lld is %s: it has no result (GET /v1/jobs/%lld says why)"
+                         : "job %lld is %s: no result yet (poll GET /v1/jobs/%lld)",
+                    id, rg_job_state_name(state), id);
+        return NULL;
+    }
+    if (rc != RG_OK) {
+        rg_reply_store_error(rp, rc);
+        return NULL;
+    }
+    json_t *doc = json_loads(text, 0, NULL);
+    free(text);
+    if (doc == NULL)
+        rg_reply_error(rp, RG_EINTERNAL, "", "the stored document of job %lld is unreadable",
+                    id);
+    return doc;
+}
+
+void rg_api_get_result(rg_call *k)
+{
+    sqlite3 *db = k->db;
+    long long id = k->id;
+    rg_reply *rp = k->rp;
+    char *text = NULL;
+    rg_job_state state;
+    if (rg_store_result_text(db, id, &text, &state) == RG_OK) {
+        rg_reply_text(rp, 200, text, "application/json");
+        return;
+    }
+    json_t *doc = rg_api_load_doc(db, id, rp); /* answers the error */
+    json_decref(doc);
+}
