@@ -148,6 +148,7 @@ endforeach()
 set(RG_TEST_LABELS
   "test_api              api concurrency slow"
   "test_api_concurrency  api concurrency slow"
+  "test_api_tables       api fast"
   "test_api_units        api fast"
   "test_client           api cli concurrency slow"
   "test_collision        physics fast"

@@ -15,28 +15,10 @@
 #include <unistd.h>
 
 #include "log.h"
+#include "options.h"
 #include "server.h"
 #include "slurm.h"
 #include "store_slurm.h"
-
-static void usage(void)
-{
-    fprintf(stderr,
-            "usage: roughgasd [--db PATH] [--listen HOST:PORT | [IPv6]:PORT] [--workers N]\n"
-            "                 [--http-threads N] [--max-job-seconds S] [--user-quota S]\n"
-            "                 [--max-queued N] [--request-timeout S] [--max-connections N]\n"
-            "                 [--max-connections-per-ip N] [--allow-host NAME[,NAME]]\n"
-            "                 [--tls-cert PEM --tls-key PEM] [--no-auth]\n"
-            "       roughgasd user add NAME --role reader|member|admin [--db PATH]\n"
-            "       roughgasd user token NAME | user remove NAME | user list   [--db PATH]\n"
-            "       roughgasd clean --older-than DAYS [--db PATH]\n"
-            "  defaults: --db var/roughgas.db --listen 127.0.0.1:8080 --workers <cores>\n"
-            "            --max-job-seconds 86400 --user-quota 0 (none) --max-queued 100000\n"
-            "            --request-timeout 30 --max-connections 1024 --max-connections-per-ip 64\n"
-            "  Without accounts (roughgasd user add) only a loopback --listen is allowed, unless\n"
-            "  --no-auth says that anyone who can connect may do everything.\n"
-            "%s", rg_slurm_usage());
-}
 
 /* A whole file into a malloc'd string (the PEM files), NULL with errno on failure. */
 static char *read_file(const char *path)
@@ -68,19 +50,6 @@ static char *read_file(const char *path)
     return text;
 }
 
-/* A number option in [lo, hi]: 0, or -1 with a message. */
-static int num_opt(const char *name, const char *v, double lo, double hi, double *x)
-{
-    char *end;
-    *x = strtod(v, &end);
-    if (*v == '\0' || *end || !(*x >= lo && *x <= hi)) {
-        fprintf(stderr, "roughgasd: %s must be a number in [%g, %g], got \"%s\"\n", name, lo, hi,
-                v);
-        return -1;
-    }
-    return 0;
-}
-
 /* The file descriptors the connections may take: the soft limit raised to the hard one. */
 static unsigned fd_budget(void)
 {
@@ -101,74 +70,27 @@ int main(int argc, char **argv)
     gsl_set_error_handler_off();
     if (argc > 1 && (strcmp(argv[1], "user") == 0 || strcmp(argv[1], "clean") == 0))
         return rg_admin_main(argc - 1, argv + 1);
-    const char *db = NULL, *listen = "127.0.0.1:8080", *tls_cert = NULL, *tls_key = NULL;
-    long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    int workers = cores > 0 ? (int)cores : 1, http_threads = 4;
-    double max_job_seconds = 0.0;
     static rg_server srv; /* the one daemon of this process */
     memset(&srv, 0, sizeof srv);
     rg_http_config *h = &srv.http;
-    h->queue_cap = 100000;
-    h->request_timeout = 30;
-    h->conn_limit = 1024;
-    h->per_ip_limit = 64;
+    rg_daemon_opts o;
+    rg_options_default(&o);
     rg_slurm_config slurm_cfg; /* --executor, --slurm-* (slurm.c parses them) */
     rg_slurm_config_default(&slurm_cfg);
-    int r;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
-            usage();
-            return 0;
-        }
-        if (strcmp(a, "--no-auth") == 0) {
-            h->no_auth = 1;
-            continue;
-        }
-        if (i + 1 >= argc) {
-            usage();
-            return 2;
-        }
-        const char *v = argv[++i];
-        double x;
-        int bad = 0;
-        if (strcmp(a, "--db") == 0)
-            db = v;
-        else if (strcmp(a, "--listen") == 0)
-            listen = v;
-        else if (strcmp(a, "--tls-cert") == 0)
-            tls_cert = v;
-        else if (strcmp(a, "--tls-key") == 0)
-            tls_key = v;
-        else if (strcmp(a, "--allow-host") == 0)
-            h->allow_hosts = v;
-        else if (strcmp(a, "--workers") == 0 && !(bad = num_opt(a, v, 1, 256, &x)) && x == (int)x)
-            workers = (int)x;
-        else if (strcmp(a, "--http-threads") == 0 && !(bad = num_opt(a, v, 1, 256, &x)) &&
-                 x == (int)x)
-            http_threads = (int)x;
-        else if (strcmp(a, "--max-job-seconds") == 0 && !(bad = num_opt(a, v, 1e-3, 1e9, &x)))
-            max_job_seconds = x;
-        else if (strcmp(a, "--user-quota") == 0 && !(bad = num_opt(a, v, 0, 1e15, &x)))
-            h->user_quota = x;
-        else if (strcmp(a, "--max-queued") == 0 && !(bad = num_opt(a, v, 0, 1e9, &x)))
-            h->queue_cap = (long long)x;
-        else if (strcmp(a, "--request-timeout") == 0 && !(bad = num_opt(a, v, 1, 3600, &x)))
-            h->request_timeout = x;
-        else if (strcmp(a, "--max-connections") == 0 && !(bad = num_opt(a, v, 4, 1e6, &x)))
-            h->conn_limit = (unsigned)x;
-        else if (strcmp(a, "--max-connections-per-ip") == 0 &&
-                 !(bad = num_opt(a, v, 1, 1e6, &x)))
-            h->per_ip_limit = (unsigned)x;
-        else if ((r = rg_slurm_option(&slurm_cfg, a, v)) != 0) {
-            if (r < 0)
-                return 2;
-        } else {
-            if (!bad)
-                usage();
-            return 2;
-        }
-    }
+    int r = rg_options_parse(argc, argv, &o, &slurm_cfg);
+    if (r != 0)
+        return r == 1 ? 0 : 2;
+    const char *db = o.db, *listen = o.listen, *tls_cert = o.tls_cert, *tls_key = o.tls_key;
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    int workers = o.workers > 0 ? (int)o.workers : cores > 0 ? (int)cores : 1;
+    int http_threads = (int)o.http_threads;
+    h->no_auth = o.no_auth;
+    h->allow_hosts = o.allow_hosts;
+    h->user_quota = o.user_quota;
+    h->queue_cap = (long long)o.max_queued;
+    h->request_timeout = o.request_timeout;
+    h->conn_limit = (unsigned)o.max_connections;
+    h->per_ip_limit = (unsigned)o.max_connections_per_ip;
     if ((tls_cert == NULL) != (tls_key == NULL)) {
         fprintf(stderr, "roughgasd: --tls-cert and --tls-key go together\n");
         return 2;
@@ -185,12 +107,9 @@ int main(int argc, char **argv)
                 h->conn_limit, fds);
         h->conn_limit = fds;
     }
-    if (db == NULL) {
-        if (mkdir("var", 0755) != 0 && errno != EEXIST) {
-            fprintf(stderr, "roughgasd: cannot create ./var: %s\n", strerror(errno));
-            return 1;
-        }
-        db = "var/roughgas.db";
+    if (strcmp(db, rg_option_default("--db")) == 0 && mkdir("var", 0755) != 0 && errno != EEXIST) {
+        fprintf(stderr, "roughgasd: cannot create ./var: %s\n", strerror(errno));
+        return 1;
     }
     /* One daemon per database: start-up recovery requeues every `running` job, which would
      * steal the jobs of a live daemon. The lock dies with the process, kill -9 included. */
@@ -227,8 +146,7 @@ int main(int argc, char **argv)
     signal(SIGPIPE, SIG_IGN);
 
     rg_limits_default(&srv.limits);
-    if (max_job_seconds > 0.0)
-        srv.limits.max_seconds = max_job_seconds;
+    srv.limits.max_seconds = o.max_job_seconds;
     srv.n_workers = workers;
     /* Workers share the cores: a job gets its share, so a full pool does not oversubscribe.
      * Results do not depend on it (threads is not part of the cache key). */
