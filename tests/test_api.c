@@ -22,6 +22,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "testlib.h"
 #include "testlib_http.h"
@@ -859,6 +860,14 @@ static void t_md_results(void)
               json_is_number(json_object_get(md, "chi_cs")) &&
               json_is_object(json_object_get(md, "homogeneity")),
           "the MD document has its md object (%ld)", st);
+    /* The daemon runs 2 workers: each job gets cores / 2 engine threads as roughgasd computes
+     * them (at least 1), and MD starts no more than its 2 replicas (MD jobs once took one
+     * thread per core in every worker). */
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    long share = cores > 2 ? cores / 2 : 1, want = share < 2 ? share : 2;
+    json_int_t used = json_integer_value(json_object_get(doc, "threads_used"));
+    CHECK(used == want, "an MD job in a 2-worker daemon on %ld cores uses %ld thread(s) (%lld)",
+          cores, want, (long long)used);
     json_decref(doc);
     snprintf(path, sizeof path, "/v1/jobs/%lld/curves?quantity=theta,flow_energy_excess&format=csv",
              id);
