@@ -218,20 +218,59 @@ static void close_db(sqlite3 *db)
     sqlite3_close(db);
 }
 
-sqlite3_stmt *store_prep_kept(sqlite3 *db, const char *sql)
+/* The store's SQL names a job state :queued, :running, …: the text prepared has the state
+ * table's names (core/jobstate.h) in their place, quoted, so that no state is spelled twice.
+ * (Not bound as parameters: SQLite would number a :name before a later ?1 the same.) malloc'd,
+ * NULL (logged) when out of memory. */
+static char *expand_states(const char *sql)
 {
+    size_t n = strlen(sql);
+    char *out = malloc(2 * n + 1); /* ":queued" -> "'queued'": one byte more per name */
+    if (out == NULL) {
+        rg_log("store: out of memory preparing a statement");
+        return NULL;
+    }
+    size_t o = 0;
+    for (size_t i = 0; i < n;) {
+        size_t l = 0;
+        if (sql[i] == ':')
+            while ((sql[i + 1 + l] >= 'a' && sql[i + 1 + l] <= 'z') || sql[i + 1 + l] == '_')
+                l++;
+        char name[16];
+        int st = -1;
+        if (l > 0 && l < sizeof name) {
+            memcpy(name, sql + i + 1, l);
+            name[l] = '\0';
+            st = rg_job_state_from_name(name);
+        }
+        if (st >= 0) {
+            o += (size_t)sprintf(out + o, "'%s'", rg_job_state_name((rg_job_state)st));
+            i += l + 1;
+        } else {
+            out[o++] = sql[i++];
+        }
+    }
+    out[o] = '\0';
+    return out;
+}
+
+sqlite3_stmt *store_prep_kept(sqlite3 *db, const char *sql_in)
+{
+    char *sql = expand_states(sql_in);
+    if (sql == NULL)
+        return NULL;
     /* The connection's own list of statements is the cache: one that is idle (reset, not
      * stepping) with this text is taken again, so that a hot query costs no parse. */
     for (sqlite3_stmt *s = sqlite3_next_stmt(db, NULL); s; s = sqlite3_next_stmt(db, s))
         if (!sqlite3_stmt_busy(s) && strcmp(sqlite3_sql(s), sql) == 0) {
             sqlite3_clear_bindings(s);
+            free(sql);
             return s;
         }
     sqlite3_stmt *s = NULL;
-    if (sqlite3_prepare_v3(db, sql, -1, SQLITE_PREPARE_PERSISTENT, &s, NULL) != SQLITE_OK) {
+    if (sqlite3_prepare_v3(db, sql, -1, SQLITE_PREPARE_PERSISTENT, &s, NULL) != SQLITE_OK)
         store_log_db(db, sql);
-        return NULL;
-    }
+    free(sql);
     return s;
 }
 
@@ -240,13 +279,15 @@ void store_keep(sqlite3_stmt *s)
     sqlite3_reset(s);
 }
 
-sqlite3_stmt *store_prep(sqlite3 *db, const char *sql)
+sqlite3_stmt *store_prep(sqlite3 *db, const char *sql_in)
 {
-    sqlite3_stmt *s = NULL;
-    if (sqlite3_prepare_v2(db, sql, -1, &s, NULL) != SQLITE_OK) {
-        store_log_db(db, sql);
+    char *sql = expand_states(sql_in);
+    if (sql == NULL)
         return NULL;
-    }
+    sqlite3_stmt *s = NULL;
+    if (sqlite3_prepare_v2(db, sql, -1, &s, NULL) != SQLITE_OK)
+        store_log_db(db, sql);
+    free(sql);
     return s;
 }
 
@@ -313,11 +354,11 @@ rg_status store_recover_running(sqlite3 *db, int max_attempts, const char *keep,
 {
     /* Each step leaves alone the running jobs the caller keeps ("AND id NOT IN (…)"). */
     char where[512], sql[1024];
-    snprintf(where, sizeof where, "state='running'%s%s", keep ? " AND id NOT IN " : "",
+    snprintf(where, sizeof where, "state=:running%s%s", keep ? " AND id NOT IN " : "",
              keep ? keep : "");
     double t = rg_now();
     snprintf(sql, sizeof sql,
-             "UPDATE jobs SET state='cancelled', finished_at=?1, progress=0, eta_seconds=NULL, "
+             "UPDATE jobs SET state=:cancelled, finished_at=?1, progress=0, eta_seconds=NULL, "
              "error_code='cancelled', error_field='', error_message='cancelled (the daemon "
              "stopped while it ran)' WHERE %s AND cancel_requested=1", where);
     sqlite3_stmt *s = store_prep(db, sql);
@@ -326,7 +367,7 @@ rg_status store_recover_running(sqlite3 *db, int max_attempts, const char *keep,
     if (store_run(db, s) != RG_OK)
         return RG_ESTORE;
     snprintf(sql, sizeof sql,
-             "UPDATE jobs SET state='failed', finished_at=?1, progress=0, eta_seconds=NULL, "
+             "UPDATE jobs SET state=:failed, finished_at=?1, progress=0, eta_seconds=NULL, "
              "error_code='internal_error', error_field='', error_message='abandoned: the daemon "
              "died during each of its ' || attempts || ' attempts' WHERE %s AND attempts>=?2",
              where);
@@ -338,7 +379,7 @@ rg_status store_recover_running(sqlite3 *db, int max_attempts, const char *keep,
     if (store_run(db, s) != RG_OK)
         return RG_ESTORE;
     *abandoned = sqlite3_changes(db);
-    snprintf(sql, sizeof sql, "UPDATE jobs SET state='queued', progress=0, eta_seconds=NULL%s "
+    snprintf(sql, sizeof sql, "UPDATE jobs SET state=:queued, progress=0, eta_seconds=NULL%s "
                               "WHERE %s", uncount ? ", attempts=max(attempts-1,0)" : "", where);
     if (store_run(db, store_prep(db, sql)) != RG_OK)
         return RG_ESTORE;

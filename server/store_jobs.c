@@ -71,9 +71,9 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
     int step = sqlite3_step(s);
     if (step == SQLITE_ROW) {
         *id = sqlite3_column_int64(s, 0);
-        const char *state = store_col_text(s, 1);
-        int rerun = strcmp(state, "failed") == 0 || strcmp(state, "cancelled") == 0;
-        int cancelling = strcmp(state, "running") == 0 && sqlite3_column_int(s, 2) != 0;
+        int state = rg_job_state_from_name(store_col_text(s, 1));
+        int rerun = state == RG_JOB_FAILED || state == RG_JOB_CANCELLED;
+        int cancelling = state == RG_JOB_RUNNING && sqlite3_column_int(s, 2) != 0;
         store_keep(s);
         if (cancelling) {
             /* Asked for again while its cancel is pending: the cancel is withdrawn, and the
@@ -92,7 +92,7 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
             goto out;
         }
         /* A failed or cancelled job does not block a re-run: the same row starts afresh. */
-        s = store_prep(db, "UPDATE jobs SET state='queued', progress=0, eta_seconds=NULL, attempts=0, "
+        s = store_prep(db, "UPDATE jobs SET state=:queued, progress=0, eta_seconds=NULL, attempts=0, "
                      "cancel_requested=0, created_at=?2, started_at=NULL, finished_at=NULL, "
                      "error_code=NULL, error_field=NULL, error_message=NULL, max_seconds=?3, "
                      "user_id=?4, label=COALESCE(?5, label), cost_seconds=?6, threads=?7 WHERE id=?1");
@@ -146,9 +146,9 @@ rg_status rg_store_quota_check(sqlite3 *db, const rg_submitter *who, rg_quota_ex
 {
     if (who == NULL || (who->queue_cap <= 0 && (who->user_quota <= 0.0 || who->user_id <= 0)))
         return RG_OK;
-    sqlite3_stmt *s = store_prep(db, "SELECT (SELECT count(*) FROM jobs WHERE state='queued'), "
+    sqlite3_stmt *s = store_prep(db, "SELECT (SELECT count(*) FROM jobs WHERE state=:queued), "
                                      "(SELECT total(cost_seconds) FROM jobs WHERE user_id=?1 AND "
-                                     "state IN ('queued','running'))");
+                                     "state IN (:queued, :running))");
     if (s == NULL)
         return RG_ESTORE;
     sqlite3_bind_int64(s, 1, who->user_id);
@@ -401,7 +401,7 @@ rg_status rg_store_cancel(sqlite3 *db, int64_t id, rg_job_state *now_state)
     if (rc != RG_OK)
         goto done;
     if (state == RG_JOB_QUEUED) {
-        sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state='cancelled', finished_at=?2, "
+        sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state=:cancelled, finished_at=?2, "
                                    "error_code='cancelled', error_field='', error_message="
                                    "'cancelled before it ran' WHERE id=?1");
         if (s) {
@@ -444,9 +444,9 @@ rg_status rg_store_claim(sqlite3 *db, int64_t *id, char **params, int *attempts,
     if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK)
         return RG_ESTORE;
     rg_status rc = RG_ESTORE;
-    sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state='running', attempts=attempts+1, "
+    sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state=:running, attempts=attempts+1, "
                                "started_at=?1, progress=0, eta_seconds=NULL WHERE id=(SELECT id "
-                               "FROM jobs WHERE state='queued' ORDER BY id LIMIT 1) "
+                               "FROM jobs WHERE state=:queued ORDER BY id LIMIT 1) "
                                "RETURNING id, params, attempts, max_seconds");
     if (s == NULL)
         goto fail;
@@ -519,8 +519,8 @@ rg_status rg_store_finish_err(sqlite3 *db, int64_t id, rg_job_state state, const
 
 rg_status rg_store_requeue(sqlite3 *db, int64_t id)
 {
-    sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state='queued', progress=0, eta_seconds=NULL, "
-                               "attempts=max(attempts-1,0) WHERE id=?1 AND state='running'");
+    sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state=:queued, progress=0, eta_seconds=NULL, "
+                               "attempts=max(attempts-1,0) WHERE id=?1 AND state=:running");
     if (s == NULL)
         return RG_ESTORE;
     sqlite3_bind_int64(s, 1, id);
@@ -532,9 +532,9 @@ rg_status rg_store_stopped(sqlite3 *db, int64_t id, const rg_error *err, int *ca
     *cancelled = 0;
     if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK)
         return RG_ESTORE;
-    sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state='cancelled', finished_at=?2, "
+    sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state=:cancelled, finished_at=?2, "
                                "eta_seconds=NULL, error_code=?3, error_field=?4, "
-                               "error_message=?5 WHERE id=?1 AND state='running' AND "
+                               "error_message=?5 WHERE id=?1 AND state=:running AND "
                                "cancel_requested=1");
     if (s) {
         sqlite3_bind_int64(s, 1, id);

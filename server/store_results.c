@@ -214,7 +214,7 @@ rg_status rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc)
     if (rc == RG_OK)
         rc = store_dist(db, id, "histogram", json_object_get(doc, "histograms"));
     if (rc == RG_OK) {
-        sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state='succeeded', progress=1, "
+        sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state=:succeeded, progress=1, "
                                    "eta_seconds=0, finished_at=?2, error_code=NULL, "
                                    "error_field=NULL, error_message=NULL WHERE id=?1");
         if (s) {

@@ -209,7 +209,7 @@ rg_status rg_store_sweep_json(sqlite3 *db, int64_t id, int n_workers, json_t **o
     s = store_prep(db, "SELECT p.idx, p.alpha, p.beta, p.job_id, j.state, j.progress, st.quantity, "
                  "st.value, st.se, j.finished_at-j.started_at, j.eta_seconds FROM sweep_points p "
                  "JOIN jobs j ON j.id=p.job_id LEFT JOIN "
-                 "stationary st ON st.job_id=p.job_id AND j.state='succeeded' WHERE p.sweep_id=?1 "
+                 "stationary st ON st.job_id=p.job_id AND j.state=:succeeded WHERE p.sweep_id=?1 "
                  "ORDER BY p.idx, st.quantity");
     if (s == NULL) {
         json_decref(o);
@@ -225,24 +225,24 @@ rg_status rg_store_sweep_json(sqlite3 *db, int64_t id, int n_workers, json_t **o
         if (idx != last_idx) {
             last_idx = idx;
             const char *state = store_col_text(s, 4);
-            int fin = strcmp(state, "succeeded") == 0 || strcmp(state, "failed") == 0 ||
-                      strcmp(state, "cancelled") == 0;
+            int js = rg_job_state_from_name(state);
+            int fin = js >= 0 && rg_job_state_final((rg_job_state)js);
             done += fin;
-            failed += fin && strcmp(state, "succeeded") != 0;
+            failed += fin && js != RG_JOB_SUCCEEDED;
             progress += fin ? 1.0 : sqlite3_column_double(s, 5);
-            if (!strcmp(state, "succeeded") && sqlite3_column_type(s, 9) != SQLITE_NULL) {
+            if (js == RG_JOB_SUCCEEDED && sqlite3_column_type(s, 9) != SQLITE_NULL) {
                 took += sqlite3_column_double(s, 9);
                 n_took++;
-            } else if (!strcmp(state, "running")) {
+            } else if (js == RG_JOB_RUNNING) {
                 eta_running += sqlite3_column_double(s, 10);
-            } else if (!strcmp(state, "queued")) {
+            } else if (js == RG_JOB_QUEUED) {
                 n_queued++;
             }
             pt = json_pack("{s:f,s:f,s:I,s:s,s:n}", "alpha", sqlite3_column_double(s, 1), "beta",
                            sqlite3_column_double(s, 2), "job", (json_int_t)sqlite3_column_int64(s, 3),
                            "state", state, "stationary");
             bad |= pt == NULL || json_array_append_new(points, pt);
-            if (!bad && strcmp(state, "succeeded") == 0) {
+            if (!bad && js == RG_JOB_SUCCEEDED) {
                 bad |= json_object_set_new(pt, "stationary", json_object()) ||
                        json_object_set_new(pt, "stationary_se", json_object());
             }
@@ -332,7 +332,7 @@ rg_status rg_store_find_curves(sqlite3 *db, const char *kind, double alpha, doub
     *out = NULL;
     /* Parameters match to 1e-12: a query written as 0.9 finds a job submitted as 0.9. */
     sqlite3_stmt *s = store_prep(db, "SELECT j.id, j.params, r.document FROM jobs j JOIN results r ON "
-                               "r.job_id=j.id WHERE j.state='succeeded' AND (?1 IS NULL OR "
+                               "r.job_id=j.id WHERE j.state=:succeeded AND (?1 IS NULL OR "
                                "j.kind=?1) AND (?2 IS NULL OR abs(j.alpha-?2)<1e-12) AND (?3 IS "
                                "NULL OR abs(j.beta-?3)<1e-12) AND (?4 IS NULL OR "
                                "abs(j.kappa-?4)<1e-12) AND j.id>?6 ORDER BY j.id LIMIT ?5");

@@ -83,7 +83,7 @@ rg_status rg_store_user_list(sqlite3 *db, json_t **out)
 {
     *out = NULL;
     sqlite3_stmt *s = store_prep(db, "SELECT u.name, u.role, u.created_at, (SELECT total(cost_seconds) "
-                                     "FROM jobs WHERE user_id=u.id AND state IN ('queued','running')) "
+                                     "FROM jobs WHERE user_id=u.id AND state IN (:queued, :running)) "
                                      "FROM users u ORDER BY u.name");
     if (s == NULL)
         return RG_ESTORE;
@@ -107,7 +107,7 @@ rg_status rg_store_clean(sqlite3 *db, double before, int64_t *deleted)
 {
     *deleted = 0;
     /* The result rows go with ON DELETE CASCADE; a job a sweep holds is part of that sweep. */
-    sqlite3_stmt *s = store_prep(db, "DELETE FROM jobs WHERE state IN ('failed','cancelled') AND "
+    sqlite3_stmt *s = store_prep(db, "DELETE FROM jobs WHERE state IN (:failed, :cancelled) AND "
                                      "finished_at<?1 AND id NOT IN (SELECT job_id FROM sweep_points)");
     if (s == NULL)
         return RG_ESTORE;

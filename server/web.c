@@ -111,7 +111,7 @@ static void state_cell(rg_buf *b, const json_t *job)
     esc(b, state);
     raw(b, "\">");
     esc(b, state);
-    if (strcmp(state, "running") == 0) {
+    if (rg_job_state_from_name(state) == RG_JOB_RUNNING) {
         double p = json_number_value(json_object_get(job, "progress"));
         const json_t *eta = json_object_get(job, "eta_seconds");
         rg_buf_printf(b, " <progress max=\"1\" value=\"%.4f\"></progress> %.0f %%", p, 100 * p);
@@ -152,7 +152,7 @@ static void job_row(rg_buf *b, const json_t *job)
     raw(b, "</td><td>");
     when(b, json_object_get(job, "created_at"));
     rg_buf_printf(b, "</td><td class=\"links\"><a href=\"/v1/jobs/%lld\">JSON</a>", id);
-    if (state && strcmp(state, "succeeded") == 0)
+    if (state && rg_job_state_from_name(state) == RG_JOB_SUCCEEDED)
         rg_buf_printf(b, " <a href=\"/v1/jobs/%lld/result\">result</a> <a "
                          "href=\"/v1/jobs/%lld/curves?format=csv\">CSV</a>", id, id);
     raw(b, "</td></tr>\n");
@@ -599,7 +599,7 @@ static int view_job(sqlite3 *db, long long id, rg_buf *b, char *title, size_t ts
     raw(b, "</tbody></table>\n");
     rg_buf_printf(b, "<p class=\"links\" id=\"job-links\">Data: <a href=\"/v1/jobs/%lld\">job "
                      "(JSON)</a>", id);
-    int done = state && strcmp(state, "succeeded") == 0;
+    int done = state && rg_job_state_from_name(state) == RG_JOB_SUCCEEDED;
     if (done)
         rg_buf_printf(b, " · <a href=\"/v1/jobs/%lld/result\">result document (JSON)</a> · <a "
                          "href=\"/v1/jobs/%lld/curves?format=csv\">curves (CSV)</a> · <a "
