@@ -35,7 +35,7 @@ void rg_api_get_curves(rg_call *k)
                 rg_buf_printf(&names, "%s%s", names.len ? ", " : "", k);
         char *list = rg_buf_take(&names);
         rg_reply_error(rp, RG_EINVAL, "quantity", "job %lld has no curve \"%s\" (it has: %s)", id,
-                    bad, list ? list : "");
+                       bad, list ? list : "");
         free(list);
         json_decref(doc);
         return;
@@ -88,12 +88,12 @@ void rg_api_find_curves(rg_call *k)
         if (!((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
               *p == '_' || *p == ',')) {
             rg_reply_error(rp, RG_EINVAL, "quantity",
-                        "quantity must be comma-separated curve names (letters, digits, _)");
+                           "quantity must be comma-separated curve names (letters, digits, _)");
             return;
         }
     json_t *o;
-    if (rg_store_find_curves(k->db, kind, a, b, kappa, q, (int)limit, after, RG_MAX_REPLY_BYTES, &o) !=
-        RG_OK) {
+    if (rg_store_find_curves(k->db, kind, a, b, kappa, q, (int)limit, after, RG_MAX_REPLY_BYTES,
+                             &o) != RG_OK) {
         rg_reply_store_error(rp, RG_ESTORE);
         return;
     }

@@ -147,7 +147,7 @@ void rg_api_cancel_job(rg_call *k)
         }
         if (owner != r->user.id) {
             rg_reply_error(rp, RG_EFORBIDDEN, "id",
-                        "job %lld was submitted by another user: only they or an admin can "
+                           "job %lld was submitted by another user: only they or an admin can "
                         "cancel it", id);
             return;
         }
@@ -159,7 +159,7 @@ void rg_api_cancel_job(rg_call *k)
     }
     if (rc == RG_ECONFLICT && state != RG_JOB_CANCELLED) {
         rg_reply_error(rp, RG_ECONFLICT, "id", "job %lld already %s: nothing to cancel", id,
-                    rg_job_state_name(state));
+                       rg_job_state_name(state));
         return;
     }
     if (rc != RG_OK && rc != RG_ECONFLICT) {
@@ -192,7 +192,7 @@ json_t *rg_api_load_doc(sqlite3 *db, long long id, rg_reply *rp)
     if (rc == RG_ECONFLICT) {
         int done = rg_job_state_final(state);
         rg_reply_error(rp, done ? RG_ENORESULT : RG_ENOTREADY, "id",
-                    done ? "job %lld is %s: it has no result (GET /v1/jobs/%lld says why)"
+                       done ? "job %lld is %s: it has no result (GET /v1/jobs/%lld says why)"
                          : "job %lld is %s: no result yet (poll GET /v1/jobs/%lld)",
                     id, rg_job_state_name(state), id);
         return NULL;
@@ -205,7 +205,7 @@ json_t *rg_api_load_doc(sqlite3 *db, long long id, rg_reply *rp)
     free(text);
     if (doc == NULL)
         rg_reply_error(rp, RG_EINTERNAL, "", "the stored document of job %lld is unreadable",
-                    id);
+                       id);
     return doc;
 }
 

@@ -36,7 +36,7 @@ void rg_api_post_sweep(rg_call *k)
         json_decref(body);
         free(pts);
         rg_reply_error(rp, RG_ETOOBIG, "samples",
-                    "%d points x %d samples = %.3g curve rows, over the cap of %d for one sweep",
+                       "%d points x %d samples = %.3g curve rows, over the cap of %d for one sweep",
                     n, samples, (double)n * samples, RG_MAX_SWEEP_ROWS);
         return;
     }

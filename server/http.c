@@ -66,7 +66,8 @@ static int host_allowed(const rg_http_config *h, const char *host)
     if (strcmp(name, "localhost") == 0 || strcmp(name, "127.0.0.1") == 0 ||
         strcmp(name, "::1") == 0 || strcmp(name, h->host) == 0)
         return 1;
-    return h->allow_hosts && (rg_list_has(h->allow_hosts, "*", 1) || rg_list_has(h->allow_hosts, name, n));
+    return h->allow_hosts &&
+           (rg_list_has(h->allow_hosts, "*", 1) || rg_list_has(h->allow_hosts, name, n));
 }
 
 /* A browser's Origin must be this very daemon as the request's Host names it: a page of another
@@ -155,7 +156,7 @@ static int authenticate(rg_server *srv, struct MHD_Connection *c, const char *ur
         }
         rp->www_authenticate = 1;
         rg_reply_error(rp, RG_EUNAUTH, "Authorization",
-                    "this daemon has accounts: send Authorization: Bearer <token> (roughgasd "
+                       "this daemon has accounts: send Authorization: Bearer <token> (roughgasd "
                     "user add NAME --role member prints one)");
         return -1;
     }
@@ -193,7 +194,7 @@ static void check_head(rg_server *srv, struct MHD_Connection *c, const char *url
     int check_host = !srv->http.require_auth || srv->http.allow_hosts;
     if (check_host && !host_allowed(&srv->http, host)) {
         rg_reply_error(rp, RG_EFORBIDDEN, "Host",
-                    "Host \"%s\" is not a name of this daemon (roughgasd --allow-host NAME adds "
+                       "Host \"%s\" is not a name of this daemon (roughgasd --allow-host NAME adds "
                     "one)", host ? host : "");
         return;
     }

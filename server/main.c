@@ -64,6 +64,35 @@ static unsigned fd_budget(void)
     return rl.rlim_cur > 128 ? (unsigned)(rl.rlim_cur - 128) : 16; /* the store, workers, logs */
 }
 
+/* The HTTP front's settings from the options: 0, or the exit status with a message. */
+static int http_config(rg_http_config *h, const rg_daemon_opts *o)
+{
+    h->no_auth = o->no_auth;
+    h->allow_hosts = o->allow_hosts;
+    h->user_quota = o->user_quota;
+    h->queue_cap = (long long)o->max_queued;
+    h->request_timeout = o->request_timeout;
+    h->conn_limit = (unsigned)o->max_connections;
+    h->per_ip_limit = (unsigned)o->max_connections_per_ip;
+    if ((o->tls_cert == NULL) != (o->tls_key == NULL)) {
+        fprintf(stderr, "roughgasd: --tls-cert and --tls-key go together\n");
+        return 2;
+    }
+    if (o->tls_cert && ((h->tls_cert = read_file(o->tls_cert)) == NULL ||
+                        (h->tls_key = read_file(o->tls_key)) == NULL)) {
+        fprintf(stderr, "roughgasd: cannot read %s: %s\n", h->tls_cert ? o->tls_key : o->tls_cert,
+                strerror(errno));
+        return 1;
+    }
+    unsigned fds = fd_budget();
+    if (h->conn_limit > fds) {
+        fprintf(stderr, "roughgasd: --max-connections %u lowered to %u (open files limit)\n",
+                h->conn_limit, fds);
+        h->conn_limit = fds;
+    }
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     /* GSL's default handler aborts the process; the core checks every GSL status itself. */
@@ -80,33 +109,12 @@ int main(int argc, char **argv)
     int r = rg_options_parse(argc, argv, &o, &slurm_cfg);
     if (r != 0)
         return r == 1 ? 0 : 2;
-    const char *db = o.db, *listen = o.listen, *tls_cert = o.tls_cert, *tls_key = o.tls_key;
+    const char *db = o.db, *listen = o.listen;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     int workers = o.workers > 0 ? (int)o.workers : cores > 0 ? (int)cores : 1;
     int http_threads = (int)o.http_threads;
-    h->no_auth = o.no_auth;
-    h->allow_hosts = o.allow_hosts;
-    h->user_quota = o.user_quota;
-    h->queue_cap = (long long)o.max_queued;
-    h->request_timeout = o.request_timeout;
-    h->conn_limit = (unsigned)o.max_connections;
-    h->per_ip_limit = (unsigned)o.max_connections_per_ip;
-    if ((tls_cert == NULL) != (tls_key == NULL)) {
-        fprintf(stderr, "roughgasd: --tls-cert and --tls-key go together\n");
-        return 2;
-    }
-    if (tls_cert && ((h->tls_cert = read_file(tls_cert)) == NULL ||
-                     (h->tls_key = read_file(tls_key)) == NULL)) {
-        fprintf(stderr, "roughgasd: cannot read %s: %s\n", h->tls_cert ? tls_key : tls_cert,
-                strerror(errno));
-        return 1;
-    }
-    unsigned fds = fd_budget();
-    if (h->conn_limit > fds) {
-        fprintf(stderr, "roughgasd: --max-connections %u lowered to %u (open files limit)\n",
-                h->conn_limit, fds);
-        h->conn_limit = fds;
-    }
+    if ((r = http_config(h, &o)) != 0)
+        return r;
     if (strcmp(db, rg_option_default("--db")) == 0 && mkdir("var", 0755) != 0 && errno != EEXIST) {
         fprintf(stderr, "roughgasd: cannot create ./var: %s\n", strerror(errno));
         return 1;

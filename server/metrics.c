@@ -75,7 +75,7 @@ void rg_api_healthz(rg_call *k)
         return;
     }
     rg_reply_json(rp, 200, json_pack("{s:s,s:i,s:i,s:f}", "status", "ok", "schema_version",
-                                  rg_store_schema_version(), "workers", srv->n_workers,
+                                     rg_store_schema_version(), "workers", srv->n_workers,
                                   "uptime_seconds", rg_now() - srv->started_at));
 }
 

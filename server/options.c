@@ -131,7 +131,8 @@ int rg_options_parse(int argc, char **argv, rg_daemon_opts *o, rg_slurm_config *
 {
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
-        if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0 || (i == 1 && strcmp(a, "help") == 0)) {
+        if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0 ||
+            (i == 1 && strcmp(a, "help") == 0)) {
             rg_options_usage(stdout);
             return 1;
         }

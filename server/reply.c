@@ -27,14 +27,14 @@ void rg_reply_json(rg_reply *rp, int status, json_t *j)
     json_decref(j);
     if (text == NULL) {
         rg_reply_text(rp, 500, strdup("{\"error\":{\"code\":\"out_of_memory\",\"message\":"
-                                   "\"out of memory\",\"field\":\"\"}}"),
+                                      "\"out of memory\",\"field\":\"\"}}"),
                    "application/json");
         return;
     }
     rg_reply_text(rp, status, text, "application/json");
 }
 
-/* An error answer: the code's name and HTTP status from the table of rg_error.h. */
+/* An error answer: the code's name and HTTP status from the table of errors.h. */
 void rg_reply_error(rg_reply *rp, rg_status code, const char *field, const char *fmt, ...)
 {
     char msg[512];
@@ -47,7 +47,7 @@ void rg_reply_error(rg_reply *rp, rg_status code, const char *field, const char 
     rg_utf8_sanitize(msg); /* both may echo the request's bytes */
     rg_utf8_sanitize(fld);
     rg_reply_json(rp, rg_code_http(code), json_pack("{s:{s:s,s:s,s:s}}", "error", "code",
-                                                   rg_code_name(code), "message", msg, "field",
+                                                    rg_code_name(code), "message", msg, "field",
                                                    fld));
 }
 
@@ -126,12 +126,13 @@ static int number_out_of_range(const char *t, size_t n, char field[64], char num
         if (ch == '"') { /* a string: a key if a ':' follows */
             size_t j = i + 1;
             while (j < n && t[j] != '"')
-                j += t[j] == '\\' ? 2 : 1;
+                   j += t[j] == '\\' ? 2 : 1;
             size_t k = j + 1;
             while (k < n && (t[k] == ' ' || t[k] == '\t' || t[k] == '\n' || t[k] == '\r'))
                 k++;
             if (k < n && t[k] == ':')
-                snprintf(last, sizeof last, "%.*s", (int)(j - i - 1 < 63 ? j - i - 1 : 63), t + i + 1);
+                snprintf(last, sizeof last, "%.*s", (int)(j - i - 1 < 63 ? j - i - 1 : 63),
+                         t + i + 1);
             i = j + 1;
             continue;
         }
@@ -166,7 +167,7 @@ json_t *rg_body_json(rg_req *r, rg_reply *rp)
 {
     if (r->body.overflow) {
         rg_reply_error(rp, RG_EBODY, "body", "the request body is over %d bytes",
-                    RG_MAX_BODY);
+                       RG_MAX_BODY);
         return NULL;
     }
     if (r->nomem) {
@@ -180,7 +181,7 @@ json_t *rg_body_json(rg_req *r, rg_reply *rp)
     char field[64], num[48];
     if (number_out_of_range(r->body.data, r->body.len, field, num)) {
         rg_reply_error(rp, RG_EINVAL, field[0] ? field : "body",
-                    "%s: %s is outside the range of a double (about 2.2e-308 to 1.8e308 in "
+                       "%s: %s is outside the range of a double (about 2.2e-308 to 1.8e308 in "
                     "magnitude, or 0)", field[0] ? field : "body", num);
         return NULL;
     }
@@ -188,7 +189,7 @@ json_t *rg_body_json(rg_req *r, rg_reply *rp)
     json_t *j = json_loadb(r->body.data, r->body.len, JSON_REJECT_DUPLICATES, &jerr);
     if (j == NULL) {
         rg_reply_error(rp, RG_EJSON, "body", "malformed JSON at line %d column %d: %s",
-                    jerr.line, jerr.column, jerr.text);
+                       jerr.line, jerr.column, jerr.text);
         return NULL;
     }
     if (!json_is_object(j)) {
@@ -215,7 +216,7 @@ int rg_take_label(json_t *body, char label[129], rg_reply *rp)
         ok = (unsigned char)v[i] >= 0x20 && v[i] != 0x7f;
     if (!ok) {
         rg_reply_error(rp, RG_EINVAL, "label",
-                    "label must be a string of 1 to 128 printable characters");
+                       "label must be a string of 1 to 128 printable characters");
         return -1;
     }
     memcpy(label, v, n + 1);
@@ -239,13 +240,13 @@ void rg_reply_quota(rg_server *srv, rg_reply *rp, const rg_quota_excess *ex)
         double wait = (ex->used - ex->limit) / (srv->n_workers > 0 ? srv->n_workers : 1);
         rp->retry_after = wait < 1 ? 1 : wait > 86400 ? 86400 : (int)ceil(wait);
         rg_reply_error(rp, RG_EQUOTA, "user",
-                    "this would make your queued and running work %.3g core-seconds, over your "
+                       "this would make your queued and running work %.3g core-seconds, over your "
                     "quota of %.3g; wait for your jobs to finish or cancel some",
                     ex->used, ex->limit);
     } else {
         rp->retry_after = 60;
         rg_reply_error(rp, RG_EQUOTA, "queue",
-                    "the daemon's queue would hold %.0f jobs, over its cap of %.0f; try later",
+                       "the daemon's queue would hold %.0f jobs, over its cap of %.0f; try later",
                     ex->used, ex->limit);
     }
 }
@@ -259,7 +260,7 @@ int rg_page_args(struct MHD_Connection *c, rg_reply *rp, long long *limit, long 
     }
     if (int_arg(c, "after", 0, (long long)1 << 62, after)) {
         rg_reply_error(rp, RG_EINVAL, "after",
-                    "after must be an id (the \"next\" of the previous page)");
+                       "after must be an id (the \"next\" of the previous page)");
         return -1;
     }
     return 0;

@@ -220,8 +220,8 @@ static void close_db(sqlite3 *db)
 
 /* The store's SQL names a job state :queued, :running, …: the text prepared has the state
  * table's names (core/jobstate.h) in their place, quoted, so that no state is spelled twice.
- * (Not bound as parameters: SQLite would number a :name before a later ?1 the same.) malloc'd,
- * NULL (logged) when out of memory. */
+ * (Not bound as parameters: SQLite would number a :name before a later ?1 the same.) malloc'd;
+ * NULL (logged) when out of memory or for a :name that is no state. */
 static char *expand_states(const char *sql)
 {
     size_t n = strlen(sql);
@@ -242,6 +242,11 @@ static char *expand_states(const char *sql)
             memcpy(name, sql + i + 1, l);
             name[l] = '\0';
             st = rg_job_state_from_name(name);
+        }
+        if (l > 0 && st < 0) { /* the store binds no :name: this is a misspelt state */
+            rg_log("store: \"%.*s\" in a statement is no job state", (int)l + 1, sql + i);
+            free(out);
+            return NULL;
         }
         if (st >= 0) {
             o += (size_t)sprintf(out + o, "'%s'", rg_job_state_name((rg_job_state)st));

@@ -15,7 +15,7 @@ void store_log_db(sqlite3 *db, const char *what);
 /* Runs SQL without results (BEGIN, COMMIT, …). */
 rg_status store_exec(sqlite3 *db, const char *sql);
 /* A prepared statement, NULL (logged) on failure. In sql, :queued, :running, … stand for the
- * job states of core/jobstate.h (quoted names, not parameters). */
+ * job states of core/jobstate.h (quoted names, not parameters; any other :name is refused). */
 sqlite3_stmt *store_prep(sqlite3 *db, const char *sql);
 /* A statement of sql kept by the connection for the next call (no parse then): give it back
  * with store_keep (never finalize it). Only for SQL that is always taken this way. NULL (logged)

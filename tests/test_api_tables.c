@@ -1,14 +1,17 @@
 /* test_api_tables.c — the daemon's tables against their documentation: every route of the route
  * table (server/routes.c) is a row of docs/API.md's route table with the same method, path,
  * query parameters and role, and every documented route is one of the table's; the same for the
- * daemon's options (server/options.c) and their table in docs/API.md. And the error table of
- * server/errors.h: every code has a name and an HTTP status. */
+ * daemon's options (server/options.c) and their table in docs/API.md. The error table of
+ * server/errors.h: every code has a name and an HTTP status. And the job states of the store's
+ * SQL come from core/jobstate.h (a misspelt one is refused). */
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "api.h"
 #include "buf.h"
 #include "options.h"
+#include "store_internal.h"
 #include "testlib.h"
 
 static char *slurp(const char *path)
@@ -177,6 +180,33 @@ static void check_codes(void)
           "a value that is no code: 500, unknown");
 }
 
+static void check_state_sql(void)
+{
+    char dir[] = "/tmp/rg_tables_XXXXXX", path[64];
+    if (!CHECK(mkdtemp(dir) != NULL, "temporary directory"))
+        return;
+    snprintf(path, sizeof path, "%s/t.db", dir);
+    rg_store st;
+    rg_error err;
+    if (CHECK(rg_store_open(&st, path, &err) == RG_OK, "a store opens: %s", err.message)) {
+        sqlite3 *db = rg_store_get(&st);
+        sqlite3_stmt *s = store_prep(db, "SELECT :queued || ',' || :cancelled || ',' || ?1");
+        sqlite3_bind_text(s, 1, "x", -1, SQLITE_STATIC);
+        CHECK(s && sqlite3_step(s) == SQLITE_ROW &&
+                  strcmp(store_col_text(s, 0), "queued,cancelled,x") == 0,
+              "SQL names the states from the table, beside a numbered parameter (%s)",
+              s ? store_col_text(s, 0) : "no statement");
+        sqlite3_finalize(s);
+        CHECK(store_prep(db, "SELECT count(*) FROM jobs WHERE state=:queud") == NULL,
+              "a misspelt state is refused");
+        rg_store_put(&st, db);
+        rg_store_close(&st);
+    }
+    char cmd[128];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    CHECK(system(cmd) == 0, "temporary directory removed");
+}
+
 int main(void)
 {
     char *doc = slurp(RG_SOURCE_DIR "/docs/API.md");
@@ -185,6 +215,7 @@ int main(void)
     check_routes(doc);
     check_options(doc);
     check_codes();
+    check_state_sql();
     free(doc);
     return rg_test_done();
 }
