@@ -14,10 +14,9 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "executor.h"
 #include "log.h"
-#include "server.h"
 #include "slurm.h"
-#include "store_slurm.h"
 
 static void usage(void)
 {
@@ -236,6 +235,9 @@ int main(int argc, char **argv)
     srv.started_at = rg_now();
     pthread_mutex_init(&srv.mu, NULL);
     pthread_cond_init(&srv.cv, NULL);
+    srv.executor = &rg_executor_local; /* rg_slurm_init sets the Slurm executor's row */
+    if (slurm_cfg.enabled && rg_slurm_init(&srv, &slurm_cfg, db) != 0)
+        return 1;
 
     rg_error err;
     if (rg_store_open(&srv.store, db, &err) != RG_OK) {
@@ -246,9 +248,7 @@ int main(int argc, char **argv)
     int requeued = 0, abandoned = 0, attached = 0;
     /* Under Slurm, the jobs in flight there stay running: the executor re-attaches to them. */
     if (c == NULL ||
-        (slurm_cfg.enabled
-             ? rg_store_slurm_recover(c, RG_MAX_ATTEMPTS, &requeued, &abandoned, &attached)
-             : rg_store_recover(c, RG_MAX_ATTEMPTS, &requeued, &abandoned)) != RG_OK) {
+        srv.executor->recover(c, RG_MAX_ATTEMPTS, &requeued, &abandoned, &attached) != RG_OK) {
         fprintf(stderr, "roughgasd: cannot recover the queue of %s\n", db);
         rg_store_put(&srv.store, c);
         rg_store_close(&srv.store);
@@ -272,11 +272,6 @@ int main(int argc, char **argv)
                abandoned, RG_MAX_ATTEMPTS);
     if (attached)
         rg_log("recovered: %d job(s) in flight in Slurm, re-attached", attached);
-    if (slurm_cfg.enabled && rg_slurm_init(&srv, &slurm_cfg, db) != 0) {
-        rg_store_close(&srv.store);
-        return 1;
-    }
-
     if (rg_workers_start(&srv) != 0) {
         rg_workers_stop(&srv);
         rg_store_close(&srv.store);

@@ -1,6 +1,5 @@
-/* queue.c — the worker pool: claim a queued job, run it through the core, store the result.
- * (The executor is this pool by default; roughgasd --executor slurm hands the three entry
- * points at the end to the Slurm executor, slurm.c.)
+/* queue.c — the local executor (executor.h), the default: a pool of worker threads that claim a
+ * queued job, run it through the core and store the result.
  *
  * Jobs run only here, never in an HTTP callback. A worker owns one SQLite connection. Claiming
  * is one write transaction (rg_store_claim), so two workers never get the same job. While a job
@@ -17,9 +16,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "executor.h"
 #include "job.h"
-#include "server.h"
-#include "slurm.h"
 
 #define PROGRESS_EVERY 0.2 /* seconds between progress writes of one job */
 #define WORKER_NICE 10     /* workers (and the engine threads they start) yield to HTTP threads */
@@ -34,9 +32,7 @@ typedef struct {
     int cancelled; /* a user asked to cancel (as opposed to a shutdown) */
 } run_ctx;
 
-/* Seconds left at the rate measured since the first report with work done: the set-up before
- * it (drawing particles, the GS periods) says nothing about the rate, and counting it made the
- * first estimates 100× too long. NaN (shown as null) until a second of progress is measured. */
+/* The ETA (rg_eta_seconds) from the first report with work done. */
 static double eta_seconds(run_ctx *r, double t, double fraction)
 {
     if (r->t1 == 0.0) {
@@ -44,9 +40,7 @@ static double eta_seconds(run_ctx *r, double t, double fraction)
             r->t1 = t, r->f1 = fraction;
         return NAN;
     }
-    if (t - r->t1 < 1.0 || !(fraction > r->f1))
-        return NAN;
-    return (1.0 - fraction) * (t - r->t1) / (fraction - r->f1);
+    return rg_eta_seconds(r->t1, r->f1, t, fraction);
 }
 
 static int on_progress(void *ctx, double fraction)
@@ -111,19 +105,6 @@ static int fail_again(void *a)
     return rg_store_finish_err(o->db, o->id, RG_JOB_FAILED, o->err);
 }
 
-int rg_claimed_params(rg_server *srv, sqlite3 *db, int64_t id, const char *params, rg_params *p)
-{
-    rg_error err;
-    rg_error_clear(&err);
-    if (rg_params_from_text(params, strlen(params), &srv->limits, p, &err) == RG_OK)
-        return 0;
-    /* Stored parameters that no longer validate (caps lowered since): fail, naming why. */
-    rg_store_finish_err(db, id, RG_JOB_FAILED, &err);
-    rg_log("job %lld running -> failed (%s: %s)", (long long)id, err.field, err.message);
-    atomic_fetch_add(&srv->jobs_finished, 1);
-    return -1;
-}
-
 static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, int attempt,
                     double max_seconds)
 {
@@ -153,15 +134,8 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
             rg_log("job %lld running -> succeeded (%.3f s)", (long long)id, wall);
             atomic_fetch_add(&srv->jobs_succeeded, 1);
             const json_t *c = json_object_get(doc, "collisions");
-            if (p.kind == RG_KIND_DSMC && json_is_number(c)) {
-                double cur = atomic_load(&srv->dsmc_collisions);
-                while (!atomic_compare_exchange_weak(&srv->dsmc_collisions, &cur,
-                                                     cur + json_number_value(c)))
-                    ;
-                cur = atomic_load(&srv->dsmc_seconds);
-                while (!atomic_compare_exchange_weak(&srv->dsmc_seconds, &cur, cur + wall))
-                    ;
-            }
+            if (p.kind == RG_KIND_DSMC && json_is_number(c))
+                rg_count_dsmc(srv, json_number_value(c), wall);
         } else {
             rg_fail(&err, RG_EINTERNAL, "", "the result could not be stored");
             rg_store_finish_err(db, id, RG_JOB_FAILED, &err);
@@ -229,29 +203,15 @@ static void *worker_main(void *arg)
     return NULL;
 }
 
-void rg_server_nap(rg_server *srv)
+static rg_status local_recover(sqlite3 *db, int max_attempts, int *requeued, int *abandoned,
+                               int *attached)
 {
-    pthread_mutex_lock(&srv->mu);
-    if (!atomic_load(&srv->stopping)) {
-        struct timespec ts;
-        clock_gettime(CLOCK_REALTIME, &ts);
-        ts.tv_sec += 1;
-        pthread_cond_timedwait(&srv->cv, &srv->mu, &ts);
-    }
-    pthread_mutex_unlock(&srv->mu);
+    *attached = 0;
+    return rg_store_recover(db, max_attempts, requeued, abandoned);
 }
 
-void rg_server_kick(rg_server *srv)
+static int local_start(rg_server *srv)
 {
-    pthread_mutex_lock(&srv->mu);
-    pthread_cond_broadcast(&srv->cv);
-    pthread_mutex_unlock(&srv->mu);
-}
-
-int rg_workers_start(rg_server *srv)
-{
-    if (srv->slurm)
-        return rg_slurm_start(srv);
     srv->workers = calloc((size_t)srv->n_workers, sizeof *srv->workers);
     srv->slots = calloc((size_t)srv->n_workers, sizeof *srv->slots);
     if (srv->workers == NULL || srv->slots == NULL) {
@@ -270,12 +230,8 @@ int rg_workers_start(rg_server *srv)
     return 0;
 }
 
-void rg_workers_stop(rg_server *srv)
+static void local_stop(rg_server *srv)
 {
-    if (srv->slurm) {
-        rg_slurm_stop(srv);
-        return;
-    }
     atomic_store(&srv->stopping, 1);
     rg_server_kick(srv);
     for (int i = 0; i < srv->n_workers; i++)
@@ -286,13 +242,13 @@ void rg_workers_stop(rg_server *srv)
     srv->slots = NULL;
 }
 
-void rg_workers_cancel(rg_server *srv, int64_t id)
+/* The worker running job id, if any, is flagged: its progress hook stops the engine. */
+static void local_cancel(rg_server *srv, int64_t id)
 {
-    if (srv->slurm) {
-        rg_slurm_cancel(srv, id);
-        return;
-    }
     for (int i = 0; i < srv->n_workers; i++)
         if (atomic_load(&srv->slots[i].job) == (long long)id)
             atomic_store(&srv->slots[i].cancel_id, (long long)id);
 }
+
+const rg_executor rg_executor_local = {"local", local_recover, local_start, local_stop,
+                                       local_cancel};

@@ -87,7 +87,8 @@ typedef struct rg_server {
     pthread_t reaper;
     int reaper_started;
     atomic_llong connections_reaped; /* closed at their deadline */
-    struct rg_slurm *slurm; /* the Slurm executor (slurm.h), NULL: the local worker pool */
+    const struct rg_executor *executor; /* how jobs run (executor.h); NULL: the local pool */
+    struct rg_slurm *slurm; /* the Slurm executor's state (slurm.h) when it is the executor */
     double started_at;
     /* Counters since start, for /metrics. */
     atomic_llong requests_total;
@@ -101,20 +102,14 @@ typedef struct rg_server {
     _Atomic double dsmc_seconds;    /* wall seconds those took */
 } rg_server;
 
-/* Wakes the workers after a submission. */
+/* Wakes the workers (or the Slurm dispatcher) after a submission. */
 void rg_server_kick(rg_server *srv);
-/* Sleeps until rg_server_kick, the daemon's stop, or a second has passed (a worker or the
- * Slurm dispatcher with nothing to do). */
-void rg_server_nap(rg_server *srv);
 
-/* Worker pool (queue.c); with srv->slurm set, the Slurm executor's dispatcher instead. */
+/* The workers: srv->executor's (executor.h), the local pool or the Slurm dispatcher. */
 int rg_workers_start(rg_server *srv);
-/* The parameters of a job just claimed (rg_store_claim) into *p: 0, or -1 when they no longer
- * validate (caps lowered since), the job then failed naming why. For every executor. */
-int rg_claimed_params(rg_server *srv, sqlite3 *db, int64_t id, const char *params, rg_params *p);
-/* Flags the worker running job id, if any, to stop it now. */
+/* Stops job id now, wherever it runs (its cancel is recorded in the store already). */
 void rg_workers_cancel(rg_server *srv, int64_t id);
-/* Asks running jobs to stop (they go back to the queue) and joins the workers. */
+/* Stops the workers and joins them: running jobs go back to the queue (local) or stay in Slurm. */
 void rg_workers_stop(rg_server *srv);
 
 /* HTTP front (http.c). Parses HOST:PORT ([v6]:PORT for IPv6) and binds and listens on it into

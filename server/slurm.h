@@ -34,14 +34,9 @@ int rg_slurm_option(rg_slurm_config *c, const char *name, const char *value);
 /* The usage lines of these options. */
 const char *rg_slurm_usage(void);
 
-/* Prepares the executor for srv (spool directories, the task script) and sets srv->slurm;
- * db is the database path (the spool's default place). -1 with a message on stderr. */
+/* Prepares the executor for srv (spool directories, the task script): srv->executor becomes
+ * the Slurm executor's row (executor.h), srv->slurm its state. db is the database path (the
+ * spool's default place). -1 with a message on stderr. */
 int rg_slurm_init(rg_server *srv, const rg_slurm_config *c, const char *db);
-/* The dispatcher thread: claim, submit, poll, ingest (queue.c calls these for the executor). */
-int rg_slurm_start(rg_server *srv);
-/* Stops the dispatcher; jobs in flight stay in Slurm for the next start to re-attach to. */
-void rg_slurm_stop(rg_server *srv);
-/* Wakes the dispatcher so that a cancel requested in the store reaches scancel now. */
-void rg_slurm_cancel(rg_server *srv, int64_t id);
 
 #endif
