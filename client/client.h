@@ -31,6 +31,8 @@ typedef struct {
 
 /* `roughgas run --local …`. */
 int rg_client_run_local(int argc, char **argv);
+/* `roughgas version`: {"roughgas":"0.5.0","engines":{"theory":…,…}} on stdout (local.c). */
+int rg_client_version(void);
 
 /* The commands over the HTTP API (submit, status, wait, cancel, result, curves, sweep):
  * argv[0] is the command. Returns an exit status. */

@@ -10,14 +10,31 @@
 #include "job.h"
 #include "params.h"
 
-void rg_client_print_error(const char *code, const char *message, const char *field)
+/* An executor that runs this on a compute node (roughgasd --executor slurm) adds two fields to
+ * the job that are not parameters: executor_nonce, echoed into what the run writes (its result
+ * or its error) so that the daemon knows them for this run's, and executor_progress, a file the
+ * progress is written to (temp + rename, at most once a second). */
+#define NONCE_KEY "executor_nonce"
+#define PROGRESS_KEY "executor_progress"
+#define PROGRESS_EVERY 1.0
+
+/* {"error":{…}} on stderr, with the run's nonce when it has one. */
+static void print_error_doc(const char *code, const char *message, const char *field,
+                            json_t *nonce)
 {
     json_t *e = json_pack("{s:{s:s,s:s,s:s}}", "error", "code", code, "message", message, "field",
                           field ? field : "");
+    if (e && nonce)
+        json_object_set(e, NONCE_KEY, nonce);
     char *s = e ? json_dumps(e, JSON_COMPACT) : NULL;
     fprintf(stderr, "%s\n", s ? s : "{\"error\":{\"code\":\"out_of_memory\"}}");
     free(s);
     json_decref(e);
+}
+
+void rg_client_print_error(const char *code, const char *message, const char *field)
+{
+    print_error_doc(code, message, field, NULL);
 }
 
 static int skipped(const char *name, const char *const *skip)
@@ -72,10 +89,13 @@ json_t *rg_client_job_body(int argc, char **argv, const char *const *skip)
     return body;
 }
 
-/* Progress on stderr, only for a person watching a terminal. */
+/* Progress on stderr, only for a person watching a terminal; and into the executor's file. */
 typedef struct {
     int tty;
     double t0, last;
+    const char *file; /* executor_progress, or NULL */
+    json_t *nonce;
+    double written, t1, f1; /* t1 > 0: the first report with work done (for the daemon's ETA) */
 } progress_state;
 
 static double now_seconds(void)
@@ -85,10 +105,32 @@ static double now_seconds(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* {"progress","seconds","first":[t1,f1]|null,"executor_nonce"}, seconds since the start. */
+static void write_progress(progress_state *ps, double t, double fraction)
+{
+    if (ps->t1 == 0.0 && fraction > 0.0)
+        ps->t1 = t - ps->t0, ps->f1 = fraction;
+    if (t - ps->written < PROGRESS_EVERY)
+        return;
+    ps->written = t;
+    json_t *o = json_pack("{s:f,s:f,s:o}", "progress", fraction, "seconds", t - ps->t0, "first",
+                          ps->t1 > 0.0 ? json_pack("[f,f]", ps->t1, ps->f1) : json_null());
+    if (o && ps->nonce)
+        json_object_set(o, NONCE_KEY, ps->nonce);
+    char tmp[4096];
+    snprintf(tmp, sizeof tmp, "%s.tmp", ps->file);
+    /* Best effort: a progress file that cannot be written costs the display, not the run. */
+    if (o && json_dump_file(o, tmp, JSON_COMPACT) == 0)
+        rename(tmp, ps->file);
+    json_decref(o);
+}
+
 static int show_progress(void *ctx, double fraction)
 {
     progress_state *ps = ctx;
     double t = now_seconds();
+    if (ps->file)
+        write_progress(ps, t, fraction);
     if (!ps->tty || t - ps->last < 0.2)
         return 0;
     ps->last = t;
@@ -119,25 +161,37 @@ int rg_client_run_local(int argc, char **argv)
     if (body == NULL)
         return RG_EXIT_USAGE;
 
+    progress_state ps = {isatty(STDERR_FILENO), now_seconds(), 0.0, NULL, NULL, 0.0, 0.0, 0.0};
+    const char *pf = json_string_value(json_object_get(body, PROGRESS_KEY));
+    char progress_file[4096];
+    snprintf(progress_file, sizeof progress_file, "%s", pf ? pf : "");
+    ps.file = progress_file[0] ? progress_file : NULL;
+    ps.nonce = json_incref(json_object_get(body, NONCE_KEY));
+    json_object_del(body, NONCE_KEY);
+    json_object_del(body, PROGRESS_KEY);
     rg_params p;
     rg_error err;
     rg_error_clear(&err);
     rg_status s = rg_params_from_json(body, NULL, &p, &err);
     json_decref(body);
     if (s != RG_OK) {
-        rg_client_print_error(rg_status_name(s), err.message, err.field);
+        print_error_doc(rg_status_name(s), err.message, err.field, ps.nonce);
+        json_decref(ps.nonce);
         return RG_EXIT_USAGE;
     }
-    progress_state ps = {isatty(STDERR_FILENO), now_seconds(), 0.0};
     rg_hooks hooks = {show_progress, &ps};
     json_t *doc = NULL;
     s = rg_job_run(&p, &hooks, &doc, &err);
     if (ps.tty && ps.last > 0.0)
         fputs("\r\033[K", stderr);
     if (s != RG_OK) {
-        rg_client_print_error(rg_status_name(s), err.message, err.field);
+        print_error_doc(rg_status_name(s), err.message, err.field, ps.nonce);
+        json_decref(ps.nonce);
         return RG_EXIT_FAIL;
     }
+    if (ps.nonce)
+        json_object_set(doc, NONCE_KEY, ps.nonce);
+    json_decref(ps.nonce);
     char *out = NULL;
     if (curves && strcmp(curves, "csv") == 0)
         out = rg_curves_csv(json_object_get(doc, "curves"), NULL);
@@ -154,5 +208,23 @@ int rg_client_run_local(int argc, char **argv)
     if (out[0] && out[strlen(out) - 1] != '\n')
         fputc('\n', stdout);
     free(out);
+    return RG_EXIT_OK;
+}
+
+int rg_client_version(void)
+{
+    json_t *engines = json_object();
+    for (int k = 0; engines && k < RG_NKINDS; k++)
+        json_object_set_new(engines, rg_kind_name((rg_kind)k),
+                            json_string(rg_engine_version((rg_kind)k)));
+    json_t *v = json_pack("{s:s,s:o}", "roughgas", RG_VERSION, "engines", engines);
+    char *s = v ? json_dumps(v, JSON_COMPACT) : NULL;
+    json_decref(v);
+    if (s == NULL) {
+        rg_client_print_error("out_of_memory", "could not write the version", "");
+        return RG_EXIT_FAIL;
+    }
+    printf("%s\n", s);
+    free(s);
     return RG_EXIT_OK;
 }

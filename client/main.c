@@ -44,6 +44,8 @@ int main(int argc, char **argv)
         usage(stdout);
         return RG_EXIT_OK;
     }
+    if (strcmp(cmd, "version") == 0)
+        return rg_client_version();
     if (strcmp(cmd, "run") == 0)
         return rg_client_run_local(argc - i - 1, argv + i + 1);
     if (strcmp(cmd, "figure") == 0)

@@ -25,6 +25,7 @@ void rg_slurm_config_default(rg_slurm_config *c)
     c->batch_seconds = 60.0;
     c->threads = 1;
     c->max_jobs = 1000;
+    c->spool_mode = 0700;
 }
 
 const char *rg_slurm_usage(void)
@@ -38,7 +39,8 @@ const char *rg_slurm_usage(void)
            "    --slurm-batch-seconds S  points estimated under S share an array task (default 60)\n"
            "    --slurm-threads N      CPUs per job, at most one per replica (default 1)\n"
            "    --slurm-mem MB --slurm-time MIN  every task's --mem/--time instead of the estimate\n"
-           "    --slurm-max-jobs N     jobs in flight in Slurm at most (default 1000)\n";
+           "    --slurm-max-jobs N     jobs in flight in Slurm at most (default 1000)\n"
+           "    --slurm-spool-mode M   the spool's directory mode, octal (default 0700: private)\n";
 }
 
 static int num_option(const char *name, const char *v, double lo, double hi, double *out)
@@ -90,6 +92,18 @@ int rg_slurm_option(rg_slurm_config *c, const char *name, const char *v)
             return -1;
         }
         *(o[0] == 's' ? &c->spool : &c->worker) = v;
+        return 1;
+    }
+    if (strcmp(o, "spool-mode") == 0) {
+        char *end;
+        unsigned long m = strtoul(v, &end, 8);
+        /* The daemon's user must keep rwx: it writes the spool and runs the task script. */
+        if (*v == '\0' || *end || m > 0777 || (m & 0700) != 0700) {
+            fprintf(stderr, "roughgasd: --slurm-spool-mode must be an octal mode from 0700 to "
+                            "0777 (e.g. 0750 for the group)\n");
+            return -1;
+        }
+        c->spool_mode = (unsigned)m;
         return 1;
     }
     int r = 0;
@@ -144,7 +158,7 @@ int rg_slurm_init(rg_server *srv, const rg_slurm_config *c, const char *db)
     sl->cfg = *c;
     char spool[PATH_MAX];
     snprintf(spool, sizeof spool, "%s%s", c->spool ? c->spool : db, c->spool ? "" : ".slurm");
-    if (rg_slurm_make_dir(spool) != 0 || realpath(spool, sl->spool) == NULL) {
+    if (rg_slurm_make_dir(spool, c->spool_mode) != 0 || realpath(spool, sl->spool) == NULL) {
         fprintf(stderr, "roughgasd: --slurm-spool %s: %s\n", spool, strerror(errno));
         free(sl);
         return -1;

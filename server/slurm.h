@@ -25,6 +25,8 @@ typedef struct {
     int mem_mb;            /* --slurm-mem MB: every task's --mem instead of the estimate */
     int time_minutes;      /* --slurm-time MIN: every task's --time instead of the estimate */
     int max_jobs;          /* --slurm-max-jobs N: jobs in flight at most (default 1000) */
+    unsigned spool_mode;   /* --slurm-spool-mode MODE: the spool's directories (default 0700:
+                            * the daemon's user only); its files get the same without x */
 } rg_slurm_config;
 
 void rg_slurm_config_default(rg_slurm_config *c);

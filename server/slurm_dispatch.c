@@ -119,10 +119,9 @@ static void ended(rg_server *srv, sqlite3 *db, const rg_slurm_job *all, int n,
                   const rg_slurm_job *j, const char *how)
 {
     /* This attempt's input is done with: a retry writes its own. */
-    char name[48], in[PATH_MAX + 64];
+    char name[48];
     rg_slurm_job_name(j->job, j->attempt, name, sizeof name);
-    rg_slurm_spool_path(srv->slurm, "in", name, in, sizeof in);
-    unlink(in);
+    rg_slurm_forget(srv->slurm, name);
     if (j->cancel) {
         rg_error err;
         rg_fail(&err, RG_ECANCELLED, "", "cancelled while running (scancel)");
@@ -179,6 +178,32 @@ static void send_cancels(rg_server *srv, sqlite3 *db, rg_slurm_job *all, int n)
     }
 }
 
+/* The version reports of the submissions' first tasks (the task script's sub/N/version: the
+ * node's name, then `roughgas version`), each looked at once. */
+static void check_nodes(struct rg_slurm *sl, const rg_slurm_job *all, int n)
+{
+    for (int i = 0; i < n; i++) {
+        if (i > 0 && all[i].submission == all[i - 1].submission)
+            continue;
+        char path[PATH_MAX + 48], seen[PATH_MAX + 56];
+        snprintf(path, sizeof path, "%s/sub/%lld/version", sl->spool, (long long)all[i].submission);
+        snprintf(seen, sizeof seen, "%s.seen", path);
+        FILE *f = fopen(path, "r");
+        if (f == NULL)
+            continue;
+        char text[8192];
+        size_t len = fread(text, 1, sizeof text - 1, f);
+        fclose(f);
+        text[len] = '\0';
+        char *nl = strchr(text, '\n'), where[128];
+        if (nl)
+            *nl = '\0';
+        snprintf(where, sizeof where, "node %.64s (Slurm %lld_0)", text, all[i].slurm_id);
+        rg_slurm_check_version(where, nl ? nl + 1 : "");
+        rename(path, seen);
+    }
+}
+
 /* One poll: squeue, then each job in flight: its result if it came, else its task's state. */
 static void poll_slurm(rg_server *srv, sqlite3 *db, rg_slurm_job *all, int n)
 {
@@ -189,6 +214,7 @@ static void poll_slurm(rg_server *srv, sqlite3 *db, rg_slurm_job *all, int n)
      * looked at after it are complete. */
     if (squeue_tasks(sl, &ts, &nts) != 0)
         return; /* no answer says nothing about the jobs: nothing is counted missing */
+    check_nodes(sl, all, n);
     for (int i = 0; i < n && !atomic_load(&srv->stopping); i++) {
         rg_slurm_job *j = &all[i];
         if (j->slurm_id <= 0 || rg_slurm_ingest(srv, db, j))
@@ -207,6 +233,7 @@ static void poll_slurm(rg_server *srv, sqlite3 *db, rg_slurm_job *all, int n)
         j->misses = 0;
         int cls = slurm_state_class(st);
         if (cls == SL_ACTIVE) {
+            rg_slurm_progress(srv, db, j);
             if (j->cancel && j->scancelled)
                 j->scancelled = 0, changed = 1; /* still there after scancel: sent again */
             if (changed)
@@ -313,6 +340,12 @@ int rg_slurm_dispatch_start(rg_server *srv)
         return -1;
     }
     srv->slurm->started = 1;
+    /* The worker as this host runs it (the nodes' own is checked with each submission's first
+     * task, check_nodes). */
+    char *argv[] = {srv->slurm->worker, "version", NULL}, *out = NULL;
+    rg_slurm_run(argv, &out);
+    rg_slurm_check_version("the head node", out);
+    free(out);
     rg_log("slurm: executor ready (spool %s, worker %s, poll every %g s, job names %s*)",
            srv->slurm->spool, srv->slurm->worker, srv->slurm->cfg.poll, srv->slurm->prefix);
     return 0;

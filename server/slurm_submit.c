@@ -74,9 +74,14 @@ static int claim_jobs(rg_server *srv, sqlite3 *db, claimed *c, int cap)
         k->limit = budget > 0.0 ? budget + EST_SLACK
                                 : fmin(k->est * EST_SAFETY + EST_SLACK, b + EST_SLACK);
         k->mem = rg_params_memory_bytes(&p);
-        char name[48];
+        char name[48], nonce[RG_SLURM_NONCE_LEN + 1], *canon = NULL;
+        double started = 0.0;
         rg_slurm_job_name(id, attempts, name, sizeof name);
-        if (rg_slurm_write_input(sl, srv, params, &p, k->threads, budget, name) != 0) {
+        int ok = rg_store_slurm_run(db, id, &canon, &started) == RG_OK;
+        free(canon);
+        if (ok)
+            rg_slurm_nonce(id, attempts, started, nonce);
+        if (!ok || rg_slurm_write_input(sl, srv, params, &p, k->threads, budget, name, nonce) != 0) {
             rg_error e2;
             rg_fail(&e2, RG_EINTERNAL, "", "the job's input could not be written to the spool");
             rg_store_finish_err(db, id, RG_JOB_FAILED, &e2);
@@ -133,7 +138,7 @@ static int record(struct rg_slurm *sl, sqlite3 *db, const claimed *c, int n, con
     free(idx);
     char dir[PATH_MAX + 32];
     snprintf(dir, sizeof dir, "%s/sub/%lld", sl->spool, (long long)*sub);
-    ok = ok && (mkdir(dir, 0755) == 0 || errno == EEXIST); /* EEXIST: a spool reused */
+    ok = ok && (mkdir(dir, sl->cfg.spool_mode) == 0 || errno == EEXIST); /* EEXIST: a spool reused */
     for (int t = 0, i = 0; ok && t < r->tasks; t++) {
         rg_buf b;
         rg_buf_init(&b, 1u << 20);
@@ -141,7 +146,7 @@ static int record(struct rg_slurm *sl, sqlite3 *db, const claimed *c, int n, con
             rg_buf_printf(&b, "%lld.%d\n", (long long)c[i].id, c[i].attempt);
         char *text = rg_buf_take(&b), path[PATH_MAX + 64];
         snprintf(path, sizeof path, "%s/%d", dir, t);
-        ok = text != NULL && rg_slurm_write_file(path, text, 0644) == 0;
+        ok = text != NULL && rg_slurm_write_file(path, text, rg_slurm_file_mode(sl)) == 0;
         free(text);
     }
     return ok ? 0 : -1;
@@ -152,7 +157,7 @@ static long long sbatch(struct rg_slurm *sl, int64_t sub, const request *r, char
                         size_t why_size)
 {
     char array[32], jname[64], output[PATH_MAX + 32], chdir_[PATH_MAX + 16], cpu[32], memo[32],
-        timeo[32], subs[32], part[160], acct[160], qos[160];
+        timeo[32], subs[32], part[160], acct[160], qos[160], mask[8];
     snprintf(array, sizeof array, "--array=0-%d", r->tasks - 1);
     snprintf(jname, sizeof jname, "--job-name=%s%lld", sl->prefix, (long long)sub);
     snprintf(output, sizeof output, "--output=%s/log/%%A_%%a.out", sl->spool);
@@ -161,6 +166,7 @@ static long long sbatch(struct rg_slurm *sl, int64_t sub, const request *r, char
     snprintf(memo, sizeof memo, "--mem=%d", r->mem_mb);
     snprintf(timeo, sizeof timeo, "--time=%d", r->minutes);
     snprintf(subs, sizeof subs, "%lld", (long long)sub);
+    snprintf(mask, sizeof mask, "%03o", ~sl->cfg.spool_mode & 0777u);
     char *argv[24 + RG_SLURM_MAX_EXTRA];
     int a = 0;
     argv[a++] = "sbatch";
@@ -184,6 +190,7 @@ static long long sbatch(struct rg_slurm *sl, int64_t sub, const request *r, char
     for (int i = 0; i < sl->cfg.n_extra; i++)
         argv[a++] = (char *)sl->cfg.extra[i];
     argv[a++] = sl->script, argv[a++] = sl->worker, argv[a++] = sl->spool, argv[a++] = subs;
+    argv[a++] = mask;
     argv[a] = NULL;
     char *out = NULL, *end = NULL;
     long long slurm_id = 0;

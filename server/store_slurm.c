@@ -91,7 +91,8 @@ rg_status rg_store_slurm_inflight(sqlite3 *db, rg_slurm_job **out, int *n)
     *n = 0;
     sqlite3_stmt *s = store_prep(db, "SELECT j.id, s.attempt, s.submission, "
                                      "coalesce(b.slurm_job_id, 0), s.array_index, j.cancel_requested, "
-                                     "s.scancelled, s.misses, s.slurm_state FROM jobs j "
+                                     "s.scancelled, s.misses, s.slurm_state, j.progress, "
+                                     "coalesce(j.started_at, 0) FROM jobs j "
                                      "JOIN slurm_jobs s ON s.job_id=j.id "
                                      "JOIN slurm_submissions b ON b.id=s.submission "
                                      "WHERE j.state='running' AND s.attempt=j.attempts "
@@ -121,6 +122,8 @@ rg_status rg_store_slurm_inflight(sqlite3 *db, rg_slurm_job **out, int *n)
         j->scancelled = sqlite3_column_int(s, 6) != 0;
         j->misses = sqlite3_column_int(s, 7);
         snprintf(j->state, sizeof j->state, "%s", store_col_text(s, 8));
+        j->progress = sqlite3_column_double(s, 9);
+        j->started_at = sqlite3_column_double(s, 10);
     }
     sqlite3_finalize(s);
     if (step != SQLITE_DONE) {
@@ -207,5 +210,27 @@ rg_status rg_store_slurm_annotate(sqlite3 *db, int64_t id, json_t *job)
             rc = RG_ENOMEM;
     }
     store_keep(s);
+    return rc;
+}
+
+rg_status rg_store_slurm_run(sqlite3 *db, int64_t job, char **params, double *started_at)
+{
+    *params = NULL;
+    *started_at = 0.0;
+    sqlite3_stmt *s = store_prep(db, "SELECT params, coalesce(started_at, 0) FROM jobs WHERE id=?1");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, job);
+    rg_status rc = RG_ENOTFOUND;
+    int step = sqlite3_step(s);
+    if (step == SQLITE_ROW) {
+        *params = strdup(store_col_text(s, 0));
+        *started_at = sqlite3_column_double(s, 1);
+        rc = *params ? RG_OK : RG_ENOMEM;
+    } else if (step != SQLITE_DONE) {
+        store_log_db(db, "slurm job run");
+        rc = RG_ESTORE;
+    }
+    sqlite3_finalize(s);
     return rc;
 }

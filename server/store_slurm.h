@@ -17,6 +17,8 @@ typedef struct {
     int scancelled;     /* scancel was sent for it */
     int misses;         /* polls in a row that did not find its task */
     char state[24];     /* the last Slurm state seen */
+    double progress;    /* as stored (jobs.progress) */
+    double started_at;  /* the claim of this attempt (jobs.started_at): its run's nonce */
 } rg_slurm_job;
 
 /* Start-up recovery under the Slurm executor: as rg_store_recover, except that the jobs in
@@ -43,6 +45,10 @@ rg_status rg_store_slurm_seen(sqlite3 *db, const rg_slurm_job *j);
  * max_attempts (*failed = 1). Nothing happens when the job is no longer at that attempt. */
 rg_status rg_store_slurm_retry(sqlite3 *db, int64_t job, int attempt, int max_attempts,
                                const char *why, int *failed);
+
+/* What a job's result must match: its canonical parameters (*params, malloc'd) and when its
+ * current run started (its claim; the executor derives the run's nonce from it). */
+rg_status rg_store_slurm_run(sqlite3 *db, int64_t job, char **params, double *started_at);
 
 /* GET /v1/jobs/{id} of a job that went through Slurm: job["slurm"] = {"job_id", "array_index",
  * "attempt", "state"} of its last submission (nothing added for a job that never did). */

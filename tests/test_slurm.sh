@@ -265,6 +265,12 @@ task_of() { q "SELECT b.slurm_job_id || '_' || s.array_index FROM slurm_jobs s J
 # 3. A cancel reaches scancel.
 CJ=$(curl -s -X POST -H "Content-Type: application/json" "$URL/v1/jobs" -d "$(long_job 101)" | jq -r .id)
 check "the long job runs in Slurm" wait_slurm_running "$CJ"
+# Its progress comes back from the node through the spool (the runner's progress file), with an
+# ETA once a second of progress is measured, as for a local job.
+has_eta() { curl -s "$URL/v1/jobs/$1" | jq -e '.state == "running" and .progress > 0 and (.eta_seconds | type) == "number"' >/dev/null; }
+for _ in $(seq 300); do has_eta "$CJ" && break; sleep 0.2; done
+pe=$(curl -s "$URL/v1/jobs/$CJ" | jq -c '{progress, eta_seconds}')
+check "the job running in Slurm shows its progress and an ETA ($pe)" has_eta "$CJ"
 ctask=$(task_of "$CJ")
 code=$(curl -s -o /dev/null -w '%{http_code}' -X DELETE "$URL/v1/jobs/$CJ")
 check "DELETE of a job running in Slurm answers 202 (got $code)" [ "$code" = 202 ]
@@ -342,6 +348,55 @@ check "the log says its task $vtask vanished" grep -q "job $VJ running -> queued
 check "it runs again in the new Slurm" wait_slurm_running "$VJ"
 curl -s -o /dev/null -X DELETE "$URL/v1/jobs/$VJ"
 check "and can be cancelled there" wait_state "$VJ" cancelled 60
+
+# 7. Results are checked before they are trusted. A worker (the --slurm-worker the task script
+# calls) that tampers with its output by the job's seed: another engine version, other
+# parameters, no nonce, a truncated file; each job fails naming why, nothing is stored, the file
+# is kept in rejected/; an untouched job through the same worker is stored. Its `version`
+# answers another engine: logged loudly on the head node and on the node.
+stop_daemon
+FAKE=$tmp/fake-roughgas
+cat >"$FAKE" <<EOF
+#!/bin/sh
+# A tampering worker (test_slurm.sh, section 7).
+if [ "\$1" = version ]; then "$R" version | sed 's/"dsmc-[0-9]*"/"dsmc-0"/'; exit 0; fi
+in=\$(cat)
+case \$(printf '%s' "\$in" | jq -r .seed) in
+  901) printf '%s' "\$in" | "$R" "\$@" | sed 's/"engine_version":"dsmc-[0-9]*"/"engine_version":"dsmc-4"/' ;;
+  902) printf '%s' "\$in" | "$R" "\$@" | jq -c '.params.alpha = 0.5' ;;
+  903) printf '%s' "\$in" | "$R" "\$@" | jq -c 'del(.executor_nonce)' ;;
+  904) printf '%s' "\$in" | "$R" "\$@" | head -c 300 ;;
+  *) printf '%s' "\$in" | exec "$R" "\$@" ;;
+esac
+EOF
+chmod 700 "$FAKE"
+start_daemon "$SDB" "$tmp/slurm.log" "${SARGS[@]}" --slurm-worker "$FAKE"
+check "the head node's worker version mismatch is logged loudly" \
+  grep -q "VERSION MISMATCH: the worker on the head node is roughgas .* engines .*dsmc-0" "$tmp/slurm.log"
+small() { printf '{"kind":"dsmc","alpha":0.9,"beta":0.2,"particles":2000,"replicas":1,"collisions":20,"seed":%d}' "$1"; }
+declare -A TJOB
+for seed in 901 902 903 904 905; do
+  TJOB[$seed]=$(curl -s -X POST -H "Content-Type: application/json" "$URL/v1/jobs" -d "$(small $seed)" | jq -r .id)
+done
+check "the untouched job through the tampering worker succeeds" wait_state "${TJOB[905]}" succeeded 120
+check "... and its result is stored" [ "$(q "SELECT count(*) FROM results WHERE job_id=${TJOB[905]}")" -eq 1 ]
+expect_rejected() { # SEED WHY
+  local j=${TJOB[$1]} msg
+  wait_state "$j" failed 60 || { echo "  job $j is $(curl -s "$URL/v1/jobs/$j" | jq -r .state)" >&2; return 1; }
+  msg=$(curl -s "$URL/v1/jobs/$j" | jq -r .error.message)
+  echo "  job $j: $msg"
+  grep -qF -- "$2" <<<"$msg" && [ "$(q "SELECT count(*) FROM results WHERE job_id=$j")" -eq 0 ] &&
+    [ -s "$SDB.slurm/rejected/$j.1.json" ]
+}
+check "another engine version is rejected, named, kept aside" expect_rejected 901 "the node's engine is dsmc-4, this daemon's is dsmc-5"
+check "other parameters are rejected, named, kept aside" expect_rejected 902 "parameters differ: alpha is 0.5 in the node's document"
+check "a document without the nonce is rejected, kept aside" expect_rejected 903 "not this job's result"
+check "a truncated document is rejected, kept aside" expect_rejected 904 "not complete JSON"
+for _ in $(seq 50); do grep -q "VERSION MISMATCH: the worker on node" "$tmp/slurm.log" && break; sleep 0.2; done
+check "the node's worker version mismatch is logged loudly" grep -q "VERSION MISMATCH: the worker on node" "$tmp/slurm.log"
+# The spool is private to the daemon's user: 0700 directories, 0600 files.
+modes=$(stat -c %a "$SDB.slurm" "$SDB.slurm/in" "$SDB.slurm/out" "$SDB.slurm/rejected" "$SDB.slurm/sub/1/0" "$SDB.slurm/rejected/${TJOB[901]}.1.json" | tr '\n' ' ')
+check "the spool is private: 0700 directories, 0600 files (got $modes)" [ "$modes" = "700 700 700 700 600 600 " ]
 
 stop_daemon
 # (under ASan/UBSan/TSan builds: no report from the daemon or from the runs in the tasks)
