@@ -49,7 +49,8 @@ static void name_difference(const char *mine, const char *theirs, char *why, siz
     json_object_foreach(a, key, v) {
         json_t *w = json_object_get(b, key);
         if (w == NULL || !json_equal(v, w)) {
-            char *x = json_dumps(v, JSON_ENCODE_ANY), *y = w ? json_dumps(w, JSON_ENCODE_ANY) : NULL;
+            size_t fl = JSON_ENCODE_ANY | JSON_REAL_PRECISION(15);
+            char *x = json_dumps(v, fl), *y = w ? json_dumps(w, fl) : NULL;
             snprintf(why, size, "parameters differ: %s is %s in the node's document, %s in the job",
                      key, y ? y : "missing", x ? x : "?");
             free(x);
@@ -178,12 +179,14 @@ int rg_slurm_ingest(rg_server *srv, sqlite3 *db, const rg_slurm_job *j)
                  json_object_get(doc, NONCE_KEY) ? "it carries another run's nonce"
                                                  : "it carries no nonce");
         rc = reject(srv, db, j, out, name, why);
-    } else if (json_object_del(doc, NONCE_KEY), json_is_object(e)) {
-        rc = store_error(srv, db, j, e);
-    } else if (check_result(srv, doc, canon, why, sizeof why) != 0) {
-        rc = reject(srv, db, j, out, name, why);
     } else {
-        rc = store_result(srv, db, j, doc);
+        json_object_del(doc, NONCE_KEY); /* the daemon's, not part of the result */
+        if (json_is_object(e))
+            rc = store_error(srv, db, j, e);
+        else if (check_result(srv, doc, canon, why, sizeof why) != 0)
+            rc = reject(srv, db, j, out, name, why);
+        else
+            rc = store_result(srv, db, j, doc);
     }
     json_decref(doc);
     free(canon);

@@ -11,7 +11,11 @@
 # Slurm task ends CANCELLED, the job cancelled), and that a job whose Slurm task is killed from
 # outside (scancel by someone else: an admin, a preemption), or whose processes are killed on
 # the node, is retried with its attempt counted and fails after 3 attempts, and that a task
-# that vanishes (slurmctld restarted with its state cleared) is retried.
+# that vanishes (slurmctld restarted with its state cleared) is retried. A job running in Slurm
+# shows its progress and an ETA. Last, through a worker that tampers with its output (another
+# engine version, other parameters, no nonce, a truncated file), each job fails naming why with
+# nothing stored and the file kept in spool/rejected/, while an untouched job is stored; the
+# worker's version mismatch is logged on the head node and the node; the spool is 0700/0600.
 #
 # The Slurm packages are installed by scripts/install-deps.sh slurm when missing (as root).
 # Where they cannot be installed or slurmd cannot run, the test says why and exits 77 (SKIP).
