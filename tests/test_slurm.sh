@@ -13,9 +13,10 @@
 # the node, is retried with its attempt counted and fails after 3 attempts, and that a task
 # that vanishes (slurmctld restarted with its state cleared) is retried. A job running in Slurm
 # shows its progress and an ETA. Last, through a worker that tampers with its output (another
-# engine version, other parameters, no nonce, a truncated file), each job fails naming why with
-# nothing stored and the file kept in spool/rejected/, while an untouched job is stored; the
-# worker's version mismatch is logged on the head node and the node; the spool is 0700/0600.
+# engine version, other parameters, no nonce or another run's, a truncated file), each job
+# fails naming why with nothing stored and the file kept in spool/rejected/, while an untouched
+# job is stored; the worker's version mismatch is logged on the head node and the node; the
+# spool is 0700/0600.
 #
 # The Slurm packages are installed by scripts/install-deps.sh slurm when missing (as root).
 # Where they cannot be installed or slurmd cannot run, the test says why and exits 77 (SKIP).
@@ -355,9 +356,9 @@ check "and can be cancelled there" wait_state "$VJ" cancelled 60
 
 # 7. Results are checked before they are trusted. A worker (the --slurm-worker the task script
 # calls) that tampers with its output by the job's seed: another engine version, other
-# parameters, no nonce, a truncated file; each job fails naming why, nothing is stored, the file
-# is kept in rejected/; an untouched job through the same worker is stored. Its `version`
-# answers another engine: logged loudly on the head node and on the node.
+# parameters, no nonce, another run's nonce, a truncated file; each job fails naming why,
+# nothing is stored, the file is kept in rejected/; an untouched job through the same worker is
+# stored. Its `version` answers another engine: logged loudly on the head node and the node.
 stop_daemon
 FAKE=$tmp/fake-roughgas
 cat >"$FAKE" <<EOF
@@ -369,6 +370,7 @@ case \$(printf '%s' "\$in" | jq -r .seed) in
   901) printf '%s' "\$in" | "$R" "\$@" | sed 's/"engine_version":"dsmc-[0-9]*"/"engine_version":"dsmc-4"/' ;;
   902) printf '%s' "\$in" | "$R" "\$@" | jq -c '.params.alpha = 0.5' ;;
   903) printf '%s' "\$in" | "$R" "\$@" | jq -c 'del(.executor_nonce)' ;;
+  906) printf '%s' "\$in" | "$R" "\$@" | jq -c '.executor_nonce = "0123456789abcdef0123456789abcdef"' ;;
   904) printf '%s' "\$in" | "$R" "\$@" | head -c 300 ;;
   *) printf '%s' "\$in" | exec "$R" "\$@" ;;
 esac
@@ -379,7 +381,7 @@ check "the head node's worker version mismatch is logged loudly" \
   grep -q "VERSION MISMATCH: the worker on the head node is roughgas .* engines .*dsmc-0" "$tmp/slurm.log"
 small() { printf '{"kind":"dsmc","alpha":0.9,"beta":0.2,"particles":2000,"replicas":1,"collisions":20,"seed":%d}' "$1"; }
 declare -A TJOB
-for seed in 901 902 903 904 905; do
+for seed in 901 902 903 904 905 906; do
   TJOB[$seed]=$(curl -s -X POST -H "Content-Type: application/json" "$URL/v1/jobs" -d "$(small $seed)" | jq -r .id)
 done
 check "the untouched job through the tampering worker succeeds" wait_state "${TJOB[905]}" succeeded 120
@@ -396,6 +398,7 @@ check "another engine version is rejected, named, kept aside" expect_rejected 90
 check "other parameters are rejected, named, kept aside" expect_rejected 902 "parameters differ: alpha is 0.5 in the node's document"
 check "a document without the nonce is rejected, kept aside" expect_rejected 903 "not this job's result"
 check "a truncated document is rejected, kept aside" expect_rejected 904 "not complete JSON"
+check "a document of another run (a stale or foreign file) is rejected, kept aside" expect_rejected 906 "not this job's result (it carries another run's nonce)"
 for _ in $(seq 50); do grep -q "VERSION MISMATCH: the worker on node" "$tmp/slurm.log" && break; sleep 0.2; done
 check "the node's worker version mismatch is logged loudly" grep -q "VERSION MISMATCH: the worker on node" "$tmp/slurm.log"
 # The spool is private to the daemon's user: 0700 directories, 0600 files.
