@@ -53,6 +53,8 @@ static const rg_option options[] = {
     {"--slurm-time", "MIN", "", "every task's --time instead of the estimate", RG_OPT_SLURM, 0, 0,
      0},
     {"--slurm-max-jobs", "N", "1000", "jobs in flight in Slurm at most", RG_OPT_SLURM, 0, 0, 0},
+    {"--slurm-spool-mode", "M", "0700", "the spool's directory mode, octal (0700: private)",
+     RG_OPT_SLURM, 0, 0, 0},
 };
 #define NOPTIONS ((int)(sizeof options / sizeof options[0]))
 
