@@ -29,17 +29,11 @@ typedef struct {
     int verbose;        /* --verbose: the HTTP exchanges (headers) on stderr */
 } rg_client_globals;
 
-/* `roughgas run --local …`. */
+/* `roughgas run --local …` (argv: the arguments after `run`). */
 int rg_client_run_local(int argc, char **argv);
 
-/* The commands over the HTTP API (submit, status, wait, cancel, result, curves, sweep):
- * argv[0] is the command. Returns an exit status. */
-int rg_client_remote(int argc, char **argv, const rg_client_globals *g);
+/* ---- over the API (api.c), for the commands (remote.c) and the figures (figure.c) */
 
-/* `roughgas figure 1|2|3|4|all …` (figure.c): argv[0] is the figure. */
-int rg_client_figure(int argc, char **argv, const rg_client_globals *g);
-
-/* For commands built on the API (figure.c), from remote.c: */
 /* Opens *c to server (NULL: $ROUGHGAS_SERVER, else the default) with token (NULL:
  * $ROUGHGAS_TOKEN, else none), curl initialized; verbose traces the exchanges on stderr.
  * Returns an exit status (error printed). */
@@ -50,10 +44,53 @@ void rg_client_disconnect(rg_conn *c);
 int rg_client_call(rg_conn *c, const char *method, const char *path, json_t *body,
                    json_t **out);
 /* Polls the job or sweep at path ("/v1/jobs/7", "/v1/sweeps/3") until it ends, with a
- * progress bar on a terminal; *out is its final state. Returns an exit status. */
+ * progress bar on a terminal, at the default pace of `roughgas wait`; *out is its final state.
+ * Returns an exit status. */
 int rg_client_await(rg_conn *c, const char *path, json_t **out);
 
-/* The usage lines of the HTTP commands. */
-void rg_client_remote_usage(FILE *f);
+/* Turns the outcome of rg_conn_request (rc, *r) into an exit status, printing the error on
+ * stderr: the server's own JSON error for an HTTP error answer, a message naming the URL when
+ * there was no answer. */
+int rg_client_reply_status(int rc, const rg_reply *r);
+/* POSTs the JSON document body (taken) to path. Returns the exit status; on RG_EXIT_OK *r holds
+ * the answer (rg_reply_free), else nothing is left to free. */
+int rg_client_post(rg_conn *c, const char *path, json_t *body, rg_reply *r);
+/* One request whose answer is printed on stdout as it came (on success). */
+int rg_client_request_print(rg_conn *c, const char *method, const char *path);
+/* Writes text to f with exactly one trailing newline. */
+void rg_client_print_text(FILE *f, const char *text, size_t len);
+/* "prefix/<escaped id>suffix" into buf; -1 when it does not fit. */
+int rg_client_id_path(char *buf, size_t size, const char *prefix, const char *id,
+                      const char *suffix);
+/* The text of an id the server gave as a JSON string or integer; -1 when it is neither. */
+int rg_client_id_text(const json_t *id, char *buf, size_t size);
+
+/* A job's or a sweep point's state ("state", else "status"), or NULL. */
+const char *rg_client_state(const json_t *obj);
+/* Whether obj's state is "succeeded". */
+int rg_client_succeeded(const json_t *obj);
+/* "STATE" or "STATE: why" of a job that ended (its error's message) into buf, for messages;
+ * *field is the error's field ("" when none). */
+void rg_client_ending(const json_t *job, char *buf, size_t size, const char **field);
+/* A JSON number's value, or NaN for anything else (null included). */
+double rg_client_number(const json_t *v);
+
+/* Polls path until done says the object has ended (with its progress in frac, eta, state),
+ * drawing a progress bar labelled `what` when stderr is a terminal. On success *final is the
+ * last answer (parsed) and *text its body (rg_reply_free). Returns an exit status (RG_EXIT_OK
+ * when the object ended, whatever its state). */
+typedef int (*rg_done_fn)(const json_t *obj, double *frac, double *eta, const char **state);
+typedef struct {
+    double interval; /* the longest pause between polls, s (0: half a second) */
+    double timeout;  /* give up after this many seconds; 0 = never */
+    double retry;    /* how long an unanswering daemon is retried, s */
+} rg_poll;
+int rg_client_poll(rg_conn *c, const char *path, const char *what, const rg_poll *pace,
+                   rg_done_fn done, json_t **final, rg_reply *text);
+int rg_client_job_done(const json_t *job, double *frac, double *eta, const char **state);
+int rg_client_sweep_done(const json_t *sw, double *frac, double *eta, const char **state);
+
+/* Monotonic seconds, for progress and timeouts. */
+double rg_client_now(void);
 
 #endif

@@ -3,7 +3,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <unistd.h>
 
 #include "client.h"
@@ -78,17 +77,10 @@ typedef struct {
     double t0, last;
 } progress_state;
 
-static double now_seconds(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static int show_progress(void *ctx, double fraction)
 {
     progress_state *ps = ctx;
-    double t = now_seconds();
+    double t = rg_client_now();
     if (!ps->tty || t - ps->last < 0.2)
         return 0;
     ps->last = t;
@@ -106,14 +98,11 @@ int rg_client_run_local(int argc, char **argv)
         return RG_EXIT_USAGE;
     }
     argc--, argv++;
+    /* (--curves is csv or json: the command table's parser checked it) */
     const char *curves = NULL;
     for (int i = 0; i + 1 < argc; i++)
         if (strcmp(argv[i], "--curves") == 0)
             curves = argv[i + 1];
-    if (curves && strcmp(curves, "csv") != 0 && strcmp(curves, "json") != 0) {
-        rg_client_print_error("usage", "--curves takes csv or json", "curves");
-        return RG_EXIT_USAGE;
-    }
     static const char *const skip[] = {"curves", NULL};
     json_t *body = rg_client_job_body(argc, argv, skip);
     if (body == NULL)
@@ -128,7 +117,7 @@ int rg_client_run_local(int argc, char **argv)
         rg_client_print_error(rg_status_name(s), err.message, err.field);
         return RG_EXIT_USAGE;
     }
-    progress_state ps = {isatty(STDERR_FILENO), now_seconds(), 0.0};
+    progress_state ps = {isatty(STDERR_FILENO), rg_client_now(), 0.0};
     rg_hooks hooks = {show_progress, &ps};
     json_t *doc = NULL;
     s = rg_job_run(&p, &hooks, &doc, &err);
