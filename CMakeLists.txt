@@ -150,6 +150,7 @@ set(RG_TEST_LABELS
   "test_api_concurrency  api concurrency slow"
   "test_api_units        api fast"
   "test_client           api cli concurrency slow"
+  "test_cli_help         cli fast"
   "test_collision        physics fast"
   "test_dsmc             physics concurrency slow"
   "test_dsmc_gs          physics slow"

@@ -41,7 +41,10 @@ void rg_client_print_text(FILE *f, const char *text, size_t len)
         fputc('\n', f);
 }
 
-int rg_client_reply_status(int rc, const rg_reply *r)
+/* The exit status of the outcome of rg_conn_request (rc, *r), the error printed on stderr: the
+ * server's own JSON error for an HTTP error answer, a message naming the URL when there was no
+ * answer. */
+static int reply_status(int rc, const rg_reply *r)
 {
     if (rc != 0) {
         char msg[700];
@@ -65,15 +68,20 @@ int rg_client_reply_status(int rc, const rg_reply *r)
     return r->status >= 400 && r->status < 500 ? RG_EXIT_USAGE : RG_EXIT_FAIL;
 }
 
-int rg_client_post(rg_conn *c, const char *path, json_t *body, rg_reply *r)
+int rg_client_send(rg_conn *c, const char *method, const char *path, json_t *body,
+                   rg_reply *r)
 {
-    char *text = rg_json_dump(body);
-    json_decref(body);
-    if (text == NULL)
-        return RG_EXIT_FAIL;
-    int rc = rg_conn_request(c, "POST", path, text, r);
+    char *text = NULL;
+    if (body) {
+        text = rg_json_dump(body);
+        json_decref(body);
+        if (text == NULL) {
+            rg_client_print_error("out_of_memory", "could not serialize the request", "");
+            return RG_EXIT_FAIL;
+        }
+    }
+    int ex = reply_status(rg_conn_request(c, method, path, text, r), r);
     free(text);
-    int ex = rg_client_reply_status(rc, r);
     if (ex != RG_EXIT_OK)
         rg_reply_free(r);
     return ex;
@@ -82,11 +90,11 @@ int rg_client_post(rg_conn *c, const char *path, json_t *body, rg_reply *r)
 int rg_client_request_print(rg_conn *c, const char *method, const char *path)
 {
     rg_reply r;
-    int rc = rg_conn_request(c, method, path, NULL, &r);
-    int ex = rg_client_reply_status(rc, &r);
-    if (ex == RG_EXIT_OK)
+    int ex = rg_client_send(c, method, path, NULL, &r);
+    if (ex == RG_EXIT_OK) {
         rg_client_print_text(stdout, r.body, r.len);
-    rg_reply_free(&r);
+        rg_reply_free(&r);
+    }
     return ex;
 }
 
@@ -101,7 +109,8 @@ int rg_client_id_text(const json_t *id, char *buf, size_t size)
     return 0;
 }
 
-int rg_client_id_path(char *buf, size_t size, const char *prefix, const char *id, const char *suffix)
+int rg_client_id_path(char *buf, size_t size, const char *prefix, const char *id,
+                      const char *suffix)
 {
     char esc[256];
     if (rg_url_escape(id, esc, sizeof esc) != 0)
@@ -214,7 +223,7 @@ int rg_client_poll(rg_conn *c, const char *path, const char *what, const rg_poll
         } else {
             outage = -1;
         }
-        int ex = rg_client_reply_status(rc, &r);
+        int ex = reply_status(rc, &r);
         if (ex != RG_EXIT_OK) {
             if (drawn)
                 fputc('\n', stderr);
@@ -327,26 +336,18 @@ int rg_client_call(rg_conn *c, const char *method, const char *path, json_t *bod
                    json_t **out)
 {
     *out = NULL;
-    char *text = NULL;
-    if (body) {
-        text = rg_json_dump(body);
-        json_decref(body);
-        if (text == NULL)
-            return RG_EXIT_FAIL;
-    }
     rg_reply r;
-    int ex = rg_client_reply_status(rg_conn_request(c, method, path, text, &r), &r);
-    free(text);
-    if (ex == RG_EXIT_OK) {
-        json_error_t jerr;
-        *out = json_loadb(r.body, r.len, 0, &jerr);
-        if (*out == NULL) {
-            char msg[400];
-            snprintf(msg, sizeof msg, "the answer to %s %.200s is not JSON: %.80s", method,
-                     r.url, jerr.text);
-            rg_client_print_error("bad_response", msg, "");
-            ex = RG_EXIT_FAIL;
-        }
+    int ex = rg_client_send(c, method, path, body, &r);
+    if (ex != RG_EXIT_OK)
+        return ex;
+    json_error_t jerr;
+    *out = json_loadb(r.body, r.len, 0, &jerr);
+    if (*out == NULL) {
+        char msg[400];
+        snprintf(msg, sizeof msg, "the answer to %s %.200s is not JSON: %.80s", method, r.url,
+                 jerr.text);
+        rg_client_print_error("bad_response", msg, "");
+        ex = RG_EXIT_FAIL;
     }
     rg_reply_free(&r);
     return ex;

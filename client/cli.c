@@ -96,7 +96,8 @@ static int check_operands(const rg_cli_command *cmd, const rg_cli_args *a)
                  a->rest[cmd->noperands]);
     else
         snprintf(msg, sizeof msg, "`roughgas %s` takes %s", cmd->name, cmd->operands);
-    return rg_cli_usage_error(cmd->name, msg, strcmp(cmd->operands, "ID") == 0 ? "id" : "");
+    int missing_id = a->nrest < cmd->noperands && strcmp(cmd->operands, "ID") == 0;
+    return rg_cli_usage_error(cmd->name, msg, missing_id ? "id" : "");
 }
 
 /* The global options in the order of rg_cli_global_flags: server, token, verbose. */
@@ -114,7 +115,8 @@ int rg_cli_parse_globals(int argc, char **argv, rg_client_globals *g)
 {
     int i = 1;
     for (; i < argc; i++) {
-        int k = strncmp(argv[i], "--", 2) == 0 ? flag_index(rg_cli_global_flags, argv[i] + 2) : -1;
+        int k = strncmp(argv[i], "--", 2) == 0 ? flag_index(rg_cli_global_flags, argv[i] + 2)
+                                               : -1;
         if (k < 0)
             break;
         const char *v = NULL;
@@ -130,6 +132,13 @@ int rg_cli_parse(const rg_cli_command *cmd, int argc, char **argv, rg_cli_args *
 {
     memset(a, 0, sizeof *a);
     a->cmd = cmd, a->argc = argc, a->argv = argv;
+    int nflags = 0;
+    while (cmd->flags && cmd->flags[nflags].name)
+        nflags++;
+    if (nflags > RG_CLI_MAX_FLAGS) { /* (a row of the table too long for value[]) */
+        rg_client_print_error("internal", "the command has more flags than RG_CLI_MAX_FLAGS", "");
+        return RG_EXIT_FAIL;
+    }
     a->rest = malloc(sizeof(char *) * (size_t)(argc + 1));
     if (a->rest == NULL) {
         rg_client_print_error("out_of_memory", "out of memory parsing the arguments", "");
@@ -310,6 +319,8 @@ void rg_cli_print_command_help(FILE *f, const rg_cli_command *cmd)
     }
     if (cmd->traits & RG_CMD_BODY)
         print_job_params(f);
+    if (cmd->more_help)
+        cmd->more_help(f);
     if (cmd->traits & RG_CMD_REMOTE) {
         fputs("global options (here or before the command):\n", f);
         for (const rg_cli_flag *fl = rg_cli_global_flags; fl->name; fl++)

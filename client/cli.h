@@ -46,6 +46,7 @@ typedef struct {
     rg_cli_api_handler api; /* … or this */
     const char *summary;
     const rg_cli_flag *flags; /* ends with a row whose name is NULL */
+    void (*more_help)(FILE *f); /* what else its help says (NULL: nothing) */
 } rg_cli_command;
 
 struct rg_cli_args {
@@ -86,6 +87,7 @@ double rg_cli_seconds(const rg_cli_args *a, const char *flag);
 
 /* The handlers of the table's rows: figure.c, and the API commands (remote.c). */
 int rg_client_figure(const rg_cli_args *a, const rg_client_globals *g);
+void rg_client_figure_help(FILE *f); /* the figures, from figure.c's table */
 int rg_cmd_submit(rg_conn *c, const rg_cli_args *a);
 int rg_cmd_status(rg_conn *c, const rg_cli_args *a);
 int rg_cmd_wait(rg_conn *c, const rg_cli_args *a);

@@ -48,13 +48,11 @@ int rg_client_call(rg_conn *c, const char *method, const char *path, json_t *bod
  * Returns an exit status. */
 int rg_client_await(rg_conn *c, const char *path, json_t **out);
 
-/* Turns the outcome of rg_conn_request (rc, *r) into an exit status, printing the error on
- * stderr: the server's own JSON error for an HTTP error answer, a message naming the URL when
- * there was no answer. */
-int rg_client_reply_status(int rc, const rg_reply *r);
-/* POSTs the JSON document body (taken) to path. Returns the exit status; on RG_EXIT_OK *r holds
- * the answer (rg_reply_free), else nothing is left to free. */
-int rg_client_post(rg_conn *c, const char *path, json_t *body, rg_reply *r);
+/* method path with an optional JSON body (taken: freed here). Returns the exit status (the
+ * error printed); on RG_EXIT_OK *r holds the answer (rg_reply_free), else nothing is left to
+ * free. */
+int rg_client_send(rg_conn *c, const char *method, const char *path, json_t *body,
+                   rg_reply *r);
 /* One request whose answer is printed on stdout as it came (on success). */
 int rg_client_request_print(rg_conn *c, const char *method, const char *path);
 /* Writes text to f with exactly one trailing newline. */

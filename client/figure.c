@@ -30,14 +30,14 @@
 
 /* The figures, in the order of their numbers. */
 static const fig_row figures[] = {
-    {"fig1", "theta and the four cumulants vs N at (alpha, beta) = (0.7, -0.575)", fig1_submit,
-     fig1_data, fig1_script},
-    {"fig2", "N_r and -1/Re(s) vs beta at alpha = 0.9 and 0.7; inset: N_r vs alpha at beta = 0",
+    {"1", "fig1", "theta and the four cumulants vs N at (alpha, beta) = (0.7, -0.575)",
+     fig1_submit, fig1_data, fig1_script},
+    {"2", "fig2", "N_r and -1/Re(s) vs beta at alpha = 0.9, 0.7; inset: N_r vs alpha at beta = 0",
      fig2_submit, fig2_data, fig2_script},
-    {"fig3", "the stationary cumulants and theta vs beta; inset: beta_max(alpha) of a02",
+    {"3", "fig3", "the stationary cumulants and theta vs beta; inset: beta_max(alpha) of a02",
      fig3_submit, fig3_data, fig3_script},
-    {"fig4", "the marginals phi_c, phi_w at (0.9, -0.75) beside the Maxwellian", fig4_submit,
-     fig4_data, fig4_script},
+    {"4", "fig4", "the marginals phi_c, phi_w at (0.9, -0.75) beside the Maxwellian",
+     fig4_submit, fig4_data, fig4_script},
 };
 #define NFIGURES (int)(sizeof figures / sizeof *figures)
 
@@ -121,6 +121,13 @@ void fig_job_missing(fig_opts *o, const sim_kind *k, long long id, const json_t 
 
 /* ---- the options and the driver */
 
+void rg_client_figure_help(FILE *f)
+{
+    fputs("the figures (each FIG.png with FIG.gp and its .dat files beside it):\n", f);
+    for (int k = 0; k < NFIGURES; k++)
+        fprintf(f, "  %-22s %s\n", figures[k].which, figures[k].summary);
+}
+
 /* A whole number in [lo, hi] from a flag's text into *x; else the usage error printed. */
 static int whole_flag(const rg_cli_args *a, const char *flag, double lo, double hi, double *x)
 {
@@ -198,7 +205,7 @@ int rg_client_figure(const rg_cli_args *a, const rg_client_globals *g)
     const char *which = a->rest[0];
     int all = strcmp(which, "all") == 0, want[NFIGURES], any = 0;
     for (int k = 0; k < NFIGURES; k++) {
-        want[k] = all || strcmp(which, figures[k].name + 3) == 0;
+        want[k] = all || strcmp(which, figures[k].which) == 0;
         any |= want[k];
     }
     if (!any)
@@ -216,7 +223,8 @@ int rg_client_figure(const rg_cli_args *a, const rg_client_globals *g)
         server = getenv("ROUGHGAS_SERVER");
     int md = rg_cli_given(a, "md");
     if (md && (server == NULL || *server == '\0'))
-        return rg_cli_usage_error("figure", "--md needs a daemon (--server URL): simulations run there", "md");
+        return rg_cli_usage_error("figure", "--md needs a daemon (--server URL): simulations run there",
+                                  "md");
     rg_conn conn;
     if (server && *server) {
         ex = rg_client_connect(&conn, server, g->token, g->verbose);

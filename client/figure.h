@@ -30,6 +30,7 @@ typedef struct {
 
 /* One figure: a row of the figure table (figure.c). */
 typedef struct {
+    const char *which;   /* "1": how `roughgas figure` names it */
     const char *name;    /* "fig1": the stem of its image, script and data files */
     const char *summary; /* what it shows */
     /* What it runs on the daemon for one simulated kind (submitted before anything is waited

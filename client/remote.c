@@ -155,7 +155,7 @@ int rg_cmd_sweep(rg_conn *c, const rg_cli_args *a)
             sweep_axis(body, "beta");
         }
         rg_reply r;
-        int ex = rg_client_post(c, "/v1/sweeps", body, &r);
+        int ex = rg_client_send(c, "POST", "/v1/sweeps", body, &r);
         if (ex != RG_EXIT_OK)
             return ex;
         json_t *sw = json_loadb(r.body, r.len, 0, NULL);
@@ -184,11 +184,9 @@ int rg_cmd_sweep(rg_conn *c, const rg_cli_args *a)
         rg_poll pace = rg_cli_poll(a);
         ex = rg_client_poll(c, path, what, &pace, rg_client_sweep_done, &sw, &r);
     } else {
-        ex = rg_client_reply_status(rg_conn_request(c, "GET", path, NULL, &r), &r);
+        ex = rg_client_send(c, "GET", path, NULL, &r);
         if (ex == RG_EXIT_OK)
             sw = json_loadb(r.body, r.len, 0, NULL);
-        else
-            rg_reply_free(&r);
     }
     if (ex != RG_EXIT_OK)
         return ex;
@@ -206,7 +204,7 @@ int rg_cmd_submit(rg_conn *c, const rg_cli_args *a)
     if (body == NULL)
         return RG_EXIT_USAGE;
     rg_reply r;
-    int ex = rg_client_post(c, "/v1/jobs", body, &r);
+    int ex = rg_client_send(c, "POST", "/v1/jobs", body, &r);
     if (ex != RG_EXIT_OK)
         return ex;
     if (!rg_cli_given(a, "wait")) {
@@ -243,11 +241,9 @@ int rg_cmd_curves(rg_conn *c, const rg_cli_args *a)
         snprintf(path + n, sizeof path - n, "&quantity=%s", q);
     }
     rg_reply r;
-    int ex = rg_client_reply_status(rg_conn_request(c, "GET", path, NULL, &r), &r);
-    if (ex != RG_EXIT_OK) {
-        rg_reply_free(&r);
+    int ex = rg_client_send(c, "GET", path, NULL, &r);
+    if (ex != RG_EXIT_OK)
         return ex;
-    }
     /* An answer in JSON when CSV was asked for (an older daemon) is converted here. */
     json_t *j = NULL;
     if (strcmp(fmt, "csv") == 0 && strstr(r.content_type, "json") &&
@@ -308,10 +304,8 @@ int rg_cmd_list(rg_conn *c, const rg_cli_args *a)
         return RG_EXIT_FAIL;
     int ex = RG_EXIT_OK;
     for (int page = 0; page < 100000; page++) {
-        rg_reply r;
-        ex = rg_client_reply_status(rg_conn_request(c, "GET", path, NULL, &r), &r);
-        json_t *j = ex == RG_EXIT_OK ? json_loadb(r.body, r.len, 0, NULL) : NULL;
-        rg_reply_free(&r);
+        json_t *j;
+        ex = rg_client_call(c, "GET", path, NULL, &j);
         if (ex != RG_EXIT_OK)
             break;
         json_t *jobs = json_object_get(j, "jobs");

@@ -4,7 +4,7 @@
 # Starts BUILD/roughgasd on a free loopback port with a fresh database in a temp dir, then
 # drives BUILD/roughgas: submit (new, cache hit, stdin body), status, wait (exit codes, silent
 # off a terminal, --timeout), result (equal to `roughgas run --local` for the same theory job),
-# curves as CSV and JSON, the global options (--server, --token before or after the command)
+# curves as CSV and JSON, a label (submit --label, list --label), the global options (--server, --token before or after the command)
 # and the headers sent (Content-Type on a POST, the bearer token on every request), cancel of a
 # running DSMC job, a wait that survives kill -9 and a
 # restart of the daemon, sweeps (flags with a list and a range,
@@ -76,6 +76,13 @@ check "submit answers an id and cached=false ($out)" [ -n "$ID" -a "$ID" != null
 rg submit --kind theory --alpha 0.9 --beta 0.2 --kappa 0.4 --collisions 50 --samples 21
 check "the same job by flags is a cache hit with the same id ($out)" \
   [ "$rc" -eq 0 -a "$(jqo .id)" = "$ID" -a "$(jqo .cached)" = true ]
+
+# --- a label: always text, not part of the cache key; list finds it ------------------------------
+rg submit --kind theory --alpha 0.9 --beta 0.3 --collisions 20 --samples 5 --label 1234
+LID=$(jqo .id)
+check "submit --label 1234 sends the label as text ($out)" [ "$rc" -eq 0 -a "$(jqo '.label | type')" = string -a "$(jqo .label)" = 1234 ]
+rg list --label 1234
+check "list --label 1234 finds that job alone ($out)" [ "$rc" -eq 0 -a "$(jqo '[.jobs[].id] | map(tostring) | join(",")')" = "$LID" ]
 
 # --- wait / status ---------------------------------------------------------------------------
 rg wait "$ID" --timeout 120
