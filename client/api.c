@@ -126,15 +126,10 @@ static int terminal_state(const char *s)
     return st >= 0 && rg_job_state_final((rg_job_state)st);
 }
 
-/* Whether s names state st. */
-static int is_state(const char *s, rg_job_state st)
+int rg_client_in_state(const json_t *obj, rg_job_state st)
 {
+    const char *s = rg_client_state(obj);
     return s && strcmp(s, rg_job_state_name(st)) == 0;
-}
-
-int rg_client_succeeded(const json_t *obj)
-{
-    return is_state(rg_client_state(obj), RG_JOB_SUCCEEDED);
 }
 
 void rg_client_ending(const json_t *job, char *buf, size_t size, const char **field)

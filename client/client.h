@@ -6,6 +6,7 @@
 #include <stdio.h>
 
 #include "http.h"
+#include "jobstate.h"
 #include "rg_error.h"
 
 /* Exit statuses: 0 ok, 1 the job or the server failed, 2 bad usage or a bad job. */
@@ -65,8 +66,8 @@ int rg_client_id_text(const json_t *id, char *buf, size_t size);
 
 /* A job's or a sweep point's state ("state", else "status"), or NULL. */
 const char *rg_client_state(const json_t *obj);
-/* Whether obj's state is "succeeded". */
-int rg_client_succeeded(const json_t *obj);
+/* Whether obj's state is st. */
+int rg_client_in_state(const json_t *obj, rg_job_state st);
 /* "STATE" or "STATE: why" of a job that ended (its error's message) into buf, for messages;
  * *field is the error's field ("" when none). */
 void rg_client_ending(const json_t *job, char *buf, size_t size, const char **field);

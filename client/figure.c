@@ -10,12 +10,6 @@
  * figure is written as data files (.dat, one block per curve, gnuplot's `index`) and a gnuplot
  * script (.gp) next to the image, so that a user can restyle and plot again with `gnuplot
  * figN.gp`; the simulation numbers are the stored results, with their job ids.
- *   Fig. 1  θ and the four cumulants vs N at (α, β) = (0.7, −0.575)
- *   Fig. 2  N_r (the maximum over θ and the cumulants) and −1/Re(s) vs β at α = 0.9 and 0.7;
- *           inset: N_r vs α at β = 0
- *   Fig. 3  stationary a20, a11, a00⁽¹⁾ vs β at α = 0.9 (a) and 0.7 (b); a02 (c) with the inset
- *           β_max(α) where the GS a02 peaks; θ (d)
- *   Fig. 4  the marginals φ_c, φ_w at (0.9, −0.75) beside the Maxwellian, log scale for the tail
  */
 #include <errno.h>
 #include <math.h>
@@ -223,8 +217,8 @@ int rg_client_figure(const rg_cli_args *a, const rg_client_globals *g)
         server = getenv("ROUGHGAS_SERVER");
     int md = rg_cli_given(a, "md");
     if (md && (server == NULL || *server == '\0'))
-        return rg_cli_usage_error("figure", "--md needs a daemon (--server URL): simulations run there",
-                                  "md");
+        return rg_cli_usage_error("figure",
+                                  "--md needs a daemon (--server URL): simulations run there", "md");
     rg_conn conn;
     if (server && *server) {
         ex = rg_client_connect(&conn, server, g->token, g->verbose);

@@ -79,7 +79,7 @@ int fig_job_data(fig_opts *o, const sim_kind *k, long long id, const char *path,
     *job = *data = NULL;
     *d = NULL;
     int ex = fig_await(o, "jobs", id, job);
-    if (ex == RG_EXIT_OK && !rg_client_succeeded(*job)) {
+    if (ex == RG_EXIT_OK && !rg_client_in_state(*job, RG_JOB_SUCCEEDED)) {
         fig_job_missing(o, k, id, *job);
         json_decref(*job);
         *job = NULL;
@@ -132,7 +132,7 @@ int fig_sweep_data(fig_opts *o, const sim_kind *k, long long sid, const char *na
         if (blocks && (i == 0 || a != last))
             fprintf(d, "%s# alpha = %g\n", i ? "\n\n" : "", a);
         last = a;
-        if (!rg_client_succeeded(pt)) {
+        if (!rg_client_in_state(pt, RG_JOB_SUCCEEDED)) {
             long long j = json_integer_value(json_object_get(pt, "job"));
             fprintf(d, "# beta = %g: job %lld did not succeed\n",
                     json_number_value(json_object_get(pt, "beta")), j);

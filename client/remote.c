@@ -38,15 +38,14 @@ static json_t *body_of(const rg_cli_args *a)
 /* After a job ended: 0 when it succeeded, else its error on stderr and 1. */
 static int job_outcome(const json_t *job, const char *id)
 {
-    if (rg_client_succeeded(job))
+    if (rg_client_in_state(job, RG_JOB_SUCCEEDED))
         return RG_EXIT_OK;
     char ending[300], msg[400];
     const char *field;
     rg_client_ending(job, ending, sizeof ending, &field);
     snprintf(msg, sizeof msg, "job %s ended %s", id, ending);
-    const char *state = rg_client_state(job);
-    rg_client_print_error(state && strcmp(state, "cancelled") == 0 ? "job_cancelled"
-                                                                  : "job_failed",
+    rg_client_print_error(rg_client_in_state(job, RG_JOB_CANCELLED) ? "job_cancelled"
+                                                                     : "job_failed",
                           msg, field);
     return RG_EXIT_FAIL;
 }
@@ -128,7 +127,7 @@ static int print_sweep(rg_conn *c, const char *id, const rg_reply *r, const json
         const json_t *points = json_object_get(sw, "points");
         size_t i, bad = 0;
         json_t *pt;
-        json_array_foreach(points, i, pt) bad += !rg_client_succeeded(pt);
+        json_array_foreach(points, i, pt) bad += !rg_client_in_state(pt, RG_JOB_SUCCEEDED);
         if (bad) {
             char msg[160];
             snprintf(msg, sizeof msg, "%zu of %zu sweep points did not succeed", bad,
