@@ -3,7 +3,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <unistd.h>
 
 #include "client.h"
@@ -98,13 +97,6 @@ typedef struct {
     double written, t1, f1; /* t1 > 0: the first report with work done (for the daemon's ETA) */
 } progress_state;
 
-static double now_seconds(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 /* {"progress","seconds","first":[t1,f1]|null,"executor_nonce"}, seconds since the start. */
 static void write_progress(progress_state *ps, double t, double fraction)
 {
@@ -128,7 +120,7 @@ static void write_progress(progress_state *ps, double t, double fraction)
 static int show_progress(void *ctx, double fraction)
 {
     progress_state *ps = ctx;
-    double t = now_seconds();
+    double t = rg_client_now();
     if (ps->file)
         write_progress(ps, t, fraction);
     if (!ps->tty || t - ps->last < 0.2)
@@ -148,20 +140,17 @@ int rg_client_run_local(int argc, char **argv)
         return RG_EXIT_USAGE;
     }
     argc--, argv++;
+    /* (--curves is csv or json: the command table's parser checked it) */
     const char *curves = NULL;
     for (int i = 0; i + 1 < argc; i++)
         if (strcmp(argv[i], "--curves") == 0)
             curves = argv[i + 1];
-    if (curves && strcmp(curves, "csv") != 0 && strcmp(curves, "json") != 0) {
-        rg_client_print_error("usage", "--curves takes csv or json", "curves");
-        return RG_EXIT_USAGE;
-    }
     static const char *const skip[] = {"curves", NULL};
     json_t *body = rg_client_job_body(argc, argv, skip);
     if (body == NULL)
         return RG_EXIT_USAGE;
 
-    progress_state ps = {isatty(STDERR_FILENO), now_seconds(), 0.0, NULL, NULL, 0.0, 0.0, 0.0};
+    progress_state ps = {isatty(STDERR_FILENO), rg_client_now(), 0.0, NULL, NULL, 0.0, 0.0, 0.0};
     const char *pf = json_string_value(json_object_get(body, PROGRESS_KEY));
     char progress_file[4096];
     snprintf(progress_file, sizeof progress_file, "%s", pf ? pf : "");
