@@ -149,6 +149,7 @@ set(RG_TEST_LABELS
   "test_api              api concurrency slow"
   "test_api_concurrency  api concurrency slow"
   "test_api_units        api fast"
+  "test_checkpoint       physics api fast"
   "test_client           api cli concurrency slow"
   "test_collision        physics fast"
   "test_dsmc             physics concurrency slow"

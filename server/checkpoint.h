@@ -1,0 +1,68 @@
+/* checkpoint.h — a running job's checkpoint file: written atomically, read back only when it is
+ * whole, of this engine version and of the job's parameters.
+ *
+ * File format 1 (integers little-endian):
+ *   magic     8 bytes "RGCKPT\r\n" (a text-mode copy or another kind of file fails here)
+ *   format    u32 RG_CHECKPOINT_FORMAT
+ *   version   u32 length (≤ RG_CHECKPOINT_VERSION_MAX), then the engine version's bytes
+ *   params    64 hex digits: SHA-256 of the job's canonical parameters (rg_params_canonical)
+ *   length    u64 payload bytes
+ *   payload   the caller's bytes (replica states from sim_state.h, the runner's arrays …)
+ *   checksum  64 hex digits: SHA-256 of every byte before it
+ * The hashes are the store's (auth.h). A write goes to a temporary file in the same directory,
+ * is fsync'ed, renamed over the path and the directory fsync'ed: a crash leaves the old
+ * checkpoint or the new one, never a mixture. A read refuses, each with its own reason and
+ * message, a file that is truncated, corrupt (any byte changed: the checksum), not a checkpoint,
+ * of another file format, another engine version or other parameters: the caller then starts
+ * the job from zero rather than resume from a state that would give another result. */
+#ifndef RG_CHECKPOINT_H
+#define RG_CHECKPOINT_H
+
+#include <stddef.h>
+
+#include "rg_error.h"
+
+#define RG_CHECKPOINT_FORMAT 1
+#define RG_CHECKPOINT_VERSION_MAX 255
+
+/* Why a read failed (RG_CKPT_OK when it did not). */
+typedef enum {
+    RG_CKPT_OK,
+    RG_CKPT_ABSENT,         /* no file: nothing to resume (not an error for the caller) */
+    RG_CKPT_IO,             /* the file could not be read (or written) */
+    RG_CKPT_NOT_CHECKPOINT, /* the magic is wrong */
+    RG_CKPT_FORMAT,         /* a file format this build does not read */
+    RG_CKPT_TRUNCATED,      /* shorter than its header says */
+    RG_CKPT_CORRUPT,        /* longer than its header says, or the checksum differs */
+    RG_CKPT_VERSION,        /* written by another engine version */
+    RG_CKPT_PARAMS          /* written for other parameters */
+} rg_ckpt_problem;
+
+/* A stable name of a reason ("truncated", "corrupt", …) for log lines. */
+const char *rg_ckpt_problem_name(rg_ckpt_problem p);
+
+/* A piece of the payload: the payload is the pieces one after the other (no copy is made). */
+typedef struct {
+    const void *data;
+    size_t len;
+} rg_ckpt_piece;
+
+/* Writes the checkpoint at path atomically. RG_EINTERNAL naming "checkpoint" (with errno's
+ * text) when the file cannot be written; the old file, if any, is then left as it was. */
+rg_status rg_checkpoint_write(const char *path, const char *engine_version,
+                              const char *params_canonical, const rg_ckpt_piece *pieces,
+                              int npieces, rg_error *err);
+
+/* Reads the checkpoint at path: on RG_OK *payload (malloc'd, the caller frees it) holds its
+ * *len bytes. Otherwise *payload is NULL, *why (when not NULL) says why and err has the log
+ * line: RG_ENOTFOUND when there is no file, RG_EINVAL (field "checkpoint") when the file is
+ * refused, RG_EINTERNAL / RG_ENOMEM when it cannot be read. */
+rg_status rg_checkpoint_read(const char *path, const char *engine_version,
+                             const char *params_canonical, void **payload, size_t *len,
+                             rg_ckpt_problem *why, rg_error *err);
+
+/* Removes the checkpoint at path (and nothing when there is none): after the job's result is
+ * stored, or when a checkpoint was refused. */
+rg_status rg_checkpoint_remove(const char *path, rg_error *err);
+
+#endif
