@@ -134,6 +134,9 @@ foreach(src ${RG_BENCH_SRC})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE rgcore PkgConfig::CURL PkgConfig::SQLITE)
+  if(name STREQUAL "bench_checkpoint" AND TARGET rgserver)
+    target_link_libraries(${name} PRIVATE rgserver) # (the checkpoint file)
+  endif()
 endforeach()
 
 # tests/: each tests/test_*.c is one ctest; it gets the two binaries' paths as arguments.

@@ -227,8 +227,8 @@ rg_status rg_checkpoint_read(const char *path, const char *engine_version,
                              rg_ckpt_problem *why, rg_error *err)
 {
     *payload = NULL, *len = 0;
-    unsigned char *b;
-    size_t n;
+    unsigned char *b = NULL;
+    size_t n = 0;
     rg_status s = slurp(path, &b, &n, why, err);
     if (s != RG_OK)
         return s;

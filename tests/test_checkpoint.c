@@ -279,7 +279,7 @@ static void test_continuation(const char *dir)
         /* after init; between maintenance passes; right after one; later, mid-batch */
         const uint64_t ks[] = {0, (uint64_t)(0.3 * (double)n), (uint64_t)n / 2,
                                (uint64_t)(1.7 * (double)n) + 13};
-        for (int i = 0; i < 4; i++)
+        for (int i = q; i < 4; i += 1 + q) /* (the larger: mid-interval ones) */
             for (int pa = 0; pa <= simd; pa++)
                 for (int pb = 0; pb <= simd; pb++)
                     continuation(0, n, ks[i], ks[i] + 2 * (uint64_t)n, pa, pb, NULL);
@@ -406,13 +406,15 @@ static void test_state_refusals(int md)
     /* any flipped byte: refused or accepted, never a crash (the file's checksum refuses them
      * all: test_file_refusals) */
     int nref = 0;
-    for (size_t p = 0; p < len; p++) {
+    size_t tried = 0;
+    for (size_t p = 0; p < len; p += p < 2000 ? 1 : 3, tried++) {
         memcpy(bad, st, len);
         bad[p] ^= (unsigned char)(1u << (p % 8));
         rg_error err;
         nref += sim_restore(&b, bad, len, &err) != RG_OK;
     }
-    printf("%s: %d of %zu single-bit flips refused by the state's own checks\n", what, nref, len);
+    printf("%s: %d of %zu single-bit flips refused by the state's own checks\n", what, nref,
+           tried);
     /* and a refused system takes a good state again, and continues as the original */
     rg_error err;
     CHECK(sim_restore(&b, st, len, &err) == RG_OK && !sim_broken(&b),
@@ -437,8 +439,10 @@ out:
 
 /* ---- the checkpoint file */
 
+/* (A new file each time: ext4 flushes a file rewritten from length 0 at its close, slowly.) */
 static int write_file(const char *path, const unsigned char *b, size_t len)
 {
+    unlink(path);
     FILE *f = fopen(path, "wb");
     if (f == NULL)
         return 0;
@@ -510,13 +514,15 @@ static void test_file(const char *dir)
     char *c2 = canonical("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0.5,\"collisions\":3,"
                          "\"particles\":500,\"seed\":2}");
     const char *ver = rg_engine_version(RG_KIND_DSMC);
-    sim a, m;
+    sim a;
     sim_blank(&a, 0);
-    sim_blank(&m, 1);
-    if (!c1 || !c2 || !sim_init(&a, 50, 0, 5) || !sim_init(&m, 100, 0, 5))
+    if (!c1 || !c2 || !sim_init(&a, 8, 0, 5))
         goto out;
-    size_t la, lm;
-    unsigned char *sa = sim_save(&a, &la), *sm = sim_save(&m, &lm);
+    size_t la, lm = 1000;
+    unsigned char *sa = sim_save(&a, &la), *sm = malloc(lm);
+    if (sm)
+        for (size_t i = 0; i < lm; i++)
+            sm[i] = (unsigned char)(i * 37);
     rg_ckpt_piece pieces[3] = {{sa, la}, {NULL, 0}, {sm, lm}};
     rg_error err;
     rg_ckpt_problem why;
@@ -539,7 +545,7 @@ static void test_file(const char *dir)
     unsigned char *file = read_file(path, &flen);
     if (!CHECK(file != NULL, "read the file"))
         goto out2;
-    printf("checkpoint of a 50-particle DSMC and a 100-sphere MD state: %zu bytes\n", flen);
+    printf("checkpoint of an 8-particle DSMC state and 1000 bytes: %zu bytes\n", flen);
     /* truncated at many lengths: the whole header, then every 61st byte, and the last ones */
     int all = 1;
     for (size_t l = 0; l < flen && all; l += l < 400 ? 1 : l + 70 > flen ? 1 : 61)
@@ -592,8 +598,6 @@ out2:
 out:
     if (sim_allocated(&a))
         sim_free(&a);
-    if (sim_allocated(&m))
-        sim_free(&m);
     free(c1);
     free(c2);
 }

@@ -14,9 +14,10 @@
  * A restore reads into a system allocated for the same n (and φ for MD), checks every size,
  * count and index it reads (lists that could loop, indices out of range, a length that does not
  * end exactly at the buffer's end) and refuses anything inconsistent with RG_EINVAL and a message
- * naming what (field "state"). A refused restore leaves no partial system: the system is put
- * back as it was before the call, with broken set, so that collide does nothing until it is
- * initialised or restored again. */
+ * naming what (field "state"). A refused restore leaves no partial system to run: the system's
+ * fields are put back as they were before the call (its allocation, n, path, cancel flag) and
+ * broken is set, so that collide does nothing; its particle arrays may have been overwritten, so
+ * it must be initialised or restored again before use. */
 #ifndef RG_SIM_STATE_H
 #define RG_SIM_STATE_H
 
