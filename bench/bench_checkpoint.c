@@ -111,7 +111,8 @@ int main(int argc, char **argv)
     /* DSMC: 10^5 particles after 2 collisions per particle (a fast list like a running job's) */
     const int64_t nd = 100000, nm = 10000;
     rg_dsmc_system d, d2;
-    if (rg_dsmc_system_alloc(&d, nd, &err) != RG_OK || rg_dsmc_system_alloc(&d2, nd, &err) != RG_OK ||
+    if (rg_dsmc_system_alloc(&d, nd, &err) != RG_OK ||
+        rg_dsmc_system_alloc(&d2, nd, &err) != RG_OK ||
         rg_dsmc_system_init(&d, 0.9, 0.5, 0.4, 1.0, &rng, &err) != RG_OK) {
         printf("!! %s\n", err.message);
         return 1;

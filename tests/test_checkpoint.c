@@ -195,7 +195,8 @@ static int dsmc_same_but_directions(const rg_dsmc_system *a, const rg_dsmc_syste
 
 /* A runs to k (recording on the way), is saved and restored into a fresh B (on path simd_b);
  * both continue to `end`, recording at the same points: every record and the final states must
- * be the same bytes (across the DSMC paths: dsmc_same_but_directions). With `dir`, the state goes through a checkpoint file. */
+ * be the same bytes (across the DSMC paths: dsmc_same_but_directions). With `dir`, the state
+ * goes through a checkpoint file. */
 static void continuation(int md, int64_t n, uint64_t k, uint64_t end, int simd_a, int simd_b,
                          const char *dir)
 {
@@ -491,7 +492,8 @@ static int refuses(const char *path, const char *ver, const char *canon, rg_ckpt
                                        why != RG_CKPT_PARAMS && st == RG_EINVAL
                                  : why == want);
     return CHECK(ok, "%s: refused as %s (got %s, status %d: %s)", what,
-                 rg_ckpt_problem_name(want), rg_ckpt_problem_name(why), (int)st, err.message);
+                 want == RG_CKPT_OK ? "damaged" : rg_ckpt_problem_name(want),
+                 rg_ckpt_problem_name(why), (int)st, err.message);
 }
 
 static char *canonical(const char *text)

@@ -109,17 +109,15 @@ size_t rg_dsmc_state_size(const rg_dsmc_system *sys)
     return w.n;
 }
 
+/* (encode with the signature st_save takes) */
+static void encode_any(const void *sys, st_writer *w)
+{
+    encode(sys, w);
+}
+
 rg_status rg_dsmc_state_save(const rg_dsmc_system *sys, void *buf, size_t size, rg_error *err)
 {
-    size_t need = rg_dsmc_state_size(sys);
-    if (buf == NULL || size < need)
-        return rg_fail(err, RG_EINVAL, "state", "the DSMC state needs %zu bytes, the buffer has %zu",
-                       need, buf ? size : 0);
-    st_writer w = {buf, 0};
-    encode(sys, &w);
-    return w.n == need ? RG_OK
-                       : rg_fail(err, RG_EINTERNAL, "state", "the DSMC state wrote %zu bytes, not %zu",
-                                 w.n, need);
+    return st_save(encode_any, sys, "DSMC", buf, size, err);
 }
 
 static rg_status bad(rg_error *err, const char *what)

@@ -101,17 +101,15 @@ size_t rg_md_state_size(const rg_md_system *sys)
     return w.n;
 }
 
+/* (encode with the signature st_save takes) */
+static void encode_any(const void *sys, st_writer *w)
+{
+    encode(sys, w);
+}
+
 rg_status rg_md_state_save(const rg_md_system *sys, void *buf, size_t size, rg_error *err)
 {
-    size_t need = rg_md_state_size(sys);
-    if (buf == NULL || size < need)
-        return rg_fail(err, RG_EINVAL, "state", "the MD state needs %zu bytes, the buffer has %zu",
-                       need, buf ? size : 0);
-    st_writer w = {buf, 0};
-    encode(sys, &w);
-    return w.n == need ? RG_OK
-                       : rg_fail(err, RG_EINTERNAL, "state", "the MD state wrote %zu bytes, not %zu",
-                                 w.n, need);
+    return st_save(encode_any, sys, "MD", buf, size, err);
 }
 
 static rg_status bad(rg_error *err, const char *what)
@@ -197,7 +195,8 @@ static rg_status check_cells(const rg_md_system *sys, rg_error *err)
         for (int y = 0; y < nc; y++)
             for (int x = 0; x < nc; x++) {
                 int32_t code = (int32_t)(x | y << 10 | z << 20);
-                int32_t j = sys->head[((size_t)z * (size_t)nc + (size_t)y) * (size_t)nc + (size_t)x];
+                size_t h = ((size_t)z * (size_t)nc + (size_t)y) * (size_t)nc + (size_t)x;
+                int32_t j = sys->head[h];
                 if (j < -1 || j >= sys->n)
                     return bad(err, "a cell list head is out of range");
                 for (; j >= 0; j = sys->p[j].next)

@@ -141,6 +141,22 @@ static inline void st_get_bytes(st_reader *r, void *x, size_t n)
     r->p += n, r->left -= n;
 }
 
+/* A save: the size counted by `encode`, then the bytes written by it into buf. */
+static inline rg_status st_save(void (*encode)(const void *, st_writer *), const void *sys,
+                                const char *engine, void *buf, size_t size, rg_error *err)
+{
+    st_writer count = {NULL, 0};
+    encode(sys, &count);
+    if (buf == NULL || size < count.n)
+        return rg_fail(err, RG_EINVAL, "state", "the %s state needs %zu bytes, the buffer has %zu",
+                       engine, count.n, buf ? size : 0);
+    st_writer w = {buf, 0};
+    encode(sys, &w);
+    return w.n == count.n ? RG_OK
+                          : rg_fail(err, RG_EINTERNAL, "state",
+                                    "the %s state wrote %zu bytes, not %zu", engine, w.n, count.n);
+}
+
 /* The tag, the format and n: what every state starts with. */
 
 static inline void st_put_head(st_writer *w, const char tag[4], int64_t n)
