@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "auth.h"
+#include "errors.h"
 
 static const char MAGIC[8] = {'R', 'G', 'C', 'K', 'P', 'T', '\r', '\n'};
 #define HASH_HEX 64 /* the hex digits of a SHA-256 (RG_HASH_HEX without the NUL) */

@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "checkpoint.h"
+#include "errors.h"
 #include "dsmc_internal.h"
 #include "md.h"
 #include "params.h"
