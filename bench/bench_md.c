@@ -11,10 +11,10 @@
  * events popped from the heap, per binary collision), the TC model's share, and the memory per
  * particle: RG_MD_BYTES_PER_PARTICLE (md.h's nominal figure) beside what rg_md_system_alloc
  * really allocates, counted from glibc's mallinfo2 before and after it. The allocation is the
- * arrays of md.c, a·n bytes for the per-particle records plus b·nc³ for the cell-list heads plus
+ * arrays of md_system.c, a·n bytes for the per-particle records plus b·nc³ for the cell-list heads plus
  * c·nb for the event queue's buckets (a power of two ≥ n); a, b and c are fitted (least squares)
  * over allocations at several n and φ, whose cells and buckets per particle differ, so the count
- * follows md.c's layout whatever it is. Timings are
+ * follows the layout of md_system.c whatever it is. Timings are
  * wall clock on a possibly shared machine: every rate is the best of three runs (noise only ever
  * slows a run down).
  *   build/bench_md [collisions_per_particle] [--no-large]

@@ -27,7 +27,7 @@
  * per collision and the momentum drift. N_max of every stationary run is 3 × the GS relaxation
  * period of the state (rg_gs_relaxation_periods), so the document's window (from 2 × GS N_r) is
  * stationary — except the MD at (0.9, −0.78), which stops earlier (see the comment above
- * peak(): md.c does not remove the mean velocity that rounding leaves), said in the output. */
+ * peak(): the MD does not remove the mean velocity that rounding leaves), said in the output. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -438,7 +438,7 @@ static void z_row(const char *label, const json_t *A, const json_t *B)
     printf("\n");
 }
 
-/* md_nmax caps the MD runs (INFINITY: none). It was needed while md.c kept the centre-of-mass
+/* md_nmax caps the MD runs (INFINITY: none). It was needed while the MD kept the centre-of-mass
  * velocity that rounding leaves: it grew as 1/√T_t against the thermal speed and overtook it near
  * N ≈ 400 at (0.9, −0.78). The maintenance now removes it (as the DSMC's does), so no run is
  * capped; with a cap the MD runs average from ln(100) τ_slowest (the slowest GS mode decayed to

@@ -11,7 +11,7 @@
  * change of key order or formatting shows too (rewrite both when a document is meant to grow).
  * A job runs with its own "threads" (2 when it has none); consecutive jobs that differ only in
  * "threads" must give the same document byte for byte (less params.threads). One MD job runs
- * long enough for its velocities to be rescaled by a power of two (T_t below 2^-40, md.c).
+ * long enough for its velocities to be rescaled by a power of two (T_t below 2^-40, md_system.c).
  *
  *   build/test_golden --write   rewrites the stored copies (only when numbers are meant to change,
  *                               saying why in the commit). */
@@ -110,7 +110,7 @@ static void same_as_previous(const json_t *doc, int n, char **prev_key, char **p
     *prev_key = key, *prev_text = text;
 }
 
-/* 1 when an MD document's ln T_t went below ln 2^-40, where md.c rescales the velocities. */
+/* 1 when an MD document's ln T_t went below ln 2^-40, where md_system.c rescales the velocities. */
 static int passed_rescaling(const json_t *doc)
 {
     const char *kind = json_string_value(json_object_get(doc, "kind"));
