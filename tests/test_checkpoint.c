@@ -544,7 +544,7 @@ static void test_file(const char *dir)
           "read back: the pieces' bytes (%s)", ok ? "ok" : err.message);
     if (ok)
         free(pl);
-    size_t flen;
+    size_t flen = 0;
     unsigned char *file = read_file(path, &flen);
     if (!CHECK(file != NULL, "read the file"))
         goto out2;
