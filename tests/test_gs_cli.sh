@@ -3,8 +3,8 @@
 # a bad job exits 2 with a JSON error naming the field; --curves csv for gnuplot.
 set -u
 B="$1"
-fail=0
-check() { if eval "$2"; then echo "ok   $1"; else echo "FAIL $1"; fail=1; fi; }
+fail=0 checks=0
+check() { checks=$((checks + 1)); if eval "$2"; then echo "ok   $1"; else echo "FAIL $1"; fail=1; fi; }
 
 out=$(echo '{"kind":"theory","alpha":0.9,"beta":0,"kappa":0.4}' | "$B/roughgas" run --local -)
 rc=$?
@@ -28,4 +28,6 @@ check "smooth spheres: a note" '[[ "$out" == *"\"note\":\"smooth spheres"* ]]'
 csv=$("$B/roughgas" run --local --alpha 0.7 --beta -0.575 --samples 20 --curves csv)
 check "csv header" '[[ "$(echo "$csv" | head -1)" == "N,tau,theta,a20,a02,a11,a00_1" ]]'
 check "csv rows" '[ "$(echo "$csv" | wc -l)" -eq 21 ]'
+# A test that checks nothing proves nothing.
+[ "$checks" -gt 0 ] || { echo "FAIL: no check ran"; exit 1; }
 exit $fail
