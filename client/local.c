@@ -168,7 +168,7 @@ int rg_client_run_local(int argc, char **argv)
         json_decref(ps.nonce);
         return RG_EXIT_USAGE;
     }
-    rg_hooks hooks = {show_progress, &ps};
+    rg_hooks hooks = {.progress = show_progress, .ctx = &ps};
     json_t *doc = NULL;
     s = rg_job_run(&p, &hooks, &doc, &err);
     if (ps.tty && ps.last > 0.0)

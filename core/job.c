@@ -37,11 +37,35 @@ static int budget_progress(void *ctx, double fraction)
     return rg_hooks_progress(b->outer, fraction);
 }
 
+/* The caller's checkpoint hooks, through the budget's context. */
+static int budget_checkpoint_due(void *ctx)
+{
+    const rg_hooks *o = ((budget *)ctx)->outer;
+    return rg_hooks_checkpoint_due(o);
+}
+
+static int budget_checkpoint(void *ctx, const void *state, size_t len)
+{
+    const rg_hooks *o = ((budget *)ctx)->outer;
+    return o->checkpoint(o->ctx, state, len);
+}
+
+static void budget_resume_refused(void *ctx, const char *why)
+{
+    rg_hooks_resume_refused(((budget *)ctx)->outer, why);
+}
+
 rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg_error *err)
 {
     *doc = NULL;
     budget b = {hooks, monotonic_seconds() + p->max_seconds, 0};
-    rg_hooks bounded = {budget_progress, &b};
+    rg_hooks bounded = {.progress = budget_progress, .ctx = &b};
+    if (hooks != NULL) {
+        bounded.checkpoint_due = budget_checkpoint_due;
+        bounded.checkpoint = hooks->checkpoint ? budget_checkpoint : NULL;
+        bounded.resume = hooks->resume, bounded.resume_len = hooks->resume_len;
+        bounded.resume_refused = budget_resume_refused;
+    }
     if (p->max_seconds > 0.0)
         hooks = &bounded;
     json_t *d = json_object();

@@ -286,7 +286,7 @@ static void test_cancel(void)
     rg_dsmc_config c = config(0.9, 0.0, 20000, 2, N, 10); /* ~4e8 collisions: never finishes */
     c.threads = 2;
     hook_state h = {pthread_self(), 0, 0, 2, 0};
-    rg_hooks hooks = {hook, &h};
+    rg_hooks hooks = {.progress = hook, .ctx = &h};
     rg_dsmc_result res;
     rg_error err;
     rg_error_clear(&err);

@@ -345,7 +345,7 @@ int main(void)
     /* One long grid interval (N = 0 to 1e8, nearly smooth spheres) is still cancellable. */
     {
         int calls = 0;
-        rg_hooks h = {cancel_now, &calls};
+        rg_hooks h = {.progress = cancel_now, .ctx = &calls};
         double Nl[2] = {0.0, 1e8};
         rg_gs_state cl[2];
         CHECK(rg_gs_evolve(w, 0.9, -0.9999, 0.4, 1.0, NULL, 0.0, Nl, 2, cl, NULL, &h, 0, 1,

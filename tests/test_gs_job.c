@@ -117,7 +117,7 @@ int main(void)
     json_t *doc;
     rg_error err;
     prog pg = {0, 1 << 30, 0.0, 1};
-    rg_hooks hooks = {on_progress, &pg};
+    rg_hooks hooks = {.progress = on_progress, .ctx = &pg};
     rg_status s = run("{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"kappa\":0.4,\"samples\":64}",
                       &hooks, &doc, &err);
     if (CHECK(s == RG_OK && doc, "job: %s", err.message)) {
@@ -258,7 +258,7 @@ int main(void)
     /* Cancellation: the job stops at the first progress call that asks it to, with no doc. */
     for (int at = 1; at <= 3; at++) {
         prog pc = {0, at, 0.0, 1};
-        rg_hooks hc = {on_progress, &pc};
+        rg_hooks hc = {.progress = on_progress, .ctx = &pc};
         s = run("{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":-0.9,\"samples\":400}", &hc, &doc,
                 &err);
         CHECK(s == RG_ECANCELLED && doc == NULL && pc.calls == at,

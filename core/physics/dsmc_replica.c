@@ -2,6 +2,7 @@
 #include <math.h>
 
 #include "dsmc_internal.h"
+#include "sim_state.h"
 
 
 static rg_status dsmc_alloc(void *sys, const rg_dsmc_config *cfg, rg_error *err)
@@ -77,6 +78,27 @@ static const char *dsmc_why(const void *sys)
     return "the velocities stopped being finite";
 }
 
+static size_t dsmc_state_size(const void *sys)
+{
+    return rg_dsmc_state_size(sys);
+}
+
+static rg_status dsmc_save(const void *sys, void *buf, size_t size, rg_error *err)
+{
+    return rg_dsmc_state_save(sys, buf, size, err);
+}
+
+/* The system keeps its path and its cancel flag across a restore (sim_state.h): it watches the
+ * run's, as an initialised one does. */
+static rg_status dsmc_restore(void *p, const rg_dsmc_config *cfg, const void *buf, size_t size,
+                             const int *cancel, rg_error *err)
+{
+    (void)cfg;
+    rg_dsmc_system *sys = p;
+    sys->cancel = cancel;
+    return rg_dsmc_state_restore(sys, buf, size, err);
+}
+
 const rg_replica_ops rg_dsmc_replicas = {
     .system_size = sizeof(rg_dsmc_system),
     .alloc = dsmc_alloc,
@@ -90,4 +112,7 @@ const rg_replica_ops rg_dsmc_replicas = {
     .max_mean_rel = dsmc_max_mean_rel,
     .broken = dsmc_broken,
     .why = dsmc_why,
+    .state_size = dsmc_state_size,
+    .save = dsmc_save,
+    .restore = dsmc_restore,
 };

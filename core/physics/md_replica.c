@@ -3,6 +3,7 @@
 #include <math.h>
 
 #include "md.h"
+#include "sim_state.h"
 
 
 static rg_status md_alloc(void *sys, const rg_dsmc_config *cfg, rg_error *err)
@@ -81,6 +82,27 @@ static const char *md_why(const void *sys)
                : "the velocities stopped being finite, or nothing was left to collide";
 }
 
+static size_t md_state_size(const void *sys)
+{
+    return rg_md_state_size(sys);
+}
+
+static rg_status md_save(const void *sys, void *buf, size_t size, rg_error *err)
+{
+    return rg_md_state_save(sys, buf, size, err);
+}
+
+/* The system keeps its path and its cancel flag across a restore (sim_state.h): it watches the
+ * run's, as an initialised one does. */
+static rg_status md_restore(void *p, const rg_dsmc_config *cfg, const void *buf, size_t size,
+                             const int *cancel, rg_error *err)
+{
+    (void)cfg;
+    rg_md_system *sys = p;
+    sys->cancel = cancel;
+    return rg_md_state_restore(sys, buf, size, err);
+}
+
 const rg_replica_ops rg_md_replicas = {
     .system_size = sizeof(rg_md_system),
     .alloc = md_alloc,
@@ -95,4 +117,7 @@ const rg_replica_ops rg_md_replicas = {
     .max_mean_rel = md_max_mean_rel,
     .broken = md_broken,
     .why = md_why,
+    .state_size = md_state_size,
+    .save = md_save,
+    .restore = md_restore,
 };

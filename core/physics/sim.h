@@ -33,6 +33,14 @@ enum {
 /* A run of R replicas. */
 struct rg_replica_ops;
 typedef struct rg_replica_ops rg_replica_ops;
+struct rg_dsmc_result;
+
+/* What a precision run's decision after a batch knows besides the replicas so far. */
+typedef struct {
+    int batches;     /* batches completed (this one included) */
+    double seconds;  /* wall time of this call of rg_dsmc_run so far */
+    double rate;     /* binary collisions per second in this call so far (0: none yet) */
+} rg_batch_info;
 
 typedef struct {
     double alpha, beta, kappa, theta0;
@@ -50,10 +58,18 @@ typedef struct {
     int portable;          /* 1: the scalar path even where AVX-512 runs (same numbers) */
     const rg_replica_ops *ops; /* what a replica is (an engine row's); NULL: DSMC */
     double packing_fraction; /* MD only */
+    /* Batches (precision jobs; NULL: one batch of `replicas`). After every batch `more` gets
+     * the replicas so far and returns how many the run should have in all: more than now runs
+     * another batch (at most max_replicas), else the run ends. It must depend on the result
+     * only (and on info->seconds for a wall-time budget), so the numbers stay reproducible. */
+    int (*more)(void *ctx, const struct rg_dsmc_result *res, const rg_batch_info *info);
+    void *more_ctx;
+    int max_replicas;
 } rg_dsmc_config;
 
-typedef struct {
+typedef struct rg_dsmc_result {
     int samples, replicas;
+    int batches;               /* batches run (1 without cfg->more) */
     double *q;                 /* q[(r * samples + k) * RG_DSMC_NQ + quantity] */
     uint64_t *hist_c, *hist_w; /* per replica: [r * (bins + 1) + i], bins+1 = overflow */
     int hist_c_bins, hist_w_bins;
@@ -69,6 +85,9 @@ typedef struct {
 /* Runs the replicas (cfg->ops: DSMC when NULL). hooks->progress is called only from the
  * calling thread, every ~0.1 s;
  * a nonzero return stops all replicas within a few milliseconds and gives RG_ECANCELLED.
+ * Checkpoints and resume (hooks.h) work for engines whose ops have the state pair; the state's
+ * format is sim_checkpoint.c's (RG_RUN_STATE_FORMAT), independent of the thread count, and a
+ * resumed run gives the same bits as an uninterrupted one.
  * On success *res owns its arrays (rg_dsmc_result_free). */
 rg_status rg_dsmc_run(const rg_dsmc_config *cfg, const rg_hooks *hooks, rg_dsmc_result *res,
                       rg_error *err);
@@ -111,6 +130,13 @@ struct rg_replica_ops {
     double (*max_mean_rel)(const void *sys);
     int (*broken)(const void *sys);
     const char *(*why)(const void *sys); /* what broke */
+    /* The exact state for checkpoints (core/physics/sim_state.h; NULL: the engine has none,
+     * and its runs neither take checkpoints nor resume): its size now, the save, and a restore
+     * into a system alloc'd for cfg that then watches *cancel like an initialised one. */
+    size_t (*state_size)(const void *sys);
+    rg_status (*save)(const void *sys, void *buf, size_t size, rg_error *err);
+    rg_status (*restore)(void *sys, const rg_dsmc_config *cfg, const void *buf, size_t size,
+                         const int *cancel, rg_error *err);
 };
 
 /* The moments into their slots of q; T_t, T_r and their logarithms in absolute units (the
