@@ -11,7 +11,8 @@
 #endif
 
 /* The parameters every kind takes (defaults: N_max, grid points), and those of every simulation
- * (particles, replicas; seed 1, threads 0 = one per core, the window chosen automatically). */
+ * (particles, replicas; seed 1, threads 0 = one per core, the window chosen automatically; no
+ * precision fields). */
 #define RG_EVERY_KIND(collisions, samples)                                                         \
     {"kind", 0, RG_CAP_NONE}, {"alpha", 0, RG_CAP_NONE}, {"beta", 0, RG_CAP_NONE},                \
         {"kappa", 0.4, RG_CAP_NONE}, {"theta0", 1.0, RG_CAP_NONE},                                 \
@@ -19,7 +20,8 @@
         {"spacing", RG_SPACING_LOG, RG_CAP_NONE}, {"max_seconds", 0.0, RG_CAP_NONE}
 #define RG_EVERY_SIMULATION(particles, replicas)                                                   \
     {"particles", particles, RG_CAP_NONE}, {"replicas", replicas, RG_CAP_NONE},                    \
-        {"seed", 1, RG_CAP_NONE}, {"threads", 0, RG_CAP_NONE}, {"average_from", -1.0, RG_CAP_NONE}
+        {"seed", 1, RG_CAP_NONE}, {"threads", 0, RG_CAP_NONE}, {"average_from", -1.0, RG_CAP_NONE}, \
+        {"target_se", 0, RG_CAP_NONE}, {"resolve", 0, RG_CAP_NONE}, {"max_replicas", 0, RG_CAP_NONE}
 
 static const rg_engine_param theory_params[] = {
     RG_EVERY_KIND(1000.0, 200),

@@ -4,6 +4,7 @@
 #include "dsmc.h"
 #include "engine.h"
 #include "md.h"
+#include "quantity.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -68,7 +69,18 @@ static const rg_param_info params[] = {
     /* Bounds a run, not its numbers: not in the key, nor in the document. */
     {"max_seconds", RG_PT_REAL, RG_PC_DOUBLE, P(max_seconds), 0, 0.0, INFINITY, 1,
      RG_CAP_SECONDS, RG_EINVAL, 0, 0, "wall-time budget of the run, s"},
+    /* Precision: in the key and the document only when given, so plain jobs keep theirs. */
+    {"target_se", RG_PT_SE_OBJECT, RG_PC_TARGETS, P(target_se), 0, 0.0, INFINITY, 1,
+     RG_CAP_NONE, RG_OK, 2, 2,
+     "absolute standard errors asked of stationary values, {\"a02\": 0.01, …}: replicas are "
+     "added in batches of `replicas` until they are reached"},
+    {"resolve", RG_PT_NAMES, RG_PC_RESOLVE, P(resolve), 0, 0, 0, 0, RG_CAP_NONE, RG_OK, 2, 2,
+     "[\"N_r\"]: replicas are added until no relaxation period is noise-limited"},
+    {"max_replicas", RG_PT_INT, RG_PC_INT, P(max_replicas), 0, 1, 1e9, 0, RG_CAP_REPLICAS,
+     RG_ETOOBIG, 2, 2, "the cap on replicas of a precision job (default: the server's cap)"},
 };
+
+_Static_assert((int)RG_PARAMS_NQ == (int)RG_NQUANTITIES, "rg_params.target_se has a slot per quantity");
 
 #define NPARAMS ((int)(sizeof params / sizeof params[0]))
 
@@ -111,6 +123,13 @@ static double get_value(const rg_params *p, const rg_param_info *d)
     case RG_PC_UINT64: return (double)*(const uint64_t *)at;
     case RG_PC_SPACING: return *(const rg_spacing *)at;
     case RG_PC_KIND: return *(const rg_kind *)at;
+    case RG_PC_TARGETS: {
+        int n = 0; /* how many targets: nonzero when given */
+        for (int q = 0; q < RG_NQUANTITIES; q++)
+            n += p->target_se[q] > 0;
+        return n;
+    }
+    case RG_PC_RESOLVE: return p->resolve;
     }
     return NAN;
 }
@@ -125,7 +144,62 @@ static void set_value(rg_params *p, const rg_param_info *d, double x, int64_t i)
     case RG_PC_UINT64: *(uint64_t *)at = (uint64_t)i; break;
     case RG_PC_SPACING: *(rg_spacing *)at = (rg_spacing)i; break;
     case RG_PC_KIND: *(rg_kind *)at = (rg_kind)i; break;
+    case RG_PC_TARGETS: break; /* (read by read_targets; zero when absent) */
+    case RG_PC_RESOLVE: *(int *)at = (int)i; break;
     }
+}
+
+/* Whether a row is in the key / the document of p (2: only when given). */
+static int shown(const rg_params *p, const rg_param_info *d, int flag)
+{
+    return flag == 1 || (flag == 2 && get_value(p, d) != 0);
+}
+
+/* target_se: {"<stationary quantity the kind gives>": positive finite number, …}. */
+static rg_status read_targets(const rg_param_info *d, const json_t *v, rg_kind kind,
+                              rg_params *p, rg_error *err)
+{
+    char field[64];
+    if (!json_is_object(v) || json_object_size(v) == 0)
+        return rg_fail(err, RG_EINVAL, d->name,
+                       "%s must be an object of stationary quantities and standard errors, "
+                       "{\"a02\": 0.01}", d->name);
+    const char *key;
+    const json_t *x;
+    json_object_foreach((json_t *)v, key, x) {
+        snprintf(field, sizeof field, "%s.%.40s", d->name, key);
+        int q = rg_quantity_from_name(key);
+        if (q < 0 || !(rg_quantities[q].flags & (RG_QF_STATE | RG_QF_MOMENT)) ||
+            !rg_engine_gives(rg_engine_of(kind), (rg_quantity)q)) {
+            char list[160];
+            rg_quantity_list(RG_QF_STATE, list, sizeof list);
+            return rg_fail(err, RG_EINVAL, field,
+                           "%s: \"%s\" is no stationary quantity of a %s job (%s, or a moment)",
+                           d->name, key, rg_kind_name(kind), list);
+        }
+        double t = json_is_number(x) ? json_number_value(x) : NAN;
+        if (!(t > 0.0 && isfinite(t)))
+            return rg_fail(err, RG_EINVAL, field, "%s must be a positive number", field);
+        p->target_se[q] = t;
+    }
+    return RG_OK;
+}
+
+/* resolve: a non-empty array of "N_r". */
+static rg_status read_resolve(const rg_param_info *d, const json_t *v, rg_params *p,
+                              rg_error *err)
+{
+    if (!json_is_array(v) || json_array_size(v) == 0)
+        return rg_fail(err, RG_EINVAL, d->name, "%s must be a list of what to resolve, [\"N_r\"]",
+                       d->name);
+    size_t i;
+    const json_t *x;
+    json_array_foreach(v, i, x) {
+        if (!json_is_string(x) || strcmp(json_string_value(x), "N_r") != 0)
+            return rg_fail(err, RG_EINVAL, d->name, "%s knows only \"N_r\"", d->name);
+        p->resolve |= RG_RESOLVE_N_R;
+    }
+    return RG_OK;
 }
 
 /* The cap a row's rg_limits member sets for a kind (INFINITY: none): the engine's own cap of
@@ -175,6 +249,10 @@ static rg_status read_param(const rg_param_info *d, const json_t *v, rg_kind kin
                             const rg_limits *lim, rg_params *p, rg_error *err)
 {
     const char *key = d->name;
+    if (d->type == RG_PT_SE_OBJECT)
+        return read_targets(d, v, kind, p, err);
+    if (d->type == RG_PT_NAMES)
+        return read_resolve(d, v, p, err);
     if (d->type == RG_PT_CHOICE) {
         const char *s = json_string_value(v);
         if (d->ctype == RG_PC_SPACING) {
@@ -245,6 +323,9 @@ double rg_params_memory_bytes(const rg_params *p)
     /* The particles of the replicas running at once (at most all of them) and every
      * replica's samples, kept until the replicas are combined. */
     double per = e->bytes_per_particle;
+    if (rg_params_precision(p)) /* (a batch at once, every replica's samples) */
+        return (double)p->replicas * (double)p->particles * per +
+               (double)p->max_replicas * (double)p->samples * RG_DSMC_BYTES_PER_SAMPLE;
     return (double)p->replicas *
            ((double)p->particles * per + (double)p->samples * RG_DSMC_BYTES_PER_SAMPLE);
 }
@@ -303,6 +384,15 @@ rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_param
 
     /* Rules across fields, for the simulations. */
     if (rg_engine_of(p.kind)->replicas != NULL) {
+        if (rg_params_precision(&p) && p.max_replicas == 0)
+            p.max_replicas = lim->max_replicas;
+        if (p.max_replicas != 0 && !rg_params_precision(&p))
+            return rg_fail(err, RG_EINVAL, "max_replicas",
+                           "max_replicas caps a precision job: give target_se or resolve too");
+        if (p.max_replicas != 0 && p.max_replicas < p.replicas)
+            return rg_fail(err, RG_EINVAL, "max_replicas",
+                           "max_replicas must be at least replicas (the first batch), %d",
+                           p.replicas);
         /* The particles of the replicas running at once (at most all of them) and every
          * replica's samples, kept until the replicas are combined. */
         double mem = rg_params_memory_bytes(&p);
@@ -311,7 +401,8 @@ rg_status rg_params_from_json(const json_t *body, const rg_limits *lim, rg_param
                            "particles x replicas (and samples) need %.3g GiB, over the cap of "
                            "%.3g GiB",
                            mem / 1073741824.0, lim->max_memory_bytes / 1073741824.0);
-        double work = (double)p.particles * (double)p.replicas * p.collisions;
+        double work = (double)p.particles *
+                      (double)(p.max_replicas ? p.max_replicas : p.replicas) * p.collisions;
         if (work > lim->max_work)
             return rg_fail(err, RG_ETOOBIG, "collisions",
                            "particles x replicas x collisions = %.3g binary collisions, over the "
@@ -351,6 +442,17 @@ static json_t *value_json(const rg_params *p, const rg_param_info *d)
     case RG_PC_UINT64: return json_integer((json_int_t)p->seed);
     case RG_PC_DOUBLE:
         return d->type == RG_PT_REAL_OR_AUTO && x < 0.0 ? json_string("auto") : json_real(x);
+    case RG_PC_TARGETS: {
+        json_t *o = json_object();
+        for (int q = 0; q < RG_NQUANTITIES && o; q++)
+            if (p->target_se[q] > 0 &&
+                json_object_set_new(o, rg_quantity_name((rg_quantity)q), json_real(p->target_se[q]))) {
+                json_decref(o);
+                o = NULL;
+            }
+        return o;
+    }
+    case RG_PC_RESOLVE: return json_pack("[s]", "N_r");
     }
     return json_null();
 }
@@ -361,7 +463,7 @@ json_t *rg_params_to_json(const rg_params *p)
     if (o == NULL)
         return NULL;
     for (int i = 0; i < NPARAMS; i++)
-        if (params[i].in_doc && rg_param_accepts(&params[i], p->kind) &&
+        if (shown(p, &params[i], params[i].in_doc) && rg_param_accepts(&params[i], p->kind) &&
             json_object_set_new(o, params[i].name, value_json(p, &params[i]))) {
             json_decref(o);
             return NULL;
@@ -376,6 +478,31 @@ void rg_format_double(double x, char *buf, size_t size)
         if (strtod(buf, NULL) == x)
             break;
     }
+}
+
+/* target_se's canonical text: its names sorted, each value in its shortest round-trip form. */
+static void canonical_targets(const rg_params *p, char *buf, size_t size)
+{
+    int idx[RG_NQUANTITIES], n = 0;
+    for (int q = 0; q < RG_NQUANTITIES; q++)
+        if (p->target_se[q] > 0) {
+            int k = n++;
+            while (k > 0 && strcmp(rg_quantity_name((rg_quantity)idx[k - 1]),
+                                   rg_quantity_name((rg_quantity)q)) > 0) {
+                idx[k] = idx[k - 1];
+                k--;
+            }
+            idx[k] = q;
+        }
+    size_t len = (size_t)snprintf(buf, size, "{");
+    for (int k = 0; k < n && len < size; k++) {
+        char v[32];
+        rg_format_double(p->target_se[idx[k]], v, sizeof v);
+        len += (size_t)snprintf(buf + len, size - len, "%s\"%s\":%s", k ? "," : "",
+                                rg_quantity_name((rg_quantity)idx[k]), v);
+    }
+    if (len < size)
+        snprintf(buf + len, size - len, "}");
 }
 
 /* The canonical text of a row's value: shortest round-trip reals, integers, quoted strings. */
@@ -396,15 +523,26 @@ static void canonical_value(const rg_params *p, const rg_param_info *d, char *bu
         else
             rg_format_double(x, buf, size);
         return;
+    case RG_PC_TARGETS: canonical_targets(p, buf, size); return;
+    case RG_PC_RESOLVE: snprintf(buf, size, "[\"N_r\"]"); return;
     }
 }
 
-char *rg_params_canonical(const rg_params *p)
+/* The rows that say how much to run, not what: left out of the physics key. */
+static int sizes_only(const rg_param_info *d)
+{
+    return d->offset == P(replicas) || d->offset == P(target_se) || d->offset == P(resolve) ||
+           d->offset == P(max_replicas);
+}
+
+/* The canonical form, without the sizes when `physics`. */
+static char *canonical(const rg_params *p, int physics)
 {
     /* The key rows of the kind, in sorted order of their names. */
     int idx[NPARAMS], n = 0;
     for (int i = 0; i < NPARAMS; i++)
-        if (params[i].in_key && rg_param_accepts(&params[i], p->kind)) {
+        if (shown(p, &params[i], params[i].in_key) && rg_param_accepts(&params[i], p->kind) &&
+            !(physics && sizes_only(&params[i]))) {
             int k = n++;
             while (k > 0 && strcmp(params[idx[k - 1]].name, params[i].name) > 0) {
                 idx[k] = idx[k - 1];
@@ -418,7 +556,7 @@ char *rg_params_canonical(const rg_params *p)
         return NULL;
     buf[0] = '{';
     for (int k = 0; k < n; k++) {
-        char val[48];
+        char val[512];
         canonical_value(p, &params[idx[k]], val, sizeof val);
         int w = snprintf(buf + len, size - len, "%s\"%s\":%s", k ? "," : "", params[idx[k]].name,
                          val);
@@ -435,6 +573,59 @@ char *rg_params_canonical(const rg_params *p)
     buf[len++] = '}';
     buf[len] = '\0';
     return buf;
+}
+
+char *rg_params_canonical(const rg_params *p)
+{
+    return canonical(p, 0);
+}
+
+char *rg_params_physics_key(const rg_params *p)
+{
+    return canonical(p, 1);
+}
+
+int rg_params_precision(const rg_params *p)
+{
+    for (int q = 0; q < RG_NQUANTITIES; q++)
+        if (p->target_se[q] > 0)
+            return 1;
+    return p->resolve != 0;
+}
+
+/* The stationary se of quantity q in a document (the state's or the moments'), NaN if none. */
+static double doc_se(const json_t *doc, rg_quantity q)
+{
+    const json_t *se = json_object_get(doc, "stationary_se");
+    const json_t *x = json_object_get(se, rg_quantity_name(q));
+    if (x == NULL)
+        x = json_object_get(json_object_get(json_object_get(doc, "moments"), "stationary_se"),
+                            rg_quantity_name(q));
+    return json_is_number(x) ? json_number_value(x) : NAN;
+}
+
+int rg_precision_met(const rg_params *request, const json_t *doc)
+{
+    if (!json_is_object(doc))
+        return 0;
+    int targets = 0;
+    for (int q = 0; q < RG_NQUANTITIES; q++)
+        if (request->target_se[q] > 0) {
+            targets = 1;
+            if (!(doc_se(doc, (rg_quantity)q) <= request->target_se[q]))
+                return 0;
+        }
+    if (request->resolve & RG_RESOLVE_N_R) {
+        const json_t *lim = json_object_get(json_object_get(doc, "relaxation"), "noise_limited");
+        if (!json_is_array(lim) || json_array_size(lim) != 0)
+            return 0;
+    }
+    if (targets || request->resolve)
+        return 1;
+    const json_t *pr = json_object_get(json_object_get(doc, "precision"), "replicas");
+    if (pr == NULL)
+        pr = json_object_get(json_object_get(doc, "params"), "replicas");
+    return json_is_integer(pr) && json_integer_value(pr) >= request->replicas;
 }
 
 void rg_grid_fill(const rg_params *p, double *N)

@@ -12,7 +12,16 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "quantity_map.h"
 #include "rg_error.h"
+
+/* The quantities of the table (quantity.h's RG_NQUANTITIES, which includes this header). */
+#define RG_PQ_COUNT(id, name, symbol, meaning, flags, slot) +1
+enum { RG_PARAMS_NQ = 0 RG_QUANTITY_MAP(RG_PQ_COUNT) };
+#undef RG_PQ_COUNT
+
+/* What a precision job resolves (the bits of rg_params.resolve). */
+#define RG_RESOLVE_N_R 1
 
 /* The kinds, one per row of the engine table (engine.c). RG_EXTRA_KIND: one more, for a test
  * build with an extra engine row (tests/test_toy_engine.c). */
@@ -45,6 +54,13 @@ typedef struct {
     double packing_fraction; /* MD only: φ = nπσ³/(6L³) of the periodic box */
     /* Every kind; like threads, not in the cache key (it bounds a run, not its numbers). */
     double max_seconds;  /* wall-time budget of a run; 0 = the caller's default (none locally) */
+    /* Precision (simulations; all zero: a plain job of `replicas`). With a target or resolve,
+     * `replicas` is the first batch and the batch quantum (docs/DESIGN.md, "Precision and
+     * checkpoints"); in the key and the document only when given. */
+    double target_se[RG_PARAMS_NQ]; /* absolute se asked of a stationary value (0: none),
+                                     * indexed by rg_quantity */
+    int resolve;                    /* RG_RESOLVE_N_R: until nothing is noise-limited */
+    int max_replicas;               /* the cap on replicas (the limits' when not given) */
 } rg_params;
 
 /* Caps that refuse absurd jobs. The server may change them; rg_limits_default gives the
@@ -70,9 +86,15 @@ void rg_limits_default(rg_limits *lim);
 /* The parameter table (params.c): one row per field a job may carry, read by validation, the
  * normalized document, the canonical form (the cache key) and the documentation. Which kinds
  * take a field, and its default for each, are in the engines' rows (engine.c). */
-typedef enum { RG_PT_REAL, RG_PT_INT, RG_PT_CHOICE, RG_PT_REAL_OR_AUTO } rg_param_type;
 typedef enum {
-    RG_PC_DOUBLE, RG_PC_INT, RG_PC_INT64, RG_PC_UINT64, RG_PC_SPACING, RG_PC_KIND
+    RG_PT_REAL, RG_PT_INT, RG_PT_CHOICE, RG_PT_REAL_OR_AUTO,
+    RG_PT_SE_OBJECT, /* {"<stationary quantity>": positive number, …} */
+    RG_PT_NAMES      /* ["N_r"]: what to resolve */
+} rg_param_type;
+typedef enum {
+    RG_PC_DOUBLE, RG_PC_INT, RG_PC_INT64, RG_PC_UINT64, RG_PC_SPACING, RG_PC_KIND,
+    RG_PC_TARGETS, /* double[RG_PARAMS_NQ] */
+    RG_PC_RESOLVE  /* int, RG_RESOLVE_* bits */
 } rg_param_ctype; /* how the value is stored in rg_params */
 typedef enum {
     RG_CAP_NONE, RG_CAP_COLLISIONS, RG_CAP_THEORY_COLLISIONS, RG_CAP_SAMPLES, RG_CAP_PARTICLES,
@@ -89,8 +111,10 @@ typedef struct {
     int open_lo;
     rg_param_cap cap;     /* a cap from rg_limits … */
     rg_status over;       /* … refused with this code (RG_ETOOBIG for sizes) */
-    int in_key;           /* part of the canonical form, the cache key */
-    int in_doc;           /* shown in the normalized parameters of documents */
+    int in_key;           /* part of the canonical form, the cache key (2: only when given, a
+                           * nonzero value: the precision fields, so jobs without them keep
+                           * their keys) */
+    int in_doc;           /* shown in the normalized parameters of documents (2: when given) */
     const char *meaning;
 } rg_param_info;
 
@@ -123,6 +147,20 @@ json_t *rg_params_to_json(const rg_params *p);
 /* The canonical form: compact JSON, keys sorted, floats in their shortest round-trip form,
  * `threads` and `max_seconds` left out. Parsing it back gives bit-identical parameters. malloc'd; NULL on OOM. */
 char *rg_params_canonical(const rg_params *p);
+
+/* The canonical form without replicas, target_se, resolve and max_replicas: jobs with the
+ * same physics key share their first replicas bit for bit (replica r depends on the seed, r and
+ * the physics only). malloc'd; NULL on OOM. */
+char *rg_params_physics_key(const rg_params *p);
+
+/* 1 for a precision job: one with a target_se or a resolve. */
+int rg_params_precision(const rg_params *p);
+
+/* 1 when `doc`, a stored document of the same physics (rg_params_physics_key), meets the
+ * request: every target_se reached (the document's stationary se at most the target), nothing
+ * noise-limited when the request resolves N_r, and, when the request has neither, at least
+ * the request's replicas. 0 otherwise (also for a document without these parts). */
+int rg_precision_met(const rg_params *request, const json_t *doc);
 
 /* "theory", "dsmc", "md"; rg_kind_from_name returns -1 for an unknown name (engine.c's table). */
 const char *rg_kind_name(rg_kind kind);

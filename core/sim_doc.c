@@ -160,6 +160,7 @@ typedef struct {
     rg_quantity quantity_of[RG_NQUANTITIES];
     int nq;
     double *m, *se;
+    const char *stopped; /* a precision job's stop reason (precision_more) */
 } sim_doc;
 
 /* The averaging window, fixed before the run so the histograms can be summed on the fly. */
@@ -192,6 +193,31 @@ static void choose_window(sim_doc *d)
     }
 }
 
+/* rg_gs_is_smooth: β = −1, where θ grows without bound unless α = 1 (no stationary θ). */
+static int theta_unbounded(const rg_params *p)
+{
+    return rg_gs_is_smooth(p->beta) && p->alpha < 1.0;
+}
+
+/* How noisy the replica-mean curve of slot q is against the 5 % band: the mean se over the
+ * window / |X_s| (the curve is left in d->m, d->se). */
+static double relative_noise(sim_doc *d, const rg_dsmc_result *res, int q, double xs)
+{
+    rg_dsmc_curve(res, q, d->m, d->se);
+    double ns = 0;
+    int cnt = 0;
+    for (int k = 0; k < d->S; k++)
+        if (d->N[k] >= d->from && isfinite(d->se[k]))
+            ns += d->se[k], cnt++;
+    return cnt ? ns / cnt / fabs(xs) : NAN;
+}
+
+/* A curve whose noise is not well inside the 5 % band cannot give its N_r: noise-limited. */
+static int too_noisy(double rel)
+{
+    return !(rel < RG_RELAX_TOL / 3);
+}
+
 /* "stationary", "stationary_se", "average_window" and "relaxation"; the moments' stationary
  * values, errors and N_r into mom_st, mom_se, mom_nr. Returns nonzero when out of memory. */
 static int add_stationary(sim_doc *d, json_t *doc, json_t *mom_st, json_t *mom_se,
@@ -204,8 +230,7 @@ static int add_stationary(sim_doc *d, json_t *doc, json_t *mom_st, json_t *mom_s
     bad |= !stat || !stat_se || !nr || !noise || !gsnr;
     double nr_max = -INFINITY, nr_rel = -INFINITY;
     int points = 0, nr_unbounded = 0, rel_unbounded = 0;
-    /* rg_gs_is_smooth: β = −1, where θ grows without bound unless α = 1. */
-    int theta_grows = rg_gs_is_smooth(d->p->beta) && d->p->alpha < 1.0;
+    int theta_grows = theta_unbounded(d->p);
     json_t *limited = json_array();
     bad |= limited == NULL;
     for (int i = 0; i < d->nq && !bad; i++) {
@@ -213,15 +238,8 @@ static int add_stationary(sim_doc *d, json_t *doc, json_t *mom_st, json_t *mom_s
         const char *name = rg_quantity_name(d->quantity_of[i]);
         double xs, xse;
         points = rg_dsmc_time_average(&d->res, N, q, d->from, &xs, &xse);
-        rg_dsmc_curve(&d->res, q, d->m, d->se);
+        double rel = relative_noise(d, &d->res, q, xs);
         double t = rg_relaxation_period(N, d->m, S, xs, RG_RELAX_TOL);
-        /* How noisy the curve is against the 5 % band: mean se over the window / |X_s|. */
-        double ns = 0;
-        int cnt = 0;
-        for (int k = 0; k < S; k++)
-            if (N[k] >= d->from && isfinite(d->se[k]))
-                ns += d->se[k], cnt++;
-        double rel = cnt ? ns / cnt / fabs(xs) : NAN;
         if (d->quantity_of[i] == RG_Q_THETA && theta_grows) {
             /* Smooth spheres: T_r stays while T_t cools, so θ has no stationary value and its
              * window average would mean nothing. */
@@ -238,9 +256,7 @@ static int add_stationary(sim_doc *d, json_t *doc, json_t *mom_st, json_t *mom_s
                 nr_unbounded = 1;
             else if (isfinite(t) && t > nr_max)
                 nr_max = t;
-            /* A curve whose noise is not well inside the 5 % band cannot give its N_r. */
-            int noisy = !(rel < RG_RELAX_TOL / 3);
-            if (noisy)
+            if (too_noisy(rel))
                 bad |= json_array_append_new(limited, json_string(name));
             else if (isinf(t))
                 rel_unbounded = 1;
@@ -346,11 +362,10 @@ static int add_histograms(sim_doc *d, json_t *doc)
     return bad | json_object_set_new(doc, "histograms", hist);
 }
 
-/* The document's parts after the run, in the document's order. */
-static int add_results(sim_doc *d, json_t *doc)
+/* The quantities with a stationary value: the state's five (stationary, N_r), then the
+ * engine's moments (moments.stationary, curves). */
+static void list_quantities(sim_doc *d)
 {
-    const rg_dsmc_result *res = &d->res;
-    /* The state's five (stationary, N_r), then the moments (moments.stationary, curves). */
     d->nq = 0;
     for (int q = 0; q < RG_NQUANTITIES; q++)
         if (rg_quantities[q].flags & RG_QF_STATE)
@@ -358,6 +373,86 @@ static int add_results(sim_doc *d, json_t *doc)
     for (int q = 0; q < RG_NQUANTITIES; q++)
         if ((rg_quantities[q].flags & RG_QF_MOMENT) && rg_engine_gives(d->e, (rg_quantity)q))
             d->quantity_of[d->nq++] = (rg_quantity)q;
+}
+
+/* A precision job's decision after a batch (sim.h's `more`): the replicas needed for every
+ * target and, with resolve, for the relative noise of every state quantity to drop below a
+ * third of the band, from se ∝ 1/√R; rounded up to a multiple of the first batch, at least one
+ * batch more, at most max_replicas. The current count (stop) when met, at the cap, or when the
+ * next batch would overrun max_seconds at this run's pace (the one decision that depends on
+ * timing). */
+static int precision_more(void *ctx, const rg_dsmc_result *res, const rg_batch_info *info)
+{
+    sim_doc *d = ctx;
+    const rg_params *p = d->p;
+    int R = res->replicas, R0 = p->replicas, met = 1;
+    double need = R;
+    for (int i = 0; i < d->nq; i++) {
+        rg_quantity qu = d->quantity_of[i];
+        double xs, xse, t = p->target_se[qu];
+        rg_dsmc_time_average(res, d->N, slot(qu), d->from, &xs, &xse);
+        if (t > 0 && !(xse <= t)) {
+            met = 0;
+            need = fmax(need, isfinite(xse) ? R * (xse / t) * (xse / t) : R + R0);
+        }
+        if ((p->resolve & RG_RESOLVE_N_R) && i < RG_NSTATE &&
+            !(qu == RG_Q_THETA && theta_unbounded(p))) {
+            double rel = relative_noise(d, res, slot(qu), xs), lim = RG_RELAX_TOL / 3;
+            if (too_noisy(rel)) {
+                met = 0;
+                need = fmax(need, isfinite(rel) ? R * (rel / lim) * (rel / lim) : R + R0);
+            }
+        }
+    }
+    d->stopped = met ? "target_met" : R >= p->max_replicas ? "max_replicas" : NULL;
+    if (d->stopped)
+        return R;
+    need = fmin(need, p->max_replicas);
+    int want = (int)ceil(need / R0) * R0;
+    want = want < R + R0 ? R + R0 : want;
+    want = want > p->max_replicas ? p->max_replicas : want;
+    /* the next batch at this run's pace (with a margin: overrunning fails the whole job) */
+    double work = (double)llround(d->Nmax * (double)p->particles) * (want - R);
+    if (p->max_seconds > 0 && info->rate > 0 &&
+        info->seconds + 1.25 * work / info->rate > p->max_seconds) {
+        d->stopped = "max_seconds";
+        return R;
+    }
+    return want;
+}
+
+/* "precision": what was asked, what was reached, the replicas and batches it took, and why it
+ * stopped (after the document's other parts, whose values it repeats). */
+static int add_precision(sim_doc *d, json_t *doc)
+{
+    const rg_params *p = d->p;
+    json_t *asked = json_object(), *reached = json_object();
+    int bad = !asked || !reached;
+    const json_t *se = json_object_get(doc, "stationary_se");
+    const json_t *mse = json_object_get(json_object_get(doc, "moments"), "stationary_se");
+    for (int i = 0; i < d->nq && !bad; i++) {
+        rg_quantity q = d->quantity_of[i];
+        const char *name = rg_quantity_name(q);
+        if (!(p->target_se[q] > 0))
+            continue;
+        const json_t *x = json_object_get(i < RG_NSTATE ? se : mse, name);
+        bad |= json_object_set_new(asked, name, json_real(p->target_se[q]));
+        bad |= json_object_set_new(reached, name, x ? json_deep_copy(x) : json_null());
+    }
+    json_t *lim = json_deep_copy(json_object_get(json_object_get(doc, "relaxation"),
+                                                 "noise_limited"));
+    json_t *resolve = p->resolve & RG_RESOLVE_N_R ? json_pack("[s]", "N_r") : json_array();
+    json_t *o = json_pack("{s:o,s:o,s:o,s:o,s:i,s:i,s:s}", "target_se", asked, "resolve",
+                          resolve, "reached_se", reached, "noise_limited",
+                          lim ? lim : json_array(), "replicas", d->res.replicas, "batches",
+                          d->res.batches, "stopped", d->stopped ? d->stopped : "max_replicas");
+    return bad | (o == NULL) | json_object_set_new(doc, "precision", o);
+}
+
+/* The document's parts after the run, in the document's order. */
+static int add_results(sim_doc *d, json_t *doc)
+{
+    const rg_dsmc_result *res = &d->res;
     json_t *mom_st = json_object(), *mom_se = json_object(), *mom_nr = json_object();
     int bad = !mom_st || !mom_se || !mom_nr;
     bad = bad || add_stationary(d, doc, mom_st, mom_se, mom_nr);
@@ -377,6 +472,8 @@ static int add_results(sim_doc *d, json_t *doc)
     bad |= json_object_set_new(doc, "collisions_per_second", rg_json_number(cps));
     bad |= json_object_set_new(doc, "threads_used", json_integer(res->threads_used));
     bad |= json_object_set_new(doc, "momentum_drift", rg_json_number(res->max_mean_rel));
+    if (!bad && rg_params_precision(d->p))
+        bad |= add_precision(d, doc);
     return bad;
 }
 
@@ -402,6 +499,7 @@ rg_status rg_simulation_fill(const rg_params *p, const rg_hooks *hooks, json_t *
     rg_grid_fill(p, N);
     d.N = N, d.Nmax = N[d.S - 1];
     choose_window(&d);
+    list_quantities(&d);
 
     rg_dsmc_config cfg;
     memset(&cfg, 0, sizeof cfg);
@@ -409,8 +507,11 @@ rg_status rg_simulation_fill(const rg_params *p, const rg_hooks *hooks, json_t *
     cfg.particles = p->particles, cfg.replicas = d.R, cfg.seed = p->seed, cfg.threads = p->threads;
     cfg.N = N, cfg.samples = d.S, cfg.hist_from = d.from;
     cfg.ops = e->replicas, cfg.packing_fraction = p->packing_fraction;
+    if (rg_params_precision(p))
+        cfg.more = precision_more, cfg.more_ctx = &d, cfg.max_replicas = p->max_replicas;
     rg_status s = rg_dsmc_run(&cfg, hooks, &d.res, err);
     if (s == RG_OK) {
+        d.R = d.res.replicas;
         if (add_results(&d, doc))
             s = rg_fail(err, RG_ENOMEM, "", "out of memory building the %s document",
                         rg_kind_name(p->kind));
