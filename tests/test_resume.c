@@ -5,6 +5,7 @@
  * whatever the saving run had. Damaged, truncated and foreign states are refused
  * (resume_refused) and the run still gives the right document. */
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -126,8 +127,9 @@ static void resume_job(const char *name, const char *job, const double *at, int 
     unsigned char *bad = malloc(n0);
     if (!CHECK(bad != NULL, "out of memory"))
         goto out;
-    const char *what[4] = {"a flipped byte", "a truncated state", "random bytes", "another job"};
-    for (int c = 0; c < 4; c++) {
+    const char *what[5] = {"a flipped byte", "a truncated state", "random bytes", "another job",
+                           "a state whose collisions do not add up (checksum recomputed)"};
+    for (int c = 0; c < 5; c++) {
         size_t n = n0;
         memcpy(bad, s0, n0);
         if (c == 0)
@@ -137,6 +139,16 @@ static void resume_job(const char *name, const char *job, const double *at, int 
         else if (c == 2)
             for (size_t i = 0; i < n; i++)
                 bad[i] = (unsigned char)(i * 2654435761u >> 13);
+        else if (c == 4) {
+            /* the collisions done (core/physics/sim_checkpoint.c's format: after the tag, the
+             * format, 20 job words and three u32) one more, and a checksum that fits */
+            bad[4 + 4 + 20 * 8 + 3 * 4] += 1;
+            uint64_t h = 1469598103934665603ULL;
+            for (size_t i = 0; i < n - 8; i++)
+                h = (h ^ bad[i]) * 1099511628211ULL;
+            for (int i = 0; i < 8; i++)
+                bad[n - 8 + i] = (unsigned char)(h >> (8 * i));
+        }
         watch f = {.at = NULL}, r = {.at = NULL};
         const void *state = bad;
         if (c == 3) { /* a state of the same shape from another seed */

@@ -111,8 +111,8 @@ int rg_dsmc_time_average(const rg_dsmc_result *res, const double *N, int q, doub
 
 /* What a replica of an engine does, for the shared runner (sim_run.c): an engine's row
  * (core/engine.c) points at one of these (dsmc_replica.c, md_replica.c). Rows are written with
- * designated initializers, so an operation added here (a state save/restore pair for
- * checkpoints, say) leaves every engine that lacks it at NULL without an edit. */
+ * designated initializers, so an operation added here leaves every engine that lacks it at
+ * NULL without an edit. */
 struct rg_replica_ops {
     size_t system_size; /* bytes of the engine's system struct (one per worker thread) */
     rg_status (*alloc)(void *sys, const rg_dsmc_config *cfg, rg_error *err);
