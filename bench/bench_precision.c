@@ -94,8 +94,10 @@ int main(int argc, char **argv)
     double plain = timed(job, NULL), with = timed(job, &t);
     printf("# checkpoints: %s\n", job);
     printf("without: %.3f s; every %g s: %.3f s (%+.1f %%), %d taken, %zu bytes each = %.1f "
-           "bytes per particle of the %d replicas\n",
+           "bytes per particle of one replica (%.1f per particle of the %d replicas; the "
+           "replicas in flight carry their state, those done their records)\n",
            plain, every, with, 100 * (with / plain - 1), t.taken, t.bytes,
-           (double)t.bytes / ((double)n * 100 * first), first);
+           (double)t.bytes / ((double)n * 100), (double)t.bytes / ((double)n * 100 * first),
+           first);
     return 0;
 }

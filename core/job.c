@@ -78,6 +78,12 @@ rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg
         return rg_fail(err, RG_ENOMEM, "", "out of memory building the result document");
     }
     const rg_engine *e = rg_engine_of(p->kind);
+    if (hooks && hooks->resume && (e == NULL || e->replicas == NULL)) {
+        char why[96]; /* (only the shared runner of the simulations resumes) */
+        snprintf(why, sizeof why, "a %s job takes no checkpoints: it starts afresh",
+                 rg_kind_name(p->kind));
+        rg_hooks_resume_refused(hooks, why);
+    }
     rg_status s = e ? e->fill(p, hooks, d, err)
                     : rg_fail(err, RG_EINVAL, "kind", "no engine for kind %d", (int)p->kind);
     if (s == RG_ECANCELLED && b.expired)

@@ -80,7 +80,8 @@ static const rg_param_info params[] = {
      RG_ETOOBIG, 2, 2, "the cap on replicas of a precision job (default: the server's cap)"},
 };
 
-_Static_assert((int)RG_PARAMS_NQ == (int)RG_NQUANTITIES, "rg_params.target_se has a slot per quantity");
+_Static_assert((int)RG_PARAMS_NQ == (int)RG_NQUANTITIES,
+               "rg_params.target_se has a slot per quantity");
 
 #define NPARAMS ((int)(sizeof params / sizeof params[0]))
 
@@ -445,8 +446,8 @@ static json_t *value_json(const rg_params *p, const rg_param_info *d)
     case RG_PC_TARGETS: {
         json_t *o = json_object();
         for (int q = 0; q < RG_NQUANTITIES && o; q++)
-            if (p->target_se[q] > 0 &&
-                json_object_set_new(o, rg_quantity_name((rg_quantity)q), json_real(p->target_se[q]))) {
+            if (p->target_se[q] > 0 && json_object_set_new(o, rg_quantity_name((rg_quantity)q),
+                                                           json_real(p->target_se[q]))) {
                 json_decref(o);
                 o = NULL;
             }

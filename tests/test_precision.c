@@ -122,7 +122,8 @@ static void targets(void)
     char *a = pd ? rg_json_dump(json_object_get(pd, "curves")) : NULL;
     char *b = rg_json_dump(json_object_get(doc, "curves"));
     CHECK(a && b && strcmp(a, b) == 0, "a plain job of %d replicas gives the same curves", R);
-    CHECK(pd && json_equal(json_object_get(pd, "stationary_se"), json_object_get(doc, "stationary_se")),
+    CHECK(pd && json_equal(json_object_get(pd, "stationary_se"),
+                           json_object_get(doc, "stationary_se")),
           "… and the same stationary se");
     /* rg_precision_met against this document. */
     rg_params q;
@@ -130,8 +131,10 @@ static void targets(void)
         CHECK(rg_precision_met(&q, doc) == 1, "the job's own document meets it");
     q.target_se[2] = a02 / 2; /* (a02) */
     CHECK(rg_precision_met(&q, doc) == 0, "a smaller target is not met");
-    if (parse("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"replicas\":2,\"resolve\":[\"N_r\"]}", &q))
-        CHECK(rg_precision_met(&q, doc) == 0, "resolve is not met while something is noise-limited");
+    if (parse("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"replicas\":2,"
+              "\"resolve\":[\"N_r\"]}", &q))
+        CHECK(rg_precision_met(&q, doc) == 0,
+              "resolve is not met while something is noise-limited");
     if (parse("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"replicas\":2}", &q))
         CHECK(rg_precision_met(&q, doc) == 1, "a plain request of fewer replicas is met");
     q.replicas = R + 1;
@@ -218,7 +221,8 @@ static void refused(void)
         rg_params p;
         rg_error err;
         rg_status s = rg_params_from_text(job, strlen(job), NULL, &p, &err);
-        CHECK(s != RG_OK && strcmp(err.field, bad[i].field) == 0, "%s refused naming %s (got %s: %s)",
+        CHECK(s != RG_OK && strcmp(err.field, bad[i].field) == 0,
+              "%s refused naming %s (got %s: %s)",
               bad[i].job, bad[i].field, s == RG_OK ? "accepted" : err.field, err.message);
     }
     rg_params p;
@@ -239,14 +243,17 @@ static void keys(void)
         !parse("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"replicas\":2,\"resolve\":[\"N_r\"],"
                "\"max_replicas\":32}", &c))
         return;
-    char *ka = rg_params_canonical(&a), *kb = rg_params_canonical(&b), *kc = rg_params_canonical(&c);
+    char *ka = rg_params_canonical(&a), *kb = rg_params_canonical(&b);
+    char *kc = rg_params_canonical(&c);
     char *pa = rg_params_physics_key(&a), *pb = rg_params_physics_key(&b);
     char *pc = rg_params_physics_key(&c);
-    CHECK(ka && strcmp(ka, "{\"alpha\":0.9,\"average_from\":\"auto\",\"beta\":0,\"collisions\":1e+02,"
+    CHECK(ka && strcmp(ka, "{\"alpha\":0.9,\"average_from\":\"auto\",\"beta\":0,"
+                           "\"collisions\":1e+02,"
                            "\"kappa\":0.4,\"kind\":\"dsmc\",\"particles\":100000,\"replicas\":4,"
                            "\"samples\":100,\"seed\":1,\"spacing\":\"log\",\"theta0\":1}") == 0,
           "a plain job's key is as before: %s", ka);
-    CHECK(kb && strstr(kb, "\"max_replicas\":256,") && strstr(kb, "\"target_se\":{\"a02\":0.01,\"a20\":0.5}"),
+    CHECK(kb && strstr(kb, "\"max_replicas\":256,") &&
+              strstr(kb, "\"target_se\":{\"a02\":0.01,\"a20\":0.5}"),
           "target_se and the default max_replicas are in the key: %s", kb);
     CHECK(kc && strstr(kc, "\"resolve\":[\"N_r\"]") && strstr(kc, "\"max_replicas\":32"),
           "resolve is in the key: %s", kc);

@@ -189,5 +189,11 @@ int main(void)
                at, 5,
                "{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0,\"particles\":400,\"replicas\":3,"
                "\"collisions\":40,\"samples\":10,\"packing_fraction\":0.02,\"seed\":6}");
+    /* A theory job keeps no state: a resume is refused and the job runs afresh. */
+    watch th = {.at = NULL};
+    char *got = run("{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"samples\":10}", 1, &th,
+                    "RGRN", 4);
+    CHECK(got && th.refused == 1, "a theory job refuses a resume state (%d)", th.refused);
+    free(got);
     return rg_test_done();
 }

@@ -91,7 +91,7 @@ static rg_status dsmc_save(const void *sys, void *buf, size_t size, rg_error *er
 /* The system keeps its path and its cancel flag across a restore (sim_state.h): it watches the
  * run's, as an initialised one does. */
 static rg_status dsmc_restore(void *p, const rg_dsmc_config *cfg, const void *buf, size_t size,
-                             const int *cancel, rg_error *err)
+                              const int *cancel, rg_error *err)
 {
     (void)cfg;
     rg_dsmc_system *sys = p;

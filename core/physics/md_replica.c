@@ -95,7 +95,7 @@ static rg_status md_save(const void *sys, void *buf, size_t size, rg_error *err)
 /* The system keeps its path and its cancel flag across a restore (sim_state.h): it watches the
  * run's, as an initialised one does. */
 static rg_status md_restore(void *p, const rg_dsmc_config *cfg, const void *buf, size_t size,
-                             const int *cancel, rg_error *err)
+                            const int *cancel, rg_error *err)
 {
     (void)cfg;
     rg_md_system *sys = p;

@@ -244,11 +244,12 @@ static rg_status load(run_state *st, const void *buf, size_t len, void *scratch,
     const rg_dsmc_config *cfg = st->cfg;
     uint32_t R = st_get_u32(&rd), batches = st_get_u32(&rd), next = st_get_u32(&rd);
     uint64_t progress = st_get_u64(&rd), cand = st_get_u64(&rd), tc = st_get_u64(&rd);
-    double mm = st_get_f64(&rd), f0 = st_get_f64(&rd), d0 = st_get_f64(&rd), total = st_get_f64(&rd);
+    double mm = st_get_f64(&rd), f0 = st_get_f64(&rd), d0 = st_get_f64(&rd);
+    double total = st_get_f64(&rd);
+    uint32_t most = (uint32_t)(cfg->more ? cfg->max_replicas : cfg->replicas);
     if (rd.bad)
         return refuse(err, "the state is truncated", -1);
-    if (R < (uint32_t)cfg->replicas || R > (uint32_t)(cfg->more ? cfg->max_replicas : cfg->replicas) ||
-        next > R || batches > R)
+    if (R < (uint32_t)cfg->replicas || R > most || next > R || batches > R)
         return refuse(err, "its replica counts do not fit the job", -1);
     if (!(mm >= 0 && f0 >= 0 && f0 <= 1 && d0 >= 0 && total >= d0 && isfinite(total)))
         return refuse(err, "its counters are out of range", -1);

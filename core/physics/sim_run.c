@@ -3,7 +3,10 @@
  * recorded quantities at every grid point, progress and cancellation through the hooks. Results
  * do not depend on the thread count: replica r's numbers depend on (seed, r, parameters) only.
  * What a replica is (a DSMC system, an event-driven MD system, …) comes from the engine's
- * rg_replica_ops, so every simulation engine shares this runner and the statistics. */
+ * rg_replica_ops, so every simulation engine shares this runner and the statistics.
+ * Checkpoints pause every worker at a consistent point and hand the run's state
+ * (sim_checkpoint.c) to the caller; a precision job's batches run one after the other, each
+ * decided from the replicas done (docs/DESIGN.md, "Precision and checkpoints"). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
