@@ -99,12 +99,26 @@ static void free_states(watch *w)
 }
 
 /* Runs `job` uninterrupted, then with checkpoints at `at`, then resumes every state. */
-static void resume_job(const char *name, const char *job, const double *at, int nat,
-                       const char *foreign_job)
+/* Runs the job of `fmt` (its collisions, then its seed) uninterrupted, then with checkpoints
+ * at `at`, then resumes every state. A machine fast enough to finish before two checkpoints
+ * (the runner polls every 0.1 s) gets the job 4 times longer, up to 64 times. */
+static void resume_job(const char *name, const char *fmt, int collisions, int seed,
+                       const double *at, int nat)
 {
-    char *want = run(job, 2, NULL, NULL, 0);
-    watch w = {.at = at, .nat = nat};
-    char *with = run(job, 2, &w, NULL, 0);
+    char job[512], foreign_job[512];
+    char *want = NULL, *with = NULL;
+    watch w;
+    for (int c = collisions;; c *= 4) {
+        snprintf(job, sizeof job, fmt, c, seed);
+        snprintf(foreign_job, sizeof foreign_job, fmt, c, seed + 1);
+        want = run(job, 2, NULL, NULL, 0);
+        w = (watch){.at = at, .nat = nat};
+        with = run(job, 2, &w, NULL, 0);
+        if (!want || !with || w.nstates >= 2 || c >= 64 * collisions)
+            break;
+        free(want), free(with);
+        free_states(&w);
+    }
     if (!want || !with)
         goto out;
     CHECK(strcmp(want, with) == 0, "%s: taking checkpoints changed the document", name);
@@ -179,16 +193,12 @@ int main(void)
     static const double at[] = {0.0, 0.2, 0.45, 0.7, 0.9};
     resume_job("dsmc",
                "{\"kind\":\"dsmc\",\"alpha\":0.8,\"beta\":-0.5,\"particles\":4000,\"replicas\":3,"
-               "\"collisions\":150,\"samples\":14,\"seed\":21}",
-               at, 5,
-               "{\"kind\":\"dsmc\",\"alpha\":0.8,\"beta\":-0.5,\"particles\":4000,\"replicas\":3,"
-               "\"collisions\":150,\"samples\":14,\"seed\":22}");
+               "\"collisions\":%d,\"samples\":14,\"seed\":%d}",
+               150, 21, at, 5);
     resume_job("md",
                "{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0,\"particles\":400,\"replicas\":3,"
-               "\"collisions\":40,\"samples\":10,\"packing_fraction\":0.02,\"seed\":5}",
-               at, 5,
-               "{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0,\"particles\":400,\"replicas\":3,"
-               "\"collisions\":40,\"samples\":10,\"packing_fraction\":0.02,\"seed\":6}");
+               "\"collisions\":%d,\"samples\":10,\"packing_fraction\":0.02,\"seed\":%d}",
+               40, 5, at, 5);
     /* A theory job keeps no state: a resume is refused and the job runs afresh. */
     watch th = {.at = NULL};
     char *got = run("{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"samples\":10}", 1, &th,
