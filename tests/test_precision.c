@@ -144,21 +144,28 @@ static void targets(void)
     json_decref(pd), json_decref(doc), json_decref(doc1);
 }
 
-/* A checkpoint taken in a later batch resumes to the same bytes. */
+/* A checkpoint taken in a later batch resumes to the same bytes (a machine that finishes the
+ * job before the runner's 0.1 s poll sees it past 60 % gets it with 4 times the particles, up
+ * to 64 times). */
 static void resume_in_batch(void)
 {
-    char *want = NULL, *got = NULL;
-    json_t *d0 = run(TARGET_JOB, 2, NULL, &want);
-    watch w = {.due_after = 60};
-    json_decref(run(TARGET_JOB, 2, &w, NULL));
-    if (!CHECK(w.state != NULL, "a checkpoint was taken in the precision job")) {
-        json_decref(d0), free(want);
-        return;
+    char job[512], *want = NULL, *got = NULL;
+    watch w = {.state = NULL};
+    for (int n = 2000; n <= 128000 && w.state == NULL; n *= 4) {
+        snprintf(job, sizeof job, "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":%d,"
+                 "\"replicas\":2,\"collisions\":20,\"samples\":12,\"seed\":3,"
+                 "\"target_se\":{\"a20\":%g,\"a02\":%g}}", n, 0.004 * sqrt(2000.0 / n),
+                 0.01 * sqrt(2000.0 / n));
+        w = (watch){.due_after = 60};
+        json_decref(run(job, 2, &w, NULL));
     }
+    if (!CHECK(w.state != NULL, "a checkpoint was taken in the precision job"))
+        return;
+    json_t *d0 = run(job, 2, NULL, &want);
     watch r = {.state = w.state, .len = w.len, .due_after = 200};
-    json_t *d1 = run(TARGET_JOB, 1, &r, &got);
+    json_t *d1 = run(job, 1, &r, &got);
     CHECK(r.refused == 0 && want && got && strcmp(want, got) == 0,
-          "a precision job resumed at progress ≥ 0.6 with 1 thread gives the same bytes");
+          "a precision job resumed at progress >= 0.6 with 1 thread gives the same bytes");
     json_decref(d0), json_decref(d1);
     free(want), free(got), free(w.state);
 }
