@@ -54,7 +54,7 @@ rg_require_module(JANSSON jansson 2.13 "job and result documents" libjansson-dev
 rg_require_module(SQLITE sqlite3 3.35 "the store uses RETURNING" libsqlite3-dev)
 rg_require_module(MHD libmicrohttpd 0.9.71 "the HTTP API of roughgasd" libmicrohttpd-dev)
 rg_require_module(CURL libcurl 7.68 "the HTTP client in roughgas" libcurl4-openssl-dev)
-rg_require_module(GNUTLS gnutls 3.6 "token hashes and random tokens of roughgasd" libgnutls28-dev)
+rg_require_module(GNUTLS gnutls 3.6 "token hashes, random tokens, the checkpoints' checksum" libgnutls28-dev)
 find_package(Threads REQUIRED)
 include(GNUInstallDirs)
 
@@ -72,7 +72,8 @@ set_source_files_properties(${CMAKE_SOURCE_DIR}/core/physics/md.c PROPERTIES
 file(GLOB RG_CORE_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/*.c)
 add_library(rgcore STATIC ${RG_CORE_SRC})
 target_include_directories(rgcore PUBLIC ${CMAKE_SOURCE_DIR}/core)
-target_link_libraries(rgcore PUBLIC rgphysics PkgConfig::JANSSON)
+# (GnuTLS: the SHA-256 of the checkpoint file, core/checkpoint.c)
+target_link_libraries(rgcore PUBLIC rgphysics PkgConfig::JANSSON PkgConfig::GNUTLS)
 target_compile_definitions(rgcore PUBLIC RG_VERSION="${PROJECT_VERSION}")
 
 # schema/: every NNN_*.sql file, in order, embedded as C strings (migration NNN sets user_version NNN).
@@ -134,9 +135,6 @@ foreach(src ${RG_BENCH_SRC})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE rgcore PkgConfig::CURL PkgConfig::SQLITE)
-  if(name STREQUAL "bench_checkpoint" AND TARGET rgserver)
-    target_link_libraries(${name} PRIVATE rgserver) # (the checkpoint file)
-  endif()
 endforeach()
 
 # tests/: each tests/test_*.c is one ctest; it gets the two binaries' paths as arguments.
@@ -222,7 +220,7 @@ file(GLOB RG_TEST_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.c)
 list(FILTER RG_TEST_SRC EXCLUDE REGEX ".*/tests/test_toy_engine\\.c$")
 add_library(rgcore_toy STATIC EXCLUDE_FROM_ALL ${RG_CORE_SRC} ${CMAKE_SOURCE_DIR}/tests/toy_engine.c)
 target_include_directories(rgcore_toy PUBLIC ${CMAKE_SOURCE_DIR}/core ${CMAKE_SOURCE_DIR}/tests)
-target_link_libraries(rgcore_toy PUBLIC rgphysics PkgConfig::JANSSON)
+target_link_libraries(rgcore_toy PUBLIC rgphysics PkgConfig::JANSSON PkgConfig::GNUTLS)
 target_compile_definitions(rgcore_toy PUBLIC RG_VERSION="${PROJECT_VERSION}"
                            RG_EXTRA_KIND=RG_KIND_TOY RG_EXTRA_ENGINE_H="toy_engine.h")
 add_executable(test_toy_engine ${CMAKE_SOURCE_DIR}/tests/test_toy_engine.c ${CMAKE_SOURCE_DIR}/tests/testlib.c)

@@ -1,6 +1,6 @@
 /* bench_checkpoint.c — what a checkpoint costs: the bytes per particle of a DSMC and an MD
  * replica's state (core/physics/sim_state.h), and the time to save a 10^5-particle DSMC and a
- * 10^4-sphere MD state into a buffer, to write it as a checkpoint file (server/checkpoint.h:
+ * 10^4-sphere MD state into a buffer, to write it as a checkpoint file (core/checkpoint.h:
  * SHA-256, write, fsync, rename, fsync of the directory), and to read, verify and restore it;
  * with the share of a --checkpoint-seconds interval (default 300 s) that a save and a write
  * take per replica. Best of five (noise only ever slows a run down). Prints one JSON object.

@@ -1,5 +1,5 @@
 /* test_checkpoint.c — a replica's exact state (core/physics/sim_state.h) and the checkpoint file
- * (server/checkpoint.h).
+ * (core/checkpoint.h).
  *
  * A system run to k collisions, saved, restored into a fresh system and continued gives every
  * later measured quantity, and in the end the whole state, bit for bit as the uninterrupted
@@ -18,7 +18,6 @@
 #include <unistd.h>
 
 #include "checkpoint.h"
-#include "errors.h"
 #include "dsmc_internal.h"
 #include "md.h"
 #include "params.h"
@@ -531,9 +530,9 @@ static void test_file(const char *dir)
     rg_ckpt_problem why;
     void *pl;
     size_t len;
-    CHECK(rg_checkpoint_read(path, ver, c1, &pl, &len, &why, &err) == RG_ENOTFOUND &&
-              why == RG_CKPT_ABSENT && pl == NULL,
-          "no file: RG_ENOTFOUND, absent");
+    CHECK(rg_checkpoint_read(path, ver, c1, &pl, &len, &why, &err) == RG_OK &&
+              why == RG_CKPT_ABSENT && pl == NULL && len == 0,
+          "no file: RG_OK, absent, no payload");
     /* written twice (the second replaces the first), read back whole */
     CHECK(rg_checkpoint_write(path, ver, c2, pieces, 1, &err) == RG_OK, "write: %s", err.message);
     CHECK(rg_checkpoint_write(path, ver, c1, pieces, 3, &err) == RG_OK, "write: %s", err.message);

@@ -3,7 +3,7 @@
  * A state is everything that influences the system's future: after
  *   save(A) → restore into a freshly allocated B,
  * collisions, maintenance passes and measurements of B give the same bits as those of A. Only
- * buffers here (no I/O: the checkpoint file is server/checkpoint.h). Pointers are never written;
+ * buffers here (no I/O: the checkpoint file is core/checkpoint.h). Pointers are never written;
  * the caller's choices of a system are kept by a restore: the cancel flag, and for DSMC the path
  * (sys->simd: both paths compute the same bits, so a state saved on one continues on the other).
  *

@@ -10,11 +10,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "auth.h"
-#include "errors.h"
+#include <gnutls/crypto.h>
 
 static const char MAGIC[8] = {'R', 'G', 'C', 'K', 'P', 'T', '\r', '\n'};
-#define HASH_HEX 64 /* the hex digits of a SHA-256 (RG_HASH_HEX without the NUL) */
+#define HASH_HEX 64 /* the hex digits of a SHA-256 */
 /* magic, format, version length; then the version, the params hash and the payload length */
 #define FIXED_HEAD (8 + 4 + 4)
 
@@ -38,6 +37,23 @@ static uint64_t get_le(const unsigned char *p, int bytes)
     for (int i = 0; i < bytes; i++)
         x |= (uint64_t)p[i] << (8 * i);
     return x;
+}
+
+/* SHA-256 (GnuTLS, as the daemon's token hashes) in hex: begin, add, end; the hex without NUL. */
+static void to_hex(const unsigned char d[32], char out[HASH_HEX])
+{
+    static const char hex[] = "0123456789abcdef";
+    for (int i = 0; i < 32; i++)
+        out[2 * i] = hex[d[i] >> 4], out[2 * i + 1] = hex[d[i] & 15];
+}
+
+static int sha256_hex(const void *data, size_t len, char out[HASH_HEX])
+{
+    unsigned char d[32];
+    if (gnutls_hash_fast(GNUTLS_DIG_SHA256, data, len, d) != 0)
+        return -1;
+    to_hex(d, out);
+    return 0;
 }
 
 static rg_status io_fail(rg_error *err, const char *what, const char *path)
@@ -66,9 +82,8 @@ static size_t make_head(unsigned char *head, const char *version, const char *ca
                         uint64_t payload_len)
 {
     size_t vl = strlen(version);
-    char ph[RG_HASH_HEX];
-    if (vl > RG_CHECKPOINT_VERSION_MAX ||
-        rg_sha256_hex(canonical, strlen(canonical), ph) != RG_OK)
+    char ph[HASH_HEX];
+    if (vl > RG_CHECKPOINT_VERSION_MAX || sha256_hex(canonical, strlen(canonical), ph) != 0)
         return 0;
     memcpy(head, MAGIC, 8);
     put_le(head + 8, RG_CHECKPOINT_FORMAT, 4);
@@ -123,25 +138,28 @@ rg_status rg_checkpoint_write(const char *path, const char *engine_version,
         free(tmp);
         return s;
     }
-    rg_hasher h;
-    char sum[RG_HASH_HEX];
+    gnutls_hash_hd_t h = NULL;
+    char sum[HASH_HEX];
     const char *what = NULL;
-    if (rg_hasher_begin(&h) != RG_OK || rg_hasher_add(&h, head, hl) != RG_OK)
+    if (gnutls_hash_init(&h, GNUTLS_DIG_SHA256) != 0)
+        h = NULL, what = "cannot hash";
+    else if (gnutls_hash(h, head, hl) != 0)
         what = "cannot hash";
     else if (write_all(fd, head, hl) != 0)
         what = "cannot write";
     for (int k = 0; what == NULL && k < npieces; k++) {
         if (pieces[k].len == 0)
             continue;
-        if (rg_hasher_add(&h, pieces[k].data, pieces[k].len) != RG_OK)
+        if (gnutls_hash(h, pieces[k].data, pieces[k].len) != 0)
             what = "cannot hash";
         else if (write_all(fd, pieces[k].data, pieces[k].len) != 0)
             what = "cannot write";
     }
-    if (what == NULL && rg_hasher_end(&h, sum) != RG_OK)
-        what = "cannot hash";
-    else if (what != NULL)
-        rg_hasher_end(&h, sum); /* (frees the hash) */
+    if (h != NULL) { /* (also frees the hash) */
+        unsigned char d[32];
+        gnutls_hash_deinit(h, d);
+        to_hex(d, sum);
+    }
     if (what == NULL && write_all(fd, sum, HASH_HEX) != 0)
         what = "cannot write";
     if (what == NULL && fsync(fd) != 0)
@@ -179,7 +197,8 @@ static rg_status slurp(const char *path, unsigned char **buf, size_t *size, rg_c
         if (errno == ENOENT) {
             if (why)
                 *why = RG_CKPT_ABSENT;
-            return rg_fail(err, RG_ENOTFOUND, "checkpoint", "checkpoint %s: none", path);
+            *buf = NULL, *size = 0;
+            return RG_OK;
         }
         if (why)
             *why = RG_CKPT_IO;
@@ -231,7 +250,7 @@ rg_status rg_checkpoint_read(const char *path, const char *engine_version,
     unsigned char *b = NULL;
     size_t n = 0;
     rg_status s = slurp(path, &b, &n, why, err);
-    if (s != RG_OK)
+    if (s != RG_OK || b == NULL) /* (no file: RG_OK, nothing to resume) */
         return s;
     /* In the order that gives each file its true reason: the lengths first (a truncated file
      * also fails its checksum), then the checksum (which covers the version and the parameters'
@@ -256,9 +275,9 @@ rg_status rg_checkpoint_read(const char *path, const char *engine_version,
     else if (n - hl - HASH_HEX > pl)
         p = RG_CKPT_CORRUPT, what = "longer than its header says";
     if (p == RG_CKPT_OK) {
-        char sum[RG_HASH_HEX], ph[RG_HASH_HEX];
-        if (rg_sha256_hex(b, n - HASH_HEX, sum) != RG_OK ||
-            rg_sha256_hex(params_canonical, strlen(params_canonical), ph) != RG_OK) {
+        char sum[HASH_HEX], ph[HASH_HEX];
+        if (sha256_hex(b, n - HASH_HEX, sum) != 0 ||
+            sha256_hex(params_canonical, strlen(params_canonical), ph) != 0) {
             free(b);
             if (why)
                 *why = RG_CKPT_IO;

@@ -9,7 +9,9 @@
  *   length    u64 payload bytes
  *   payload   the caller's bytes (replica states from sim_state.h, the runner's arrays …)
  *   checksum  64 hex digits: SHA-256 of every byte before it
- * The hashes are the store's (auth.h). A write goes to a temporary file in the same directory,
+ * The hashes are SHA-256 (GnuTLS, as the daemon's token hashes). This is the job layer's file
+ * format: the daemon's workers write it into their state directory, `roughgas run --local`
+ * under the Slurm executor into the spool. A write goes to a temporary file in the same directory,
  * is fsync'ed, renamed over the path and the directory fsync'ed: a crash leaves the old
  * checkpoint or the new one, never a mixture. A read refuses, each with its own reason and
  * message, a file that is truncated, corrupt (any byte changed: the checksum), not a checkpoint,
@@ -54,9 +56,10 @@ rg_status rg_checkpoint_write(const char *path, const char *engine_version,
                               int npieces, rg_error *err);
 
 /* Reads the checkpoint at path: on RG_OK *payload (malloc'd, the caller frees it) holds its
- * *len bytes. Otherwise *payload is NULL, *why (when not NULL) says why and err has the log
- * line: RG_ENOTFOUND when there is no file, RG_EINVAL (field "checkpoint") when the file is
- * refused, RG_EINTERNAL / RG_ENOMEM when it cannot be read. */
+ * *len bytes, or is NULL with *why RG_CKPT_ABSENT when there is no file (nothing to resume).
+ * Otherwise *payload is NULL, *why (when not NULL) says why and err has the log line:
+ * RG_EINVAL (field "checkpoint") when the file is refused, RG_EINTERNAL / RG_ENOMEM when it
+ * cannot be read. */
 rg_status rg_checkpoint_read(const char *path, const char *engine_version,
                              const char *params_canonical, void **payload, size_t *len,
                              rg_ckpt_problem *why, rg_error *err);
