@@ -1,20 +1,27 @@
 /* local.c — `roughgas run --local`: the same core call a daemon worker makes, in this process. */
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
+#include "checkpoint.h"
 #include "client.h"
 #include "job.h"
 #include "params.h"
 
-/* An executor that runs this on a compute node (roughgasd --executor slurm) adds two fields to
- * the job that are not parameters: executor_nonce, echoed into what the run writes (its result
- * or its error) so that the daemon knows them for this run's, and executor_progress, a file the
- * progress is written to (temp + rename, at most once a second). */
+/* An executor that runs this on a compute node (roughgasd --executor slurm) adds fields to the
+ * job that are not parameters: executor_nonce, echoed into what the run writes (its result or
+ * its error) so that the daemon knows them for this run's; executor_progress, a file the
+ * progress is written to (temp + rename, at most once a second); executor_checkpoint, the job's
+ * checkpoint file (core/checkpoint.h), resumed from when it is there and saved every
+ * executor_checkpoint_seconds and at SIGTERM (Slurm's preemption and time limit), so that a
+ * task run again continues where the last one saved. */
 #define NONCE_KEY "executor_nonce"
 #define PROGRESS_KEY "executor_progress"
+#define CKPT_KEY "executor_checkpoint"
+#define CKPT_EVERY_KEY "executor_checkpoint_seconds"
 #define PROGRESS_EVERY 1.0
 
 /* {"error":{…}} on stderr, with the run's nonce when it has one. */
@@ -95,7 +102,19 @@ typedef struct {
     const char *file; /* executor_progress, or NULL */
     json_t *nonce;
     double written, t1, f1; /* t1 > 0: the first report with work done (for the daemon's ETA) */
+    int ck_on;              /* executor_checkpoint given */
+    int stop_saved;         /* the save at SIGTERM was made */
+    rg_ckpt_session ck;
 } progress_state;
+
+/* SIGTERM with a checkpoint to write: save, then stop (the run then fails as cancelled). */
+static volatile sig_atomic_t terminated;
+
+static void on_sigterm(int sig)
+{
+    (void)sig;
+    terminated = 1;
+}
 
 /* {"progress","seconds","first":[t1,f1]|null,"executor_nonce"}, seconds since the start. */
 static void write_progress(progress_state *ps, double t, double fraction)
@@ -117,9 +136,65 @@ static void write_progress(progress_state *ps, double t, double fraction)
     json_decref(o);
 }
 
+static int checkpoint_due(void *ctx)
+{
+    progress_state *ps = ctx;
+    if (terminated)
+        return !ps->stop_saved;
+    return rg_ckpt_due(&ps->ck);
+}
+
+static int checkpoint_save(void *ctx, const void *state, size_t len)
+{
+    progress_state *ps = ctx;
+    rg_error err;
+    rg_error_clear(&err);
+    ps->stop_saved = terminated != 0;
+    if (rg_ckpt_save(&ps->ck, state, len, &err) != RG_OK) {
+        fprintf(stderr, "roughgas: checkpoint not saved: %s\n", err.message);
+        return 1;
+    }
+    return 0;
+}
+
+static void checkpoint_refused(void *ctx, const char *why)
+{
+    progress_state *ps = ctx;
+    fprintf(stderr, "roughgas: checkpoint %s refused by the engine (%s): starting from zero\n",
+            ps->ck.path, why);
+    rg_checkpoint_remove(ps->ck.path, NULL);
+}
+
+/* The executor's checkpoint, when it gave one: read (resumed from, or refused and removed)
+ * and the hooks set. */
+static void checkpoint_start(progress_state *ps, const char *path, double every,
+                             const rg_params *p, rg_hooks *hooks)
+{
+    rg_error err;
+    rg_error_clear(&err);
+    ps->ck_on = 1;
+    if (rg_ckpt_begin(&ps->ck, path, p, every, &err) != RG_OK)
+        fprintf(stderr, "roughgas: %s: starting from zero\n", err.message);
+    else if (ps->ck.resume)
+        fprintf(stderr, "roughgas: resuming from the checkpoint %s (%zu bytes)\n", path,
+                ps->ck.resume_len);
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_sigterm;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGTERM, &sa, NULL);
+    hooks->checkpoint_due = checkpoint_due;
+    hooks->checkpoint = checkpoint_save;
+    hooks->resume = ps->ck.resume;
+    hooks->resume_len = ps->ck.resume_len;
+    hooks->resume_refused = checkpoint_refused;
+}
+
 static int show_progress(void *ctx, double fraction)
 {
     progress_state *ps = ctx;
+    if (terminated)
+        return 1;
     double t = rg_client_now();
     if (ps->file)
         write_progress(ps, t, fraction);
@@ -150,14 +225,19 @@ int rg_client_run_local(int argc, char **argv)
     if (body == NULL)
         return RG_EXIT_USAGE;
 
-    progress_state ps = {isatty(STDERR_FILENO), rg_client_now(), 0.0, NULL, NULL, 0.0, 0.0, 0.0};
+    progress_state ps = {.tty = isatty(STDERR_FILENO), .t0 = rg_client_now()};
     const char *pf = json_string_value(json_object_get(body, PROGRESS_KEY));
-    char progress_file[4096];
+    const char *cf = json_string_value(json_object_get(body, CKPT_KEY));
+    char progress_file[4096], ckpt_file[4096];
     snprintf(progress_file, sizeof progress_file, "%s", pf ? pf : "");
+    snprintf(ckpt_file, sizeof ckpt_file, "%s", cf ? cf : "");
+    double ckpt_every = json_number_value(json_object_get(body, CKPT_EVERY_KEY));
     ps.file = progress_file[0] ? progress_file : NULL;
     ps.nonce = json_incref(json_object_get(body, NONCE_KEY));
     json_object_del(body, NONCE_KEY);
     json_object_del(body, PROGRESS_KEY);
+    json_object_del(body, CKPT_KEY);
+    json_object_del(body, CKPT_EVERY_KEY);
     rg_params p;
     rg_error err;
     rg_error_clear(&err);
@@ -168,11 +248,24 @@ int rg_client_run_local(int argc, char **argv)
         json_decref(ps.nonce);
         return RG_EXIT_USAGE;
     }
-    rg_hooks hooks = {show_progress, &ps};
+    rg_hooks hooks = {.progress = show_progress, .ctx = &ps};
+    if (ckpt_file[0] && p.kind != RG_KIND_THEORY)
+        checkpoint_start(&ps, ckpt_file, ckpt_every, &p, &hooks);
     json_t *doc = NULL;
     s = rg_job_run(&p, &hooks, &doc, &err);
+    /* Kept only for a run stopped by SIGTERM: that one is to be resumed. */
+    if (ps.ck_on)
+        rg_ckpt_end(&ps.ck, !(s == RG_ECANCELLED && terminated));
     if (ps.tty && ps.last > 0.0)
         fputs("\r\033[K", stderr);
+    if (s == RG_ECANCELLED && terminated) {
+        /* Not the job's end: no error document, so that the executor runs it again (from the
+         * checkpoint just saved) rather than store it failed. */
+        fprintf(stderr, "roughgas: stopped by SIGTERM%s\n",
+                ps.stop_saved ? ", its checkpoint saved" : "");
+        json_decref(ps.nonce);
+        return 128 + SIGTERM;
+    }
     if (s != RG_OK) {
         print_error_doc(rg_status_name(s), err.message, err.field, ps.nonce);
         json_decref(ps.nonce);

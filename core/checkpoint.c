@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <gnutls/crypto.h>
@@ -315,4 +316,54 @@ rg_status rg_checkpoint_remove(const char *path, rg_error *err)
     if (unlink(path) != 0 && errno != ENOENT)
         return io_fail(err, "cannot remove", path);
     return RG_OK;
+}
+
+static double monotonic_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+rg_status rg_ckpt_begin(rg_ckpt_session *c, const char *path, const rg_params *p, double every,
+                        rg_error *err)
+{
+    memset(c, 0, sizeof *c);
+    snprintf(c->path, sizeof c->path, "%s", path);
+    c->version = rg_engine_version(p->kind);
+    c->every = every > 0.0 ? every : 0.0;
+    c->last = monotonic_now();
+    if ((c->canon = rg_params_canonical(p)) == NULL)
+        return rg_fail(err, RG_ENOMEM, "checkpoint", "checkpoint %s: out of memory", path);
+    rg_ckpt_problem why = RG_CKPT_OK;
+    rg_status s = rg_checkpoint_read(c->path, c->version, c->canon, &c->resume, &c->resume_len,
+                                     &why, err);
+    if (s == RG_EINVAL) /* refused: never resumed, and not looked at again */
+        rg_checkpoint_remove(c->path, NULL);
+    return s;
+}
+
+int rg_ckpt_due(const rg_ckpt_session *c)
+{
+    return c->every > 0.0 && monotonic_now() - c->last >= c->every;
+}
+
+rg_status rg_ckpt_save(rg_ckpt_session *c, const void *state, size_t len, rg_error *err)
+{
+    c->last = monotonic_now();
+    rg_ckpt_piece piece = {state, len};
+    rg_status s = c->canon ? rg_checkpoint_write(c->path, c->version, c->canon, &piece, 1, err)
+                           : rg_fail(err, RG_ENOMEM, "checkpoint", "checkpoint: no parameters");
+    if (s == RG_OK)
+        c->saved_len = len;
+    return s;
+}
+
+void rg_ckpt_end(rg_ckpt_session *c, int remove)
+{
+    if (remove && c->path[0])
+        rg_checkpoint_remove(c->path, NULL);
+    free(c->canon);
+    free(c->resume);
+    c->canon = NULL, c->resume = NULL, c->resume_len = 0;
 }

@@ -22,6 +22,7 @@
 
 #include <stddef.h>
 
+#include "params.h"
 #include "rg_error.h"
 
 #define RG_CHECKPOINT_FORMAT 1
@@ -67,5 +68,34 @@ rg_status rg_checkpoint_read(const char *path, const char *engine_version,
 /* Removes the checkpoint at path (and nothing when there is none): after the job's result is
  * stored, or when a checkpoint was refused. */
 rg_status rg_checkpoint_remove(const char *path, rg_error *err);
+
+/* A running job's checkpoints, what the daemon's workers and `roughgas run --local` share:
+ * the file, the job's engine version and canonical parameters, the interval and the last save.
+ * begin reads what an earlier run of the job left (resume, resume_len: the payload for the
+ * engine's hooks); due says the interval has passed since the start or the last save; save
+ * writes the engine's state; end frees and, with remove set, deletes the file. */
+typedef struct {
+    char path[4096];
+    const char *version;
+    char *canon;       /* rg_params_canonical of the job (owned) */
+    double every;      /* seconds between saves; 0: none */
+    double last;       /* CLOCK_MONOTONIC seconds of the start or the last save */
+    void *resume;      /* the payload read at begin, or NULL (owned) */
+    size_t resume_len;
+    size_t saved_len;  /* the bytes of the last save (0: none yet) */
+} rg_ckpt_session;
+
+/* Sets c up for job p's checkpoint at path. RG_OK with c->resume the payload to resume from, or
+ * NULL when there is no file; RG_EINVAL when a file was refused (err: the log line, naming the
+ * reason), the file then removed and the job starts from zero; RG_EINTERNAL / RG_ENOMEM when it
+ * could not be read (err says why; the job starts from zero). In every case c is usable. */
+rg_status rg_ckpt_begin(rg_ckpt_session *c, const char *path, const rg_params *p, double every,
+                        rg_error *err);
+/* Whether the interval has passed since the start or the last save (never with every 0). */
+int rg_ckpt_due(const rg_ckpt_session *c);
+/* Writes state as the job's checkpoint (rg_checkpoint_write) and restarts the interval. */
+rg_status rg_ckpt_save(rg_ckpt_session *c, const void *state, size_t len, rg_error *err);
+/* Frees c; removes the file when remove is set (the job ended, or its state was refused). */
+void rg_ckpt_end(rg_ckpt_session *c, int remove);
 
 #endif

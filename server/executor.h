@@ -6,6 +6,7 @@
 #ifndef RG_EXECUTOR_H
 #define RG_EXECUTOR_H
 
+#include "options.h"
 #include "server.h"
 
 typedef struct rg_executor {
@@ -41,5 +42,19 @@ double rg_eta_seconds(double t1, double f1, double t, double fraction);
 
 /* A DSMC run's binary collisions and wall seconds, into the daemon's speed counters. */
 void rg_count_dsmc(rg_server *srv, double collisions, double seconds);
+
+/* ---- checkpoints of running jobs (docs/API.md, "Checkpoints") ---- */
+
+/* The state directory from the options (--state-dir, DB.state by default: created 0700) and
+ * the intervals into srv: 0, or -1 with a message on stderr. */
+int rg_checkpoint_setup(rg_server *srv, const rg_daemon_opts *o, const char *db);
+/* The checkpoint file of job id, DIR/ID.ckpt, into buf. */
+void rg_checkpoint_path(const char *dir, int64_t id, char *buf, size_t size);
+/* The total bytes and the number of the checkpoint files in dir (temporary files included). */
+void rg_checkpoint_usage(const char *dir, double *bytes, long *files);
+/* At start-up: removes the checkpoints of jobs that are neither queued nor running (ended, or
+ * cleaned, while no daemon ran) and the temporary files of saves a kill interrupted, in the
+ * state directory and (Slurm) the spool's ckpt/. */
+void rg_checkpoint_prune(rg_server *srv, sqlite3 *db);
 
 #endif

@@ -162,6 +162,8 @@ int main(int argc, char **argv)
     srv.started_at = rg_now();
     pthread_mutex_init(&srv.mu, NULL);
     pthread_cond_init(&srv.cv, NULL);
+    if (rg_checkpoint_setup(&srv, &o, db) != 0)
+        return 1;
     srv.executor = &rg_executor_local; /* rg_slurm_init sets the Slurm executor's row */
     if (slurm_cfg.enabled && rg_slurm_init(&srv, &slurm_cfg, db) != 0)
         return 1;
@@ -183,6 +185,7 @@ int main(int argc, char **argv)
     }
     int64_t users = 0;
     rg_store_user_count(c, &users);
+    rg_checkpoint_prune(&srv, c); /* the files of jobs that ended or were cleaned meanwhile */
     rg_store_put(&srv.store, c);
     /* Without accounts anyone who can connect may do everything: only this machine, unless
      * --no-auth says otherwise on purpose. With accounts every request needs a token. */

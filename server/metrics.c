@@ -3,6 +3,7 @@
 #include <stdatomic.h>
 
 #include "buf.h"
+#include "executor.h"
 #include "jobstate.h"
 #include "api.h"
 #include "server.h"
@@ -57,6 +58,14 @@ rg_status rg_metrics_text(rg_server *srv, sqlite3 *db, char **out)
       "# TYPE roughgas_http_connections_reaped_total counter\n"
       "roughgas_http_connections_reaped_total %lld\n",
       (long long)atomic_load(&srv->connections_reaped));
+    double ck_bytes;
+    long ck_files;
+    rg_checkpoint_usage(srv->state_dir, &ck_bytes, &ck_files);
+    M("# HELP roughgas_checkpoint_bytes Bytes of the running jobs' checkpoints in the state "
+      "directory.\n# TYPE roughgas_checkpoint_bytes gauge\nroughgas_checkpoint_bytes %.0f\n"
+      "# HELP roughgas_checkpoint_files Checkpoint files in the state directory.\n"
+      "# TYPE roughgas_checkpoint_files gauge\nroughgas_checkpoint_files %ld\n", ck_bytes,
+      ck_files);
     M("# HELP roughgas_uptime_seconds Seconds since the daemon started.\n"
       "# TYPE roughgas_uptime_seconds gauge\nroughgas_uptime_seconds %.3f\n",
       rg_now() - srv->started_at);

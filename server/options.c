@@ -35,6 +35,12 @@ static const rg_option options[] = {
      0, 0},
     {"--no-auth", NULL, "", "a non-loopback --listen without accounts: anyone who can "
      "connect may do everything", RG_OPT_FLAG, O(no_auth), 0, 0},
+    {"--state-dir", "DIR", "DB.state", "the running jobs' checkpoints (created private, 0700)",
+     RG_OPT_TEXT, O(state_dir), 0, 0},
+    {"--checkpoint-seconds", "S", "300", "a running DSMC or MD job saves its state every S "
+     "(fractions allowed; 0: never)", RG_OPT_NUMBER, O(checkpoint_seconds), 0, 1e9},
+    {"--checkpoint-max-bytes", "B", "4000000000", "the checkpoints' total size: a save past it is "
+     "skipped", RG_OPT_NUMBER, O(checkpoint_max_bytes), 0, 1e18},
     {"--executor", "local|slurm", "local", "run jobs in worker threads or through Slurm",
      RG_OPT_SLURM, 0, 0, 0},
     {"--slurm-partition", "P", "", "sbatch's --partition", RG_OPT_SLURM, 0, 0, 0},

@@ -12,11 +12,12 @@
 
 /* What the daemon's own options set. */
 typedef struct {
-    const char *db, *listen, *tls_cert, *tls_key, *allow_hosts;
+    const char *db, *listen, *tls_cert, *tls_key, *allow_hosts, *state_dir;
     int no_auth;
     double workers; /* 0: one per core */
     double http_threads, max_job_seconds, user_quota, max_queued, request_timeout;
     double max_connections, max_connections_per_ip;
+    double checkpoint_seconds, checkpoint_max_bytes; /* a running job's saves (queue.c) */
 } rg_daemon_opts;
 
 typedef enum {

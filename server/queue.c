@@ -5,17 +5,21 @@
  * is one write transaction (rg_store_claim), so two workers never get the same job. While a job
  * runs, its progress hook writes progress and ETA at most every PROGRESS_EVERY seconds and reads
  * back the cancel flag that DELETE /v1/jobs/{id} sets; the engine then stops within its own
- * hook period (≤ 0.25 s), which keeps cancellation well inside a second. */
+ * hook period (≤ 0.25 s), which keeps cancellation well inside a second. A DSMC or MD job saves
+ * its whole state into the state directory every --checkpoint-seconds and when the daemon stops,
+ * and a job claimed again resumes from it (docs/API.md, "Checkpoints"). */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/syscall.h>
 #include <time.h>
 #include <unistd.h>
 
+#include "checkpoint.h"
 #include "executor.h"
 #include "job.h"
 
@@ -30,6 +34,9 @@ typedef struct {
     double t0, last;
     double t1, f1; /* the first progress report with work done (t1 = 0: none yet) */
     int cancelled; /* a user asked to cancel (as opposed to a shutdown) */
+    int ck_on;      /* the job checkpoints (a simulation kind, and checkpoints enabled) */
+    int stop_saved; /* the save asked by the daemon's stop was made (or skipped) */
+    rg_ckpt_session ck;
 } run_ctx;
 
 /* The ETA (rg_eta_seconds) from the first report with work done. */
@@ -59,6 +66,91 @@ static int on_progress(void *ctx, double fraction)
             r->cancelled = 1;
     }
     return r->cancelled;
+}
+
+/* ---- checkpoints: the engine asks whether one is due, then hands its state over ---- */
+
+static int on_checkpoint_due(void *ctx)
+{
+    run_ctx *r = ctx;
+    if (!r->ck_on || r->cancelled)
+        return 0;
+    if (atomic_load(&r->srv->stopping)) /* once, before the engine stops for the shutdown */
+        return !r->stop_saved;
+    return rg_ckpt_due(&r->ck);
+}
+
+static int on_checkpoint(void *ctx, const void *state, size_t len)
+{
+    run_ctx *r = ctx;
+    rg_server *srv = r->srv;
+    if (atomic_load(&srv->stopping))
+        r->stop_saved = 1;
+    /* The bound counts the directory as it is, less this job's file that the save replaces. */
+    double bytes, own = 0.0;
+    long files;
+    rg_checkpoint_usage(srv->state_dir, &bytes, &files);
+    struct stat st;
+    if (stat(r->ck.path, &st) == 0)
+        own = (double)st.st_size;
+    if (bytes - own + (double)len > srv->checkpoint_max_bytes) {
+        r->ck.last += r->ck.every; /* (asked again an interval later) */
+        rg_log("job %lld checkpoint skipped: %zu bytes would take %s past "
+               "--checkpoint-max-bytes %.0f (%.0f bytes in %ld files)", (long long)r->id, len,
+               srv->state_dir, srv->checkpoint_max_bytes, bytes, files);
+        return 1;
+    }
+    rg_error err;
+    rg_error_clear(&err);
+    if (rg_ckpt_save(&r->ck, state, len, &err) != RG_OK) {
+        rg_log("job %lld checkpoint not saved: %s", (long long)r->id, err.message);
+        return 1;
+    }
+    rg_log("job %lld checkpoint saved (%zu bytes%s)", (long long)r->id, len,
+           r->stop_saved ? ", daemon stopping" : "");
+    return 0;
+}
+
+static void on_resume_refused(void *ctx, const char *why)
+{
+    run_ctx *r = ctx;
+    rg_log("job %lld checkpoint %s refused by the engine (%s): starting from zero",
+           (long long)r->id, r->ck.path, why);
+    rg_checkpoint_remove(r->ck.path, NULL);
+}
+
+/* Before the run: the job's checkpoint read (resumed, refused or none) and the hooks set. */
+static void checkpoint_start(run_ctx *r, const rg_params *p, rg_hooks *hooks)
+{
+    rg_server *srv = r->srv;
+    r->ck_on = srv->state_dir[0] && srv->checkpoint_seconds > 0.0 && p->kind != RG_KIND_THEORY;
+    if (!r->ck_on)
+        return;
+    char path[sizeof srv->state_dir + 32];
+    rg_checkpoint_path(srv->state_dir, r->id, path, sizeof path);
+    rg_error err;
+    rg_error_clear(&err);
+    if (rg_ckpt_begin(&r->ck, path, p, srv->checkpoint_seconds, &err) != RG_OK)
+        rg_log("job %lld %s: starting from zero", (long long)r->id, err.message);
+    else if (r->ck.resume)
+        rg_log("job %lld resuming from its checkpoint (%zu bytes)", (long long)r->id,
+               r->ck.resume_len);
+    hooks->checkpoint_due = on_checkpoint_due;
+    hooks->checkpoint = on_checkpoint;
+    hooks->resume = r->ck.resume;
+    hooks->resume_len = r->ck.resume_len;
+    hooks->resume_refused = on_resume_refused;
+}
+
+/* After the run: the checkpoint goes once the job has ended (a requeued job keeps it). */
+static void checkpoint_finish(run_ctx *r, sqlite3 *db)
+{
+    if (!r->ck_on)
+        return;
+    rg_job_state st = RG_JOB_RUNNING;
+    int ended = rg_store_job_state(db, r->id, &st) == RG_OK && st != RG_JOB_QUEUED &&
+                st != RG_JOB_RUNNING;
+    rg_ckpt_end(&r->ck, ended);
 }
 
 /* Retries a store write a few times: a result must not be lost to a transient error. */
@@ -124,6 +216,7 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
     run_ctx r = {.srv = srv, .slot = slot, .db = db, .id = id, .t0 = rg_now(), .last = 0.0, .cancelled = 0};
     r.last = r.t0;
     rg_hooks hooks = {.progress = on_progress, .ctx = &r};
+    checkpoint_start(&r, &p, &hooks);
     json_t *doc = NULL;
     rg_status s = rg_job_run(&p, &hooks, &doc, &err);
     double wall = rg_now() - r.t0;
@@ -165,6 +258,7 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
         rg_log("job %lld running -> failed (%s %s: %s)", (long long)id, rg_status_name(err.code),
                err.field, err.message);
     }
+    checkpoint_finish(&r, db);
 }
 
 static void *worker_main(void *arg)

@@ -90,6 +90,9 @@ typedef struct rg_server {
     const struct rg_executor *executor; /* how jobs run (executor.h); NULL: the local pool */
     struct rg_slurm *slurm; /* the Slurm executor's state (slurm.h) when it is the executor */
     double started_at;
+    /* Checkpoints of running jobs (queue.c): DIR/JOB.ckpt; state_dir "" or seconds 0: none. */
+    char state_dir[1024];
+    double checkpoint_seconds, checkpoint_max_bytes;
     /* Counters since start, for /metrics. */
     atomic_llong requests_total;
     atomic_llong requests_4xx;

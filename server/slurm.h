@@ -38,5 +38,8 @@ int rg_slurm_option(rg_slurm_config *c, const char *name, const char *value);
  * the Slurm executor's row (executor.h), srv->slurm its state. db is the database path (the
  * spool's default place). -1 with a message on stderr. */
 int rg_slurm_init(rg_server *srv, const rg_slurm_config *c, const char *db);
+/* The spool's directory of the jobs' checkpoints, SPOOL/ckpt (the runner's, per job id: a
+ * task run again resumes where the last one saved). */
+void rg_slurm_ckpt_dir(const struct rg_slurm *sl, char *buf, size_t size);
 
 #endif

@@ -127,6 +127,8 @@ static void ended(rg_server *srv, sqlite3 *db, const rg_slurm_job *all, int n,
         rg_fail(&err, RG_ECANCELLED, "", "cancelled while running (scancel)");
         int cancelled = 0;
         if (rg_store_stopped(db, j->job, &err, &cancelled) == RG_OK) {
+            if (cancelled)
+                rg_slurm_ckpt_remove(srv->slurm, j->job);
             atomic_fetch_add(cancelled ? &srv->jobs_finished : &srv->jobs_requeued, 1);
             rg_log("job %lld running -> %s (Slurm %lld_%d %s)", (long long)j->job,
                    cancelled ? "cancelled" : "queued", j->slurm_id, j->index, how);
@@ -147,6 +149,8 @@ static void ended(rg_server *srv, sqlite3 *db, const rg_slurm_job *all, int n,
              j->index, how);
     int failed = 0;
     if (rg_store_slurm_retry(db, j->job, j->attempt, RG_MAX_ATTEMPTS, why, &failed) == RG_OK) {
+        if (failed)
+            rg_slurm_ckpt_remove(srv->slurm, j->job);
         atomic_fetch_add(failed ? &srv->jobs_finished : &srv->jobs_requeued, 1);
         rg_log("job %lld running -> %s (%s, attempt %d)", (long long)j->job,
                failed ? "failed" : "queued", why, j->attempt);

@@ -194,6 +194,7 @@ int rg_slurm_ingest(rg_server *srv, sqlite3 *db, const rg_slurm_job *j)
         return 1; /* the store is busy: the file stays, the next poll tries again */
     unlink(out);
     rg_slurm_forget(sl, name);
+    rg_slurm_ckpt_remove(sl, j->job); /* stored, failed or rejected: the job has ended */
     return 1;
 }
 

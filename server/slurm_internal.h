@@ -52,10 +52,13 @@ void rg_slurm_spool_path(const struct rg_slurm *sl, const char *dir, const char 
 #define RG_SLURM_NONCE_LEN 32
 void rg_slurm_nonce(int64_t job, int attempt, double started_at, char out[RG_SLURM_NONCE_LEN + 1]);
 /* The job's input file in/NAME.json: its canonical parameters with the threads and the budget
- * it runs with, the run's nonce and its progress file. 0, or -1 (logged). */
+ * it runs with, the run's nonce, its progress file and (checkpoints enabled, a simulation) its
+ * checkpoint file ckpt/JOB.ckpt and interval. 0, or -1 (logged). */
 int rg_slurm_write_input(struct rg_slurm *sl, rg_server *srv, const char *canon,
-                         const rg_params *p, int threads, double budget, const char *name,
-                         const char *nonce);
+                         const rg_params *p, int threads, double budget, int64_t job,
+                         const char *name, const char *nonce);
+/* Removes job's checkpoint from the spool: the job has ended (a requeued one keeps it). */
+void rg_slurm_ckpt_remove(const struct rg_slurm *sl, int64_t job);
 /* Removes the input and progress files of a job's run that is over. */
 void rg_slurm_forget(const struct rg_slurm *sl, const char *name);
 

@@ -2,7 +2,8 @@
  * job's input), out/ (its result or error, renamed there when complete), progress/ (what its
  * run has done so far), rejected/ (results that failed the checks, kept for inspection), sub/
  * (each array task's list of jobs, and task 0's report of the worker's version), log/ (Slurm's
- * output of each task) and the task script rg-task.sh. Private to the daemon's user unless
+ * output of each task), ckpt/ (each running job's checkpoint, JOB.ckpt, written by its runner)
+ * and the task script rg-task.sh. Private to the daemon's user unless
  * --slurm-spool-mode says otherwise. */
 #include <errno.h>
 #include <gnutls/crypto.h>
@@ -12,6 +13,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "executor.h"
 #include "job.h"
 #include "slurm_internal.h"
 
@@ -39,10 +41,13 @@ static const char task_script[] =
     "  echo \"roughgas-task: job $name on $(hostname) (Slurm job ${SLURM_JOB_ID:-?})\"\n"
     "  \"$rg\" run --local - <\"$spool/in/$name.json\" >\"$tmp.out\" 2>\"$tmp.err\"\n"
     "  rc=$?\n"
+    "  # (the runner's own lines, its checkpoints', go to the task's log; its error is the last)\n"
     "  if [ $rc -eq 0 ]; then\n"
+    "    cat \"$tmp.err\" >&2\n"
     "    mv -f \"$tmp.out\" \"$out\"\n"
-    "  elif [ $rc -le 2 ] && [ \"$(head -c 9 \"$tmp.err\")\" = '{\"error\":' ]; then\n"
-    "    mv -f \"$tmp.err\" \"$out\"\n"
+    "  elif [ $rc -le 2 ] && [ \"$(tail -n 1 \"$tmp.err\" | head -c 9)\" = '{\"error\":' ]; then\n"
+    "    sed '$d' \"$tmp.err\" >&2\n"
+    "    tail -n 1 \"$tmp.err\" >\"$tmp.out\" && mv -f \"$tmp.out\" \"$out\"\n"
     "  else\n"
     "    cat \"$tmp.err\" >&2\n"
     "    echo \"roughgas-task: job $name: roughgas exited with status $rc\" >&2\n"
@@ -83,7 +88,7 @@ int rg_slurm_write_file(const char *path, const char *text, mode_t mode)
 
 int rg_slurm_spool_init(struct rg_slurm *sl)
 {
-    static const char *const sub[] = {"in", "out", "progress", "rejected", "sub", "log"};
+    static const char *const sub[] = {"in", "out", "progress", "rejected", "sub", "log", "ckpt"};
     for (size_t i = 0; i < sizeof sub / sizeof sub[0]; i++) {
         char d[PATH_MAX + 16];
         snprintf(d, sizeof d, "%s/%s", sl->spool, sub[i]);
@@ -110,6 +115,19 @@ void rg_slurm_spool_path(const struct rg_slurm *sl, const char *dir, const char 
     snprintf(buf, size, "%s/%s/%s.json", sl->spool, dir, name);
 }
 
+void rg_slurm_ckpt_dir(const struct rg_slurm *sl, char *buf, size_t size)
+{
+    snprintf(buf, size, "%s/ckpt", sl->spool);
+}
+
+void rg_slurm_ckpt_remove(const struct rg_slurm *sl, int64_t job)
+{
+    char dir[PATH_MAX + 8], path[PATH_MAX + 40];
+    rg_slurm_ckpt_dir(sl, dir, sizeof dir);
+    rg_checkpoint_path(dir, job, path, sizeof path);
+    unlink(path);
+}
+
 void rg_slurm_nonce(int64_t job, int attempt, double started_at, char out[RG_SLURM_NONCE_LEN + 1])
 {
     /* The claim's time is this database's and this attempt's alone: a file left by an earlier
@@ -125,8 +143,8 @@ void rg_slurm_nonce(int64_t job, int attempt, double started_at, char out[RG_SLU
 }
 
 int rg_slurm_write_input(struct rg_slurm *sl, rg_server *srv, const char *canon,
-                         const rg_params *p, int threads, double budget, const char *name,
-                         const char *nonce)
+                         const rg_params *p, int threads, double budget, int64_t job,
+                         const char *name, const char *nonce)
 {
     json_t *j = json_loads(canon, 0, NULL);
     if (j == NULL)
@@ -140,6 +158,13 @@ int rg_slurm_write_input(struct rg_slurm *sl, rg_server *srv, const char *canon,
     rg_slurm_spool_path(sl, "progress", name, path, sizeof path);
     json_object_set_new(j, "executor_nonce", json_string(nonce));
     json_object_set_new(j, "executor_progress", json_string(path));
+    if (srv->checkpoint_seconds > 0.0 && p->kind != RG_KIND_THEORY) {
+        char dir[PATH_MAX + 8];
+        rg_slurm_ckpt_dir(sl, dir, sizeof dir);
+        rg_checkpoint_path(dir, job, path, sizeof path);
+        json_object_set_new(j, "executor_checkpoint", json_string(path));
+        json_object_set_new(j, "executor_checkpoint_seconds", json_real(srv->checkpoint_seconds));
+    }
     char *text = rg_json_dump(j);
     json_decref(j);
     /* A result of this name left by an earlier database in the same spool is not this job's. */

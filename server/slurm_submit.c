@@ -81,7 +81,7 @@ static int claim_jobs(rg_server *srv, sqlite3 *db, claimed *c, int cap)
         free(canon);
         if (ok)
             rg_slurm_nonce(id, attempts, started, nonce);
-        if (!ok || rg_slurm_write_input(sl, srv, params, &p, k->threads, budget, name, nonce) != 0) {
+        if (!ok || rg_slurm_write_input(sl, srv, params, &p, k->threads, budget, id, name, nonce) != 0) {
             rg_error e2;
             rg_fail(&e2, RG_EINTERNAL, "", "the job's input could not be written to the spool");
             rg_store_finish_err(db, id, RG_JOB_FAILED, &e2);
