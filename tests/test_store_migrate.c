@@ -129,6 +129,10 @@ static void from_version_6(const char *dir)
     CHECK(count(c, "SELECT count(*) FROM sqlite_master WHERE type='index' AND name IN"
                    " ('jobs_by_state', 'jobs_by_point', 'jobs_by_user')") == 3,
           "the jobs indexes rebuilt");
+    CHECK(count(c, "SELECT count(*) FROM jobs WHERE physics_key IS NULL") == 2 &&
+              count(c, "SELECT count(*) FROM sqlite_master WHERE type='index' AND"
+                       " name='jobs_physics_key'") == 1,
+          "008: physics_key added, NULL for the older jobs, and its index");
     CHECK(count(c, "SELECT count(*) FROM sqlite_master WHERE name='jobs' AND sql LIKE"
                    " '%CHECK (kind%'") == 0,
           "no CHECK on kind is left (the engine table validates kinds)");
