@@ -106,6 +106,7 @@ static int on_checkpoint(void *ctx, const void *state, size_t len)
         rg_log("job %lld checkpoint not saved: %s", (long long)r->id, err.message);
         return 1;
     }
+    rg_store_checkpointed(r->db, r->id);
     rg_log("job %lld checkpoint saved (%zu bytes%s)", (long long)r->id, len,
            r->stop_saved ? ", daemon stopping" : "");
     return 0;

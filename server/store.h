@@ -112,6 +112,9 @@ rg_status rg_store_claim(sqlite3 *db, int64_t *id, char **params, int *attempts,
 rg_status rg_store_job_threads(sqlite3 *db, int64_t id, int *threads);
 /* Records progress and ETA of a running job; *cancel is set when a cancel was requested. */
 rg_status rg_store_progress(sqlite3 *db, int64_t id, double fraction, double eta, int *cancel);
+/* A running job saved a checkpoint: it made progress, so the runs that died before are not held
+ * against it (attempts back to 1; the cap on attempts stops a job that dies before it saves). */
+rg_status rg_store_checkpointed(sqlite3 *db, int64_t id);
 /* Stores the result document and every row derived from it, and marks the job succeeded: one
  * transaction. */
 rg_status rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc);

@@ -502,6 +502,14 @@ rg_status rg_store_progress(sqlite3 *db, int64_t id, double fraction, double eta
     return rc;
 }
 
+rg_status rg_store_checkpointed(sqlite3 *db, int64_t id)
+{
+    sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET attempts=1 WHERE id=?1 AND state=:running");
+    if (s)
+        sqlite3_bind_int64(s, 1, id);
+    return store_run(db, s);
+}
+
 rg_status rg_store_finish_err(sqlite3 *db, int64_t id, rg_job_state state, const rg_error *err)
 {
     sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state=?2, finished_at=?3, eta_seconds=NULL, "
