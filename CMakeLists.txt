@@ -152,6 +152,7 @@ set(RG_TEST_LABELS
   "test_api_tables       api fast"
   "test_api_units        api fast"
   "test_checkpoint       physics api fast"
+  "test_checkpoint_api   api concurrency slow"
   "test_client           api cli concurrency slow"
   "test_cli_help         cli fast"
   "test_collision        physics fast"
