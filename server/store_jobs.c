@@ -56,6 +56,62 @@ static void bind_who(sqlite3_stmt *s, int col, const rg_params *p, const rg_subm
         sqlite3_bind_null(s, col + 3);
 }
 
+/* ---- the cache for precision targets ---- */
+
+#define PRECISION_CANDIDATES 32 /* stored jobs of one physics looked at, at most */
+
+/* A precision request that no row has the key of: a succeeded job of the same physics key and
+ * engine version whose document already meets its targets (rg_precision_met) answers it.
+ * RG_OK with *id, RG_ENOTFOUND when none does (or p has no targets), RG_ESTORE. */
+static rg_status precision_lookup(sqlite3 *db, const rg_params *p, int64_t *id)
+{
+    if (!rg_params_precision(p))
+        return RG_ENOTFOUND;
+    char *pk = rg_params_physics_key(p);
+    if (pk == NULL)
+        return RG_ESTORE;
+    sqlite3_stmt *s = store_prep(db, "SELECT j.id, r.document FROM jobs j JOIN results r ON "
+                                     "r.job_id=j.id WHERE j.physics_key=?1 AND "
+                                     "j.engine_version=?2 AND j.state=:succeeded ORDER BY j.id "
+                                     "LIMIT ?3");
+    rg_status rc = s ? RG_ENOTFOUND : RG_ESTORE;
+    if (s) {
+        sqlite3_bind_text(s, 1, pk, -1, SQLITE_STATIC);
+        sqlite3_bind_text(s, 2, rg_engine_version(p->kind), -1, SQLITE_STATIC);
+        sqlite3_bind_int(s, 3, PRECISION_CANDIDATES);
+        int step;
+        while (rc == RG_ENOTFOUND && (step = sqlite3_step(s)) == SQLITE_ROW) {
+            json_t *doc = json_loads(store_col_text(s, 1), 0, NULL);
+            if (doc && rg_precision_met(p, doc))
+                *id = sqlite3_column_int64(s, 0), rc = RG_OK;
+            json_decref(doc);
+        }
+        if (rc == RG_ENOTFOUND && step != SQLITE_DONE) {
+            store_log_db(db, "precision lookup");
+            rc = RG_ESTORE;
+        }
+        sqlite3_finalize(s);
+    }
+    free(pk);
+    return rc;
+}
+
+/* The physics key of a new simulation job, for later precision lookups. */
+static rg_status note_physics_key(sqlite3 *db, int64_t id, const rg_params *p)
+{
+    if (p->kind == RG_KIND_THEORY)
+        return RG_OK;
+    char *pk = rg_params_physics_key(p);
+    sqlite3_stmt *s = pk ? store_prep(db, "UPDATE jobs SET physics_key=?2 WHERE id=?1") : NULL;
+    if (s) {
+        sqlite3_bind_int64(s, 1, id);
+        sqlite3_bind_text(s, 2, pk, -1, free);
+        return store_run(db, s);
+    }
+    free(pk);
+    return RG_ESTORE;
+}
+
 static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *who, int64_t *id,
                            int *outcome)
 {
@@ -111,6 +167,11 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
         store_log_db(db, "submit lookup");
         goto out;
     }
+    if ((rc = precision_lookup(db, p, id)) != RG_ENOTFOUND) { /* met by a stored job */
+        *outcome = RG_SUBMIT_CACHED;
+        goto out;
+    }
+    rc = RG_ESTORE;
     s = store_prep(db, "INSERT INTO jobs (kind, params, engine_version, cache_key, alpha, beta, kappa, "
                  "created_at, max_seconds, user_id, label, cost_seconds, threads, params_doc) "
                  "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)");
@@ -135,6 +196,7 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
     if (rc == RG_OK) {
         *id = sqlite3_last_insert_rowid(db);
         *outcome = RG_SUBMIT_NEW;
+        rc = note_physics_key(db, *id, p);
     }
 out:
     free(canon);

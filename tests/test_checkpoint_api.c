@@ -10,7 +10,9 @@
  * checkpoint replaced, before each restart, by a truncated, a corrupt, another engine version's,
  * another parameters' file and one whose payload is no state: each refused with a log line
  * naming why, the job started from zero and still correct. Last, the bound: with
- * --checkpoint-max-bytes 1000 every save is skipped with a log line. */
+ * --checkpoint-max-bytes 1000 every save is skipped with a log line. And the cache for precision
+ * targets: a stored job whose standard errors meet a later request's target_se answers it (200,
+ * cached, the stored job), a tighter target is a new job. */
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -434,15 +436,66 @@ static void bounded(CURL *h, const char *job, const char *ref)
     rg_test_daemon_rmdir(&d);
 }
 
+/* The precision cache: a plain stored job answers a request of its physics whose targets its
+ * standard errors already meet. */
+static void precision_cache(CURL *h)
+{
+    rg_test_daemon d;
+    if (!start(&d, h, "/tmp/rg_ckapi_prec.XXXXXX", "0"))
+        return;
+    static const char base[] = "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0.2,\"particles\":2000,"
+                               "\"collisions\":20,\"seed\":3,";
+    char body[512], path[64], *text = NULL;
+    long st;
+    snprintf(body, sizeof body, "%s\"replicas\":4}", base);
+    int64_t stored = submit(&d, h, body, &st);
+    double se = 0.0;
+    if (wait_done(&d, h, stored, 300)) {
+        snprintf(path, sizeof path, "/v1/jobs/%lld/result", (long long)stored);
+        rg_test_http(h, d.base, "GET", path, NULL, &text);
+        json_t *doc = json_loads(text ? text : "", 0, NULL);
+        se = json_number_value(json_object_get(json_object_get(doc, "stationary_se"), "theta"));
+        json_decref(doc);
+        free(text);
+    }
+    if (CHECK(se > 0.0, "the stored job has a standard error of theta (%g)", se)) {
+        snprintf(body, sizeof body,
+                 "%s\"replicas\":2,\"target_se\":{\"theta\":%.17g},\"max_replicas\":8}", base,
+                 2.0 * se);
+        json_t *j = rg_test_http_json(h, d.base, "POST", "/v1/jobs", body, &st);
+        CHECK(st == 200 && json_integer_value(json_object_get(j, "id")) == stored &&
+                  json_is_true(json_object_get(j, "cached")),
+              "a target the stored job meets (theta se %g <= %g) is answered by it: 200, cached, "
+              "job %lld (got %ld, job %lld)", se, 2.0 * se, (long long)stored, st,
+              (long long)json_integer_value(json_object_get(j, "id")));
+        json_decref(j);
+        snprintf(body, sizeof body,
+                 "%s\"replicas\":2,\"target_se\":{\"theta\":%.17g},\"max_replicas\":8}", base,
+                 se / 3.0);
+        j = rg_test_http_json(h, d.base, "POST", "/v1/jobs", body, &st);
+        int64_t fresh = json_integer_value(json_object_get(j, "id"));
+        CHECK(st == 201 && fresh != stored, "a target it does not meet is a new job (got %ld)", st);
+        json_decref(j);
+        snprintf(path, sizeof path, "/v1/jobs/%lld", (long long)fresh);
+        rg_test_http(h, d.base, "DELETE", path, NULL, &text);
+        free(text);
+    }
+    rg_test_daemon_stop(&d, SIGTERM, 30);
+    rg_test_daemon_rmdir(&d);
+}
+
 int main(int argc, char **argv)
 {
     build_dir = argc > 1 ? argv[1] : "build";
+    setvbuf(stdout, NULL, _IOLBF, 0);
     unsigned seed = (unsigned)time(NULL);
     srand(seed);
     printf("test_checkpoint_api: moments from seed %u\n", seed);
     curl_global_init(CURL_GLOBAL_DEFAULT);
     CURL *h = curl_easy_init();
     char *dsmc = NULL, *md = NULL;
+    if (h)
+        precision_cache(h);
     if (h && reference(h, &dsmc, &md)) {
         interrupted(h, "dsmc", DSMC_JOB, dsmc, SIGKILL, 5);
         interrupted(h, "md", MD_JOB, md, SIGKILL, 5);
