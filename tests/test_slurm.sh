@@ -16,7 +16,8 @@
 # engine version, other parameters, no nonce or another run's, a truncated file), each job
 # fails naming why with nothing stored and the file kept in spool/rejected/, while an untouched
 # job is stored; the worker's version mismatch is logged on the head node and the node; the
-# spool is 0700/0600.
+# spool is 0700/0600. A job whose task is killed on the node after its runner saved a checkpoint
+# in spool/ckpt/ resumes from it and gives the uninterrupted run's document.
 #
 # The Slurm packages are installed by scripts/install-deps.sh slurm when missing (as root).
 # Where they cannot be installed or slurmd cannot run, the test says why and exits 77 (SKIP).
@@ -404,6 +405,31 @@ check "the node's worker version mismatch is logged loudly" grep -q "VERSION MIS
 # The spool is private to the daemon's user: 0700 directories, 0600 files.
 modes=$(stat -c %a "$SDB.slurm" "$SDB.slurm/in" "$SDB.slurm/out" "$SDB.slurm/rejected" "$SDB.slurm/sub/1/0" "$SDB.slurm/rejected/${TJOB[901]}.1.json" | tr '\n' ' ')
 check "the spool is private: 0700 directories, 0600 files (got $modes)" [ "$modes" = "700 700 700 700 600 600 " ]
+
+# 8. Checkpoints through the spool: a job whose task is killed on the node (kill -9, after its
+# runner saved a checkpoint in spool/ckpt/) is retried and resumes from that checkpoint, and its
+# document equals an uninterrupted run's (roughgas run --local) but for the timings.
+stop_daemon
+start_daemon "$SDB" "$tmp/slurm.log" "${SARGS[@]}" --checkpoint-seconds 0.5
+CKJOB='{"kind":"dsmc","alpha":0.9,"beta":0.2,"particles":20000,"replicas":1,"collisions":400,"seed":404}'
+PJ=$(curl -s -X POST -H "Content-Type: application/json" "$URL/v1/jobs" -d "$CKJOB" | jq -r .id)
+check "the checkpointed job runs in Slurm" wait_slurm_running "$PJ"
+ck=$SDB.slurm/ckpt/$PJ.ckpt
+for _ in $(seq 600); do [ -s "$ck" ] && break; sleep 0.1; done
+check "its runner saved a checkpoint in the spool ($ck)" [ -s "$ck" ]
+sleep 1 # (a few more saves: the kill comes in the middle of the run)
+pk=$(curl -s "$URL/v1/jobs/$PJ" | jq -r .progress)
+check "its processes on the node are killed at progress $pk" kill_task "$PJ"
+echo "test_slurm: checkpointed job $PJ killed on the node at progress $pk"
+check "the killed job ends succeeded" wait_state "$PJ" succeeded 300
+check "... after a second attempt" [ "$(q "SELECT attempts FROM jobs WHERE id=$PJ")" -eq 2 ]
+cat "$SDB.slurm"/log/*.out >"$tmp/tasks.log" 2>/dev/null
+check "the second attempt resumed from the spool's checkpoint" grep -q "resuming from the checkpoint $ck" "$tmp/tasks.log"
+check "the checkpoint is removed once the job is stored" not test -e "$ck"
+mask3() { mask | sed -E 's/"threads_used":[^,}]*/"threads_used":"-"/g'; }
+printf '%s' "$CKJOB" | jq -c '.threads = 1' | "$R" run --local - 2>/dev/null | mask3 >"$tmp/ck.local"
+curl -s "$URL/v1/jobs/$PJ/result" | mask3 >"$tmp/ck.slurm"
+check "the resumed job's document equals an uninterrupted run's but for the timings" cmp -s "$tmp/ck.local" "$tmp/ck.slurm"
 
 stop_daemon
 # (under ASan/UBSan/TSan builds: no report from the daemon or from the runs in the tasks)
