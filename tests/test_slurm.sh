@@ -417,8 +417,12 @@ check "the checkpointed job runs in Slurm" wait_slurm_running "$PJ"
 ck=$SDB.slurm/ckpt/$PJ.ckpt
 for _ in $(seq 600); do [ -s "$ck" ] && break; sleep 0.1; done
 check "its runner saved a checkpoint in the spool ($ck)" [ -s "$ck" ]
-sleep 1 # (a few more saves: the kill comes in the middle of the run)
-pk=$(curl -s "$URL/v1/jobs/$PJ" | jq -r .progress)
+# (the kill comes in the middle of the run, a few saves later)
+for _ in $(seq 600); do
+  pk=$(curl -s "$URL/v1/jobs/$PJ" | jq -r .progress)
+  awk -v p="$pk" 'BEGIN {exit !(p >= 0.2)}' && break
+  sleep 0.1
+done
 check "its processes on the node are killed at progress $pk" kill_task "$PJ"
 echo "test_slurm: checkpointed job $PJ killed on the node at progress $pk"
 check "the killed job ends succeeded" wait_state "$PJ" succeeded 300
@@ -426,7 +430,7 @@ check "... after a second attempt" [ "$(q "SELECT attempts FROM jobs WHERE id=$P
 cat "$SDB.slurm"/log/*.out >"$tmp/tasks.log" 2>/dev/null
 check "the second attempt resumed from the spool's checkpoint" grep -q "resuming from the checkpoint $ck" "$tmp/tasks.log"
 check "the checkpoint is removed once the job is stored" not test -e "$ck"
-mask3() { mask | sed -E 's/"threads_used":[^,}]*/"threads_used":"-"/g'; }
+mask3() { mask | sed -E 's/"threads_used":[^,}]*/"threads_used":"-"/g' | tr -d '\n'; }
 printf '%s' "$CKJOB" | jq -c '.threads = 1' | "$R" run --local - 2>/dev/null | mask3 >"$tmp/ck.local"
 curl -s "$URL/v1/jobs/$PJ/result" | mask3 >"$tmp/ck.slurm"
 check "the resumed job's document equals an uninterrupted run's but for the timings" cmp -s "$tmp/ck.local" "$tmp/ck.slurm"
