@@ -68,9 +68,98 @@ rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg
     return RG_OK;
 }
 
+/* A real the way jansson writes one (a ".0" where the text would read back as an integer, no
+ * '+' nor leading zeros in the exponent): with 15 significant digits, or (exact) where those do
+ * not read back to the same double, in the shortest form that does. */
+static void dump_real(rg_buf *b, double x, int exact)
+{
+    char t[40];
+    snprintf(t, sizeof t, "%.15g", x);
+    if (exact && strtod(t, NULL) != x) /* (1000 stays 1000.0, not 1e3) */
+        rg_format_double(x, t, sizeof t);
+    char *e = strchr(t, 'e');
+    if (e == NULL && strchr(t, '.') == NULL)
+        strcat(t, ".0");
+    if (e) {
+        char *from = e + 1, *to = e + 1;
+        if (*from == '+')
+            from++;
+        else if (*from == '-')
+            from++, to++;
+        while (from[0] == '0' && from[1] != '\0')
+            from++;
+        memmove(to, from, strlen(from) + 1);
+    }
+    rg_buf_add(b, t, strlen(t));
+}
+
+/* A string (or a key) escaped by jansson itself. */
+static int dump_string(rg_buf *b, const json_t *v)
+{
+    char *t = json_dumps(v, JSON_ENCODE_ANY);
+    if (t == NULL)
+        return -1;
+    rg_buf_add(b, t, strlen(t));
+    free(t);
+    return 0;
+}
+
+/* The compact form of v; exact inside a "params" object, whose reals must read back to the
+ * doubles they were keyed by (resubmitting a job's shown parameters is then a cache hit). */
+static int dump_value(rg_buf *b, const json_t *v, int exact)
+{
+    switch (json_typeof(v)) {
+    case JSON_OBJECT: {
+        const char *key;
+        json_t *m;
+        int first = 1;
+        rg_buf_add(b, "{", 1);
+        json_object_foreach((json_t *)v, key, m) {
+            json_t *k = json_string(key);
+            int bad = k == NULL || (!first && rg_buf_add(b, ",", 1)) || dump_string(b, k);
+            json_decref(k);
+            if (bad || rg_buf_add(b, ":", 1) ||
+                dump_value(b, m, exact || (json_is_object(m) && strcmp(key, "params") == 0)))
+                return -1;
+            first = 0;
+        }
+        return rg_buf_add(b, "}", 1) == RG_OK ? 0 : -1;
+    }
+    case JSON_ARRAY: {
+        size_t i;
+        json_t *m;
+        rg_buf_add(b, "[", 1);
+        json_array_foreach(v, i, m)
+            if ((i && rg_buf_add(b, ",", 1)) || dump_value(b, m, exact))
+                return -1;
+        return rg_buf_add(b, "]", 1) == RG_OK ? 0 : -1;
+    }
+    case JSON_STRING: return dump_string(b, v);
+    case JSON_INTEGER:
+        return rg_buf_printf(b, "%" JSON_INTEGER_FORMAT, json_integer_value(v)) == RG_OK ? 0 : -1;
+    case JSON_REAL:
+        if (!isfinite(json_real_value(v)))
+            return -1; /* as jansson: no JSON for them */
+        dump_real(b, json_real_value(v), exact);
+        return 0;
+    case JSON_TRUE: return rg_buf_add(b, "true", 4) == RG_OK ? 0 : -1;
+    case JSON_FALSE: return rg_buf_add(b, "false", 5) == RG_OK ? 0 : -1;
+    case JSON_NULL: return rg_buf_add(b, "null", 4) == RG_OK ? 0 : -1;
+    }
+    return -1;
+}
+
 char *rg_json_dump(const json_t *doc)
 {
-    return json_dumps(doc, JSON_COMPACT | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(15));
+    if (doc == NULL)
+        return NULL;
+    rg_buf b;
+    rg_buf_init(&b, (size_t)-1 / 2);
+    if (dump_value(&b, doc, 0) != 0) {
+        rg_buf_free(&b);
+        return NULL;
+    }
+    return rg_buf_take(&b);
 }
 
 json_t *rg_json_number(double x)

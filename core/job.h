@@ -21,7 +21,9 @@
 rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg_error *err);
 
 /* Serializes a document the way every layer does (compact, keys in insertion order, reals with
- * 15 significant digits: one formatting for local runs, the store and the API). malloc'd. */
+ * 15 significant digits: one formatting for local runs, the store and the API), except the
+ * reals of any object member named "params", written in the shortest form that reads back to
+ * the same double, the form of the cache key. malloc'd; NULL for a non-finite real. */
 char *rg_json_dump(const json_t *doc);
 
 /* Helpers for engines building documents: a JSON array of n doubles (NULL on OOM), non-finite

@@ -24,6 +24,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "job.h"
 #include "testlib.h"
 #include "testlib_http.h"
 
@@ -400,7 +401,7 @@ static long long t_submit_cache(int theory_ok)
     json_t *local = run_local(THEORY_JOB);
     CHECK(st == 200 && remote && local, "result over HTTP and locally (status %ld)", st);
     CHECK(local && remote && json_equal(local, remote), "HTTP result equals run --local");
-    char *ltext = local ? json_dumps(local, JSON_COMPACT | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(15)) : NULL;
+    char *ltext = local ? rg_json_dump(local) : NULL;
     CHECK(ltext && strcmp(ltext, text) == 0, "HTTP result text equals run --local text");
     free(ltext);
     /* The rows agree with the document. */
