@@ -165,6 +165,7 @@ set(RG_TEST_LABELS
   "test_dsmc_simd        physics fast"
   "test_golden           physics api fast"
   "test_figure           physics api cli slow"
+  "test_fulldisk         api slow"
   "test_gs_cli           physics cli fast"
   "test_gs_evolve        physics fast"
   "test_gs_job           physics api fast"

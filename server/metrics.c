@@ -57,6 +57,12 @@ rg_status rg_metrics_text(rg_server *srv, sqlite3 *db, char **out)
       "# TYPE roughgas_http_connections_reaped_total counter\n"
       "roughgas_http_connections_reaped_total %lld\n",
       (long long)atomic_load(&srv->connections_reaped));
+    M("# HELP roughgas_store_write_failing 1 while a worker cannot write a job's outcome (a full "
+      "disk, an I/O error): it keeps the outcome and retries.\n"
+      "# TYPE roughgas_store_write_failing gauge\nroughgas_store_write_failing %d\n"
+      "# HELP roughgas_store_write_failures_total Outcome writes the store refused (each retried).\n"
+      "# TYPE roughgas_store_write_failures_total counter\nroughgas_store_write_failures_total %lld\n",
+      atomic_load(&srv->store_failing), (long long)atomic_load(&srv->store_failures));
     M("# HELP roughgas_uptime_seconds Seconds since the daemon started.\n"
       "# TYPE roughgas_uptime_seconds gauge\nroughgas_uptime_seconds %.3f\n",
       rg_now() - srv->started_at);
@@ -74,9 +80,14 @@ void rg_api_healthz(rg_call *k)
         rg_reply_store_error(rp, RG_ESTORE);
         return;
     }
-    rg_reply_json(rp, 200, json_pack("{s:s,s:i,s:i,s:f}", "status", "ok", "schema_version",
-                                     rg_store_schema_version(), "workers", srv->n_workers,
-                                  "uptime_seconds", rg_now() - srv->started_at));
+    /* A store that refuses the workers' writes (a full disk) answers reads but cannot finish a
+     * job: degraded, 503, until a write goes through again. */
+    int failing = atomic_load(&srv->store_failing);
+    rg_reply_json(rp, failing ? 503 : 200,
+                  json_pack("{s:s,s:i,s:i,s:f,s:b}", "status", failing ? "degraded" : "ok",
+                            "schema_version", rg_store_schema_version(), "workers",
+                            srv->n_workers, "uptime_seconds", rg_now() - srv->started_at,
+                            "store_writable", !failing));
 }
 
 void rg_api_metrics(rg_call *k)

@@ -61,15 +61,36 @@ static int on_progress(void *ctx, double fraction)
     return r->cancelled;
 }
 
-/* Retries a store write a few times: a result must not be lost to a transient error. */
-static int with_retry(int rc_first, int (*again)(void *), void *arg)
+/* How long a worker keeps a finished job's result in memory while the store refuses it (a full
+ * disk, an I/O error) before it records the job failed instead; and the longest pause between
+ * two tries. */
+#define STORE_PATIENCE 600.0
+#define STORE_BACKOFF_MAX 5.0
+
+/* Retries an outcome write with backoff (0.2 s doubling to STORE_BACKOFF_MAX) for up to
+ * patience seconds (INFINITY: until it succeeds), and while the daemon is not stopping: the
+ * outcome stays in memory, the row `running` with the worker holding it, so cancel and the
+ * cache see a job that is still being finished. srv->store_failing shows it in /healthz and
+ * /metrics. At shutdown the row stays `running` and start-up recovery puts it back in the queue:
+ * a job ends requeued or finished, never stuck. */
+static int with_retry(rg_server *srv, int rc_first, double patience, int (*again)(void *),
+                      void *arg)
 {
     int rc = rc_first;
-    for (int i = 0; rc == RG_ESTORE && i < 3; i++) {
-        struct timespec ts = {0, 200000000};
+    double t0 = rg_now(), pause = 0.2;
+    for (int i = 0; rc == RG_ESTORE; i++) {
+        atomic_fetch_add(&srv->store_failures, 1);
+        atomic_store(&srv->store_failing, 1);
+        if (i == 0)
+            rg_log("the store refuses a job's outcome: the worker keeps it and retries");
+        if ((atomic_load(&srv->stopping) && i >= 3) || rg_now() - t0 > patience)
+            return rc;
+        struct timespec ts = {(time_t)pause, (long)((pause - floor(pause)) * 1e9)};
         nanosleep(&ts, NULL);
+        pause = fmin(2.0 * pause, STORE_BACKOFF_MAX);
         rc = again(arg);
     }
+    atomic_store(&srv->store_failing, 0);
     return rc;
 }
 
@@ -105,6 +126,20 @@ static int fail_again(void *a)
     return rg_store_finish_err(o->db, o->id, RG_JOB_FAILED, o->err);
 }
 
+/* A job that ends failed with err, logged only once the store has it. */
+static void end_failed(rg_server *srv, sqlite3 *db, int64_t id, const rg_error *err, double wall)
+{
+    end_args a = {db, id, err, 0};
+    if (with_retry(srv, fail_again(&a), INFINITY, fail_again, &a) != RG_OK) {
+        rg_log("job %lld left running (the store refuses writes; recovered at start-up)",
+               (long long)id);
+        return;
+    }
+    atomic_fetch_add(&srv->jobs_finished, 1);
+    rg_log("job %lld running -> failed (%s %s: %s, %.3f s)", (long long)id,
+           rg_status_name(err->code), err->field, err->message, wall);
+}
+
 static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, int attempt,
                     double max_seconds)
 {
@@ -129,19 +164,18 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
     double wall = rg_now() - r.t0;
     if (s == RG_OK) {
         ok_args a = {db, id, doc};
-        int rc = with_retry(rg_store_finish_ok(db, id, doc), finish_ok_again, &a);
+        int rc = with_retry(srv, rg_store_finish_ok(db, id, doc), STORE_PATIENCE, finish_ok_again, &a);
         if (rc == RG_OK) {
             rg_log("job %lld running -> succeeded (%.3f s)", (long long)id, wall);
             atomic_fetch_add(&srv->jobs_succeeded, 1);
             const json_t *c = json_object_get(doc, "collisions");
             if (p.kind == RG_KIND_DSMC && json_is_number(c))
                 rg_count_dsmc(srv, json_number_value(c), wall);
+            atomic_fetch_add(&srv->jobs_finished, 1);
         } else {
             rg_fail(&err, RG_EINTERNAL, "", "the result could not be stored");
-            rg_store_finish_err(db, id, RG_JOB_FAILED, &err);
-            rg_log("job %lld running -> failed (the result could not be stored)", (long long)id);
+            end_failed(srv, db, id, &err, wall);
         }
-        atomic_fetch_add(&srv->jobs_finished, 1);
         json_decref(doc);
     } else if (s == RG_ECANCELLED) {
         /* Stopped early, by a cancel or by the shutdown. The store decides from the row: a
@@ -149,8 +183,10 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
          * a resubmission of the same job) it goes back to the queue. */
         rg_fail(&err, RG_ECANCELLED, "", "cancelled while running");
         end_args a = {db, id, &err, 0};
-        with_retry(stopped_again(&a), stopped_again, &a);
-        if (a.cancelled) {
+        if (with_retry(srv, stopped_again(&a), INFINITY, stopped_again, &a) != RG_OK)
+            rg_log("job %lld left running (the store refuses writes; recovered at start-up)",
+                   (long long)id);
+        else if (a.cancelled) {
             atomic_fetch_add(&srv->jobs_finished, 1);
             rg_log("job %lld running -> cancelled (%.3f s)", (long long)id, wall);
         } else {
@@ -159,11 +195,7 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
                    r.cancelled ? "cancel withdrawn" : "daemon stopping", wall);
         }
     } else {
-        end_args a = {db, id, &err, 0};
-        with_retry(fail_again(&a), fail_again, &a);
-        atomic_fetch_add(&srv->jobs_finished, 1);
-        rg_log("job %lld running -> failed (%s %s: %s)", (long long)id, rg_status_name(err.code),
-               err.field, err.message);
+        end_failed(srv, db, id, &err, wall);
     }
 }
 
