@@ -175,6 +175,7 @@ set(RG_TEST_LABELS
   "test_md               physics concurrency slow"
   "test_shared           api concurrency slow"
   "test_store_migrate    api fast"
+  "test_storage          api slow"
   "test_web              api slow"
   "test_web_pages        api fast"
   "test_moments_simd     physics fast"

@@ -149,17 +149,27 @@ static int dump_value(rg_buf *b, const json_t *v, int exact)
     return -1;
 }
 
-char *rg_json_dump(const json_t *doc)
+static char *dump(const json_t *doc, int exact)
 {
     if (doc == NULL)
         return NULL;
     rg_buf b;
     rg_buf_init(&b, (size_t)-1 / 2);
-    if (dump_value(&b, doc, 0) != 0) {
+    if (dump_value(&b, doc, exact) != 0) {
         rg_buf_free(&b);
         return NULL;
     }
     return rg_buf_take(&b);
+}
+
+char *rg_json_dump(const json_t *doc)
+{
+    return dump(doc, 0);
+}
+
+char *rg_json_dump_params(const json_t *params)
+{
+    return dump(params, 1);
 }
 
 json_t *rg_json_number(double x)

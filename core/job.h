@@ -25,6 +25,8 @@ rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg
  * reals of any object member named "params", written in the shortest form that reads back to
  * the same double, the form of the cache key. malloc'd; NULL for a non-finite real. */
 char *rg_json_dump(const json_t *doc);
+/* A parameters object itself (rg_params_to_json) the way rg_json_dump writes it as "params". */
+char *rg_json_dump_params(const json_t *params);
 
 /* Helpers for engines building documents: a JSON array of n doubles (NULL on OOM), non-finite
  * values written as null. */

@@ -1,5 +1,6 @@
-/* admin.c — the daemon's offline commands on its database: accounts (roughgasd user …) and the
- * clean-up of old failed and cancelled jobs (roughgasd clean …). They open the store as the
+/* admin.c — the daemon's offline commands on its database: accounts (roughgasd user …), the
+ * clean-up of old failed and cancelled jobs or of one user's finished ones (roughgasd clean …)
+ * and a copy through SQLite's online backup (roughgasd backup DEST). They open the store as the
  * daemon does (migrations applied) and may run while it serves: SQLite serializes the writes,
  * and the daemon reads accounts at every request. */
 #include <stdio.h>
@@ -16,7 +17,7 @@ static int fail(const char *msg, const char *arg)
 
 /* Takes --db PATH and --role R / --older-than D out of argv; the rest are the words. */
 typedef struct {
-    const char *db, *role, *older;
+    const char *db, *role, *older, *user;
     const char *word[3];
     int n;
 } admin_args;
@@ -29,6 +30,7 @@ static int parse(int argc, char **argv, admin_args *a)
         const char **opt = strcmp(argv[i], "--db") == 0           ? &a->db
                            : strcmp(argv[i], "--role") == 0       ? &a->role
                            : strcmp(argv[i], "--older-than") == 0 ? &a->older
+                           : strcmp(argv[i], "--user") == 0       ? &a->user
                                                                   : NULL;
         if (opt) {
             if (i + 1 >= argc)
@@ -75,11 +77,14 @@ static int user_cmd(sqlite3 *db, const admin_args *a)
             return fail("cannot list the users", NULL);
         size_t i;
         json_t *u;
-        printf("%-24s %-7s %s\n", "name", "role", "queued_core_seconds");
+        printf("%-24s %-7s %19s %14s %14s\n", "name", "role", "queued_core_seconds",
+               "stored_bytes", "expected_bytes");
         json_array_foreach(json_object_get(o, "users"), i, u)
-            printf("%-24s %-7s %.0f\n", json_string_value(json_object_get(u, "name")),
+            printf("%-24s %-7s %19.0f %14.0f %14.0f\n", json_string_value(json_object_get(u, "name")),
                    json_string_value(json_object_get(u, "role")),
-                   json_number_value(json_object_get(u, "queued_seconds")));
+                   json_number_value(json_object_get(u, "queued_seconds")),
+                   json_number_value(json_object_get(u, "stored_bytes")),
+                   json_number_value(json_object_get(u, "expected_bytes")));
         json_decref(o);
         return 0;
     }
@@ -106,13 +111,39 @@ static int user_cmd(sqlite3 *db, const admin_args *a)
 static int clean_cmd(sqlite3 *db, const admin_args *a)
 {
     char *end = NULL;
-    double days = a->older ? strtod(a->older, &end) : -1;
-    if (a->older == NULL || *end || !(days >= 0 && days <= 1e5) || a->n > 0)
-        return fail("clean needs --older-than DAYS (a number >= 0)", NULL);
+    double days = a->older ? strtod(a->older, &end) : a->user ? 0.0 : -1;
+    if ((a->older == NULL && a->user == NULL) || (end && *end) || !(days >= 0 && days <= 1e5) ||
+        a->n > 0)
+        return fail("clean needs --older-than DAYS (a number >= 0) or --user NAME", NULL);
     int64_t n = 0;
+    if (a->user) {
+        double freed = 0.0;
+        rg_status st = rg_store_clean_user(db, a->user, rg_now() - days * 86400.0, &n, &freed);
+        if (st == RG_ENOTFOUND)
+            return fail("no such user:", a->user);
+        if (st != RG_OK)
+            return fail("the clean-up failed", NULL);
+        printf("%lld finished job(s) of %s older than %g days deleted, %.0f bytes freed\n",
+               (long long)n, a->user, days, freed);
+        return 0;
+    }
     if (rg_store_clean(db, rg_now() - days * 86400.0, &n) != RG_OK)
         return fail("the clean-up failed", NULL);
     printf("%lld failed or cancelled job(s) older than %g days deleted\n", (long long)n, days);
+    return 0;
+}
+
+/* A copy of the database while the daemon runs; restore by starting the daemon on it. */
+static int backup_cmd(sqlite3 *db, const admin_args *a)
+{
+    if (a->n != 1 || a->older || a->user || a->role)
+        return fail("backup needs DEST (a new file) and at most --db PATH", NULL);
+    rg_error err;
+    rg_error_clear(&err);
+    if (rg_store_backup(db, a->word[0], &err) != RG_OK)
+        return fail(err.message, NULL);
+    fprintf(stderr, "roughgasd: backed up to %s (start roughgasd --db %s to restore)\n",
+            a->word[0], a->word[0]);
     return 0;
 }
 
@@ -130,6 +161,7 @@ int rg_admin_main(int argc, char **argv)
     sqlite3 *db = rg_store_get(&st);
     int rc = db == NULL                   ? fail("cannot open", a.db)
              : strcmp(argv[0], "user") == 0 ? user_cmd(db, &a)
+             : strcmp(argv[0], "backup") == 0 ? backup_cmd(db, &a)
                                           : clean_cmd(db, &a);
     rg_store_put(&st, db);
     rg_store_close(&st);

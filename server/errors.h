@@ -24,6 +24,7 @@
 #define RG_EMEDIA ((rg_status)-20)     /* a body that is not application/json */
 #define RG_EQUOTA ((rg_status)-21)     /* the user's or the daemon's queue is full */
 #define RG_EBADREQ ((rg_status)-22)    /* the request itself (path, query) is malformed */
+#define RG_ESTORAGEQUOTA ((rg_status)-23) /* the user's results would take more than --user-storage */
 
 /* A core code is 400 when the request is what is wrong (validation), 409 when it was
  * cancelled, 503 when the machine is short of memory, 500 otherwise. */
@@ -50,6 +51,7 @@
     API(EFORBIDDEN, "forbidden", 403)                                                              \
     API(EMEDIA, "unsupported_media_type", 415)                                                     \
     API(EQUOTA, "quota_exceeded", 429)                                                             \
+    API(ESTORAGEQUOTA, "storage_quota_exceeded", 429)                                              \
     API(EBADREQ, "bad_request", 400)
 
 /* The JSON "code" of any code, core or daemon ("unknown" for a value that is none). */

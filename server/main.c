@@ -70,6 +70,7 @@ static int http_config(rg_http_config *h, const rg_daemon_opts *o)
     h->no_auth = o->no_auth;
     h->allow_hosts = o->allow_hosts;
     h->user_quota = o->user_quota;
+    h->user_storage = o->user_storage;
     h->queue_cap = (long long)o->max_queued;
     h->request_timeout = o->request_timeout;
     h->conn_limit = (unsigned)o->max_connections;
@@ -97,7 +98,8 @@ int main(int argc, char **argv)
 {
     /* GSL's default handler aborts the process; the core checks every GSL status itself. */
     gsl_set_error_handler_off();
-    if (argc > 1 && (strcmp(argv[1], "user") == 0 || strcmp(argv[1], "clean") == 0))
+    if (argc > 1 && (strcmp(argv[1], "user") == 0 || strcmp(argv[1], "clean") == 0 ||
+                      strcmp(argv[1], "backup") == 0))
         return rg_admin_main(argc - 1, argv + 1);
     static rg_server srv; /* the one daemon of this process */
     memset(&srv, 0, sizeof srv);

@@ -13,6 +13,9 @@ rg_status rg_metrics_text(rg_server *srv, sqlite3 *db, char **out)
     int64_t counts[RG_NJOBSTATES];
     double stored_coll;
     rg_status st = rg_store_counts(db, counts, &stored_coll);
+    double stored_bytes = 0.0;
+    if (st == RG_OK)
+        st = rg_store_stored_bytes(db, &stored_bytes);
     if (st != RG_OK)
         return st;
     rg_buf b;
@@ -57,6 +60,23 @@ rg_status rg_metrics_text(rg_server *srv, sqlite3 *db, char **out)
       "# TYPE roughgas_http_connections_reaped_total counter\n"
       "roughgas_http_connections_reaped_total %lld\n",
       (long long)atomic_load(&srv->connections_reaped));
+    M("# HELP roughgas_stored_bytes What the stored results take (documents and rows), "
+      "measured as they were stored.\n# TYPE roughgas_stored_bytes gauge\n"
+      "roughgas_stored_bytes %.0f\n", stored_bytes);
+    json_t *users = NULL;
+    if (rg_store_user_list(db, &users) == RG_OK) {
+        M("# HELP roughgas_user_stored_bytes A user's stored results and their queued and running "
+          "jobs' estimates (the --user-storage measure).\n"
+          "# TYPE roughgas_user_stored_bytes gauge\n");
+        size_t i;
+        json_t *u;
+        json_array_foreach(json_object_get(users, "users"), i, u)
+            M("roughgas_user_stored_bytes{user=\"%s\"} %.0f\n",
+              json_string_value(json_object_get(u, "name")),
+              json_number_value(json_object_get(u, "stored_bytes")) +
+                  json_number_value(json_object_get(u, "expected_bytes")));
+        json_decref(users);
+    }
     M("# HELP roughgas_store_write_failing 1 while a worker cannot write a job's outcome (a full "
       "disk, an I/O error): it keeps the outcome and retries.\n"
       "# TYPE roughgas_store_write_failing gauge\nroughgas_store_write_failing %d\n"

@@ -20,6 +20,8 @@ static const rg_option options[] = {
      "it may ask for", RG_OPT_NUMBER, O(max_job_seconds), 1e-3, 1e9},
     {"--user-quota", "S", "0", "core-seconds of queued and running work a member may have (0: "
      "none)", RG_OPT_NUMBER, O(user_quota), 0, 1e15},
+    {"--user-storage", "BYTES", "0", "bytes of results a member may keep, their queued and running "
+     "jobs' estimates included (0: none)", RG_OPT_NUMBER, O(user_storage), 0, 1e18},
     {"--max-queued", "N", "100000", "queued jobs in all", RG_OPT_NUMBER, O(max_queued), 0, 1e9},
     {"--request-timeout", "S", "30", "a request's head and body must arrive within S",
      RG_OPT_NUMBER, O(request_timeout), 1, 3600},
@@ -77,7 +79,8 @@ void rg_options_usage(FILE *f)
     fprintf(f, "usage: roughgasd [OPTION]...\n"
                "       roughgasd user add NAME --role reader|member|admin [--db PATH]\n"
                "       roughgasd user token NAME | user remove NAME | user list   [--db PATH]\n"
-               "       roughgasd clean --older-than DAYS [--db PATH]\n"
+               "       roughgasd clean --older-than DAYS | --user NAME [--older-than DAYS]   [--db PATH]\n"
+               "       roughgasd backup DEST [--db PATH]\n"
                "       roughgasd help | --help\n"
                "options:\n");
     for (int i = 0; i < NOPTIONS; i++) {

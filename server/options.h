@@ -15,7 +15,7 @@ typedef struct {
     const char *db, *listen, *tls_cert, *tls_key, *allow_hosts;
     int no_auth;
     double workers; /* 0: one per core */
-    double http_threads, max_job_seconds, user_quota, max_queued, request_timeout;
+    double http_threads, max_job_seconds, user_quota, user_storage, max_queued, request_timeout;
     double max_connections, max_connections_per_ip;
 } rg_daemon_opts;
 

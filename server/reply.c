@@ -227,16 +227,22 @@ int rg_take_label(json_t *body, char label[129], rg_reply *rp)
 /* Who submits, with the caps that apply to them (an admin's own work is not capped). */
 rg_submitter rg_submitter_of(rg_server *srv, const rg_req *r, const char *label)
 {
+    int admin = r->user.role == RG_ROLE_ADMIN;
     rg_submitter w = {r->user.id, label && *label ? label : NULL,
-                      r->user.role == RG_ROLE_ADMIN ? 0.0 : srv->http.user_quota,
-                      srv->http.queue_cap};
+                      admin ? 0.0 : srv->http.user_quota, srv->http.queue_cap,
+                      admin ? 0.0 : srv->http.user_storage};
     return w;
 }
 
 /* 429: what is over its cap, and when to try again (the excess shared by the workers). */
 void rg_reply_quota(rg_server *srv, rg_reply *rp, const rg_quota_excess *ex)
 {
-    if (ex->user) {
+    if (ex->user == RG_QUOTA_STORAGE) {
+        rg_reply_error(rp, RG_ESTORAGEQUOTA, "user",
+                       "this would make your stored and expected results %.0f bytes, over your "
+                       "storage quota of %.0f; delete finished jobs (roughgasd clean --user) or "
+                       "ask for fewer samples", ex->used, ex->limit);
+    } else if (ex->user) {
         double wait = (ex->used - ex->limit) / (srv->n_workers > 0 ? srv->n_workers : 1);
         rp->retry_after = wait < 1 ? 1 : wait > 86400 ? 86400 : (int)ceil(wait);
         rg_reply_error(rp, RG_EQUOTA, "user",

@@ -28,6 +28,7 @@ typedef struct {
     int require_auth;        /* every request but /healthz and the page's files needs a token */
     const char *allow_hosts; /* --allow-host: more Host names (comma-separated), or NULL */
     double user_quota;       /* --user-quota: core-seconds of queued work per member; 0 = none */
+    double user_storage;     /* --user-storage: bytes of results per member; 0 = none */
     long long queue_cap;     /* --max-queued: queued jobs in all; 0 = none */
     double request_timeout;  /* --request-timeout: headers and body must arrive within it, s */
     unsigned conn_limit, per_ip_limit;
@@ -123,7 +124,7 @@ void rg_http_stop(rg_server *srv);
 /* The port actually bound (for --listen HOST:0), or fallback when MHD cannot say. */
 int rg_http_port(rg_server *srv, int fallback);
 
-/* roughgasd user … and roughgasd clean … (admin.c): argv[0] is "user" or "clean". */
+/* roughgasd user …, clean … and backup … (admin.c): argv[0] is "user", "clean" or "backup". */
 int rg_admin_main(int argc, char **argv);
 
 /* /metrics (metrics.c): the text, malloc'd into *out. */

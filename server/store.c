@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "store_internal.h"
 
@@ -442,3 +443,38 @@ rg_status rg_store_ping(sqlite3 *db)
     return ok ? RG_OK : RG_ESTORE;
 }
 
+
+rg_status rg_store_backup(sqlite3 *db, const char *dest, rg_error *err)
+{
+    if (access(dest, F_OK) == 0)
+        return rg_fail(err, RG_EINVAL, "dest", "%s exists already (a backup never overwrites)", dest);
+    sqlite3 *out = NULL;
+    if (sqlite3_open_v2(dest, &out, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL) != SQLITE_OK) {
+        rg_fail(err, RG_EINVAL, "dest", "cannot create %s: %s", dest, out ? sqlite3_errmsg(out) : "");
+        sqlite3_close(out);
+        return RG_ESTORE;
+    }
+    sqlite3_backup *b = sqlite3_backup_init(out, "main", db, "main");
+    int rc = b ? SQLITE_OK : sqlite3_errcode(out);
+    /* 64 pages a step; a busy or locked source (a writer in the daemon) is waited for. */
+    while (b && (rc = sqlite3_backup_step(b, 64)) != SQLITE_DONE) {
+        if (rc != SQLITE_OK && rc != SQLITE_BUSY && rc != SQLITE_LOCKED)
+            break;
+        sqlite3_sleep(rc == SQLITE_OK ? 0 : 20);
+    }
+    if (b)
+        sqlite3_backup_finish(b);
+    rg_status st = RG_OK;
+    if (rc != SQLITE_DONE) {
+        rg_fail(err, RG_EINTERNAL, "dest", "the backup to %s failed: %s", dest, sqlite3_errstr(rc));
+        st = RG_ESTORE;
+    } else if (sqlite3_exec(out, "PRAGMA journal_mode=DELETE", NULL, NULL, NULL) != SQLITE_OK) {
+        /* (a single file, whatever the source's WAL mode: the daemon sets WAL again on open) */
+        rg_fail(err, RG_EINTERNAL, "dest", "the backup %s: %s", dest, sqlite3_errmsg(out));
+        st = RG_ESTORE;
+    }
+    sqlite3_close(out);
+    if (st != RG_OK)
+        unlink(dest);
+    return st;
+}

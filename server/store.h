@@ -42,6 +42,11 @@ void rg_store_put(rg_store *st, sqlite3 *db);
 sqlite3 *rg_store_connect(rg_store *st);
 void rg_store_disconnect(sqlite3 *db);
 
+/* A consistent copy of the database at dest (SQLite's online backup, a few pages at a time, so
+ * the daemon's writers are held up only briefly; a new file, refused when dest exists). On
+ * failure err says why. */
+rg_status rg_store_backup(sqlite3 *db, const char *dest, rg_error *err);
+
 /* Whether the database answers a query (for /healthz). */
 rg_status rg_store_ping(sqlite3 *db);
 
@@ -62,10 +67,12 @@ typedef struct {
     const char *label;     /* the request's "label", NULL when none */
     double user_quota;     /* core-seconds of queued and running work the user may have; 0 = no cap */
     int64_t queue_cap;     /* jobs queued in all; 0 = no cap */
+    double user_storage;   /* bytes the user's results may take, stored and expected; 0 = no cap */
 } rg_submitter;
 /* What a refused submission exceeded (RG_EQUOTA). */
 typedef struct {
-    int user;              /* 1: the user's quota, 0: the daemon's queue */
+    int user;              /* 1: the user's quota, 0: the daemon's queue, RG_QUOTA_STORAGE: the
+                            * user's storage (used, limit in bytes) */
     double used, limit;    /* core-seconds (user) or queued jobs (queue), after the submission */
 } rg_quota_excess;
 /* Submits one job: inserts it, or finds the job with the same cache key (a cache hit), or puts a
@@ -75,8 +82,15 @@ typedef struct {
  * when over it. */
 rg_status rg_store_submit(sqlite3 *db, const rg_params *p, int in_tx, const rg_submitter *who,
                           int64_t *id, int *outcome, rg_quota_excess *ex);
-/* Inside a transaction: RG_EQUOTA when the queue or who's queued work is over its cap. */
+enum { RG_QUOTA_STORAGE = 2 };
+/* Inside a transaction: RG_EQUOTA when the queue or who's queued work is over its cap, or who's
+ * storage (the stored_bytes of their finished jobs and the estimated_bytes of their queued and
+ * running ones) over --user-storage. */
 rg_status rg_store_quota_check(sqlite3 *db, const rg_submitter *who, rg_quota_excess *ex);
+
+/* What a job of p is expected to take in the store (its document and rows), in bytes: a function
+ * of the kind and the samples of its curves. */
+double rg_store_estimate_bytes(const rg_params *p);
 
 /* The job as the API shows it (a new object), or NULL with *rc = RG_ENOTFOUND/ERROR. */
 rg_status rg_store_job_json(sqlite3 *db, int64_t id, json_t **out);
@@ -162,11 +176,22 @@ rg_status rg_store_user_set_token(sqlite3 *db, const char *name, const char *tok
 rg_status rg_store_user_remove(sqlite3 *db, const char *name);
 /* The number of users (0: the daemon has no accounts). */
 rg_status rg_store_user_count(sqlite3 *db, int64_t *n);
-/* {"users":[{"name","role","created_at","queued_seconds"}…]}. */
+/* {"users":[{"name","role","created_at","queued_seconds","stored_bytes","expected_bytes"}…]}:
+ * stored_bytes what their jobs' results take, expected_bytes the estimates of their queued and
+ * running jobs. */
 rg_status rg_store_user_list(sqlite3 *db, json_t **out);
 /* Deletes failed and cancelled jobs that finished before `before` (Unix s) and that no sweep
  * holds, with their rows; *deleted counts them. */
 rg_status rg_store_clean(sqlite3 *db, double before, int64_t *deleted);
+/* Frees a user's space (one transaction): deletes their sweeps whose points all finished before
+ * `before`, then their jobs finished (succeeded, failed or cancelled) before it that no sweep
+ * still holds, with their result rows. A job in another user's sweep is depended on and stays; a
+ * cache hit by another user is not recorded and does not keep it. *deleted counts the jobs,
+ * *freed their stored bytes. RG_ENOTFOUND: no such user. */
+rg_status rg_store_clean_user(sqlite3 *db, const char *name, double before, int64_t *deleted,
+                              double *freed);
+/* The stored bytes of every job's result (for /metrics). */
+rg_status rg_store_stored_bytes(sqlite3 *db, double *bytes);
 
 /* For /metrics: job counts per state into counts[5] (queued, running, succeeded, failed,
  * cancelled) and the total of DSMC collisions in stored results. */

@@ -37,6 +37,19 @@ char *store_cache_key(const rg_params *p, char **canon_out)
     return key;
 }
 
+double rg_store_estimate_bytes(const rg_params *p)
+{
+    /* Bytes per job and per sample of the curves (the document's text and the rows derived from
+     * it), measured on the engines' documents with some margin: the histograms and the
+     * stationary values are a fixed part, the curves grow with the samples. */
+    double base = 24e3, per_sample = 350.0;
+    if (p->kind == RG_KIND_DSMC)
+        base = 12e3, per_sample = 700.0;
+    else if (p->kind == RG_KIND_MD)
+        base = 16e3, per_sample = 1000.0;
+    return base + per_sample * (p->samples > 0 ? p->samples : 0);
+}
+
 /* The submitter's columns: user (NULL for nobody), label, estimated cost, the job's own
  * threads (NULL when it gave none). */
 static void bind_who(sqlite3_stmt *s, int col, const rg_params *p, const rg_submitter *who)
@@ -78,10 +91,15 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
         if (cancelling) {
             /* Asked for again while its cancel is pending: the cancel is withdrawn, and the
              * worker, if it already stopped, puts the job back in the queue
-             * (rg_store_stopped) instead of ending it cancelled. */
-            s = store_prep(db, "UPDATE jobs SET cancel_requested=0 WHERE id=?1");
-            if (s)
+             * (rg_store_stopped) instead of ending it cancelled. The job is then the
+             * resubmitter's (whoever cancelled it no longer wants it): their quotas hold it. */
+            s = store_prep(db, "UPDATE jobs SET cancel_requested=0, user_id=COALESCE(?2, user_id) "
+                               "WHERE id=?1");
+            if (s) {
                 sqlite3_bind_int64(s, 1, *id);
+                if (who && who->user_id > 0)
+                    sqlite3_bind_int64(s, 2, who->user_id);
+            }
             rc = store_run(db, s);
             *outcome = RG_SUBMIT_CACHED;
             goto out;
@@ -95,12 +113,14 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
         s = store_prep(db, "UPDATE jobs SET state=:queued, progress=0, eta_seconds=NULL, attempts=0, "
                      "cancel_requested=0, created_at=?2, started_at=NULL, finished_at=NULL, "
                      "error_code=NULL, error_field=NULL, error_message=NULL, max_seconds=?3, "
-                     "user_id=?4, label=COALESCE(?5, label), cost_seconds=?6, threads=?7 WHERE id=?1");
+                     "user_id=?4, label=COALESCE(?5, label), cost_seconds=?6, threads=?7, "
+                     "stored_bytes=0, estimated_bytes=?8 WHERE id=?1");
         if (s) {
             sqlite3_bind_int64(s, 1, *id);
             sqlite3_bind_double(s, 2, rg_now());
             bind_budget(s, 3, p);
             bind_who(s, 4, p, who);
+            sqlite3_bind_double(s, 8, rg_store_estimate_bytes(p));
         }
         rc = store_run(db, s);
         *outcome = RG_SUBMIT_RERUN;
@@ -112,8 +132,9 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
         goto out;
     }
     s = store_prep(db, "INSERT INTO jobs (kind, params, engine_version, cache_key, alpha, beta, kappa, "
-                 "created_at, max_seconds, user_id, label, cost_seconds, threads, params_doc) "
-                 "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)");
+                 "created_at, max_seconds, user_id, label, cost_seconds, threads, params_doc, "
+                 "estimated_bytes) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, "
+                 "?14, ?15)");
     if (s == NULL)
         goto out;
     sqlite3_bind_text(s, 1, rg_kind_name(p->kind), -1, SQLITE_STATIC);
@@ -126,8 +147,9 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
     sqlite3_bind_double(s, 8, rg_now());
     bind_budget(s, 9, p);
     bind_who(s, 10, p, who);
+    sqlite3_bind_double(s, 15, rg_store_estimate_bytes(p));
     json_t *doc = rg_params_to_json(p);
-    char *doc_text = doc ? rg_json_dump(doc) : NULL;
+    char *doc_text = doc ? rg_json_dump_params(doc) : NULL;
     json_decref(doc);
     if (doc_text) /* else NULL: the job is shown from its canonical text */
         sqlite3_bind_text(s, 14, doc_text, -1, free);
@@ -142,8 +164,37 @@ out:
     return rc;
 }
 
+/* The storage quota: what who's finished jobs hold and their queued and running ones are
+ * expected to (a sweep's new points are in by now, so it is their sum). */
+static rg_status storage_check(sqlite3 *db, const rg_submitter *who, rg_quota_excess *ex)
+{
+    if (who == NULL || who->user_storage <= 0.0 || who->user_id <= 0)
+        return RG_OK;
+    sqlite3_stmt *s = store_prep(db, "SELECT total(CASE WHEN state IN (:queued, :running) THEN "
+                                     "estimated_bytes ELSE stored_bytes END) FROM jobs WHERE user_id=?1");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, who->user_id);
+    rg_status rc = RG_ESTORE;
+    if (sqlite3_step(s) == SQLITE_ROW) {
+        double bytes = sqlite3_column_double(s, 0);
+        rc = RG_OK;
+        if (bytes > who->user_storage) {
+            *ex = (rg_quota_excess){RG_QUOTA_STORAGE, bytes, who->user_storage};
+            rc = RG_EQUOTA;
+        }
+    } else {
+        store_log_db(db, "storage quota");
+    }
+    sqlite3_finalize(s);
+    return rc;
+}
+
 rg_status rg_store_quota_check(sqlite3 *db, const rg_submitter *who, rg_quota_excess *ex)
 {
+    rg_status st = storage_check(db, who, ex);
+    if (st != RG_OK)
+        return st;
     if (who == NULL || (who->queue_cap <= 0 && (who->user_quota <= 0.0 || who->user_id <= 0)))
         return RG_OK;
     sqlite3_stmt *s = store_prep(db, "SELECT (SELECT count(*) FROM jobs WHERE state=:queued), "

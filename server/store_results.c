@@ -32,7 +32,7 @@ static const json_t *curve_array(const json_t *doc, const char *name)
     return json_is_array(a) ? a : NULL;
 }
 
-static rg_status store_curves(sqlite3 *db, int64_t id, const json_t *doc)
+static rg_status store_curves(sqlite3 *db, int64_t id, const json_t *doc, int64_t *vals)
 {
     const json_t *N = curve_array(doc, "N");
     if (N == NULL)
@@ -40,14 +40,14 @@ static rg_status store_curves(sqlite3 *db, int64_t id, const json_t *doc)
     char names[CURVE_COLS_MAX][24];
     int ncol = curve_columns(names);
     const json_t *cols[CURVE_COLS_MAX];
-    char sql[1024] = "INSERT INTO curves (job_id, i, N", vals[256] = "?1,?2,?3";
-    size_t sl = strlen(sql), vl = strlen(vals);
+    char sql[1024] = "INSERT INTO curves (job_id, i, N", values[256] = "?1,?2,?3";
+    size_t sl = strlen(sql), vl = strlen(values);
     for (int c = 0; c < ncol; c++) {
         cols[c] = curve_array(doc, names[c]);
         sl += (size_t)snprintf(sql + sl, sizeof sql - sl, ", %s", names[c]);
-        vl += (size_t)snprintf(vals + vl, sizeof vals - vl, ",?%d", 4 + c);
+        vl += (size_t)snprintf(values + vl, sizeof values - vl, ",?%d", 4 + c);
     }
-    snprintf(sql + sl, sizeof sql - sl, ") VALUES (%s)", vals);
+    snprintf(sql + sl, sizeof sql - sl, ") VALUES (%s)", values);
     sqlite3_stmt *s = store_prep(db, sql);
     if (s == NULL)
         return RG_ESTORE;
@@ -64,6 +64,7 @@ static rg_status store_curves(sqlite3 *db, int64_t id, const json_t *doc)
             store_bind_real_or_null(s, 4 + c, cols[c] ? json_array_get(cols[c], i) : NULL);
         if (store_step_row(db, s, "curves") != RG_OK)
             return RG_ESTORE;
+        *vals += 3 + ncol;
     }
     sqlite3_finalize(s);
     return RG_OK;
@@ -71,7 +72,7 @@ static rg_status store_curves(sqlite3 *db, int64_t id, const json_t *doc)
 
 /* Every numeric member of obj (with its "_se" twin from se_obj) as a (quantity, value, se) row. */
 static rg_status store_named(sqlite3 *db, const char *sql, int64_t id, const json_t *obj,
-                       const json_t *se_obj)
+                             const json_t *se_obj, int64_t *vals)
 {
     if (!json_is_object(obj))
         return RG_OK;
@@ -91,12 +92,13 @@ static rg_status store_named(sqlite3 *db, const char *sql, int64_t id, const jso
             store_bind_real_or_null(s, 4, json_object_get(se_obj, key));
         if (store_step_row(db, s, sql) != RG_OK)
             return RG_ESTORE;
+        *vals += sqlite3_bind_parameter_count(s);
     }
     sqlite3_finalize(s);
     return RG_OK;
 }
 
-static rg_status store_eigen(sqlite3 *db, int64_t id, const json_t *eig)
+static rg_status store_eigen(sqlite3 *db, int64_t id, const json_t *eig, int64_t *vals)
 {
     if (!json_is_array(eig))
         return RG_OK;
@@ -116,13 +118,15 @@ static rg_status store_eigen(sqlite3 *db, int64_t id, const json_t *eig)
         sqlite3_bind_double(s, 4, json_is_number(im) ? json_number_value(im) : 0.0);
         if (store_step_row(db, s, "eigenvalues") != RG_OK)
             return RG_ESTORE;
+        *vals += 4;
     }
     sqlite3_finalize(s);
     return RG_OK;
 }
 
 /* A distributions-like object {"c":[…],"phi_c":[…],"w":[…],"phi_w":[…]} as rows. */
-static rg_status store_dist(sqlite3 *db, int64_t id, const char *source, const json_t *obj)
+static rg_status store_dist(sqlite3 *db, int64_t id, const char *source, const json_t *obj,
+                            int64_t *vals)
 {
     if (!json_is_object(obj))
         return RG_OK;
@@ -151,6 +155,7 @@ static rg_status store_dist(sqlite3 *db, int64_t id, const char *source, const j
             store_bind_real_or_null(s, 6, json_array_get(phi, i));
             if (store_step_row(db, s, "distributions") != RG_OK)
                 return RG_ESTORE;
+            *vals += 6;
         }
     }
     sqlite3_finalize(s);
@@ -198,28 +203,33 @@ rg_status rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc)
         }
         rc = store_run(db, s);
     }
+    /* What the job takes in the store (its stored_bytes, the --user-storage quota's measure):
+     * the document, and 9 bytes (SQLite's largest numeric cell) per value of the rows. */
+    int64_t vals = 0;
     if (rc == RG_OK)
-        rc = store_curves(db, id, doc);
+        rc = store_curves(db, id, doc, &vals);
     if (rc == RG_OK)
         rc = store_named(db, "INSERT INTO stationary (job_id, quantity, value, se) VALUES "
                              "(?1,?2,?3,?4)", id, json_object_get(doc, "stationary"),
-                         json_object_get(doc, "stationary_se"));
+                         json_object_get(doc, "stationary_se"), &vals);
     if (rc == RG_OK)
-        rc = store_eigen(db, id, json_object_get(doc, "eigenvalues"));
+        rc = store_eigen(db, id, json_object_get(doc, "eigenvalues"), &vals);
     if (rc == RG_OK)
         rc = store_named(db, "INSERT INTO relaxation_periods (job_id, quantity, N_r) VALUES "
-                             "(?1,?2,?3)", id, json_object_get(relax, "N_r"), NULL);
+                             "(?1,?2,?3)", id, json_object_get(relax, "N_r"), NULL, &vals);
     if (rc == RG_OK)
-        rc = store_dist(db, id, "gs", json_object_get(doc, "distributions"));
+        rc = store_dist(db, id, "gs", json_object_get(doc, "distributions"), &vals);
     if (rc == RG_OK)
-        rc = store_dist(db, id, "histogram", json_object_get(doc, "histograms"));
+        rc = store_dist(db, id, "histogram", json_object_get(doc, "histograms"), &vals);
     if (rc == RG_OK) {
         sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state=:succeeded, progress=1, "
                                    "eta_seconds=0, finished_at=?2, error_code=NULL, "
-                                   "error_field=NULL, error_message=NULL WHERE id=?1");
+                                   "error_field=NULL, error_message=NULL, stored_bytes=?3 "
+                                   "WHERE id=?1");
         if (s) {
             sqlite3_bind_int64(s, 1, id);
             sqlite3_bind_double(s, 2, t);
+            sqlite3_bind_int64(s, 3, (sqlite3_int64)strlen(text) + 9 * vals);
         }
         rc = store_run(db, s);
     }

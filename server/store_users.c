@@ -83,17 +83,21 @@ rg_status rg_store_user_list(sqlite3 *db, json_t **out)
 {
     *out = NULL;
     sqlite3_stmt *s = store_prep(db, "SELECT u.name, u.role, u.created_at, (SELECT total(cost_seconds) "
-                                     "FROM jobs WHERE user_id=u.id AND state IN (:queued, :running)) "
-                                     "FROM users u ORDER BY u.name");
+                                     "FROM jobs WHERE user_id=u.id AND state IN (:queued, :running)), "
+                                     "(SELECT total(stored_bytes) FROM jobs WHERE user_id=u.id), "
+                                     "(SELECT total(estimated_bytes) FROM jobs WHERE user_id=u.id "
+                                     "AND state IN (:queued, :running)) FROM users u ORDER BY u.name");
     if (s == NULL)
         return RG_ESTORE;
     json_t *list = json_array();
     int bad = list == NULL, step;
     while (!bad && (step = sqlite3_step(s)) == SQLITE_ROW)
         bad |= json_array_append_new(
-            list, json_pack("{s:s,s:s,s:f,s:f}", "name", store_col_text(s, 0), "role",
+            list, json_pack("{s:s,s:s,s:f,s:f,s:f,s:f}", "name", store_col_text(s, 0), "role",
                             store_col_text(s, 1), "created_at", sqlite3_column_double(s, 2),
-                            "queued_seconds", sqlite3_column_double(s, 3)));
+                            "queued_seconds", sqlite3_column_double(s, 3), "stored_bytes",
+                            sqlite3_column_double(s, 4), "expected_bytes",
+                            sqlite3_column_double(s, 5)));
     sqlite3_finalize(s);
     if (bad || (*out = json_pack("{s:o}", "users", list)) == NULL) {
         if (bad)
@@ -115,5 +119,77 @@ rg_status rg_store_clean(sqlite3 *db, double before, int64_t *deleted)
     rg_status rc = store_run(db, s);
     if (rc == RG_OK)
         *deleted = sqlite3_changes64(db);
+    return rc;
+}
+
+rg_status rg_store_clean_user(sqlite3 *db, const char *name, double before, int64_t *deleted,
+                              double *freed)
+{
+    *deleted = 0;
+    *freed = 0.0;
+    int64_t uid = 0;
+    sqlite3_stmt *s = store_prep(db, "SELECT id FROM users WHERE name=?1");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_text(s, 1, name, -1, SQLITE_STATIC);
+    int step = sqlite3_step(s);
+    if (step == SQLITE_ROW)
+        uid = sqlite3_column_int64(s, 0);
+    sqlite3_finalize(s);
+    if (step != SQLITE_ROW)
+        return step == SQLITE_DONE ? RG_ENOTFOUND : RG_ESTORE;
+    if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK)
+        return RG_ESTORE;
+    /* Their sweeps whose every point is finished before `before` go first (a sweep is a view of
+     * its points); then their finished jobs that no sweep still holds: a point of another
+     * user's sweep (or of one of theirs still running) is depended on and stays. */
+    static const char *const sql[] = {
+        "CREATE TEMP TABLE IF NOT EXISTS clean_ids (id INTEGER PRIMARY KEY)",
+        "DELETE FROM temp.clean_ids",
+        "DELETE FROM sweeps WHERE user_id=?1 AND NOT EXISTS (SELECT 1 FROM sweep_points p JOIN "
+        "jobs j ON j.id=p.job_id WHERE p.sweep_id=sweeps.id AND NOT (j.state IN (:succeeded, "
+        ":failed, :cancelled) AND j.finished_at<?2))",
+        "INSERT INTO temp.clean_ids SELECT id FROM jobs WHERE user_id=?1 AND state IN (:succeeded, "
+        ":failed, :cancelled) AND finished_at<?2 AND id NOT IN (SELECT job_id FROM sweep_points)",
+        NULL};
+    rg_status rc = RG_OK;
+    for (int i = 0; sql[i] && rc == RG_OK; i++) {
+        s = store_prep(db, sql[i]);
+        if (s && sqlite3_bind_parameter_count(s) >= 1)
+            sqlite3_bind_int64(s, 1, uid);
+        if (s && sqlite3_bind_parameter_count(s) >= 2)
+            sqlite3_bind_double(s, 2, before);
+        rc = store_run(db, s);
+    }
+    if (rc == RG_OK && (s = store_prep(db, "SELECT count(*), total(stored_bytes) FROM jobs WHERE id IN "
+                                           "(SELECT id FROM temp.clean_ids)")) != NULL) {
+        if (sqlite3_step(s) == SQLITE_ROW) {
+            *deleted = sqlite3_column_int64(s, 0);
+            *freed = sqlite3_column_double(s, 1);
+        }
+        sqlite3_finalize(s);
+    }
+    /* The result rows go with ON DELETE CASCADE. */
+    if (rc == RG_OK)
+        rc = store_exec(db, "DELETE FROM jobs WHERE id IN (SELECT id FROM temp.clean_ids)");
+    if (rc == RG_OK && store_exec(db, "COMMIT") == RG_OK)
+        return RG_OK;
+    store_exec(db, "ROLLBACK");
+    *deleted = 0;
+    *freed = 0.0;
+    return RG_ESTORE;
+}
+
+rg_status rg_store_stored_bytes(sqlite3 *db, double *bytes)
+{
+    sqlite3_stmt *s = store_prep(db, "SELECT total(stored_bytes) FROM jobs");
+    if (s == NULL)
+        return RG_ESTORE;
+    rg_status rc = RG_ESTORE;
+    if (sqlite3_step(s) == SQLITE_ROW) {
+        *bytes = sqlite3_column_double(s, 0);
+        rc = RG_OK;
+    }
+    sqlite3_finalize(s);
     return rc;
 }
