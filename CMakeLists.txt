@@ -29,6 +29,14 @@ if(RG_TSAN)
   add_compile_options(-fsanitize=thread -O1 -g -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
+# libFuzzer (clang only; scripts/fuzz.sh, make fuzz): everything instrumented for coverage with
+# ASan+UBSan, and one program per tests/fuzz/fuzz_*.c (the tests are not built there).
+option(RG_FUZZ "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
+if(RG_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g -O1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # The libraries, each with the oldest version roughgas works with (Debian 12 has all of them:
 # sqlite3 3.40.1, jansson 2.14, libmicrohttpd 0.9.75, gsl 2.7.1, libcurl 7.88.1).
@@ -139,6 +147,16 @@ foreach(src ${RG_BENCH_SRC})
   endif()
 endforeach()
 
+if(RG_FUZZ)
+  file(GLOB RG_FUZZ_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_*.c)
+  foreach(src ${RG_FUZZ_SRC})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE rgserver)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+endif()
+
 # tests/: each tests/test_*.c is one ctest; it gets the two binaries' paths as arguments.
 # tests/test_*.sh likewise, run with bash. Every test has one row in RG_TEST_LABELS (configure
 # fails for a test without a row, and for a row without a test): its name, then its labels:
@@ -166,6 +184,7 @@ set(RG_TEST_LABELS
   "test_golden           physics api fast"
   "test_figure           physics api cli slow"
   "test_fulldisk         api slow"
+  "test_fuzz             api slow"
   "test_gs_cli           physics cli fast"
   "test_gs_evolve        physics fast"
   "test_gs_job           physics api fast"

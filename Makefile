@@ -4,7 +4,7 @@ DB      ?= var/roughgas.db
 LISTEN  ?= 127.0.0.1:8080
 PREFIX  ?= /usr/local
 
-.PHONY: all deps build test test-fast tsan install serve bench validate clean
+.PHONY: all deps build test test-fast tsan fuzz install serve bench validate clean
 
 all: build
 
@@ -30,6 +30,12 @@ test-fast: deps
 # ThreadSanitizer build in build/tsan, then the tests labelled concurrency (scripts/tsan.sh).
 tsan: deps
 	@bash scripts/tsan.sh $(JOBS)
+
+# libFuzzer (clang) in build/fuzz: each target of tests/fuzz for FUZZ_SECONDS (scripts/fuzz.sh).
+FUZZ_SECONDS ?= 180
+fuzz: deps
+	@bash scripts/install-deps.sh fuzz
+	@bash scripts/fuzz.sh $(FUZZ_SECONDS) build/fuzz
 
 # A Release build installed under PREFIX (bin/, share/roughgas/schema, share/doc/roughgas,
 # lib/systemd/system/roughgasd.service). DESTDIR=... stages it for packaging.
