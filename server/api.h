@@ -25,9 +25,20 @@ typedef struct {
     char url[200]; /* as sent, query included (cut past 199 bytes) */
 } rg_req;
 
+/* An answer made piece by piece while it is sent (http.c calls next from MHD's send callback):
+ * a slow reader holds the producer's cursor and one piece, never the whole answer, and no
+ * database connection between pieces. */
+typedef struct rg_stream {
+    /* Appends the next piece to out (about one stored document at most). 0: more follows; 1:
+     * that was the last; -1: failed (the answer is cut short and the connection closed). */
+    int (*next)(struct rg_stream *s, rg_buf *out);
+    void (*free)(struct rg_stream *s);
+} rg_stream;
+
 typedef struct {
     int status;
     char *body; /* malloc'd */
+    rg_stream *stream; /* instead of body: the answer made while it is sent (200 only) */
     const char *ctype;
     char allow[32];       /* for 405 */
     char location[64];    /* for 201 */
@@ -38,6 +49,8 @@ typedef struct {
 /* ---- replies (reply.c) ---- */
 
 void rg_reply_text(rg_reply *rp, int status, char *text, const char *ctype);
+/* A 200 made while it is sent; takes s (freed by the sender, or here when rp has a body). */
+void rg_reply_stream(rg_reply *rp, rg_stream *s, const char *ctype);
 /* Takes the reference j. */
 void rg_reply_json(rg_reply *rp, int status, json_t *j);
 /* An error answer: the code's name and HTTP status from the table of errors.h. */
@@ -73,6 +86,7 @@ typedef struct {
     rg_handler handler;
     rg_role role;       /* the least role that may ask; RG_ROLE_NONE: public, no token */
     const char *query;  /* the query parameters it takes, comma-separated ("" none) */
+    int heavy;          /* reads the store in proportion to a page: --heavy-requests at once */
 } rg_route;
 
 /* The table, n rows. */
@@ -111,6 +125,10 @@ int rg_page_args(struct MHD_Connection *c, rg_reply *rp, long long *limit, long 
 int rg_real_args(struct MHD_Connection *c, rg_reply *rp, double *a, double *b, double *k);
 /* The kind filter (NULL when absent): -1 with a reply when it names no engine. */
 int rg_kind_arg(struct MHD_Connection *c, rg_reply *rp, const char **kind);
+/* The quantity list (NULL when absent): -1 with a 400 naming "quantity" when it has an empty
+ * name (a,,b, a trailing comma) or one that is not a curve name (letters, digits, '_'; under
+ * 40 bytes). */
+int rg_quantity_arg(struct MHD_Connection *c, rg_reply *rp, const char **q);
 /* format=json|csv into *csv: -1 with a reply for anything else. */
 int rg_format_arg(struct MHD_Connection *c, rg_reply *rp, int *csv);
 

@@ -1,5 +1,10 @@
 /* api_curves.c — the curves of the store: a job's curves and distributions, and the curves of
- * every succeeded job with given parameters (/v1/curves). */
+ * every succeeded job with given parameters (/v1/curves), streamed a job at a time.
+ *
+ * CSV (format=csv): one block per job, a comment line "# job ID PARAMS" (the parameters as the
+ * JSON shows them), the header N,name,… and one row per sample; blocks are separated by two
+ * blank lines, so that gnuplot's `index` picks a job. A /v1/curves page with more to come ends
+ * with the comment line "# next ID" (its "after"). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,30 +14,43 @@
 #include "job.h"
 #include "quantity.h"
 
+/* One job's curves as a CSV block (with the two blank lines before it when not the first). */
+static int csv_block(rg_buf *out, long long id, const json_t *params, const json_t *sel, int first)
+{
+    char *p = rg_json_dump(params);
+    char *rows = rg_curves_csv(sel, NULL);
+    int bad = p == NULL || rows == NULL ||
+              rg_buf_printf(out, "%s# job %lld %s\n%s", first ? "" : "\n\n", id, p, rows) != RG_OK;
+    free(p);
+    free(rows);
+    return bad ? -1 : 0;
+}
+
 void rg_api_get_curves(rg_call *k)
 {
     struct MHD_Connection *c = k->c;
     long long id = k->id;
     rg_reply *rp = k->rp;
     int csv;
-    if (rg_format_arg(c, rp, &csv))
+    const char *q;
+    if (rg_format_arg(c, rp, &csv) || rg_quantity_arg(c, rp, &q))
         return;
     char bad[48] = "";
     json_t *doc = rg_api_load_doc(k->db, id, rp);
     if (doc == NULL)
         return;
-    json_t *sel = rg_curves_select(doc, rg_arg(c, "quantity"), bad);
+    json_t *sel = rg_curves_select(doc, q, bad);
     if (sel == NULL && bad[0]) { /* say what this job does have */
         rg_buf names;
         rg_buf_init(&names, 2048);
-        const char *k;
+        const char *key;
         json_t *v;
-        json_object_foreach(json_object_get(doc, "curves"), k, v)
-            if (json_is_array(v) && strcmp(k, "N") != 0)
-                rg_buf_printf(&names, "%s%s", names.len ? ", " : "", k);
-        json_object_foreach(json_object_get(json_object_get(doc, "moments"), "curves"), k, v)
-            if (json_is_array(v) && strcmp(k, "N") != 0)
-                rg_buf_printf(&names, "%s%s", names.len ? ", " : "", k);
+        json_object_foreach(json_object_get(doc, "curves"), key, v)
+            if (json_is_array(v) && strcmp(key, "N") != 0)
+                rg_buf_printf(&names, "%s%s", names.len ? ", " : "", key);
+        json_object_foreach(json_object_get(json_object_get(doc, "moments"), "curves"), key, v)
+            if (json_is_array(v) && strcmp(key, "N") != 0)
+                rg_buf_printf(&names, "%s%s", names.len ? ", " : "", key);
         char *list = rg_buf_take(&names);
         rg_reply_error(rp, RG_EINVAL, "quantity", "job %lld has no curve \"%s\" (it has: %s)", id,
                        bad, list ? list : "");
@@ -40,21 +58,28 @@ void rg_api_get_curves(rg_call *k)
         json_decref(doc);
         return;
     }
-    json_decref(doc);
     if (sel == NULL) {
-        rg_reply_error(rp, RG_EINTERNAL, "", "cannot select the curves");
+        json_decref(doc);
+        rg_reply_error(rp, RG_ENOMEM, "", "out of memory selecting the curves");
         return;
     }
     if (!csv) {
+        json_decref(doc);
         rg_reply_json(rp, 200, sel);
         return;
     }
-    char *text = rg_curves_csv(sel, NULL);
+    rg_buf out;
+    rg_buf_init(&out, (size_t)1 << 30);
+    int fail = csv_block(&out, id, json_object_get(doc, "params"), sel, 1);
     json_decref(sel);
-    if (text == NULL)
-        rg_reply_error(rp, RG_EINTERNAL, "", "cannot write the CSV");
-    else
+    json_decref(doc);
+    char *text = rg_buf_take(&out);
+    if (fail || text == NULL) {
+        free(text);
+        rg_reply_error(rp, RG_ENOMEM, "", "out of memory writing the CSV");
+    } else {
         rg_reply_text(rp, 200, text, "text/csv");
+    }
 }
 
 void rg_api_get_distributions(rg_call *k)
@@ -70,32 +95,114 @@ void rg_api_get_distributions(rg_call *k)
     rg_reply_json(k->rp, 200, o);
 }
 
+/* /v1/curves as it is sent: a cursor over the matching jobs, one job per piece. */
+typedef struct {
+    rg_stream base;
+    rg_server *srv;
+    rg_result_filter f;
+    char kind[32];
+    char *quantity; /* NULL: all curves */
+    int csv, limit, n, started, shown;
+    int64_t cursor;
+    size_t bytes; /* of documents read: a page ends past RG_MAX_REPLY_BYTES */
+} curves_stream;
+
+static void curves_free(rg_stream *base)
+{
+    curves_stream *s = (curves_stream *)base;
+    free(s->quantity);
+    free(s);
+}
+
+/* One job's item ({"job","params","curves"}) or CSV block into out; a job without a named curve
+ * adds nothing. 0, or -1 out of memory. */
+static int curves_item(curves_stream *s, int64_t id, json_t *params, const char *text, rg_buf *out)
+{
+    json_t *doc = json_loads(text, 0, NULL);
+    char badq[48] = "";
+    json_t *sel = doc ? rg_curves_select(doc, s->quantity, badq) : NULL;
+    json_decref(doc);
+    if (sel == NULL)
+        return doc == NULL || badq[0] == '\0' ? -1 : 0; /* unreadable, or no such curve */
+    int fail;
+    if (s->csv) {
+        fail = csv_block(out, id, params, sel, s->shown == 0);
+        json_decref(sel);
+    } else {
+        json_t *item = json_pack("{s:I,s:O,s:o}", "job", (json_int_t)id, "params", params,
+                                 "curves", sel); /* "o" takes sel, success or not */
+        char *t = item ? rg_json_dump(item) : NULL;
+        json_decref(item);
+        fail = t == NULL || rg_buf_printf(out, "%s%s", s->shown ? "," : "", t) != RG_OK;
+        free(t);
+    }
+    s->shown++;
+    return fail ? -1 : 0;
+}
+
+static int curves_next(rg_stream *base, rg_buf *out)
+{
+    curves_stream *s = (curves_stream *)base;
+    if (!s->started) {
+        s->started = 1;
+        return s->csv || rg_buf_printf(out, "{\"curves\":[") == RG_OK ? 0 : -1;
+    }
+    int full = s->n == s->limit || (s->n > 0 && s->bytes > RG_MAX_REPLY_BYTES);
+    int64_t id = 0;
+    json_t *params = NULL;
+    char *text = NULL;
+    /* The pool's connection only for the one row: none is held while the reader is slow. */
+    sqlite3 *db = rg_store_get(&s->srv->store);
+    rg_status rc = db ? rg_store_next_result(db, &s->f, s->cursor, &id, &params, &text) : RG_ESTORE;
+    rg_store_put(&s->srv->store, db);
+    if (rc != RG_OK && rc != RG_ENOTFOUND)
+        return -1;
+    if (rc == RG_ENOTFOUND || full) { /* the page's end; a row past it means a next page */
+        json_decref(params);
+        free(text);
+        int more = rc == RG_OK;
+        rg_status w = s->csv ? (more ? rg_buf_printf(out, "# next %lld\n", (long long)s->cursor)
+                                     : RG_OK)
+                    : more ? rg_buf_printf(out, "],\"next\":%lld}", (long long)s->cursor)
+                           : rg_buf_printf(out, "],\"next\":null}");
+        return w == RG_OK ? 1 : -1;
+    }
+    s->n++;
+    s->cursor = id;
+    s->bytes += strlen(text);
+    int fail = curves_item(s, id, params, text, out);
+    json_decref(params);
+    free(text);
+    return fail;
+}
+
 void rg_api_find_curves(rg_call *k)
 {
     struct MHD_Connection *c = k->c;
     rg_reply *rp = k->rp;
-    const char *kind;
-    if (rg_kind_arg(c, rp, &kind))
-        return;
+    const char *kind, *q;
+    int csv;
     double a, b, kappa;
     long long limit = 100, after = 0;
-    if (rg_real_args(c, rp, &a, &b, &kappa) || rg_page_args(c, rp, &limit, &after))
+    if (rg_kind_arg(c, rp, &kind) || rg_real_args(c, rp, &a, &b, &kappa) ||
+        rg_page_args(c, rp, &limit, &after) || rg_quantity_arg(c, rp, &q) ||
+        rg_format_arg(c, rp, &csv))
         return;
-    /* Names beyond the quantity table are curves some documents have: they must at least be
-     * names (letters, digits, '_'); jobs without them are left out of the answer. */
-    const char *q = rg_arg(c, "quantity");
-    for (const char *p = q; p && *p; p++)
-        if (!((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
-              *p == '_' || *p == ',')) {
-            rg_reply_error(rp, RG_EINVAL, "quantity",
-                           "quantity must be comma-separated curve names (letters, digits, _)");
-            return;
-        }
-    json_t *o;
-    if (rg_store_find_curves(k->db, kind, a, b, kappa, q, (int)limit, after, RG_MAX_REPLY_BYTES,
-                             &o) != RG_OK) {
-        rg_reply_store_error(rp, RG_ESTORE);
+    /* Names beyond the quantity table are curves some documents have: jobs without them are
+     * left out of the answer. */
+    curves_stream *s = calloc(1, sizeof *s);
+    if (s == NULL || (q && (s->quantity = strdup(q)) == NULL)) {
+        free(s);
+        rg_reply_error(rp, RG_ENOMEM, "", "out of memory");
         return;
     }
-    rg_reply_json(rp, 200, o);
+    s->base.next = curves_next;
+    s->base.free = curves_free;
+    s->srv = k->srv;
+    snprintf(s->kind, sizeof s->kind, "%s", kind ? kind : "");
+    s->f = (rg_result_filter){kind ? s->kind : NULL, a, b, kappa};
+    s->csv = csv;
+    s->limit = (int)limit;
+    s->cursor = after;
+    rg_reply_stream(rp, &s->base, csv ? "text/csv" : "application/json");
 }

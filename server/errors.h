@@ -24,6 +24,7 @@
 #define RG_EMEDIA ((rg_status)-20)     /* a body that is not application/json */
 #define RG_EQUOTA ((rg_status)-21)     /* the user's or the daemon's queue is full */
 #define RG_EBADREQ ((rg_status)-22)    /* the request itself (path, query) is malformed */
+#define RG_EBUSY ((rg_status)-23)      /* the daemon's heavy reads or answer memory are full */
 
 /* A core code is 400 when the request is what is wrong (validation), 409 when it was
  * cancelled, 503 when the machine is short of memory, 500 otherwise. */
@@ -50,7 +51,8 @@
     API(EFORBIDDEN, "forbidden", 403)                                                              \
     API(EMEDIA, "unsupported_media_type", 415)                                                     \
     API(EQUOTA, "quota_exceeded", 429)                                                             \
-    API(EBADREQ, "bad_request", 400)
+    API(EBADREQ, "bad_request", 400)                                                               \
+    API(EBUSY, "busy", 503)
 
 /* The JSON "code" of any code, core or daemon ("unknown" for a value that is none). */
 const char *rg_code_name(rg_status code);

@@ -17,6 +17,7 @@
  * 500/503 store failures. */
 #include <arpa/inet.h>
 #include <errno.h>
+#include <math.h>
 #include <microhttpd.h>
 #include <netinet/in.h>
 #include <stdio.h>
@@ -181,6 +182,49 @@ static int authenticate(rg_server *srv, struct MHD_Connection *c, const char *ur
     return 0;
 }
 
+/* How a request says where its body ends: its Content-Length headers and Transfer-Encoding. */
+typedef struct {
+    const char *cl;  /* the first Content-Length */
+    int cl_conflict; /* another one with a different value, or a list ("5, 6") */
+    const char *te;  /* Transfer-Encoding */
+} framing;
+
+static enum MHD_Result framing_header(void *cls, enum MHD_ValueKind kind, const char *key,
+                                      const char *value)
+{
+    (void)kind;
+    framing *f = cls;
+    if (strcasecmp(key, "Content-Length") == 0) {
+        if ((f->cl && strcmp(f->cl, value) != 0) || strchr(value, ','))
+            f->cl_conflict = 1;
+        if (f->cl == NULL)
+            f->cl = value;
+    } else if (strcasecmp(key, "Transfer-Encoding") == 0) {
+        f->te = value;
+    }
+    return MHD_YES;
+}
+
+/* A body whose end two parties could see differently (a proxy in front by one header, the
+ * daemon by another) is how requests are smuggled: refused, as RFC 9112 section 6.3 asks. */
+static int framing_refused(struct MHD_Connection *c, rg_reply *rp)
+{
+    framing f = {NULL, 0, NULL};
+    MHD_get_connection_values(c, MHD_HEADER_KIND, framing_header, &f);
+    if (f.cl_conflict) {
+        rg_reply_error(rp, RG_EBADREQ, "Content-Length",
+                       "conflicting Content-Length headers: the body's length must be said once");
+        return 1;
+    }
+    if (f.cl && f.te) {
+        rg_reply_error(rp, RG_EBADREQ, "Transfer-Encoding",
+                       "Transfer-Encoding (%s) with Content-Length: the body's end must be said "
+                       "one way", f.te);
+        return 1;
+    }
+    return 0;
+}
+
 /* The checks of a request's head, before its body is read: the raw URI, Host and Origin, the
  * token and its role, the body's type and declared size. Fills rp when the request is refused. */
 static void check_head(rg_server *srv, struct MHD_Connection *c, const char *url,
@@ -190,6 +234,8 @@ static void check_head(rg_server *srv, struct MHD_Connection *c, const char *url
         rg_reply_error(rp, RG_EBADREQ, "path", "%s", r->bad_uri);
         return;
     }
+    if (framing_refused(c, rp))
+        return;
     const char *host = header(c, "Host");
     int check_host = !srv->http.require_auth || srv->http.allow_hosts;
     if (check_host && !host_allowed(&srv->http, host)) {
@@ -241,17 +287,85 @@ static void check_head(rg_server *srv, struct MHD_Connection *c, const char *url
         rg_reply_error(rp, RG_EBODY, "body", "the request body is over %d bytes", RG_MAX_BODY);
 }
 
-/* ---- the connection's deadline ---- */
+/* ---- the connections' deadlines, rates and the connection limit ----
+ *
+ * Every connection has a record (rg_conn) in srv->conns. Its head must arrive within
+ * --header-timeout of the connection's start or of its previous answer, the body within
+ * --body-timeout of the head plus its length at --min-rate, both within --request-timeout;
+ * an answer must be sent within --send-timeout and, past its first --header-timeout seconds,
+ * at --min-rate on average. MHD's own timeout restarts with every byte: a client trickling a
+ * byte a second would keep a connection for ever without these. At the connection limit, a
+ * new connection closes the one that has waited longest for a head (idle or trickling): the
+ * clients that send their request at once are the ones served. */
 
-static void conn_set(rg_server *srv, rg_conn *k, int responding)
+static void conn_phase(rg_server *srv, rg_conn *k, rg_conn_phase phase, double deadline)
 {
     if (k == NULL)
         return;
     pthread_mutex_lock(&srv->conn_mu);
-    k->responding = responding;
-    if (!responding) /* the next request on this connection has the whole window again */
-        k->deadline = rg_now() + srv->http.request_timeout;
+    k->phase = phase;
+    k->deadline = deadline;
+    if (phase == RG_CONN_SENDING) {
+        k->send_t0 = rg_now();
+        atomic_store(&k->sent, 0);
+    }
     pthread_mutex_unlock(&srv->conn_mu);
+}
+
+/* The next request's window on a connection (at its start, and after each answer). */
+static void conn_idle(rg_server *srv, rg_conn *k)
+{
+    if (k == NULL)
+        return;
+    const rg_http_config *h = &srv->http;
+    double now = rg_now();
+    pthread_mutex_lock(&srv->conn_mu);
+    k->phase = RG_CONN_HEAD;
+    k->since = now;
+    k->deadline = now + (h->header_timeout < h->request_timeout ? h->header_timeout
+                                                                 : h->request_timeout);
+    pthread_mutex_unlock(&srv->conn_mu);
+}
+
+/* The head is in: the body has body_timeout plus its length at min_rate, within the request's
+ * whole window. */
+static void conn_body(rg_server *srv, rg_conn *k, struct MHD_Connection *c)
+{
+    if (k == NULL)
+        return;
+    const rg_http_config *h = &srv->http;
+    const char *cl = header(c, "Content-Length");
+    double len = cl ? strtod(cl, NULL) : 0;
+    double by = rg_now() + h->body_timeout + (h->min_rate > 0 ? len / h->min_rate : 0);
+    pthread_mutex_lock(&srv->conn_mu);
+    double whole = k->since + h->request_timeout;
+    k->phase = RG_CONN_BODY;
+    k->deadline = by < whole ? by : whole;
+    pthread_mutex_unlock(&srv->conn_mu);
+}
+
+/* At the soft limit (conn_mu held): the connection that has waited longest for a head is shut
+ * down, so that the new one, likely a client with its request ready, is served. */
+static void evict_one(rg_server *srv)
+{
+    rg_conn *victim = NULL;
+    for (rg_conn *k = srv->conns; k; k = k->next)
+        if (k->phase == RG_CONN_HEAD && !k->reaped && (victim == NULL || k->since < victim->since))
+            victim = k;
+    if (victim) {
+        shutdown(victim->fd, SHUT_RDWR);
+        victim->reaped = 1;
+        atomic_fetch_add(&srv->connections_evicted, 1);
+    }
+}
+
+/* Connections past which a new one evicts another: MHD's own limit less what its pool threads
+ * may hold unevenly, so that MHD never stops accepting. */
+static int soft_limit(const rg_http_config *h, int threads)
+{
+    int margin = (int)h->conn_limit / 16 > 2 * threads ? (int)h->conn_limit / 16 : 2 * threads;
+    int soft = (int)h->conn_limit - margin;
+    return soft > 1 ? soft : 1;
 }
 
 static void conn_notify(void *cls, struct MHD_Connection *c, void **socket_context,
@@ -267,19 +381,22 @@ static void conn_notify(void *cls, struct MHD_Connection *c, void **socket_conte
             return; /* without a record the connection has MHD's idle timeout only */
         }
         k->fd = ci->connect_fd;
-        k->deadline = rg_now() + srv->http.request_timeout;
+        *socket_context = k;
+        conn_idle(srv, k);
         pthread_mutex_lock(&srv->conn_mu);
+        if (++srv->n_conns > srv->soft_conns)
+            evict_one(srv);
         k->next = srv->conns;
         if (srv->conns)
             srv->conns->prev = k;
         srv->conns = k;
         pthread_mutex_unlock(&srv->conn_mu);
-        *socket_context = k;
     } else if (code == MHD_CONNECTION_NOTIFY_CLOSED && *socket_context) {
         /* MHD says so before it closes the socket: under conn_mu the reaper never shuts down a
          * descriptor that was closed and reused. */
         rg_conn *k = *socket_context;
         pthread_mutex_lock(&srv->conn_mu);
+        srv->n_conns--;
         if (k->prev)
             k->prev->next = k->next;
         else
@@ -292,8 +409,19 @@ static void conn_notify(void *cls, struct MHD_Connection *c, void **socket_conte
     }
 }
 
-/* Shuts down every connection whose request did not arrive whole by its deadline, however
- * steadily it trickles bytes (MHD's own timeout restarts with each byte). */
+/* Whether connection k is past its deadline or below the minimum rate at now (conn_mu held). */
+static int conn_late(const rg_http_config *h, const rg_conn *k, double now)
+{
+    if (k->phase == RG_CONN_HEAD || k->phase == RG_CONN_BODY)
+        return k->deadline < now;
+    if (k->phase != RG_CONN_SENDING)
+        return 0;
+    double t = now - k->send_t0;
+    return t > h->send_timeout ||
+           (t > h->header_timeout && (double)atomic_load(&k->sent) < h->min_rate * t);
+}
+
+/* Shuts down every connection past its deadline or below the minimum rate. */
 static void *reaper(void *arg)
 {
     rg_server *srv = arg;
@@ -303,7 +431,7 @@ static void *reaper(void *arg)
         double now = rg_now();
         pthread_mutex_lock(&srv->conn_mu);
         for (rg_conn *k = srv->conns; k; k = k->next)
-            if (!k->responding && !k->reaped && k->deadline < now) {
+            if (!k->reaped && conn_late(&srv->http, k, now)) {
                 shutdown(k->fd, SHUT_RDWR);
                 k->reaped = 1;
                 atomic_fetch_add(&srv->connections_reaped, 1);
@@ -315,16 +443,113 @@ static void *reaper(void *arg)
 
 /* ---- MHD's callbacks ---- */
 
+/* ---- sending: every answer through one bounded sender ---- */
+
+#define RG_SEND_BLOCK (32 * 1024) /* what MHD asks of the sender at a time */
+#define RG_PIECE_MAX ((size_t)64 << 20) /* one stream piece: a stored document at most */
+
+/* An answer as MHD sends it: a whole text, or a stream's current piece. Its bytes count in
+ * srv->response_bytes while held, for --max-response-memory. */
+typedef struct {
+    rg_server *srv;
+    rg_conn *conn; /* valid while MHD calls read (the connection is open then) */
+    rg_stream *stream;
+    char *text; /* the text, or the piece being sent (malloc'd) */
+    size_t len, off, counted;
+    int done;
+} sender;
+
+static void sender_hold(sender *s, char *text, size_t len)
+{
+    atomic_fetch_sub(&s->srv->response_bytes, (long long)s->counted);
+    free(s->text);
+    s->text = text;
+    s->len = len;
+    s->off = 0;
+    s->counted = len;
+    atomic_fetch_add(&s->srv->response_bytes, (long long)len);
+}
+
+static ssize_t sender_read(void *cls, uint64_t pos, char *buf, size_t max)
+{
+    (void)pos;
+    sender *s = cls;
+    while (s->off == s->len) {
+        if (s->stream == NULL || s->done)
+            return MHD_CONTENT_READER_END_OF_STREAM;
+        rg_buf piece;
+        rg_buf_init(&piece, RG_PIECE_MAX);
+        int r = s->stream->next(s->stream, &piece);
+        size_t n = piece.len;
+        char *t = rg_buf_take(&piece);
+        if (r < 0 || t == NULL) {
+            free(t);
+            rg_log("http: an answer could not be made to its end; the connection is closed");
+            return MHD_CONTENT_READER_END_WITH_ERROR;
+        }
+        s->done = r == 1;
+        sender_hold(s, t, n);
+    }
+    size_t n = s->len - s->off < max ? s->len - s->off : max;
+    memcpy(buf, s->text + s->off, n);
+    s->off += n;
+    if (s->conn)
+        atomic_fetch_add(&s->conn->sent, (long long)n);
+    return (ssize_t)n;
+}
+
+static void sender_free(void *cls)
+{
+    sender *s = cls;
+    sender_hold(s, NULL, 0);
+    if (s->stream)
+        s->stream->free(s->stream);
+    free(s);
+}
+
+/* Whether an answer of len more bytes would pass --max-response-memory. */
+static int over_memory(rg_server *srv, size_t len)
+{
+    return (double)atomic_load(&srv->response_bytes) + (double)len > srv->http.response_memory;
+}
+
 static enum MHD_Result send_reply(rg_server *srv, struct MHD_Connection *c, rg_req *r,
                                   rg_reply *rp)
 {
-    if (rp->body == NULL)
+    if (rp->body == NULL && rp->stream == NULL)
         rg_reply_error(rp, RG_EINTERNAL, "", "no reply");
-    const char *text = rp->body ? rp->body : "";
-    struct MHD_Response *resp =
-        MHD_create_response_from_buffer(strlen(text), (void *)text, MHD_RESPMEM_MUST_FREE);
-    if (resp == NULL) {
+    size_t len = rp->body ? strlen(rp->body) : 0;
+    /* A stream's first piece is not known yet: it is admitted while the held bytes are under
+     * the cap by at least one block. */
+    if (rp->status < 400 && over_memory(srv, rp->stream ? RG_SEND_BLOCK : len)) {
+        if (rp->stream)
+            rp->stream->free(rp->stream);
+        rp->stream = NULL;
         free(rp->body);
+        rp->body = NULL;
+        rp->ctype = NULL;
+        rp->retry_after = 1;
+        rg_reply_error(rp, RG_EBUSY, "", "the daemon holds its most answer memory (%.0f MiB, "
+                       "--max-response-memory); try again in a second",
+                       srv->http.response_memory / 1048576);
+        len = strlen(rp->body);
+    }
+    sender *s = calloc(1, sizeof *s);
+    if (s == NULL) {
+        free(rp->body);
+        if (rp->stream)
+            rp->stream->free(rp->stream);
+        return MHD_NO;
+    }
+    s->srv = srv;
+    s->conn = r->conn;
+    s->stream = rp->stream;
+    if (rp->body)
+        sender_hold(s, rp->body, len);
+    struct MHD_Response *resp = MHD_create_response_from_callback(
+        rp->stream ? MHD_SIZE_UNKNOWN : len, RG_SEND_BLOCK, sender_read, s, sender_free);
+    if (resp == NULL) {
+        sender_free(s);
         return MHD_NO;
     }
     MHD_add_response_header(resp, "Content-Type", rp->ctype ? rp->ctype : "application/json");
@@ -341,7 +566,7 @@ static enum MHD_Result send_reply(rg_server *srv, struct MHD_Connection *c, rg_r
         MHD_add_response_header(resp, "Retry-After", ra);
     }
     r->status = rp->status;
-    conn_set(srv, r->conn, 1);
+    conn_phase(srv, r->conn, RG_CONN_SENDING, 0);
     enum MHD_Result ret = MHD_queue_response(c, (unsigned)rp->status, resp);
     MHD_destroy_response(resp);
     return ret;
@@ -366,7 +591,10 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
             rg_reply_error(&rp, RG_ESHUTDOWN, "", "the daemon is stopping");
         else
             check_head(srv, c, url, method, r, &rp);
-        return rp.status ? send_reply(srv, c, r, &rp) : MHD_YES;
+        if (rp.status)
+            return send_reply(srv, c, r, &rp);
+        conn_body(srv, r->conn, c);
+        return MHD_YES;
     }
     if (*upload_data_size) {
         /* Past the cap the buffer refuses and frees itself; the rest of the body is read and
@@ -383,9 +611,8 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         *upload_data_size = 0;
         return MHD_YES;
     }
-    /* The request is whole: from here it is being answered, and its deadline no longer
-     * applies (a long listing or a big sweep is not cut off by the reaper). */
-    conn_set(srv, r->conn, 1);
+    /* The request is whole: the handler's time is the daemon's own, then the send deadline. */
+    conn_phase(srv, r->conn, RG_CONN_HANDLING, 0);
     rg_reply rp = {0};
     if (atomic_load(&srv->stopping))
         rg_reply_error(&rp, RG_ESHUTDOWN, "", "the daemon is stopping");
@@ -435,7 +662,7 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
     rg_req *r = *con_cls;
     if (r == NULL)
         return;
-    conn_set(srv, r->conn, 0);
+    conn_idle(srv, r->conn);
     atomic_fetch_add(&srv->requests_total, 1);
     if (r->status >= 400 && r->status < 500)
         atomic_fetch_add(&srv->requests_4xx, 1);
@@ -537,7 +764,14 @@ int rg_http_start(rg_server *srv, int threads)
         }
         flags |= MHD_USE_TLS;
     }
-    unsigned timeout = h->request_timeout >= 1 ? (unsigned)h->request_timeout : 1;
+    /* MHD's idle timeout (it restarts with every byte) as a backstop of the head deadline. */
+    double idle = h->header_timeout < h->request_timeout ? h->header_timeout : h->request_timeout;
+    unsigned timeout = idle >= 1 ? (unsigned)ceil(idle) : 1;
+    if (h->heavy_limit <= 0)
+        h->heavy_limit = threads / 2 > 0 ? threads / 2 : 1;
+    if (h->response_memory <= 0)
+        h->response_memory = 256.0 * 1024 * 1024;
+    srv->soft_conns = soft_limit(h, threads);
     pthread_mutex_init(&srv->conn_mu, NULL);
     pthread_mutex_init(&srv->auth.mu, NULL);
     struct MHD_OptionItem tls[] = {

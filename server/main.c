@@ -72,6 +72,12 @@ static int http_config(rg_http_config *h, const rg_daemon_opts *o)
     h->user_quota = o->user_quota;
     h->queue_cap = (long long)o->max_queued;
     h->request_timeout = o->request_timeout;
+    h->header_timeout = o->header_timeout;
+    h->body_timeout = o->body_timeout;
+    h->send_timeout = o->send_timeout;
+    h->min_rate = o->min_rate;
+    h->heavy_limit = (int)o->heavy_requests;
+    h->response_memory = o->max_response_memory * 1024 * 1024;
     h->conn_limit = (unsigned)o->max_connections;
     h->per_ip_limit = (unsigned)o->max_connections_per_ip;
     if ((o->tls_cert == NULL) != (o->tls_key == NULL)) {

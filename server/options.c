@@ -23,6 +23,18 @@ static const rg_option options[] = {
     {"--max-queued", "N", "100000", "queued jobs in all", RG_OPT_NUMBER, O(max_queued), 0, 1e9},
     {"--request-timeout", "S", "30", "a request's head and body must arrive within S",
      RG_OPT_NUMBER, O(request_timeout), 1, 3600},
+    {"--header-timeout", "S", "10", "a request's head must arrive within S of the connection's "
+     "start or of the previous answer", RG_OPT_NUMBER, O(header_timeout), 0.5, 3600},
+    {"--body-timeout", "S", "10", "a body must arrive within S of its head, plus its length at "
+     "--min-rate", RG_OPT_NUMBER, O(body_timeout), 0.5, 3600},
+    {"--send-timeout", "S", "120", "an answer must be sent within S", RG_OPT_NUMBER,
+     O(send_timeout), 1, 86400},
+    {"--min-rate", "B", "1024", "bytes/s a body or an answer must average past its first "
+     "--header-timeout s", RG_OPT_NUMBER, O(min_rate), 0, 1e9},
+    {"--heavy-requests", "N", "http-threads / 2", "listings, curves and results answered at once "
+     "(503 beyond)", RG_OPT_INTEGER, O(heavy_requests), 1, 256},
+    {"--max-response-memory", "MB", "256", "answer bytes held at once (503 beyond)",
+     RG_OPT_NUMBER, O(max_response_memory), 1, 1e6},
     {"--max-connections", "N", "1024", "open connections (lowered to the open-files limit)",
      RG_OPT_NUMBER, O(max_connections), 4, 1e6},
     {"--max-connections-per-ip", "N", "64", "open connections from one address", RG_OPT_NUMBER,

@@ -17,6 +17,8 @@ typedef struct {
     double workers; /* 0: one per core */
     double http_threads, max_job_seconds, user_quota, max_queued, request_timeout;
     double max_connections, max_connections_per_ip;
+    double header_timeout, body_timeout, send_timeout, min_rate, heavy_requests;
+    double max_response_memory;
 } rg_daemon_opts;
 
 typedef enum {

@@ -20,6 +20,17 @@ void rg_reply_text(rg_reply *rp, int status, char *text, const char *ctype)
     rp->ctype = ctype;
 }
 
+void rg_reply_stream(rg_reply *rp, rg_stream *st, const char *ctype)
+{
+    if (rp->body) { /* an error was answered already */
+        st->free(st);
+        return;
+    }
+    rp->status = 200;
+    rp->stream = st;
+    rp->ctype = ctype;
+}
+
 /* Takes the reference j. */
 void rg_reply_json(rg_reply *rp, int status, json_t *j)
 {
@@ -178,6 +189,14 @@ json_t *rg_body_json(rg_req *r, rg_reply *rp)
         rg_reply_error(rp, RG_EJSON, "body", "the request needs a JSON body");
         return NULL;
     }
+    /* jansson stops at a NUL as at the end of the text: what follows it would go unread. */
+    const char *nul = memchr(r->body.data, '\0', r->body.len);
+    if (nul) {
+        rg_reply_error(rp, RG_EJSON, "body",
+                       "the body has a NUL byte at offset %zu: a JSON text has none, and nothing "
+                       "may follow its value", (size_t)(nul - r->body.data));
+        return NULL;
+    }
     char field[64], num[48];
     if (number_out_of_range(r->body.data, r->body.len, field, num)) {
         rg_reply_error(rp, RG_EINVAL, field[0] ? field : "body",
@@ -288,6 +307,26 @@ int rg_kind_arg(struct MHD_Connection *c, rg_reply *rp, const char **kind)
         rg_kind_list(kinds, sizeof kinds);
         rg_reply_error(rp, RG_EINVAL, "kind", "kind must be %s", kinds);
         return -1;
+    }
+    return 0;
+}
+
+int rg_quantity_arg(struct MHD_Connection *c, rg_reply *rp, const char **q)
+{
+    *q = rg_arg(c, "quantity");
+    for (const char *p = *q; p && *p;) {
+        size_t len = strcspn(p, ",");
+        int ok = len > 0 && len < 40;
+        for (size_t i = 0; ok && i < len; i++)
+            ok = (p[i] >= 'a' && p[i] <= 'z') || (p[i] >= 'A' && p[i] <= 'Z') ||
+                 (p[i] >= '0' && p[i] <= '9') || p[i] == '_';
+        if (!ok || (p[len] == ',' && p[len + 1] == '\0')) {
+            rg_reply_error(rp, RG_EINVAL, "quantity",
+                           "quantity must be comma-separated curve names (letters, digits, _; "
+                           "none empty), got \"%.60s\"", *q);
+            return -1;
+        }
+        p += len + (p[len] == ',');
     }
     return 0;
 }

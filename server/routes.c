@@ -11,22 +11,22 @@
 
 /* GET first on each path: the Allow header lists a path's methods in table order. */
 static const rg_route routes[] = {
-    {"GET", "/healthz", rg_api_healthz, RG_ROLE_NONE, ""},
-    {"GET", "/metrics", rg_api_metrics, RG_ROLE_READER, ""},
+    {"GET", "/healthz", rg_api_healthz, RG_ROLE_NONE, "", 0},
+    {"GET", "/metrics", rg_api_metrics, RG_ROLE_READER, "", 0},
     {"GET", "/v1/jobs", rg_api_list_jobs, RG_ROLE_READER,
-     "status,kind,limit,after,user,label,alpha,beta"},
-    {"POST", "/v1/jobs", rg_api_post_job, RG_ROLE_MEMBER, ""},
-    {"GET", "/v1/jobs/{id}", rg_api_get_job, RG_ROLE_READER, ""},
+     "status,kind,limit,after,user,label,alpha,beta", 1},
+    {"POST", "/v1/jobs", rg_api_post_job, RG_ROLE_MEMBER, "", 0},
+    {"GET", "/v1/jobs/{id}", rg_api_get_job, RG_ROLE_READER, "", 0},
     /* a member cancels their own jobs, an admin anyone's: the handler tells them apart */
-    {"DELETE", "/v1/jobs/{id}", rg_api_cancel_job, RG_ROLE_MEMBER, ""},
-    {"GET", "/v1/jobs/{id}/result", rg_api_get_result, RG_ROLE_READER, ""},
-    {"GET", "/v1/jobs/{id}/curves", rg_api_get_curves, RG_ROLE_READER, "quantity,format"},
-    {"GET", "/v1/jobs/{id}/distributions", rg_api_get_distributions, RG_ROLE_READER, ""},
-    {"GET", "/v1/sweeps", rg_api_list_sweeps, RG_ROLE_READER, "kind,limit,after,user,label"},
-    {"POST", "/v1/sweeps", rg_api_post_sweep, RG_ROLE_MEMBER, ""},
-    {"GET", "/v1/sweeps/{id}", rg_api_get_sweep, RG_ROLE_READER, "format"},
+    {"DELETE", "/v1/jobs/{id}", rg_api_cancel_job, RG_ROLE_MEMBER, "", 0},
+    {"GET", "/v1/jobs/{id}/result", rg_api_get_result, RG_ROLE_READER, "", 1},
+    {"GET", "/v1/jobs/{id}/curves", rg_api_get_curves, RG_ROLE_READER, "quantity,format", 1},
+    {"GET", "/v1/jobs/{id}/distributions", rg_api_get_distributions, RG_ROLE_READER, "", 1},
+    {"GET", "/v1/sweeps", rg_api_list_sweeps, RG_ROLE_READER, "kind,limit,after,user,label", 1},
+    {"POST", "/v1/sweeps", rg_api_post_sweep, RG_ROLE_MEMBER, "", 0},
+    {"GET", "/v1/sweeps/{id}", rg_api_get_sweep, RG_ROLE_READER, "format", 1},
     {"GET", "/v1/curves", rg_api_find_curves, RG_ROLE_READER,
-     "kind,alpha,beta,kappa,quantity,limit,after"},
+     "kind,alpha,beta,kappa,quantity,limit,after,format", 1},
 };
 #define NROUTES ((int)(sizeof routes / sizeof routes[0]))
 #define MAX_SEGS 4 /* the deepest path of the table */
@@ -175,6 +175,20 @@ static enum MHD_Result query_key(void *cls, enum MHD_ValueKind kind, const char 
     return MHD_NO;
 }
 
+/* A place among the heavy reads being answered: 0, or -1 with a 503 (Retry-After) when all
+ * --heavy-requests are taken, so that the light routes (/healthz, a job's status, submissions)
+ * always find a thread. */
+static int heavy_enter(rg_server *srv, rg_reply *rp)
+{
+    if (atomic_fetch_add(&srv->heavy_running, 1) < srv->http.heavy_limit)
+        return 0;
+    atomic_fetch_sub(&srv->heavy_running, 1);
+    rp->retry_after = 1;
+    rg_reply_error(rp, RG_EBUSY, "", "the daemon is answering %d heavy reads (listings, curves, "
+                   "results) already; try again in a second", srv->http.heavy_limit);
+    return -1;
+}
+
 void rg_route_dispatch(rg_server *srv, struct MHD_Connection *c, const char *url,
                        const char *method, rg_req *r, rg_reply *rp)
 {
@@ -187,10 +201,14 @@ void rg_route_dispatch(rg_server *srv, struct MHD_Connection *c, const char *url
         rp->allow[0] = '\0';
         /* The web page (web.c): with its data only for a request that may read (no accounts,
          * or a reader's token); a browser's navigation sends none and gets the page's shell. */
-        if (rg_web_route(srv, c, url, method, r->user.role != RG_ROLE_NONE, &rp->status,
-                         &rp->body, &rp->ctype))
+        int heavy = strncmp(url, "/static/", 8) != 0; /* the page's lists read the store */
+        if (heavy && heavy_enter(srv, rp))
             return;
-        rg_reply_error(rp, RG_ENOTFOUND, "path", "no route %s %s", method, url);
+        if (!rg_web_route(srv, c, url, method, r->user.role != RG_ROLE_NONE, &rp->status,
+                          &rp->body, &rp->ctype))
+            rg_reply_error(rp, RG_ENOTFOUND, "path", "no route %s %s", method, url);
+        if (heavy)
+            atomic_fetch_sub(&srv->heavy_running, 1);
         return;
     }
     if (rt == NULL) {
@@ -218,11 +236,14 @@ void rg_route_dispatch(rg_server *srv, struct MHD_Connection *c, const char *url
                        p.seg[idseg]);
         return;
     }
-    k.db = rg_store_get(&srv->store);
-    if (k.db == NULL) {
-        rg_reply_store_error(rp, RG_ESTORE);
+    if (rt->heavy && heavy_enter(srv, rp))
         return;
-    }
-    rt->handler(&k);
+    k.db = rg_store_get(&srv->store);
+    if (k.db == NULL)
+        rg_reply_store_error(rp, RG_ESTORE);
+    else
+        rt->handler(&k);
     rg_store_put(&srv->store, k.db);
+    if (rt->heavy)
+        atomic_fetch_sub(&srv->heavy_running, 1);
 }

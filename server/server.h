@@ -30,17 +30,33 @@ typedef struct {
     double user_quota;       /* --user-quota: core-seconds of queued work per member; 0 = none */
     long long queue_cap;     /* --max-queued: queued jobs in all; 0 = none */
     double request_timeout;  /* --request-timeout: headers and body must arrive within it, s */
+    double header_timeout;   /* --header-timeout: the head, from the connection or last reply, s */
+    double body_timeout;     /* --body-timeout: the body after its head (plus its length at min_rate) */
+    double send_timeout;     /* --send-timeout: an answer's whole sending, s */
+    double min_rate;         /* --min-rate: bytes/s a body or an answer must average */
+    int heavy_limit;         /* --heavy-requests: heavy routes answered at once (0: threads / 2) */
+    double response_memory;  /* --max-response-memory: bytes of answers held at once */
     unsigned conn_limit, per_ip_limit;
     char *tls_cert, *tls_key; /* PEM text (--tls-cert, --tls-key), or NULL */
 } rg_http_config;
 
-/* An open connection, for the reaper that enforces the absolute request deadline. */
+/* An open connection, for the reaper that enforces the deadlines and rates of http.c and for
+ * the choice of which connection to close when the daemon is at its connection limit. */
+typedef enum {
+    RG_CONN_HEAD,    /* waiting for a request's head (idle between requests included) */
+    RG_CONN_BODY,    /* the head is in; reading the body */
+    RG_CONN_HANDLING,/* the handler runs: no deadline (it is the daemon's own work) */
+    RG_CONN_SENDING, /* an answer is being sent: the send deadline and the minimum rate */
+} rg_conn_phase;
 typedef struct rg_conn {
     struct rg_conn *prev, *next;
     int fd;
-    int responding; /* a reply is being written: the deadline does not apply */
+    rg_conn_phase phase;
     int reaped;
-    double deadline; /* Unix s by which the request being read must be complete */
+    double deadline;          /* Unix s by which the head or the body must be complete */
+    double since;             /* when it connected or last finished an answer */
+    double send_t0;           /* when its answer was queued */
+    _Atomic long long sent;   /* bytes of that answer handed to the socket */
 } rg_conn;
 
 /* What one worker is running, so that DELETE can flag it without waiting for the worker's
@@ -87,6 +103,11 @@ typedef struct rg_server {
     pthread_t reaper;
     int reaper_started;
     atomic_llong connections_reaped; /* closed at their deadline */
+    atomic_llong connections_evicted; /* closed to admit a new one at the connection limit */
+    int n_conns;                      /* open connections (conn_mu) */
+    int soft_conns;                   /* past this many, a new one evicts the longest waiting */
+    atomic_int heavy_running;         /* heavy routes being answered (routes.c) */
+    atomic_llong response_bytes;      /* answer bytes held by the senders (http.c) */
     const struct rg_executor *executor; /* how jobs run (executor.h); NULL: the local pool */
     struct rg_slurm *slurm; /* the Slurm executor's state (slurm.h) when it is the executor */
     double started_at;

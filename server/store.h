@@ -145,13 +145,15 @@ rg_status rg_store_sweep_json(sqlite3 *db, int64_t id, int n_workers, json_t **o
  * {"sweeps":[{"id","kind","points_total","created_at","request"}…]}. */
 rg_status rg_store_recent_sweeps(sqlite3 *db, int limit, json_t **out);
 
-/* GET /v1/curves: succeeded jobs whose parameters match (NULL/NaN = any), id > after, their
- * curves restricted to `quantity` (NULL = all; a job without a named curve that is not in the
- * quantity table is left out). At most limit jobs, ending past max_bytes of documents read.
- * *out = {"curves":[{"job","params","curves":{…}}…],"next":id|null}. */
-rg_status rg_store_find_curves(sqlite3 *db, const char *kind, double alpha, double beta,
-                               double kappa, const char *quantity, int limit, int64_t after,
-                               size_t max_bytes, json_t **out);
+/* The filters of GET /v1/curves (NULL/NaN = any; parameters match to 1e-12). */
+typedef struct {
+    const char *kind;
+    double alpha, beta, kappa;
+} rg_result_filter;
+/* The first succeeded job matching f with id > after: its id, parameters (as the API shows
+ * them) and result document text (malloc'd). RG_ENOTFOUND when there is none. */
+rg_status rg_store_next_result(sqlite3 *db, const rg_result_filter *f, int64_t after,
+                               int64_t *id, json_t **params, char **doc);
 
 /* Accounts (store_users.c). A user by the hash of a token: RG_ENOTFOUND for none. */
 rg_status rg_store_user_by_token(sqlite3 *db, const char *token_hash, rg_user *u);

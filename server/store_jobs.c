@@ -328,20 +328,35 @@ rg_status rg_store_list_jobs(sqlite3 *db, const rg_job_filter *f, int limit, int
                              json_t **out)
 {
     *out = NULL;
-    sqlite3_stmt *s = store_prep(
-        db, "SELECT " JOB_COLS JOB_FROM "WHERE j.id>?1 AND (?2 IS NULL OR j.state=?2) AND "
-            "(?3 IS NULL OR j.kind=?3) AND (?5 IS NULL OR u.name=?5) AND (?6 IS NULL OR "
-            "j.label=?6) AND (?7 IS NULL OR j.alpha=?7) AND (?8 IS NULL OR j.beta=?8) ORDER BY "
-            "j.id LIMIT ?4");
+    /* Only the filters given are in the SQL, so that SQLite can take their indexes (009): an
+     * absent one written "?2 IS NULL OR …" would keep it from any. */
+    char sql[1024];
+    int at = snprintf(sql, sizeof sql, "SELECT " JOB_COLS JOB_FROM "WHERE j.id>?1");
+    static const char *const cond[] = {NULL, " AND j.state=?2", " AND j.kind=?3", NULL,
+                                       " AND u.name=?5", " AND j.label=?6", " AND j.alpha=?7",
+                                       " AND j.beta=?8"};
+    const int given[] = {0, f->state != NULL, f->kind != NULL, 0, f->user != NULL,
+                         f->label != NULL, !isnan(f->alpha), !isnan(f->beta)};
+    for (int i = 1; i < 8; i++)
+        if (cond[i] && given[i])
+            at += snprintf(sql + at, sizeof sql - (size_t)at, "%s", cond[i]);
+    snprintf(sql + at, sizeof sql - (size_t)at, " ORDER BY j.id LIMIT ?4");
+    sqlite3_stmt *s = store_prep(db, sql);
     if (s == NULL)
         return RG_ESTORE;
     sqlite3_bind_int64(s, 1, after);
-    bind_text_or_null(s, 2, f->state);
-    bind_text_or_null(s, 3, f->kind);
-    bind_text_or_null(s, 5, f->user);
-    bind_text_or_null(s, 6, f->label);
-    bind_real_or_null(s, 7, f->alpha);
-    bind_real_or_null(s, 8, f->beta);
+    if (f->state)
+        bind_text_or_null(s, 2, f->state);
+    if (f->kind)
+        bind_text_or_null(s, 3, f->kind);
+    if (f->user)
+        bind_text_or_null(s, 5, f->user);
+    if (f->label)
+        bind_text_or_null(s, 6, f->label);
+    if (!isnan(f->alpha))
+        bind_real_or_null(s, 7, f->alpha);
+    if (!isnan(f->beta))
+        bind_real_or_null(s, 8, f->beta);
     sqlite3_bind_int(s, 4, limit + 1); /* one more tells whether there is a next page */
     json_t *jobs = json_array();
     int n = 0, step, bad = jobs == NULL;

@@ -230,3 +230,55 @@ rg_status rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc)
     return RG_ESTORE;
 }
 
+
+/* ---- reading results one at a time (the streamed answers of /v1/curves) ---- */
+
+rg_status rg_store_next_result(sqlite3 *db, const rg_result_filter *f, int64_t after,
+                               int64_t *id, json_t **params, char **doc)
+{
+    *params = NULL;
+    *doc = NULL;
+    /* Only the filters given are in the SQL, each a range on an indexed column (a job written as
+     * 0.9 matches a query written 0.9 to 1e-12): an absent filter written "?2 IS NULL OR …"
+     * would keep SQLite from any index. One row per call: a slow reader holds a cursor (the
+     * last id), not a statement, a connection or the page. */
+    char sql[512];
+    int n = snprintf(sql, sizeof sql, "SELECT j.id, j.params, r.document FROM jobs j JOIN results "
+                                      "r ON r.job_id=j.id WHERE j.state=:succeeded AND j.id>?1");
+    if (f->kind)
+        n += snprintf(sql + n, sizeof sql - (size_t)n, " AND j.kind=?2");
+    static const char *const col[3] = {"alpha", "beta", "kappa"};
+    const double v[3] = {f->alpha, f->beta, f->kappa};
+    for (int i = 0; i < 3; i++)
+        if (isfinite(v[i]))
+            n += snprintf(sql + n, sizeof sql - (size_t)n,
+                          " AND j.%s BETWEEN ?%d-1e-12 AND ?%d+1e-12", col[i], 3 + i, 3 + i);
+    snprintf(sql + n, sizeof sql - (size_t)n, " ORDER BY j.id LIMIT 1");
+    sqlite3_stmt *s = store_prep_kept(db, sql);
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, after);
+    if (f->kind)
+        sqlite3_bind_text(s, 2, f->kind, -1, SQLITE_STATIC);
+    for (int i = 0; i < 3; i++)
+        if (isfinite(v[i]))
+            sqlite3_bind_double(s, 3 + i, v[i]);
+    int step = sqlite3_step(s);
+    rg_status rc = step == SQLITE_DONE ? RG_ENOTFOUND : step == SQLITE_ROW ? RG_OK : RG_ESTORE;
+    if (rc == RG_OK) {
+        *id = sqlite3_column_int64(s, 0);
+        *params = store_params_json(store_col_text(s, 1));
+        *doc = strdup(store_col_text(s, 2));
+        if (*params == NULL || *doc == NULL) {
+            json_decref(*params);
+            free(*doc);
+            *params = NULL;
+            *doc = NULL;
+            rc = RG_ENOMEM;
+        }
+    } else if (rc == RG_ESTORE) {
+        store_log_db(db, "the next result");
+    }
+    store_keep(s);
+    return rc;
+}

@@ -411,7 +411,8 @@ static int view_index(struct MHD_Connection *c, sqlite3 *db, rg_buf *b)
     long long next = 0, cursor = after;
     for (;;) {
         json_t *o;
-        rg_job_filter f = {status, kind, NULL, NULL, NAN, NAN};
+        /* α and β go to the store (indexed, 009): the page does not scan the store for them */
+        rg_job_filter f = {status, kind, NULL, NULL, alpha, beta};
         if (rg_store_list_jobs(db, &f, WEB_SCAN_PAGE, cursor, &o) != RG_OK) {
             raw(b, "</tbody></table></div><p class=\"err\">the database could not list the jobs</p>"
                    "</section>\n");
@@ -420,12 +421,7 @@ static int view_index(struct MHD_Connection *c, sqlite3 *db, rg_buf *b)
         size_t i;
         json_t *job;
         json_array_foreach(json_object_get(o, "jobs"), i, job) {
-            const json_t *p = json_object_get(job, "params");
             cursor = (long long)json_integer_value(json_object_get(job, "id"));
-            if (!isnan(alpha) && !(fabs(json_number_value(json_object_get(p, "alpha")) - alpha) < 1e-9))
-                continue;
-            if (!isnan(beta) && !(fabs(json_number_value(json_object_get(p, "beta")) - beta) < 1e-9))
-                continue;
             const char *l = job_label(job);
             if (label && (l == NULL || strstr(l, label) == NULL))
                 continue;

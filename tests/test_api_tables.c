@@ -165,7 +165,7 @@ static void check_options(const char *doc)
 static void check_codes(void)
 {
     /* The daemon's codes follow the core's without a gap: each has a name and a status. */
-    for (int c = 0; c >= (int)RG_EBADREQ; c--) {
+    for (int c = 0; c >= (int)RG_EBUSY; c--) {
         const char *name = rg_code_name((rg_status)c);
         int http = rg_code_http((rg_status)c);
         CHECK(strcmp(name, "unknown") != 0 && http >= 200 && http < 600,
