@@ -53,10 +53,15 @@ rg_status rg_metrics_text(rg_server *srv, sqlite3 *db, char **out)
       (long long)atomic_load(&srv->requests_total), (long long)atomic_load(&srv->requests_4xx),
       (long long)atomic_load(&srv->requests_5xx));
     M("# HELP roughgas_http_connections_reaped_total Connections shut down because their request "
-      "did not arrive whole within --request-timeout.\n"
+      "did not arrive within its deadline or an answer was read too slowly.\n"
       "# TYPE roughgas_http_connections_reaped_total counter\n"
       "roughgas_http_connections_reaped_total %lld\n",
       (long long)atomic_load(&srv->connections_reaped));
+    M("# HELP roughgas_http_connections_evicted_total Connections closed at --max-connections to "
+      "admit a new one (the one waiting longest for a request head).\n"
+      "# TYPE roughgas_http_connections_evicted_total counter\n"
+      "roughgas_http_connections_evicted_total %lld\n",
+      (long long)atomic_load(&srv->connections_evicted));
     M("# HELP roughgas_uptime_seconds Seconds since the daemon started.\n"
       "# TYPE roughgas_uptime_seconds gauge\nroughgas_uptime_seconds %.3f\n",
       rg_now() - srv->started_at);

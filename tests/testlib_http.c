@@ -3,7 +3,10 @@
 
 #include <fcntl.h>
 #include <math.h>
+#include <arpa/inet.h>
+#include <errno.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -233,4 +236,87 @@ void rg_test_daemon_rmdir(const rg_test_daemon *d)
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", d->dir);
     if (system(cmd) != 0)
         fprintf(stderr, "could not remove %s\n", d->dir);
+}
+
+/* ---- raw sockets ---- */
+
+int rg_test_tcp(int port, const char *src, int rcvbuf, int nonblock)
+{
+    int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC | (nonblock ? SOCK_NONBLOCK : 0), 0);
+    if (fd < 0)
+        return -1;
+    struct sockaddr_in a = {.sin_family = AF_INET};
+    if (rcvbuf > 0)
+        setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
+    if (src) {
+        inet_pton(AF_INET, src, &a.sin_addr);
+        if (bind(fd, (struct sockaddr *)&a, sizeof a) != 0) {
+            int e = errno;
+            close(fd);
+            errno = e;
+            return -1;
+        }
+    }
+    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+    a.sin_port = htons((uint16_t)port);
+    if (connect(fd, (struct sockaddr *)&a, sizeof a) != 0 && errno != EINPROGRESS) {
+        int e = errno;
+        close(fd);
+        errno = e;
+        return -1;
+    }
+    return fd;
+}
+
+int rg_test_raw_http(int port, const char *req, size_t len, double timeout, char **out)
+{
+    if (out)
+        *out = NULL;
+    int fd = rg_test_tcp(port, NULL, 0, 0);
+    if (fd < 0)
+        return 0;
+    for (size_t off = 0; off < len;) {
+        ssize_t n = send(fd, req + off, len - off, MSG_NOSIGNAL);
+        if (n <= 0)
+            break;
+        off += (size_t)n;
+    }
+    rg_buf b;
+    rg_buf_init(&b, (size_t)64 << 20);
+    double until = rg_test_now() + timeout;
+    char chunk[16384];
+    for (;;) {
+        double left = until - rg_test_now();
+        struct pollfd p = {fd, POLLIN, 0};
+        if (left <= 0 || poll(&p, 1, (int)(left * 1000) + 1) <= 0)
+            break;
+        ssize_t n = recv(fd, chunk, sizeof chunk, 0);
+        if (n <= 0 || rg_buf_add(&b, chunk, (size_t)n) != RG_OK)
+            break;
+    }
+    close(fd);
+    char *text = rg_buf_take(&b);
+    int status = 0;
+    if (text && strncmp(text, "HTTP/1.", 7) == 0 && strlen(text) > 12)
+        status = atoi(text + 9);
+    if (out)
+        *out = text;
+    else
+        free(text);
+    return status;
+}
+
+long rg_test_rss_kib(pid_t pid)
+{
+    char path[64], line[256];
+    snprintf(path, sizeof path, "/proc/%d/status", (int)pid);
+    FILE *f = fopen(path, "r");
+    if (f == NULL)
+        return -1;
+    long kib = -1;
+    while (fgets(line, sizeof line, f))
+        if (strncmp(line, "VmRSS:", 6) == 0)
+            kib = atol(line + 6);
+    fclose(f);
+    return kib;
 }

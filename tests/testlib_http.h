@@ -45,6 +45,22 @@ long rg_test_http_ex(CURL *h, const char *base, const char *method, const char *
 json_t *rg_test_http_json(CURL *h, const char *base, const char *method, const char *path,
                           const char *body, long *status);
 
+/* ---- raw sockets (the tests of framing, floods and slow readers) ---- */
+
+/* A TCP socket to 127.0.0.1:port from the loopback address src ("127.0.0.7"; NULL: any), with
+ * a receive buffer of rcvbuf bytes when > 0 (set before connect, so that a slow reader's kernel
+ * does not take the answer for it), non-blocking when nonblock (the connect may be in
+ * progress). -1 (errno set) when it cannot. */
+int rg_test_tcp(int port, const char *src, int rcvbuf, int nonblock);
+
+/* Sends req whole on a blocking socket to 127.0.0.1:port and reads the answer until the peer
+ * closes or timeout s pass; returns the status of its first line (0 when none) and the whole
+ * answer in *out (malloc'd, NUL-terminated; may be NULL). */
+int rg_test_raw_http(int port, const char *req, size_t len, double timeout, char **out);
+
+/* A process's resident memory (VmRSS), KiB; -1 when it cannot be read. */
+long rg_test_rss_kib(pid_t pid);
+
 /* ---- the daemon ---- */
 
 typedef struct {
