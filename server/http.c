@@ -344,6 +344,17 @@ static void conn_body(rg_server *srv, rg_conn *k, struct MHD_Connection *c)
     pthread_mutex_unlock(&srv->conn_mu);
 }
 
+/* Shuts a connection down so that MHD closes it at once, with a reset (conn_mu held): as nginx's
+ * reset_timedout_connection, what the kernel still holds for a slow reader is dropped, not sent
+ * ahead of a FIN the client would only see once it has read it all. */
+static void conn_cut(rg_conn *k)
+{
+    struct linger now = {1, 0};
+    setsockopt(k->fd, SOL_SOCKET, SO_LINGER, &now, sizeof now);
+    shutdown(k->fd, SHUT_RDWR);
+    k->reaped = 1;
+}
+
 /* At the soft limit (conn_mu held): the connection that has waited longest for a head is shut
  * down, so that the new one, likely a client with its request ready, is served. */
 static void evict_one(rg_server *srv)
@@ -353,8 +364,7 @@ static void evict_one(rg_server *srv)
         if (k->phase == RG_CONN_HEAD && !k->reaped && (victim == NULL || k->since < victim->since))
             victim = k;
     if (victim) {
-        shutdown(victim->fd, SHUT_RDWR);
-        victim->reaped = 1;
+        conn_cut(victim);
         atomic_fetch_add(&srv->connections_evicted, 1);
     }
 }
@@ -432,8 +442,7 @@ static void *reaper(void *arg)
         pthread_mutex_lock(&srv->conn_mu);
         for (rg_conn *k = srv->conns; k; k = k->next)
             if (!k->reaped && conn_late(&srv->http, k, now)) {
-                shutdown(k->fd, SHUT_RDWR);
-                k->reaped = 1;
+                conn_cut(k);
                 atomic_fetch_add(&srv->connections_reaped, 1);
             }
         pthread_mutex_unlock(&srv->conn_mu);

@@ -3,6 +3,7 @@
  * second through a small receive buffer: the daemon streams it a job at a time, so they hold a
  * cursor and a piece each, not the page (its RSS grows by less than 100 MB), and --send-timeout
  * closes every one of them. */
+#define _GNU_SOURCE /* POLLRDHUP */
 #include <errno.h>
 #include <poll.h>
 #include <sqlite3.h>
@@ -64,6 +65,14 @@ int main(int argc, char **argv)
     }
     if (rl.rlim_cur < N_READERS + 64)
         return rg_test_skip("the open-files limit is under 264");
+    /* Under ASan the daemon's RSS includes the quarantine of freed memory (256 MiB by default),
+     * which streaming a page a job at a time churns through: kept small, the RSS measures what
+     * the daemon holds. */
+    const char *asan = getenv("ASAN_OPTIONS");
+    char asan_opts[512];
+    snprintf(asan_opts, sizeof asan_opts, "%s%squarantine_size_mb=4", asan ? asan : "",
+             asan && *asan ? ":" : "");
+    setenv("ASAN_OPTIONS", asan_opts, 1);
     rg_test_daemon_init(&g_d, argv[1]);
     if (!rg_test_daemon_mkdir(&g_d, "/tmp/rg_test_slow.XXXXXX") || !rg_test_daemon_pick_port(&g_d))
         return rg_test_skip("no temporary directory or free port");
@@ -93,8 +102,9 @@ int main(int argc, char **argv)
     st = rg_test_http(h, g_d.base, "GET", path, NULL, &page);
     size_t page_len = page ? strlen(page) : 0;
     j = page ? json_loads(page, 0, NULL) : NULL;
-    CHECK(st == 200 && json_array_size(json_object_get(j, "curves")) == N_JOBS,
-          "a fast reader gets all %d jobs in one page (%ld, %zu bytes)", N_JOBS, st, page_len);
+    size_t got = json_array_size(json_object_get(j, "curves"));
+    CHECK(st == 200 && got > 100, "a fast reader gets the page (%ld: %zu jobs, %zu bytes; it "
+          "ends at 8 MiB of documents read)", st, got, page_len);
     json_decref(j);
     free(page);
     long rss0 = rg_test_rss_kib(g_d.pid);
@@ -105,7 +115,9 @@ int main(int argc, char **argv)
     int rl_len = snprintf(req, sizeof req, "GET %s HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n", path);
     int opened = 0;
     for (int i = 0; i < N_READERS; i++) {
-        fds[i] = rg_test_tcp(port, NULL, 4096, 0);
+        char src[16]; /* 20 from each address: under --max-connections-per-ip */
+        snprintf(src, sizeof src, "127.0.0.%d", 2 + i % 10);
+        fds[i] = rg_test_tcp(port, src, 4096, 0);
         closed_at[i] = 0;
         if (fds[i] >= 0 && send(fds[i], req, (size_t)rl_len, MSG_NOSIGNAL) == rl_len)
             opened++;
@@ -119,8 +131,11 @@ int main(int argc, char **argv)
         for (int i = 0; i < N_READERS; i++) {
             if (fds[i] < 0 || closed_at[i] > 0)
                 continue;
+            /* Closed: reset (the daemon drops what it had queued) or ended. */
+            struct pollfd p = {fds[i], POLLIN | POLLRDHUP, 0};
+            poll(&p, 1, 0);
             char c;
-            ssize_t n = recv(fds[i], &c, 1, MSG_DONTWAIT);
+            ssize_t n = p.revents & (POLLHUP | POLLERR | POLLRDHUP) ? 0 : recv(fds[i], &c, 1, MSG_DONTWAIT);
             if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK)) {
                 closed_at[i] = rg_test_now() - t0;
                 left--;
