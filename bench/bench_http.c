@@ -2,6 +2,7 @@
  *
  *   bench_http --server http://127.0.0.1:PORT [--token T] [--workers W (default: /healthz)] [--connections C]
  *              [--requests N] [--submits M] [--duration S] [--particles P] [--collisions X]
+ *              [--readers R [--theory-jobs T]]
  *
  * 1. Saturates the workers: submits W long DSMC jobs (fresh seeds, so no cache hit) and waits
  *    until they run.
@@ -10,11 +11,18 @@
  * 3. Cached submissions: M POSTs of a job that already exists (the first DSMC job), counting
  *    the 200 cache-hit answers; submissions per second and latency.
  * 4. Cancels the DSMC jobs so that the daemon is left idle.
+ * With --readers R (R > 0) it measures instead whether heavy reads starve the light ones: it
+ * stores --theory-jobs T theory jobs (a sweep over alpha), then R threads read
+ * /v1/curves?kind=theory&limit=1000 back to back while one connection asks /healthz --requests
+ * times; it prints the /healthz p50/p99/max and a line "healthz p99 … while R clients read
+ * /v1/curves".
  * Prints one JSON object. Loopback servers only; every phase is bounded by count and by
  * --duration seconds. Without --server it prints a note and exits 0 (for `make bench`). */
 #include <curl/curl.h>
 #include <jansson.h>
 #include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,6 +38,7 @@ typedef struct {
     double duration;
     long particles;
     double collisions;
+    int readers, theory_jobs;
 } config;
 
 typedef struct {
@@ -289,6 +298,10 @@ static int parse_args(int argc, char **argv, config *cf)
             cf->particles = atol(v);
         else if (strcmp(a, "--collisions") == 0)
             cf->collisions = atof(v);
+        else if (strcmp(a, "--readers") == 0)
+            cf->readers = atoi(v);
+        else if (strcmp(a, "--theory-jobs") == 0)
+            cf->theory_jobs = atoi(v);
         else {
             fprintf(stderr, "bench_http: unknown option %s\n", a);
             return -1;
@@ -296,17 +309,120 @@ static int parse_args(int argc, char **argv, config *cf)
     }
     if (cf->workers < 0 || cf->workers > 64 || cf->connections < 1 || cf->connections > 256 ||
         cf->requests < 1 || cf->requests > 10000000 || cf->submits < 0 ||
-        cf->submits > 10000000 || !(cf->duration > 0 && cf->duration <= 600)) {
+        cf->submits > 10000000 || !(cf->duration > 0 && cf->duration <= 600) ||
+        cf->readers < 0 || cf->readers > 64 || cf->theory_jobs < 1 || cf->theory_jobs > 10000) {
         fprintf(stderr, "bench_http: option out of range (workers 0-64 (0: ask /healthz), connections 1-256, "
-                        "requests 1-1e7, duration (0, 600] s)\n");
+                        "requests 1-1e7, duration (0, 600] s, readers 0-64, theory-jobs 1-1e4)\n");
         return -1;
     }
     return 0;
 }
 
+/* ---- --readers: light requests beside heavy reads ---- */
+
+typedef struct {
+    const config *cf;
+    atomic_int *stop;
+    long reads, busy, other; /* 200 / 503 / anything else */
+} reader;
+
+static void *read_curves(void *arg)
+{
+    reader *r = arg;
+    while (!atomic_load(r->stop)) {
+        long code = request(r->cf, "GET", "/v1/curves?kind=theory&limit=1000", NULL, NULL);
+        r->reads += code == 200;
+        r->busy += code == 503;
+        r->other += code != 200 && code != 503;
+        if (code == 503)
+            sleep_ms(100); /* a busy daemon asked for a pause (Retry-After) */
+    }
+    return NULL;
+}
+
+static int readers_mode(config *cf)
+{
+    /* The store: a sweep of theory jobs over alpha (cache hits on a second run). */
+    json_t *b = json_pack("{s:s,s:{s:f,s:f,s:f},s:f}", "kind", "theory", "alpha", "from", 0.0,
+                          "to", 0.99, "step", 0.99 / (cf->theory_jobs > 1 ? cf->theory_jobs - 1 : 1),
+                          "beta", 0.0);
+    char *text = json_dumps(b, JSON_COMPACT);
+    json_decref(b);
+    json_t *j = NULL;
+    long code = request(cf, "POST", "/v1/sweeps", text, &j);
+    free(text);
+    long long sid = json_integer_value(json_object_get(j, "id"));
+    json_decref(j);
+    if ((code != 200 && code != 201) || sid <= 0) {
+        fprintf(stderr, "bench_http: the sweep of theory jobs answered %ld\n", code);
+        return 1;
+    }
+    char path[64];
+    snprintf(path, sizeof path, "/v1/sweeps/%lld", sid);
+    const char *state = "";
+    for (double t0 = now_seconds(); now_seconds() - t0 < 300; sleep_ms(500)) {
+        j = NULL;
+        request(cf, "GET", path, NULL, &j);
+        state = json_string_value(json_object_get(j, "state"));
+        int done = state && strcmp(state, "running") != 0;
+        json_decref(j);
+        if (done)
+            break;
+    }
+    atomic_int stop = 0;
+    reader *rd = calloc((size_t)cf->readers, sizeof *rd);
+    pthread_t *th = calloc((size_t)cf->readers, sizeof *th);
+    if (rd == NULL || th == NULL) {
+        free(rd), free(th);
+        return 1;
+    }
+    int started = 0;
+    for (int i = 0; i < cf->readers; i++) {
+        rd[i] = (reader){cf, &stop, 0, 0, 0};
+        started += pthread_create(&th[i], NULL, read_curves, &rd[i]) == 0;
+    }
+    sleep_ms(500);
+    char url[512];
+    snprintf(url, sizeof url, "%s/healthz", cf->server);
+    char *urls[1] = {url};
+    config one = *cf;
+    one.connections = 1;
+    stats st = {0};
+    int rc = run_load(&one, urls, 1, NULL, cf->requests, &st);
+    atomic_store(&stop, 1);
+    long reads = 0, busy = 0, other = 0;
+    for (int i = 0; i < started; i++) {
+        pthread_join(th[i], NULL);
+        reads += rd[i].reads, busy += rd[i].busy, other += rd[i].other;
+    }
+    free(rd);
+    free(th);
+    if (rc != 0)
+        return 1;
+    json_t *out = json_object();
+    json_t *h = stats_json(&st, "per_second");
+    json_object_set_new(out, "bench", json_string("http_readers"));
+    json_object_set_new(out, "readers", json_integer(cf->readers));
+    json_object_set_new(out, "curve_reads_200", json_integer(reads));
+    json_object_set_new(out, "curve_reads_503", json_integer(busy));
+    json_object_set_new(out, "curve_reads_other", json_integer(other));
+    json_object_set_new(out, "healthz", h);
+    char *o = json_dumps(out, JSON_INDENT(2) | JSON_REAL_PRECISION(6));
+    if (o)
+        puts(o);
+    free(o);
+    printf("healthz p99 %.2f ms (p50 %.2f, max %.2f; %ld answered) while %d clients read "
+           "/v1/curves?kind=theory&limit=1000 (%ld pages, %ld busy 503s)\n",
+           quantile(st.lat, st.nlat, 0.99), quantile(st.lat, st.nlat, 0.5),
+           st.nlat ? st.lat[st.nlat - 1] : NAN, st.done, cf->readers, reads, busy);
+    json_decref(out);
+    free(st.lat);
+    return st.done > 0 ? 0 : 1;
+}
+
 int main(int argc, char **argv)
 {
-    config cf = {NULL, NULL, 0, 16, 50000, 5000, 30.0, 200000, 2000.0};
+    config cf = {NULL, NULL, 0, 16, 50000, 5000, 30.0, 200000, 2000.0, 0, 300};
     if (parse_args(argc, argv, &cf) != 0)
         return 2;
     if (cf.server == NULL) {
@@ -321,6 +437,11 @@ int main(int argc, char **argv)
     if (curl_global_init(CURL_GLOBAL_DEFAULT) != CURLE_OK)
         return 1;
     json_object_seed(0);
+    if (cf.readers > 0) {
+        int rc = readers_mode(&cf);
+        curl_global_cleanup();
+        return rc;
+    }
     int ex = 1;
     int64_t *ids = calloc(64, sizeof *ids);
     char **urls = calloc(64, sizeof *urls);
