@@ -21,6 +21,7 @@ typedef struct {
     const char *bad_uri; /* why the raw URI is refused (an encoded '/' or NUL), or NULL */
     rg_user user;        /* who asks: id 0 = nobody (no accounts) */
     rg_conn *conn;       /* the connection's deadline record */
+    int heavy_granted;   /* a heavy route's place was handed to it while it waited */
     char method[12];
     char url[200]; /* as sent, query included (cut past 199 bytes) */
 } rg_req;
@@ -44,6 +45,7 @@ typedef struct {
     char location[64];    /* for 201 */
     int retry_after;      /* for 429, s */
     int www_authenticate; /* for 401 */
+    int suspended;        /* no answer yet: the request waits for a heavy place (routes.c) */
 } rg_reply;
 
 /* ---- replies (reply.c) ---- */
@@ -104,6 +106,9 @@ rg_role rg_route_role(const char *method, const char *url);
  * and query parameters, and runs its handler. */
 void rg_route_dispatch(rg_server *srv, struct MHD_Connection *c, const char *url,
                        const char *method, rg_req *r, rg_reply *rp);
+
+/* Resumes every request waiting for a heavy place (at shutdown: they answer 503 then). */
+void rg_route_release_waiters(rg_server *srv);
 
 /* ---- request helpers (reply.c) ---- */
 

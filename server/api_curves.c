@@ -1,10 +1,11 @@
 /* api_curves.c — the curves of the store: a job's curves and distributions, and the curves of
  * every succeeded job with given parameters (/v1/curves), streamed a job at a time.
  *
- * CSV (format=csv): one block per job, a comment line "# job ID PARAMS" (the parameters as the
- * JSON shows them), the header N,name,… and one row per sample; blocks are separated by two
- * blank lines, so that gnuplot's `index` picks a job. A /v1/curves page with more to come ends
- * with the comment line "# next ID" (its "after"). */
+ * CSV of /v1/curves (format=csv): one block per job, a comment line "# job ID PARAMS" (the
+ * parameters as the JSON shows them), the header N,name,… and one row per sample; blocks are
+ * separated by two blank lines, so that gnuplot's `index` picks a job. A page with more to come
+ * ends with the comment line "# next ID" (its "after"). A job's own curves (/v1/jobs/{id}/curves)
+ * are one such block without its comment line: the header comes first, as its readers expect. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -68,18 +69,15 @@ void rg_api_get_curves(rg_call *k)
         rg_reply_json(rp, 200, sel);
         return;
     }
-    rg_buf out;
-    rg_buf_init(&out, (size_t)1 << 30);
-    int fail = csv_block(&out, id, json_object_get(doc, "params"), sel, 1);
+    /* One job: the block's rows without the "# job" comment, as the client and gnuplot
+     * scripts written for this route read it (header first). */
+    char *text = rg_curves_csv(sel, NULL);
     json_decref(sel);
     json_decref(doc);
-    char *text = rg_buf_take(&out);
-    if (fail || text == NULL) {
-        free(text);
+    if (text == NULL)
         rg_reply_error(rp, RG_ENOMEM, "", "out of memory writing the CSV");
-    } else {
+    else
         rg_reply_text(rp, 200, text, "text/csv");
-    }
 }
 
 void rg_api_get_distributions(rg_call *k)

@@ -627,6 +627,8 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
         rg_reply_error(&rp, RG_ESHUTDOWN, "", "the daemon is stopping");
     else
         rg_route_dispatch(srv, c, url, method, r, &rp);
+    if (rp.suspended) /* waiting for a heavy place: MHD calls again once it is resumed */
+        return MHD_YES;
     return send_reply(srv, c, r, &rp);
 }
 
@@ -761,7 +763,8 @@ int rg_http_bind(rg_server *srv, const char *listen_at, char *msg, size_t msg_si
 int rg_http_start(rg_server *srv, int threads)
 {
     rg_http_config *h = &srv->http;
-    unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_ITC | MHD_USE_ERROR_LOG;
+    unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_ITC | MHD_USE_ERROR_LOG |
+                     MHD_ALLOW_SUSPEND_RESUME;
     if (MHD_is_feature_supported(MHD_FEATURE_EPOLL) == MHD_YES)
         flags |= MHD_USE_EPOLL;
     if (h->ipv6)
@@ -777,12 +780,13 @@ int rg_http_start(rg_server *srv, int threads)
     double idle = h->header_timeout < h->request_timeout ? h->header_timeout : h->request_timeout;
     unsigned timeout = idle >= 1 ? (unsigned)ceil(idle) : 1;
     if (h->heavy_limit <= 0)
-        h->heavy_limit = threads / 2 > 0 ? threads / 2 : 1;
+        h->heavy_limit = threads - 1 > 0 ? threads - 1 : 1;
     if (h->response_memory <= 0)
         h->response_memory = 256.0 * 1024 * 1024;
     srv->soft_conns = soft_limit(h, threads);
     pthread_mutex_init(&srv->conn_mu, NULL);
     pthread_mutex_init(&srv->auth.mu, NULL);
+    pthread_mutex_init(&srv->heavy_mu, NULL);
     struct MHD_OptionItem tls[] = {
         {h->tls_cert ? MHD_OPTION_HTTPS_MEM_CERT : MHD_OPTION_END, 0, h->tls_cert},
         {MHD_OPTION_HTTPS_MEM_KEY, 0, h->tls_key},
@@ -828,7 +832,9 @@ void rg_http_stop(rg_server *srv)
         pthread_join(srv->reaper, NULL);
         srv->reaper_started = 0;
     }
-    /* Stop accepting first, then let MHD close what is open. */
+    /* Stop accepting first, then let MHD close what is open (a suspended request is resumed to
+     * answer "stopping"). */
+    rg_route_release_waiters(srv);
     MHD_quiesce_daemon(srv->mhd);
     MHD_stop_daemon(srv->mhd);
     srv->mhd = NULL;

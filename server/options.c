@@ -31,8 +31,8 @@ static const rg_option options[] = {
      O(send_timeout), 1, 86400},
     {"--min-rate", "B", "1024", "bytes/s a body or an answer must average past its first "
      "--header-timeout s", RG_OPT_NUMBER, O(min_rate), 0, 1e9},
-    {"--heavy-requests", "N", "http-threads / 2", "listings, curves and results answered at once "
-     "(503 beyond)", RG_OPT_INTEGER, O(heavy_requests), 1, 256},
+    {"--heavy-requests", "N", "http-threads - 1", "listings, curves and results answered at once "
+     "(the rest wait, without a thread)", RG_OPT_INTEGER, O(heavy_requests), 1, 256},
     {"--max-response-memory", "MB", "256", "answer bytes held at once (503 beyond)",
      RG_OPT_NUMBER, O(max_response_memory), 1, 1e6},
     {"--max-connections", "N", "1024", "open connections (lowered to the open-files limit)",

@@ -175,18 +175,66 @@ static enum MHD_Result query_key(void *cls, enum MHD_ValueKind kind, const char 
     return MHD_NO;
 }
 
-/* A place among the heavy reads being answered: 0, or -1 with a 503 (Retry-After) when all
- * --heavy-requests are taken, so that the light routes (/healthz, a job's status, submissions)
- * always find a thread. */
-static int heavy_enter(rg_server *srv, rg_reply *rp)
+/* A place among the heavy reads being answered: 0 when it has one; 1 when the request is
+ * suspended until one is handed to it (MHD calls the handler again then, and no thread waits);
+ * -1 with a 503 (Retry-After) when the queue of waiters is full. The light routes (/healthz, a
+ * job's status, submissions) never wait behind the heavy ones. */
+static int heavy_enter(rg_server *srv, struct MHD_Connection *c, rg_req *r, rg_reply *rp)
 {
-    if (atomic_fetch_add(&srv->heavy_running, 1) < srv->http.heavy_limit)
+    if (r->heavy_granted)
         return 0;
-    atomic_fetch_sub(&srv->heavy_running, 1);
+    pthread_mutex_lock(&srv->heavy_mu);
+    int got = srv->heavy_running < srv->http.heavy_limit && srv->heavy_nwait == 0;
+    int queued = !got && srv->heavy_nwait < RG_HEAVY_QUEUE && !atomic_load(&srv->stopping);
+    if (got) {
+        srv->heavy_running++;
+    } else if (queued) {
+        /* Suspended under heavy_mu: heavy_leave cannot resume it before it is suspended. */
+        struct rg_heavy_wait *w =
+            &srv->heavy_wait[(srv->heavy_first + srv->heavy_nwait++) % RG_HEAVY_QUEUE];
+        w->c = c;
+        w->granted = &r->heavy_granted;
+        MHD_suspend_connection(c);
+    }
+    pthread_mutex_unlock(&srv->heavy_mu);
+    if (got)
+        return 0;
+    if (queued) {
+        rp->suspended = 1;
+        return 1;
+    }
     rp->retry_after = 1;
-    rg_reply_error(rp, RG_EBUSY, "", "the daemon is answering %d heavy reads (listings, curves, "
-                   "results) already; try again in a second", srv->http.heavy_limit);
+    rg_reply_error(rp, RG_EBUSY, "", "%d heavy reads (listings, curves, results) wait already; "
+                   "try again in a second", RG_HEAVY_QUEUE);
     return -1;
+}
+
+/* The place goes to the oldest waiter, else back to the pool. */
+static void heavy_leave(rg_server *srv)
+{
+    pthread_mutex_lock(&srv->heavy_mu);
+    if (srv->heavy_nwait > 0) {
+        struct rg_heavy_wait *w = &srv->heavy_wait[srv->heavy_first];
+        srv->heavy_first = (srv->heavy_first + 1) % RG_HEAVY_QUEUE;
+        srv->heavy_nwait--;
+        *w->granted = 1;
+        MHD_resume_connection(w->c);
+    } else {
+        srv->heavy_running--;
+    }
+    pthread_mutex_unlock(&srv->heavy_mu);
+}
+
+void rg_route_release_waiters(rg_server *srv)
+{
+    pthread_mutex_lock(&srv->heavy_mu);
+    while (srv->heavy_nwait > 0) {
+        struct rg_heavy_wait *w = &srv->heavy_wait[srv->heavy_first];
+        srv->heavy_first = (srv->heavy_first + 1) % RG_HEAVY_QUEUE;
+        srv->heavy_nwait--;
+        MHD_resume_connection(w->c); /* not granted: it answers "stopping" */
+    }
+    pthread_mutex_unlock(&srv->heavy_mu);
 }
 
 void rg_route_dispatch(rg_server *srv, struct MHD_Connection *c, const char *url,
@@ -202,13 +250,13 @@ void rg_route_dispatch(rg_server *srv, struct MHD_Connection *c, const char *url
         /* The web page (web.c): with its data only for a request that may read (no accounts,
          * or a reader's token); a browser's navigation sends none and gets the page's shell. */
         int heavy = strncmp(url, "/static/", 8) != 0; /* the page's lists read the store */
-        if (heavy && heavy_enter(srv, rp))
+        if (heavy && heavy_enter(srv, c, r, rp))
             return;
         if (!rg_web_route(srv, c, url, method, r->user.role != RG_ROLE_NONE, &rp->status,
                           &rp->body, &rp->ctype))
             rg_reply_error(rp, RG_ENOTFOUND, "path", "no route %s %s", method, url);
         if (heavy)
-            atomic_fetch_sub(&srv->heavy_running, 1);
+            heavy_leave(srv);
         return;
     }
     if (rt == NULL) {
@@ -236,7 +284,7 @@ void rg_route_dispatch(rg_server *srv, struct MHD_Connection *c, const char *url
                        p.seg[idseg]);
         return;
     }
-    if (rt->heavy && heavy_enter(srv, rp))
+    if (rt->heavy && heavy_enter(srv, c, r, rp))
         return;
     k.db = rg_store_get(&srv->store);
     if (k.db == NULL)
@@ -245,5 +293,5 @@ void rg_route_dispatch(rg_server *srv, struct MHD_Connection *c, const char *url
         rt->handler(&k);
     rg_store_put(&srv->store, k.db);
     if (rt->heavy)
-        atomic_fetch_sub(&srv->heavy_running, 1);
+        heavy_leave(srv);
 }

@@ -17,6 +17,8 @@
 #define RG_MAX_REPLY_BYTES (8 << 20) /* a listing stops past this many bytes and gives "next" */
 
 struct rg_server;
+struct MHD_Connection;
+#define RG_HEAVY_QUEUE 1024 /* heavy requests waiting for a place; 503 busy past it */
 
 /* How the HTTP front is set up (main.c fills it from the command line). */
 typedef struct {
@@ -106,7 +108,14 @@ typedef struct rg_server {
     atomic_llong connections_evicted; /* closed to admit a new one at the connection limit */
     int n_conns;                      /* open connections (conn_mu) */
     int soft_conns;                   /* past this many, a new one evicts the longest waiting */
-    atomic_int heavy_running;         /* heavy routes being answered (routes.c) */
+    /* Heavy routes being answered (routes.c), and the requests waiting for one of the
+     * --heavy-requests places, suspended (no thread held), oldest first (heavy_mu). */
+    pthread_mutex_t heavy_mu;
+    int heavy_running, heavy_nwait, heavy_first;
+    struct rg_heavy_wait {
+        struct MHD_Connection *c;
+        int *granted; /* set to 1 when the place is handed over */
+    } heavy_wait[RG_HEAVY_QUEUE];
     atomic_llong response_bytes;      /* answer bytes held by the senders (http.c) */
     const struct rg_executor *executor; /* how jobs run (executor.h); NULL: the local pool */
     struct rg_slurm *slurm; /* the Slurm executor's state (slurm.h) when it is the executor */
