@@ -2,8 +2,10 @@
  * conflicting Content-Length headers, chunked with Content-Length, a NUL or bytes after a JSON
  * body are 400 with a code and field and store nothing; a bad quantity list is 400 naming
  * quantity on every route that takes one, never 5xx; /v1/curves?format=csv parsed back equals
- * its JSON, and a page's end says its "next" in both. */
+ * its JSON, and a page's end says its "next" in both; listings past --heavy-requests wait their
+ * turn and are all answered. */
 #include <math.h>
+#include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -209,6 +211,37 @@ static void t_csv(void)
     }
 }
 
+/* Heavy reads past --heavy-requests (1 here) wait their turn: 16 at once are all answered. */
+static void *heavy_reader(void *arg)
+{
+    long *st = arg;
+    CURL *h = curl_easy_init();
+    char *out = NULL;
+    *st = rg_test_http(h, g_d.base, "GET", "/v1/jobs?limit=1000", NULL, &out);
+    free(out);
+    curl_easy_cleanup(h);
+    return NULL;
+}
+
+static void t_heavy_queue(void)
+{
+    enum { N = 16 };
+    pthread_t th[N];
+    long st[N];
+    int ok = 0, started = 0;
+    for (int i = 0; i < N; i++)
+        started += pthread_create(&th[i], NULL, heavy_reader, &st[i]) == 0;
+    for (int i = 0; i < started; i++) {
+        pthread_join(th[i], NULL);
+        ok += st[i] == 200;
+    }
+    long hs;
+    json_t *j = get_json("/healthz", &hs);
+    json_decref(j);
+    CHECK(started == N && ok == N && hs == 200, "%d listings at once past --heavy-requests 1: "
+          "all answered 200 (%d), /healthz too (%ld)", N, ok, hs);
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -222,6 +255,8 @@ int main(int argc, char **argv)
     g_port = atoi(strrchr(g_d.listen, ':') + 1);
     curl_global_init(CURL_GLOBAL_DEFAULT);
     g_curl = curl_easy_init();
+    g_d.extra[0] = "--heavy-requests";
+    g_d.extra[1] = "1";
     if (!CHECK(rg_test_daemon_start(&g_d, g_curl, 60), "the daemon starts (log in %s)", g_d.dir))
         return rg_test_done();
     long long ids[3];
@@ -250,6 +285,7 @@ int main(int argc, char **argv)
     CHECK(done, "three theory jobs succeed");
     t_framing();
     t_quantity(ids[0]);
+    t_heavy_queue();
     if (done)
         t_csv();
     CHECK(rg_test_daemon_stop(&g_d, SIGTERM, 30) == 0, "the daemon stops with status 0");
