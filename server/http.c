@@ -743,12 +743,13 @@ int rg_http_bind(rg_server *srv, const char *listen_at, char *msg, size_t msg_si
         return -1;
     }
     /* Non-blocking: MHD's pool threads all watch it, and the one that loses a race to accept()
-     * must not sleep in it. */
+     * must not sleep in it. A deep backlog (the kernel caps it at somaxconn): under a flood of
+     * reconnections a full one drops a new client's SYN, which it resends only a second later. */
     int fd = socket(ss.ss_family, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
     int one = 1;
     if (fd < 0 || setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0 ||
         (h->ipv6 && setsockopt(fd, IPPROTO_IPV6, IPV6_V6ONLY, &one, sizeof one) != 0) ||
-        bind(fd, (struct sockaddr *)&ss, slen) != 0 || listen(fd, 512) != 0) {
+        bind(fd, (struct sockaddr *)&ss, slen) != 0 || listen(fd, 4096) != 0) {
         snprintf(msg, msg_size, "cannot listen on %s: %s", listen_at, strerror(errno));
         if (fd >= 0)
             close(fd);
