@@ -100,8 +100,11 @@ typedef struct {
     rg_result_filter f;
     char kind[32];
     char *quantity; /* NULL: all curves */
-    int csv, limit, n, started, shown;
-    int64_t cursor;
+    int csv, limit, started, shown;
+    int n, nids;   /* jobs read, of the page's ids */
+    int64_t *ids;  /* the page's candidates (limit + 1: one more says there is a next page) */
+    int64_t after; /* the page's start */
+    int64_t cursor; /* the last job read */
     size_t bytes; /* of documents read: a page ends past RG_MAX_REPLY_BYTES */
 } curves_stream;
 
@@ -109,6 +112,7 @@ static void curves_free(rg_stream *base)
 {
     curves_stream *s = (curves_stream *)base;
     free(s->quantity);
+    free(s->ids);
     free(s);
 }
 
@@ -138,35 +142,40 @@ static int curves_item(curves_stream *s, int64_t id, json_t *params, const char 
     return fail ? -1 : 0;
 }
 
+/* The pool's connection only for one query at a time: none is held while the reader is slow. */
 static int curves_next(rg_stream *base, rg_buf *out)
 {
     curves_stream *s = (curves_stream *)base;
-    if (!s->started) {
+    sqlite3 *db = NULL;
+    rg_status rc = RG_OK;
+    if (!s->started) { /* the page's ids: one indexed query, ~8 kB */
         s->started = 1;
-        return s->csv || rg_buf_printf(out, "{\"curves\":[") == RG_OK ? 0 : -1;
+        db = rg_store_get(&s->srv->store);
+        rc = db ? rg_store_result_ids(db, &s->f, s->after, s->limit + 1, s->ids, &s->nids)
+                : RG_ESTORE;
+        rg_store_put(&s->srv->store, db);
+        return rc == RG_OK && (s->csv || rg_buf_printf(out, "{\"curves\":[") == RG_OK) ? 0 : -1;
     }
     int full = s->n == s->limit || (s->n > 0 && s->bytes > RG_MAX_REPLY_BYTES);
-    int64_t id = 0;
-    json_t *params = NULL;
-    char *text = NULL;
-    /* The pool's connection only for the one row: none is held while the reader is slow. */
-    sqlite3 *db = rg_store_get(&s->srv->store);
-    rg_status rc = db ? rg_store_next_result(db, &s->f, s->cursor, &id, &params, &text) : RG_ESTORE;
-    rg_store_put(&s->srv->store, db);
-    if (rc != RG_OK && rc != RG_ENOTFOUND)
-        return -1;
-    if (rc == RG_ENOTFOUND || full) { /* the page's end; a row past it means a next page */
-        json_decref(params);
-        free(text);
-        int more = rc == RG_OK;
+    if (full || s->n == s->nids) { /* the page's end; an id past it means a next page */
+        int more = s->n < s->nids;
         rg_status w = s->csv ? (more ? rg_buf_printf(out, "# next %lld\n", (long long)s->cursor)
                                      : RG_OK)
                     : more ? rg_buf_printf(out, "],\"next\":%lld}", (long long)s->cursor)
                            : rg_buf_printf(out, "],\"next\":null}");
         return w == RG_OK ? 1 : -1;
     }
-    s->n++;
+    int64_t id = s->ids[s->n++];
+    json_t *params = NULL;
+    char *text = NULL;
+    db = rg_store_get(&s->srv->store);
+    rc = db ? rg_store_result_of(db, id, &params, &text) : RG_ESTORE;
+    rg_store_put(&s->srv->store, db);
     s->cursor = id;
+    if (rc == RG_ENOTFOUND) /* deleted since the ids were read */
+        return 0;
+    if (rc != RG_OK)
+        return -1;
     s->bytes += strlen(text);
     int fail = curves_item(s, id, params, text, out);
     json_decref(params);
@@ -189,7 +198,10 @@ void rg_api_find_curves(rg_call *k)
     /* Names beyond the quantity table are curves some documents have: jobs without them are
      * left out of the answer. */
     curves_stream *s = calloc(1, sizeof *s);
-    if (s == NULL || (q && (s->quantity = strdup(q)) == NULL)) {
+    if (s == NULL || (q && (s->quantity = strdup(q)) == NULL) ||
+        (s->ids = malloc(sizeof *s->ids * (size_t)(limit + 1))) == NULL) {
+        if (s)
+            free(s->quantity);
         free(s);
         rg_reply_error(rp, RG_ENOMEM, "", "out of memory");
         return;
@@ -201,6 +213,6 @@ void rg_api_find_curves(rg_call *k)
     s->f = (rg_result_filter){kind ? s->kind : NULL, a, b, kappa};
     s->csv = csv;
     s->limit = (int)limit;
-    s->cursor = after;
+    s->after = s->cursor = after;
     rg_reply_stream(rp, &s->base, csv ? "text/csv" : "application/json");
 }

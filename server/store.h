@@ -150,10 +150,13 @@ typedef struct {
     const char *kind;
     double alpha, beta, kappa;
 } rg_result_filter;
-/* The first succeeded job matching f with id > after: its id, parameters (as the API shows
- * them) and result document text (malloc'd). RG_ENOTFOUND when there is none. */
-rg_status rg_store_next_result(sqlite3 *db, const rg_result_filter *f, int64_t after,
-                               int64_t *id, json_t **params, char **doc);
+/* The ids of the first (at most limit) succeeded jobs matching f with id > after, in id order,
+ * into ids[]; *n of them. */
+rg_status rg_store_result_ids(sqlite3 *db, const rg_result_filter *f, int64_t after, int limit,
+                              int64_t *ids, int *n);
+/* Job id's parameters (as the API shows them) and result document text (malloc'd):
+ * RG_ENOTFOUND when it has none (any more). */
+rg_status rg_store_result_of(sqlite3 *db, int64_t id, json_t **params, char **doc);
 
 /* Accounts (store_users.c). A user by the hash of a token: RG_ENOTFOUND for none. */
 rg_status rg_store_user_by_token(sqlite3 *db, const char *token_hash, rg_user *u);

@@ -233,27 +233,28 @@ rg_status rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc)
 
 /* ---- reading results one at a time (the streamed answers of /v1/curves) ---- */
 
-rg_status rg_store_next_result(sqlite3 *db, const rg_result_filter *f, int64_t after,
-                               int64_t *id, json_t **params, char **doc)
+rg_status rg_store_result_ids(sqlite3 *db, const rg_result_filter *f, int64_t after, int limit,
+                              int64_t *ids, int *n)
 {
-    *params = NULL;
-    *doc = NULL;
+    *n = 0;
     /* Only the filters given are in the SQL, each a range on an indexed column (a job written as
      * 0.9 matches a query written 0.9 to 1e-12): an absent filter written "?2 IS NULL OR …"
-     * would keep SQLite from any index. One row per call: a slow reader holds a cursor (the
-     * last id), not a statement, a connection or the page. */
+     * would keep SQLite from any index. With a parameter filter the state is left out of the
+     * index choice (+j.state): the parameter's index is the selective one. Ids only: the
+     * documents are read one at a time while the answer is sent. */
+    int params = isfinite(f->alpha) || isfinite(f->beta) || isfinite(f->kappa);
     char sql[512];
-    int n = snprintf(sql, sizeof sql, "SELECT j.id, j.params, r.document FROM jobs j JOIN results "
-                                      "r ON r.job_id=j.id WHERE j.state=:succeeded AND j.id>?1");
+    int at = snprintf(sql, sizeof sql, "SELECT j.id FROM jobs j WHERE %sj.state=:succeeded AND "
+                                       "j.id>?1", params ? "+" : "");
     if (f->kind)
-        n += snprintf(sql + n, sizeof sql - (size_t)n, " AND j.kind=?2");
+        at += snprintf(sql + at, sizeof sql - (size_t)at, " AND j.kind=?2");
     static const char *const col[3] = {"alpha", "beta", "kappa"};
     const double v[3] = {f->alpha, f->beta, f->kappa};
     for (int i = 0; i < 3; i++)
         if (isfinite(v[i]))
-            n += snprintf(sql + n, sizeof sql - (size_t)n,
-                          " AND j.%s BETWEEN ?%d-1e-12 AND ?%d+1e-12", col[i], 3 + i, 3 + i);
-    snprintf(sql + n, sizeof sql - (size_t)n, " ORDER BY j.id LIMIT 1");
+            at += snprintf(sql + at, sizeof sql - (size_t)at,
+                           " AND j.%s BETWEEN ?%d-1e-12 AND ?%d+1e-12", col[i], 3 + i, 3 + i);
+    snprintf(sql + at, sizeof sql - (size_t)at, " ORDER BY j.id LIMIT ?6");
     sqlite3_stmt *s = store_prep_kept(db, sql);
     if (s == NULL)
         return RG_ESTORE;
@@ -263,12 +264,32 @@ rg_status rg_store_next_result(sqlite3 *db, const rg_result_filter *f, int64_t a
     for (int i = 0; i < 3; i++)
         if (isfinite(v[i]))
             sqlite3_bind_double(s, 3 + i, v[i]);
+    sqlite3_bind_int(s, 6, limit);
+    int step;
+    while ((step = sqlite3_step(s)) == SQLITE_ROW && *n < limit)
+        ids[(*n)++] = sqlite3_column_int64(s, 0);
+    store_keep(s);
+    if (step != SQLITE_DONE && step != SQLITE_ROW) {
+        store_log_db(db, "the ids of results");
+        return RG_ESTORE;
+    }
+    return RG_OK;
+}
+
+rg_status rg_store_result_of(sqlite3 *db, int64_t id, json_t **params, char **doc)
+{
+    *params = NULL;
+    *doc = NULL;
+    sqlite3_stmt *s = store_prep_kept(db, "SELECT j.params, r.document FROM jobs j JOIN results r "
+                                          "ON r.job_id=j.id WHERE j.id=?1");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, id);
     int step = sqlite3_step(s);
     rg_status rc = step == SQLITE_DONE ? RG_ENOTFOUND : step == SQLITE_ROW ? RG_OK : RG_ESTORE;
     if (rc == RG_OK) {
-        *id = sqlite3_column_int64(s, 0);
-        *params = store_params_json(store_col_text(s, 1));
-        *doc = strdup(store_col_text(s, 2));
+        *params = store_params_json(store_col_text(s, 0));
+        *doc = strdup(store_col_text(s, 1));
         if (*params == NULL || *doc == NULL) {
             json_decref(*params);
             free(*doc);
@@ -277,7 +298,7 @@ rg_status rg_store_next_result(sqlite3 *db, const rg_result_filter *f, int64_t a
             rc = RG_ENOMEM;
         }
     } else if (rc == RG_ESTORE) {
-        store_log_db(db, "the next result");
+        store_log_db(db, "a result");
     }
     store_keep(s);
     return rc;
