@@ -17,7 +17,6 @@
  * 500/503 store failures. */
 #include <arpa/inet.h>
 #include <errno.h>
-#include <math.h>
 #include <microhttpd.h>
 #include <netinet/in.h>
 #include <stdio.h>
@@ -355,13 +354,15 @@ static void conn_cut(rg_conn *k)
     k->reaped = 1;
 }
 
-/* At the soft limit (conn_mu held): the connection that has waited longest for a head is shut
- * down, so that the new one, likely a client with its request ready, is served. */
+/* At the soft limit (conn_mu held): the connection that has waited longest for its request (a
+ * head or a body still coming) is shut down, so that the new one, likely a client with its
+ * request ready, is served. */
 static void evict_one(rg_server *srv)
 {
     rg_conn *victim = NULL;
     for (rg_conn *k = srv->conns; k; k = k->next)
-        if (k->phase == RG_CONN_HEAD && !k->reaped && (victim == NULL || k->since < victim->since))
+        if ((k->phase == RG_CONN_HEAD || k->phase == RG_CONN_BODY) && !k->reaped &&
+            (victim == NULL || k->since < victim->since))
             victim = k;
     if (victim) {
         conn_cut(victim);
@@ -777,9 +778,9 @@ int rg_http_start(rg_server *srv, int threads)
         }
         flags |= MHD_USE_TLS;
     }
-    /* MHD's idle timeout (it restarts with every byte) as a backstop of the head deadline. */
-    double idle = h->header_timeout < h->request_timeout ? h->header_timeout : h->request_timeout;
-    unsigned timeout = idle >= 1 ? (unsigned)ceil(idle) : 1;
+    /* MHD's idle timeout (it restarts with every byte) only as a backstop: the reaper keeps the
+     * deadlines, and a shorter one would close a connection whose handler ran long. */
+    unsigned timeout = h->request_timeout >= 1 ? (unsigned)h->request_timeout : 1;
     if (h->heavy_limit <= 0)
         h->heavy_limit = threads - 1 > 0 ? threads - 1 : 1;
     if (h->response_memory <= 0)
