@@ -18,6 +18,8 @@ typedef struct {
     double http_threads, max_job_seconds, user_quota, user_storage, max_queued, request_timeout;
     double max_connections, max_connections_per_ip;
     double checkpoint_seconds, checkpoint_max_bytes; /* a running job's saves (queue.c) */
+    double header_timeout, body_timeout, send_timeout, min_rate, heavy_requests;
+    double max_response_memory;
 } rg_daemon_opts;
 
 typedef enum {

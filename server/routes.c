@@ -11,22 +11,22 @@
 
 /* GET first on each path: the Allow header lists a path's methods in table order. */
 static const rg_route routes[] = {
-    {"GET", "/healthz", rg_api_healthz, RG_ROLE_NONE, ""},
-    {"GET", "/metrics", rg_api_metrics, RG_ROLE_READER, ""},
+    {"GET", "/healthz", rg_api_healthz, RG_ROLE_NONE, "", 0},
+    {"GET", "/metrics", rg_api_metrics, RG_ROLE_READER, "", 0},
     {"GET", "/v1/jobs", rg_api_list_jobs, RG_ROLE_READER,
-     "status,kind,limit,after,user,label,alpha,beta"},
-    {"POST", "/v1/jobs", rg_api_post_job, RG_ROLE_MEMBER, ""},
-    {"GET", "/v1/jobs/{id}", rg_api_get_job, RG_ROLE_READER, ""},
+     "status,kind,limit,after,user,label,alpha,beta", 1},
+    {"POST", "/v1/jobs", rg_api_post_job, RG_ROLE_MEMBER, "", 0},
+    {"GET", "/v1/jobs/{id}", rg_api_get_job, RG_ROLE_READER, "", 0},
     /* a member cancels their own jobs, an admin anyone's: the handler tells them apart */
-    {"DELETE", "/v1/jobs/{id}", rg_api_cancel_job, RG_ROLE_MEMBER, ""},
-    {"GET", "/v1/jobs/{id}/result", rg_api_get_result, RG_ROLE_READER, ""},
-    {"GET", "/v1/jobs/{id}/curves", rg_api_get_curves, RG_ROLE_READER, "quantity,format"},
-    {"GET", "/v1/jobs/{id}/distributions", rg_api_get_distributions, RG_ROLE_READER, ""},
-    {"GET", "/v1/sweeps", rg_api_list_sweeps, RG_ROLE_READER, "kind,limit,after,user,label"},
-    {"POST", "/v1/sweeps", rg_api_post_sweep, RG_ROLE_MEMBER, ""},
-    {"GET", "/v1/sweeps/{id}", rg_api_get_sweep, RG_ROLE_READER, "format"},
+    {"DELETE", "/v1/jobs/{id}", rg_api_cancel_job, RG_ROLE_MEMBER, "", 0},
+    {"GET", "/v1/jobs/{id}/result", rg_api_get_result, RG_ROLE_READER, "", 1},
+    {"GET", "/v1/jobs/{id}/curves", rg_api_get_curves, RG_ROLE_READER, "quantity,format", 1},
+    {"GET", "/v1/jobs/{id}/distributions", rg_api_get_distributions, RG_ROLE_READER, "", 1},
+    {"GET", "/v1/sweeps", rg_api_list_sweeps, RG_ROLE_READER, "kind,limit,after,user,label", 1},
+    {"POST", "/v1/sweeps", rg_api_post_sweep, RG_ROLE_MEMBER, "", 0},
+    {"GET", "/v1/sweeps/{id}", rg_api_get_sweep, RG_ROLE_READER, "format", 1},
     {"GET", "/v1/curves", rg_api_find_curves, RG_ROLE_READER,
-     "kind,alpha,beta,kappa,quantity,limit,after"},
+     "kind,alpha,beta,kappa,quantity,limit,after,format", 1},
 };
 #define NROUTES ((int)(sizeof routes / sizeof routes[0]))
 #define MAX_SEGS 4 /* the deepest path of the table */
@@ -175,6 +175,68 @@ static enum MHD_Result query_key(void *cls, enum MHD_ValueKind kind, const char 
     return MHD_NO;
 }
 
+/* A place among the heavy reads being answered: 0 when it has one; 1 when the request is
+ * suspended until one is handed to it (MHD calls the handler again then, and no thread waits);
+ * -1 with a 503 (Retry-After) when the queue of waiters is full. The light routes (/healthz, a
+ * job's status, submissions) never wait behind the heavy ones. */
+static int heavy_enter(rg_server *srv, struct MHD_Connection *c, rg_req *r, rg_reply *rp)
+{
+    if (r->heavy_granted)
+        return 0;
+    pthread_mutex_lock(&srv->heavy_mu);
+    int got = srv->heavy_running < srv->http.heavy_limit && srv->heavy_nwait == 0;
+    int queued = !got && srv->heavy_nwait < RG_HEAVY_QUEUE && !atomic_load(&srv->stopping);
+    if (got) {
+        srv->heavy_running++;
+    } else if (queued) {
+        /* Suspended under heavy_mu: heavy_leave cannot resume it before it is suspended. */
+        struct rg_heavy_wait *w =
+            &srv->heavy_wait[(srv->heavy_first + srv->heavy_nwait++) % RG_HEAVY_QUEUE];
+        w->c = c;
+        w->granted = &r->heavy_granted;
+        MHD_suspend_connection(c);
+    }
+    pthread_mutex_unlock(&srv->heavy_mu);
+    if (got)
+        return 0;
+    if (queued) {
+        rp->suspended = 1;
+        return 1;
+    }
+    rp->retry_after = 1;
+    rg_reply_error(rp, RG_EBUSY, "", "%d heavy reads (listings, curves, results) wait already; "
+                   "try again in a second", RG_HEAVY_QUEUE);
+    return -1;
+}
+
+/* The place goes to the oldest waiter, else back to the pool. */
+static void heavy_leave(rg_server *srv)
+{
+    pthread_mutex_lock(&srv->heavy_mu);
+    if (srv->heavy_nwait > 0) {
+        struct rg_heavy_wait *w = &srv->heavy_wait[srv->heavy_first];
+        srv->heavy_first = (srv->heavy_first + 1) % RG_HEAVY_QUEUE;
+        srv->heavy_nwait--;
+        *w->granted = 1;
+        MHD_resume_connection(w->c);
+    } else {
+        srv->heavy_running--;
+    }
+    pthread_mutex_unlock(&srv->heavy_mu);
+}
+
+void rg_route_release_waiters(rg_server *srv)
+{
+    pthread_mutex_lock(&srv->heavy_mu);
+    while (srv->heavy_nwait > 0) {
+        struct rg_heavy_wait *w = &srv->heavy_wait[srv->heavy_first];
+        srv->heavy_first = (srv->heavy_first + 1) % RG_HEAVY_QUEUE;
+        srv->heavy_nwait--;
+        MHD_resume_connection(w->c); /* not granted: it answers "stopping" */
+    }
+    pthread_mutex_unlock(&srv->heavy_mu);
+}
+
 void rg_route_dispatch(rg_server *srv, struct MHD_Connection *c, const char *url,
                        const char *method, rg_req *r, rg_reply *rp)
 {
@@ -187,10 +249,14 @@ void rg_route_dispatch(rg_server *srv, struct MHD_Connection *c, const char *url
         rp->allow[0] = '\0';
         /* The web page (web.c): with its data only for a request that may read (no accounts,
          * or a reader's token); a browser's navigation sends none and gets the page's shell. */
-        if (rg_web_route(srv, c, url, method, r->user.role != RG_ROLE_NONE, &rp->status,
-                         &rp->body, &rp->ctype))
+        int heavy = strncmp(url, "/static/", 8) != 0; /* the page's lists read the store */
+        if (heavy && heavy_enter(srv, c, r, rp))
             return;
-        rg_reply_error(rp, RG_ENOTFOUND, "path", "no route %s %s", method, url);
+        if (!rg_web_route(srv, c, url, method, r->user.role != RG_ROLE_NONE, &rp->status,
+                          &rp->body, &rp->ctype))
+            rg_reply_error(rp, RG_ENOTFOUND, "path", "no route %s %s", method, url);
+        if (heavy)
+            heavy_leave(srv);
         return;
     }
     if (rt == NULL) {
@@ -218,11 +284,14 @@ void rg_route_dispatch(rg_server *srv, struct MHD_Connection *c, const char *url
                        p.seg[idseg]);
         return;
     }
-    k.db = rg_store_get(&srv->store);
-    if (k.db == NULL) {
-        rg_reply_store_error(rp, RG_ESTORE);
+    if (rt->heavy && heavy_enter(srv, c, r, rp))
         return;
-    }
-    rt->handler(&k);
+    k.db = rg_store_get(&srv->store);
+    if (k.db == NULL)
+        rg_reply_store_error(rp, RG_ESTORE);
+    else
+        rt->handler(&k);
     rg_store_put(&srv->store, k.db);
+    if (rt->heavy)
+        heavy_leave(srv);
 }
