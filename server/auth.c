@@ -5,6 +5,7 @@
 #include <gnutls/gnutls.h>
 #include <stdio.h>
 #include <string.h>
+#include <strings.h>
 
 static const char *const role_names[] = {"reader", "member", "admin"};
 
@@ -38,6 +39,25 @@ int rg_user_name_ok(const char *s)
             return 0;
     }
     return 1;
+}
+
+const char *rg_bearer_token(const char *a, const char **why)
+{
+    size_t n = a ? strcspn(a, " \t") : 0;
+    if (n != 6 || strncasecmp(a, "Bearer", 6) != 0) {
+        *why = "the Authorization scheme must be Bearer: send Authorization: Bearer <token>";
+        return NULL;
+    }
+    const char *t = a + n + strspn(a + n, " \t");
+    size_t len = strlen(t);
+    while (len > 0 && (t[len - 1] == ' ' || t[len - 1] == '\t'))
+        len--;
+    if (len != RG_TOKEN_LEN || strncmp(t, "rg_", 3) != 0) {
+        *why = "the bearer token is malformed: a token is rg_ and 64 hex digits, as roughgasd "
+               "user add or user token printed it";
+        return NULL;
+    }
+    return t;
 }
 
 static void to_hex(const unsigned char *b, size_t n, char *out)

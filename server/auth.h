@@ -33,6 +33,11 @@ const char *rg_role_list(void);
 /* Whether s is a valid user name: 1 to 64 of [A-Za-z0-9_.-]. */
 int rg_user_name_ok(const char *s);
 
+/* The token of an Authorization header's value: its scheme is "Bearer" in any case (HTTP's
+ * schemes are case-insensitive), one or more spaces, then the token. NULL when it is not, with
+ * *why saying whether the scheme or the token is wrong. */
+const char *rg_bearer_token(const char *authorization, const char **why);
+
 /* A new random token into out[RG_TOKEN_LEN + 1]. */
 rg_status rg_token_new(char out[RG_TOKEN_LEN + 1]);
 /* The hex SHA-256 of data into out[RG_HASH_HEX]. */

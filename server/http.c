@@ -64,8 +64,11 @@ static int host_allowed(const rg_http_config *h, const char *host)
         name[i] = (char)(host[i] >= 'A' && host[i] <= 'Z' ? host[i] + 32 : host[i]);
     name[n] = '\0';
     if (strcmp(name, "localhost") == 0 || strcmp(name, "127.0.0.1") == 0 ||
-        strcmp(name, "::1") == 0 || strcmp(name, h->host) == 0)
+        strcmp(name, "::1") == 0)
         return 1;
+    for (int i = 0; i < h->n_addr; i++)
+        if (strcmp(name, h->addr[i].host) == 0)
+            return 1;
     return h->allow_hosts &&
            (rg_list_has(h->allow_hosts, "*", 1) || rg_list_has(h->allow_hosts, name, n));
 }
@@ -160,13 +163,14 @@ static int authenticate(rg_server *srv, struct MHD_Connection *c, const char *ur
                     "user add NAME --role member prints one)");
         return -1;
     }
-    if (strncmp(auth, "Bearer ", 7) != 0 || strlen(auth + 7) != RG_TOKEN_LEN) {
+    const char *why = NULL, *token = rg_bearer_token(auth, &why);
+    if (token == NULL) {
         rp->www_authenticate = 1;
-        rg_reply_error(rp, RG_EUNAUTH, "Authorization", "Authorization must be Bearer <token>");
+        rg_reply_error(rp, RG_EUNAUTH, "Authorization", "%s", why);
         return -1;
     }
     char hash[RG_HASH_HEX];
-    rg_status st = rg_sha256_hex(auth + 7, RG_TOKEN_LEN, hash);
+    rg_status st = rg_sha256_hex(token, RG_TOKEN_LEN, hash);
     if (st == RG_OK)
         st = user_by_token(srv, hash, &r->user);
     if (st == RG_ENOTFOUND) {
@@ -451,9 +455,10 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
 
 /* ---- listening ---- */
 
-int rg_http_bind(rg_server *srv, const char *listen_at, char *msg, size_t msg_size)
+/* Parses one HOST:PORT and binds and listens on it into *a. 0, or -1 with msg. */
+static int bind_one(const char *listen_at, int v6only, rg_listen_addr *a, int *loopback,
+                    char *msg, size_t msg_size)
 {
-    rg_http_config *h = &srv->http;
     char host[128];
     const char *port_s;
     if (listen_at[0] == '[') { /* [v6]:port */
@@ -482,24 +487,27 @@ int rg_http_bind(rg_server *srv, const char *listen_at, char *msg, size_t msg_si
         snprintf(msg, msg_size, "--listen: \"%s\" is not a port (0 to 65535)", port_s);
         return -1;
     }
-    snprintf(h->host, sizeof h->host, "%s", strcmp(host, "localhost") == 0 ? "127.0.0.1" : host);
+    snprintf(a->host, sizeof a->host, "%s", strcmp(host, "localhost") == 0 ? "127.0.0.1" : host);
     struct sockaddr_storage ss;
     memset(&ss, 0, sizeof ss);
     socklen_t slen;
     struct sockaddr_in *a4 = (struct sockaddr_in *)&ss;
     struct sockaddr_in6 *a6 = (struct sockaddr_in6 *)&ss;
-    if (inet_pton(AF_INET, h->host, &a4->sin_addr) == 1) {
+    if (inet_pton(AF_INET, a->host, &a4->sin_addr) == 1) {
         a4->sin_family = AF_INET;
         a4->sin_port = htons((uint16_t)port);
         slen = sizeof *a4;
-        h->ipv6 = 0;
-        h->loopback = (ntohl(a4->sin_addr.s_addr) >> 24) == 127;
-    } else if (inet_pton(AF_INET6, h->host, &a6->sin6_addr) == 1) {
+        a->ipv6 = a->dual = 0;
+        *loopback = (ntohl(a4->sin_addr.s_addr) >> 24) == 127;
+    } else if (inet_pton(AF_INET6, a->host, &a6->sin6_addr) == 1) {
         a6->sin6_family = AF_INET6;
         a6->sin6_port = htons((uint16_t)port);
         slen = sizeof *a6;
-        h->ipv6 = 1;
-        h->loopback = IN6_IS_ADDR_LOOPBACK(&a6->sin6_addr);
+        a->ipv6 = 1;
+        /* [::] takes IPv4 as well unless --listen-v6only: one address for both families, as a
+         * user who writes "any address" means. A specific IPv6 address never sees IPv4. */
+        a->dual = !v6only && IN6_IS_ADDR_UNSPECIFIED(&a6->sin6_addr);
+        *loopback = IN6_IS_ADDR_LOOPBACK(&a6->sin6_addr);
     } else {
         snprintf(msg, msg_size, "--listen: \"%s\" is not an IPv4 or IPv6 address", host);
         return -1;
@@ -507,9 +515,9 @@ int rg_http_bind(rg_server *srv, const char *listen_at, char *msg, size_t msg_si
     /* Non-blocking: MHD's pool threads all watch it, and the one that loses a race to accept()
      * must not sleep in it. */
     int fd = socket(ss.ss_family, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
-    int one = 1;
+    int one = 1, v6 = !a->dual;
     if (fd < 0 || setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0 ||
-        (h->ipv6 && setsockopt(fd, IPPROTO_IPV6, IPV6_V6ONLY, &one, sizeof one) != 0) ||
+        (a->ipv6 && setsockopt(fd, IPPROTO_IPV6, IPV6_V6ONLY, &v6, sizeof v6) != 0) ||
         bind(fd, (struct sockaddr *)&ss, slen) != 0 || listen(fd, 512) != 0) {
         snprintf(msg, msg_size, "cannot listen on %s: %s", listen_at, strerror(errno));
         if (fd >= 0)
@@ -517,37 +525,55 @@ int rg_http_bind(rg_server *srv, const char *listen_at, char *msg, size_t msg_si
         return -1;
     }
     getsockname(fd, (struct sockaddr *)&ss, &slen);
-    h->port = ntohs(h->ipv6 ? a6->sin6_port : a4->sin_port);
-    h->fd = fd;
+    a->port = ntohs(a->ipv6 ? a6->sin6_port : a4->sin_port);
+    a->fd = fd;
     return 0;
 }
 
-int rg_http_start(rg_server *srv, int threads)
+int rg_http_bind(rg_server *srv, const char *const *listen_at, int n, char *msg, size_t msg_size)
+{
+    rg_http_config *h = &srv->http;
+    if (n < 1 || n > RG_MAX_LISTEN) {
+        snprintf(msg, msg_size, "--listen: 1 to %d addresses, got %d", RG_MAX_LISTEN, n);
+        return -1;
+    }
+    h->loopback = 1;
+    for (int i = 0; i < n; i++) {
+        int loopback = 0;
+        if (bind_one(listen_at[i], h->v6only, &h->addr[i], &loopback, msg, msg_size) != 0) {
+            while (i-- > 0)
+                close(h->addr[i].fd);
+            return -1;
+        }
+        h->loopback &= loopback;
+    }
+    h->n_addr = n;
+    snprintf(h->host, sizeof h->host, "%s", h->addr[0].host);
+    h->ipv6 = h->addr[0].ipv6;
+    h->port = h->addr[0].port;
+    return 0;
+}
+
+/* One MHD daemon on address a: its own pool of threads. NULL when MHD refuses. */
+static struct MHD_Daemon *start_one(rg_server *srv, const rg_listen_addr *a, int threads)
 {
     rg_http_config *h = &srv->http;
     unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_ITC | MHD_USE_ERROR_LOG;
     if (MHD_is_feature_supported(MHD_FEATURE_EPOLL) == MHD_YES)
         flags |= MHD_USE_EPOLL;
-    if (h->ipv6)
+    if (a->ipv6)
         flags |= MHD_USE_IPv6;
-    if (h->tls_cert) {
-        if (MHD_is_feature_supported(MHD_FEATURE_TLS) != MHD_YES) {
-            rg_log("--tls-cert: this libmicrohttpd was built without TLS");
-            return -1;
-        }
+    if (h->tls_cert)
         flags |= MHD_USE_TLS;
-    }
     unsigned timeout = h->request_timeout >= 1 ? (unsigned)h->request_timeout : 1;
-    pthread_mutex_init(&srv->conn_mu, NULL);
-    pthread_mutex_init(&srv->auth.mu, NULL);
     struct MHD_OptionItem tls[] = {
         {h->tls_cert ? MHD_OPTION_HTTPS_MEM_CERT : MHD_OPTION_END, 0, h->tls_cert},
         {MHD_OPTION_HTTPS_MEM_KEY, 0, h->tls_key},
         {MHD_OPTION_END, 0, NULL},
     };
-    srv->mhd = MHD_start_daemon(
+    return MHD_start_daemon(
         flags, 0, NULL, NULL, handler, srv,
-        MHD_OPTION_LISTEN_SOCKET, h->fd,
+        MHD_OPTION_LISTEN_SOCKET, a->fd,
         MHD_OPTION_THREAD_POOL_SIZE, (unsigned)threads,
         MHD_OPTION_CONNECTION_TIMEOUT, timeout,
         MHD_OPTION_CONNECTION_LIMIT, h->conn_limit,
@@ -557,15 +583,48 @@ int rg_http_start(rg_server *srv, int threads)
         MHD_OPTION_URI_LOG_CALLBACK, uri_log, srv,
         MHD_OPTION_ARRAY, tls,
         MHD_OPTION_END);
-    if (srv->mhd == NULL) {
-        rg_log("cannot serve on %s:%d (libmicrohttpd refused the options; see above)", h->host,
-               h->port);
+}
+
+static void stop_daemons(rg_server *srv)
+{
+    for (int i = 0; i < srv->http.n_addr; i++) /* stop accepting everywhere first */
+        if (srv->http.addr[i].mhd)
+            MHD_quiesce_daemon(srv->http.addr[i].mhd);
+    for (int i = 0; i < srv->http.n_addr; i++) {
+        if (srv->http.addr[i].mhd)
+            MHD_stop_daemon(srv->http.addr[i].mhd);
+        srv->http.addr[i].mhd = NULL;
+        close(srv->http.addr[i].fd);
+    }
+    srv->mhd = NULL;
+}
+
+int rg_http_start(rg_server *srv, int threads)
+{
+    rg_http_config *h = &srv->http;
+    if (h->tls_cert && MHD_is_feature_supported(MHD_FEATURE_TLS) != MHD_YES) {
+        rg_log("--tls-cert: this libmicrohttpd was built without TLS");
         return -1;
     }
+    pthread_mutex_init(&srv->conn_mu, NULL);
+    pthread_mutex_init(&srv->auth.mu, NULL);
+    for (int i = 0; i < h->n_addr; i++) {
+        rg_listen_addr *a = &h->addr[i];
+        a->mhd = start_one(srv, a, threads);
+        if (a->mhd == NULL) {
+            rg_log("cannot serve on %s%s%s:%d (libmicrohttpd refused the options; see above)",
+                   a->ipv6 ? "[" : "", a->host, a->ipv6 ? "]" : "", a->port);
+            stop_daemons(srv);
+            return -1;
+        }
+        rg_log("listening on %s://%s%s%s:%d (%s)", h->tls_cert ? "https" : "http",
+               a->ipv6 ? "[" : "", a->host, a->ipv6 ? "]" : "", a->port,
+               a->dual ? "IPv6 and IPv4" : a->ipv6 ? "IPv6 only" : "IPv4");
+    }
+    srv->mhd = h->addr[0].mhd;
     if (pthread_create(&srv->reaper, NULL, reaper, srv) != 0) {
         rg_log("cannot start the connection reaper");
-        MHD_stop_daemon(srv->mhd);
-        srv->mhd = NULL;
+        stop_daemons(srv);
         return -1;
     }
     srv->reaper_started = 1;
@@ -586,8 +645,5 @@ void rg_http_stop(rg_server *srv)
         srv->reaper_started = 0;
     }
     /* Stop accepting first, then let MHD close what is open. */
-    MHD_quiesce_daemon(srv->mhd);
-    MHD_stop_daemon(srv->mhd);
-    srv->mhd = NULL;
-    close(srv->http.fd);
+    stop_daemons(srv);
 }

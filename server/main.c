@@ -109,7 +109,7 @@ int main(int argc, char **argv)
     int r = rg_options_parse(argc, argv, &o, &slurm_cfg);
     if (r != 0)
         return r == 1 ? 0 : 2;
-    const char *db = o.db, *listen = o.listen;
+    const char *db = o.db;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     int workers = o.workers > 0 ? (int)o.workers : cores > 0 ? (int)cores : 1;
     int http_threads = (int)o.http_threads;
@@ -133,7 +133,8 @@ int main(int argc, char **argv)
     /* The address before the database: a port in use or a bad address is said before the
      * database is created or migrated (the lock above only creates DB.lock). */
     char msg[256];
-    if (rg_http_bind(&srv, listen, msg, sizeof msg) != 0) {
+    h->v6only = o.listen_v6only;
+    if (rg_http_bind(&srv, o.listen.v, o.listen.n, msg, sizeof msg) != 0) {
         fprintf(stderr, "roughgasd: %s\n", msg);
         return 1;
     }
@@ -209,9 +210,8 @@ int main(int argc, char **argv)
         rg_store_close(&srv.store);
         return 1;
     }
-    rg_log("listening on %s://%s%s%s:%d (database %s, schema %d, %d workers, %d http threads, %s)",
-           h->tls_cert ? "https" : "http", h->ipv6 ? "[" : "", h->host, h->ipv6 ? "]" : "",
-           rg_http_port(&srv, 0), db, rg_store_schema_version(), srv.n_workers, http_threads,
+    rg_log("serving (database %s, schema %d, %d workers, %d http threads per address, %s)", db,
+           rg_store_schema_version(), srv.n_workers, http_threads,
            h->require_auth ? "tokens required" : users ? "accounts" : "no accounts: loopback only");
 
     int sig = 0;

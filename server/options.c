@@ -9,8 +9,10 @@
 static const rg_option options[] = {
     {"--db", "PATH", "var/roughgas.db", "the database; the default creates ./var", RG_OPT_TEXT,
      O(db), 0, 0},
-    {"--listen", "HOST:PORT", "127.0.0.1:8080", "the address; an IPv6 one in brackets, [::1]:8080",
-     RG_OPT_TEXT, O(listen), 0, 0},
+    {"--listen", "HOST:PORT", "127.0.0.1:8080", "an address to serve on (repeatable); IPv6 in "
+     "brackets, [::1]:8080; [::]:PORT takes IPv4 too", RG_OPT_LIST, O(listen), 0, 0},
+    {"--listen-v6only", NULL, "", "an IPv6 --listen takes IPv6 only ([::] without IPv4)",
+     RG_OPT_FLAG, O(listen_v6only), 0, 0},
     {"--workers", "N", "one per core",
      "worker threads; each job gets cores / N engine threads",
      RG_OPT_INTEGER, O(workers), 1, 256},
@@ -99,6 +101,8 @@ void rg_options_default(rg_daemon_opts *o)
         char *at = (char *)o + op->offset;
         if (op->kind == RG_OPT_TEXT && op->dflt[0])
             *(const char **)at = op->dflt;
+        else if (op->kind == RG_OPT_LIST) /* the default stands until the first one given */
+            *(rg_opt_list *)at = (rg_opt_list){{op->dflt}, 1, 0};
         else if (op->kind == RG_OPT_NUMBER || op->kind == RG_OPT_INTEGER)
             *(double *)at = strtod(op->dflt, NULL); /* "one per core": 0 */
     }
@@ -112,6 +116,17 @@ static int take(const rg_option *op, const char *v, rg_daemon_opts *o, rg_slurm_
         return rg_slurm_option(s, op->name, v) < 0 ? 2 : 0;
     if (op->kind == RG_OPT_TEXT) {
         *(const char **)at = v;
+        return 0;
+    }
+    if (op->kind == RG_OPT_LIST) {
+        rg_opt_list *l = (rg_opt_list *)at;
+        if (!l->given) /* the first one given replaces the default */
+            *l = (rg_opt_list){{NULL}, 0, 1};
+        if (l->n >= RG_MAX_LISTEN) {
+            fprintf(stderr, "roughgasd: %s at most %d times\n", op->name, RG_MAX_LISTEN);
+            return 2;
+        }
+        l->v[l->n++] = v;
         return 0;
     }
     char *end;

@@ -10,10 +10,18 @@
 
 #include "slurm.h"
 
+/* A repeatable option's values, in the order given. */
+typedef struct {
+    const char *v[RG_MAX_LISTEN];
+    int n;
+    int given; /* 0 while v[0] is the table's default */
+} rg_opt_list;
+
 /* What the daemon's own options set. */
 typedef struct {
-    const char *db, *listen, *tls_cert, *tls_key, *allow_hosts;
-    int no_auth;
+    const char *db, *tls_cert, *tls_key, *allow_hosts;
+    rg_opt_list listen; /* none given: the table's default */
+    int no_auth, listen_v6only;
     double workers; /* 0: one per core */
     double http_threads, max_job_seconds, user_quota, max_queued, request_timeout;
     double max_connections, max_connections_per_ip;
@@ -22,6 +30,7 @@ typedef struct {
 typedef enum {
     RG_OPT_FLAG,    /* no argument: sets an int to 1 */
     RG_OPT_TEXT,    /* a string */
+    RG_OPT_LIST,    /* a string, repeatable: each one appended to an rg_opt_list */
     RG_OPT_NUMBER,  /* a real in [lo, hi] */
     RG_OPT_INTEGER, /* an integer in [lo, hi] */
     RG_OPT_SLURM,   /* the Slurm executor's: rg_slurm_option parses it */

@@ -18,12 +18,26 @@
 
 struct rg_server;
 
+#define RG_MAX_LISTEN 8 /* --listen addresses at most */
+
+/* One address the daemon listens on (rg_http_bind), served by its own MHD daemon. */
+typedef struct {
+    int fd;          /* the bound, listening socket */
+    int ipv6, dual;  /* IPv6; dual: an IPv6 socket that takes IPv4 too (IPV6_V6ONLY off) */
+    int port;        /* the port bound */
+    char host[128];  /* as given, without brackets */
+    struct MHD_Daemon *mhd;
+} rg_listen_addr;
+
 /* How the HTTP front is set up (main.c fills it from the command line). */
 typedef struct {
-    int fd;                  /* the bound, listening socket (rg_http_bind) */
-    int ipv6, loopback;      /* the address family, and whether only this machine can connect */
-    int port;                /* the port bound */
-    char host[128];          /* as given, without brackets */
+    rg_listen_addr addr[RG_MAX_LISTEN]; /* the --listen addresses, n_addr of them */
+    int n_addr;
+    int v6only;              /* --listen-v6only: [::] takes IPv6 only */
+    int ipv6, loopback;      /* the first address's family; whether only this machine can
+                              * connect to every address */
+    int port;                /* the first address's port */
+    char host[128];          /* the first address, without brackets */
     int no_auth;             /* --no-auth: beyond loopback without accounts, on purpose */
     int require_auth;        /* every request but /healthz and the page's files needs a token */
     const char *allow_hosts; /* --allow-host: more Host names (comma-separated), or NULL */
@@ -79,7 +93,7 @@ typedef struct rg_server {
     pthread_mutex_t mu;
     pthread_cond_t cv;
     atomic_int stopping;
-    struct MHD_Daemon *mhd;
+    struct MHD_Daemon *mhd; /* the first address's (http.addr[0].mhd) */
     rg_http_config http;
     rg_auth_cache auth;
     pthread_mutex_t conn_mu;
@@ -112,10 +126,11 @@ void rg_workers_cancel(rg_server *srv, int64_t id);
 /* Stops the workers and joins them: running jobs go back to the queue (local) or stay in Slurm. */
 void rg_workers_stop(rg_server *srv);
 
-/* HTTP front (http.c). Parses HOST:PORT ([v6]:PORT for IPv6) and binds and listens on it into
- * srv->http, before anything touches the database; on failure msg says why in a sentence. */
-int rg_http_bind(rg_server *srv, const char *listen, char *msg, size_t msg_size);
-/* Starts serving on the bound socket. */
+/* HTTP front (http.c). Parses each HOST:PORT ([v6]:PORT for IPv6) of listen[0..n-1] and binds
+ * and listens on it into srv->http (set http.v6only first), before anything touches the
+ * database; on failure msg says why in a sentence and nothing stays bound. */
+int rg_http_bind(rg_server *srv, const char *const *listen, int n, char *msg, size_t msg_size);
+/* Starts serving on the bound sockets (threads each) and logs each address. */
 int rg_http_start(rg_server *srv, int threads);
 void rg_http_stop(rg_server *srv);
 /* The port actually bound (for --listen HOST:0), or fallback when MHD cannot say. */
