@@ -46,6 +46,14 @@ void rg_client_print_text(FILE *f, const char *text, size_t len)
  * answer. */
 static int reply_status(int rc, const rg_reply *r)
 {
+    if (rc != 0 && r->tls_failed) { /* the daemon answered: its certificate is the matter */
+        char msg[800];
+        snprintf(msg, sizeof msg, "TLS with roughgasd failed: %s (a self-signed or private-CA "
+                                  "certificate: --cacert FILE or CURL_CA_BUNDLE=FILE names the CA; "
+                                  "--insecure skips the check)", r->error);
+        rg_client_print_error("tls_failed", msg, "server");
+        return RG_EXIT_FAIL;
+    }
     if (rc != 0) {
         char msg[700];
         snprintf(msg, sizeof msg, "cannot reach roughgasd: %s (is the daemon running? "
@@ -201,7 +209,7 @@ int rg_client_poll(rg_conn *c, const char *path, const char *what, const rg_poll
         int rc = rg_conn_request(c, "GET", path, NULL, &r);
         /* No answer or a 5xx: the daemon may be restarting (it requeues the jobs that were
          * running), so keep polling for --retry seconds before giving up. */
-        if (rc != 0 || r.status >= 500) {
+        if ((rc != 0 && !r.tls_failed) || (rc == 0 && r.status >= 500)) { /* TLS: no retry */
             double t = rg_client_now();
             if (outage < 0)
                 outage = t;
@@ -297,8 +305,9 @@ int rg_client_sweep_done(const json_t *sw, double *frac, double *eta, const char
     return n > 0 && ended == n;
 }
 
-int rg_client_connect(rg_conn *c, const char *server, const char *token, int verbose)
+int rg_client_connect(rg_conn *c, const char *server, const rg_client_globals *g)
 {
+    const char *token = g->token;
     if (server == NULL || *server == '\0')
         server = getenv("ROUGHGAS_SERVER");
     if (server == NULL || *server == '\0')
@@ -317,7 +326,19 @@ int rg_client_connect(rg_conn *c, const char *server, const char *token, int ver
         curl_global_cleanup();
         return RG_EXIT_USAGE;
     }
-    c->verbose = verbose;
+    c->verbose = g->verbose;
+    /* libcurl reads no environment for its CA bundle: the curl tool's and OpenSSL's names. */
+    c->cacert = g->cacert;
+    if (c->cacert == NULL || *c->cacert == '\0')
+        c->cacert = getenv("CURL_CA_BUNDLE");
+    if (c->cacert == NULL || *c->cacert == '\0')
+        c->cacert = getenv("SSL_CERT_FILE");
+    if (c->cacert && *c->cacert == '\0')
+        c->cacert = NULL;
+    c->insecure = g->insecure;
+    if (c->insecure && strncmp(c->base, "https://", 8) == 0)
+        fprintf(stderr, "roughgas: warning: --insecure: the certificate of %s is not checked; "
+                        "anyone between may read and change the traffic\n", c->base);
     return RG_EXIT_OK;
 }
 

@@ -100,15 +100,20 @@ static int check_operands(const rg_cli_command *cmd, const rg_cli_args *a)
     return rg_cli_usage_error(cmd->name, msg, missing_id ? "id" : "");
 }
 
-/* The global options in the order of rg_cli_global_flags: server, token, verbose. */
+/* The global options in the order of rg_cli_global_flags: server, token, verbose, cacert,
+ * insecure. */
 static void set_global(rg_client_globals *g, int k, const char *v)
 {
     if (k == 0)
         g->server = v;
     else if (k == 1)
         g->token = v;
-    else
+    else if (k == 2)
         g->verbose = 1;
+    else if (k == 3)
+        g->cacert = v;
+    else
+        g->insecure = 1;
 }
 
 int rg_cli_parse_globals(int argc, char **argv, rg_client_globals *g)
@@ -144,7 +149,7 @@ int rg_cli_parse(const rg_cli_command *cmd, int argc, char **argv, rg_cli_args *
         rg_client_print_error("out_of_memory", "out of memory parsing the arguments", "");
         return RG_EXIT_FAIL;
     }
-    const char *gv[3] = {NULL, NULL, NULL}; /* the global options given after the command */
+    const char *gv[RG_CLI_MAX_FLAGS] = {NULL}; /* the global options given after the command */
     for (int i = 0; i < argc; i++) {
         const char *arg = argv[i];
         int is_flag = strncmp(arg, "--", 2) == 0 && arg[2] != '\0';
@@ -175,7 +180,7 @@ int rg_cli_parse(const rg_cli_command *cmd, int argc, char **argv, rg_cli_args *
             return ex;
     }
     a->rest[a->nrest] = NULL;
-    for (int k = 0; k < 3; k++)
+    for (int k = 0; k < RG_CLI_MAX_FLAGS && rg_cli_global_flags[k].name; k++)
         if (gv[k])
             set_global(g, k, gv[k]);
     return check_operands(cmd, a);
@@ -222,7 +227,8 @@ static void print_flag(FILE *f, const rg_cli_flag *fl)
 
 void rg_cli_print_usage(FILE *f)
 {
-    fputs("usage: roughgas [--server URL] [--token T] [--verbose] COMMAND …\n"
+    fputs("usage: roughgas [--server URL] [--token T] [--cacert FILE | --insecure] [--verbose] "
+          "COMMAND …\n"
           "commands:\n",
           f);
     for (const rg_cli_command *c = rg_cli_commands; c->name; c++)

@@ -28,6 +28,9 @@ typedef struct {
     const char *server; /* --server URL, else $ROUGHGAS_SERVER, else RG_DEFAULT_SERVER */
     const char *token;  /* --token T, else $ROUGHGAS_TOKEN: sent as Authorization: Bearer T */
     int verbose;        /* --verbose: the HTTP exchanges (headers) on stderr */
+    const char *cacert; /* --cacert FILE, else $CURL_CA_BUNDLE, else $SSL_CERT_FILE: the CAs
+                         * an https daemon's certificate is checked against (else the system's) */
+    int insecure;       /* --insecure: an https daemon's certificate is not checked at all */
 } rg_client_globals;
 
 /* `roughgas run --local …` (argv: the arguments after `run`). */
@@ -37,10 +40,10 @@ int rg_client_version(void);
 
 /* ---- over the API (api.c), for the commands (remote.c) and the figures (figure.c) */
 
-/* Opens *c to server (NULL: $ROUGHGAS_SERVER, else the default) with token (NULL:
- * $ROUGHGAS_TOKEN, else none), curl initialized; verbose traces the exchanges on stderr.
- * Returns an exit status (error printed). */
-int rg_client_connect(rg_conn *c, const char *server, const char *token, int verbose);
+/* Opens *c to server (NULL: $ROUGHGAS_SERVER, else the default) with g's token (NULL:
+ * $ROUGHGAS_TOKEN, else none) and TLS settings, curl initialized; g->verbose traces the
+ * exchanges on stderr. Returns an exit status (error printed). */
+int rg_client_connect(rg_conn *c, const char *server, const rg_client_globals *g);
 void rg_client_disconnect(rg_conn *c);
 /* method path with an optional JSON body (taken: freed here); *out is the answer's JSON.
  * Returns an exit status (the server's error printed on stderr). */

@@ -221,7 +221,7 @@ int rg_client_figure(const rg_cli_args *a, const rg_client_globals *g)
                                   "--md needs a daemon (--server URL): simulations run there", "md");
     rg_conn conn;
     if (server && *server) {
-        ex = rg_client_connect(&conn, server, g->token, g->verbose);
+        ex = rg_client_connect(&conn, server, g);
         if (ex != RG_EXIT_OK)
             return ex;
         o.conn = &conn;

@@ -131,6 +131,12 @@ int rg_conn_request(rg_conn *c, const char *method, const char *path, const char
     curl_easy_setopt(h, CURLOPT_ERRORBUFFER, cerr);
     curl_easy_setopt(h, CURLOPT_USERAGENT, "roughgas-client/1");
     curl_easy_setopt(h, CURLOPT_VERBOSE, (long)(c->verbose != 0));
+    if (c->cacert)
+        curl_easy_setopt(h, CURLOPT_CAINFO, c->cacert);
+    if (c->insecure) {
+        curl_easy_setopt(h, CURLOPT_SSL_VERIFYPEER, 0L);
+        curl_easy_setopt(h, CURLOPT_SSL_VERIFYHOST, 0L);
+    }
     if (strcmp(method, "GET") != 0)
         curl_easy_setopt(h, CURLOPT_CUSTOMREQUEST, method);
     if (body) {
@@ -144,6 +150,12 @@ int rg_conn_request(rg_conn *c, const char *method, const char *path, const char
                           : cerr[0]  ? cerr
                                      : curl_easy_strerror(rc);
         snprintf(r->error, sizeof r->error, "%s %.300s: %.180s", method, r->url, why);
+        r->tls_failed = rc == CURLE_PEER_FAILED_VERIFICATION || rc == CURLE_SSL_CONNECT_ERROR ||
+                        rc == CURLE_SSL_CERTPROBLEM || rc == CURLE_SSL_CIPHER ||
+                        rc == CURLE_SSL_CACERT_BADFILE || rc == CURLE_SSL_ISSUER_ERROR ||
+                        rc == CURLE_SSL_CRL_BADFILE || rc == CURLE_SSL_PINNEDPUBKEYNOTMATCH ||
+                        rc == CURLE_SSL_INVALIDCERTSTATUS || rc == CURLE_SSL_ENGINE_INITFAILED ||
+                        rc == CURLE_USE_SSL_FAILED;
         rg_buf_free(&b);
         return -1;
     }

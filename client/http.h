@@ -17,6 +17,8 @@ typedef struct {
     long timeout_ms;     /* whole request */
     long connect_ms;     /* connection only */
     int verbose;         /* libcurl's trace of every exchange (headers sent and received) on stderr */
+    const char *cacert;  /* CA bundle (PEM) for an https server, NULL: libcurl's default */
+    int insecure;        /* an https server's certificate is not checked */
 } rg_conn;
 
 /* The answer to one request: status is the HTTP status, or 0 when the request never got an
@@ -29,6 +31,7 @@ typedef struct {
     char content_type[128];
     char url[1024];
     char error[512];
+    int tls_failed; /* no answer because TLS failed (a certificate not trusted, a handshake) */
 } rg_reply;
 
 /* The default server when neither --server nor ROUGHGAS_SERVER is given. */

@@ -13,6 +13,12 @@ const rg_cli_flag rg_cli_global_flags[] = {
      "sent as Authorization: Bearer T on every request (else $ROUGHGAS_TOKEN)"},
     {"verbose", RG_FLAG_BARE, NULL, NULL,
      "the HTTP exchanges (headers sent and received) on stderr"},
+    {"cacert", RG_FLAG_TEXT, "FILE", NULL,
+     "an https daemon's certificate is checked against the CAs in FILE (PEM) (else "
+     "$CURL_CA_BUNDLE, else $SSL_CERT_FILE, else the system's)"},
+    {"insecure", RG_FLAG_BARE, NULL, NULL,
+     "do not check an https daemon's certificate (a warning says so): anyone between may "
+     "read and change the traffic"},
     {NULL, 0, NULL, NULL, NULL},
 };
 
@@ -158,7 +164,7 @@ const rg_cli_command rg_cli_commands[] = {
 static int run_api(const rg_cli_command *cmd, const rg_cli_args *a, const rg_client_globals *g)
 {
     rg_conn c;
-    int ex = rg_client_connect(&c, g->server, g->token, g->verbose);
+    int ex = rg_client_connect(&c, g->server, g);
     if (ex != RG_EXIT_OK)
         return ex;
     ex = cmd->api(&c, a);
@@ -168,7 +174,7 @@ static int run_api(const rg_cli_command *cmd, const rg_cli_args *a, const rg_cli
 
 int main(int argc, char **argv)
 {
-    rg_client_globals g = {NULL, NULL, 0};
+    rg_client_globals g = {0};
     int i = rg_cli_parse_globals(argc, argv, &g);
     if (i < 0)
         return RG_EXIT_USAGE;
