@@ -96,7 +96,8 @@ int rg_cmd_result(rg_conn *c, const rg_cli_args *a);
 int rg_cmd_curves(rg_conn *c, const rg_cli_args *a);
 int rg_cmd_distributions(rg_conn *c, const rg_cli_args *a);
 int rg_cmd_sweep(rg_conn *c, const rg_cli_args *a);
-int rg_cmd_list(rg_conn *c, const rg_cli_args *a);
+int rg_cmd_list(rg_conn *c, const rg_cli_args *a); /* listing.c: list, sweeps, find */
+int rg_cmd_sweeps(rg_conn *c, const rg_cli_args *a);
 int rg_cmd_find(rg_conn *c, const rg_cli_args *a);
 int rg_cmd_health(rg_conn *c, const rg_cli_args *a);
 int rg_cmd_metrics(rg_conn *c, const rg_cli_args *a);

@@ -59,15 +59,27 @@ static const rg_cli_flag sweep_flags[] = {
     LABEL_FLAG,
     END_FLAGS,
 };
+#define LISTING_FLAGS                                                                              \
+    {"kind", RG_FLAG_TEXT, "K", NULL, "only this kind (theory, dsmc, md, …)"},                     \
+        {"label", RG_FLAG_TEXT, "TEXT", NULL, "only this label"},                                  \
+        {"user", RG_FLAG_TEXT, "NAME", NULL, "only this user's"},                                  \
+        {"alpha", RG_FLAG_TEXT, "A", NULL, "only at this normal restitution"},                     \
+        {"beta", RG_FLAG_TEXT, "B", NULL, "only at this tangential restitution"},                  \
+        {"since", RG_FLAG_TEXT, "WHEN", NULL,                                                      \
+         "only those created since WHEN: YYYY-MM-DD[THH:MM] (UTC), 3d, 12h, 30m, or Unix s"},     \
+        {"oldest", RG_FLAG_BARE, NULL, NULL, "oldest first (the default: newest first)"},          \
+        {"limit", RG_FLAG_TEXT, "N", NULL, "at most N a page (the daemon's default: 100)"},        \
+        {"after", RG_FLAG_TEXT, "ID", NULL, "the page after ID (the answer's \"next\")"},          \
+        {"all", RG_FLAG_BARE, NULL, NULL, "follow the pages to the end and print one list"},       \
+        {"format", RG_FLAG_CHOICE, "table|json|csv", NULL,                                         \
+         "a table (the default on a terminal), JSON (the default elsewhere) or CSV"}
 static const rg_cli_flag list_flags[] = {
-    {"status", RG_FLAG_TEXT, "S", NULL, "only jobs in this state"},
-    {"kind", RG_FLAG_TEXT, "K", NULL, "only jobs of this kind"},
-    {"label", RG_FLAG_TEXT, "TEXT", NULL, "only jobs with this label"},
-    {"limit", RG_FLAG_TEXT, "N", NULL, "at most N jobs a page (the daemon's default: 100)"},
-    {"after", RG_FLAG_TEXT, "ID", NULL, "the page after job ID (the answer's \"next\")"},
-    {"all", RG_FLAG_BARE, NULL, NULL, "follow the pages to the end and print one list"},
+    {"status", RG_FLAG_TEXT, "S", NULL, "only jobs in this state (queued, running, succeeded, …)"},
+    {"state", RG_FLAG_TEXT, "S", NULL, "the same as --status"},
+    LISTING_FLAGS,
     END_FLAGS,
 };
+static const rg_cli_flag sweeps_flags[] = {LISTING_FLAGS, END_FLAGS};
 static const rg_cli_flag find_flags[] = {
     {"kind", RG_FLAG_TEXT, "K", NULL, "only jobs of this kind"},
     {"alpha", RG_FLAG_TEXT, "A", NULL, "normal restitution"},
@@ -75,6 +87,10 @@ static const rg_cli_flag find_flags[] = {
     {"kappa", RG_FLAG_TEXT, "K", NULL, "reduced moment of inertia"},
     {"quantity", RG_FLAG_TEXT, "Q[,Q…]", NULL, "only these curves"},
     {"limit", RG_FLAG_TEXT, "N", NULL, "at most N jobs"},
+    {"after", RG_FLAG_TEXT, "ID", NULL, "the page after job ID (the answer's \"next\")"},
+    {"format", RG_FLAG_CHOICE, "json|csv", "json",
+     "JSON, or CSV: per job a \"# job ID {parameters}\" line, a header and the rows, blocks two "
+     "blank lines apart (gnuplot's index)"},
     END_FLAGS,
 };
 static const rg_cli_flag figure_flags[] = {
@@ -141,8 +157,11 @@ const rg_cli_command rg_cli_commands[] = {
     {"sweep", BODY " | ID", -1, RG_CMD_BODY | RG_CMD_REMOTE, NULL, rg_cmd_sweep,
      "submit a sweep over alpha and beta (--alpha 0.7,0.9 --beta -1:1:0.05), or show sweep ID",
      sweep_flags, NULL},
-    {"list", "", 0, RG_CMD_REMOTE, NULL, rg_cmd_list, "the jobs, filtered (GET /v1/jobs)",
-     list_flags, NULL},
+    {"list", "", 0, RG_CMD_REMOTE, NULL, rg_cmd_list,
+     "the jobs, newest first, filtered: a table, JSON or CSV (GET /v1/jobs)", list_flags, NULL},
+    {"sweeps", "", 0, RG_CMD_REMOTE, NULL, rg_cmd_sweeps,
+     "the sweeps, newest first, filtered: a table, JSON or CSV (GET /v1/sweeps)", sweeps_flags,
+     NULL},
     {"find", "", 0, RG_CMD_REMOTE, NULL, rg_cmd_find,
      "the stored curves of jobs with these parameters (GET /v1/curves)", find_flags, NULL},
     {"health", "", 0, RG_CMD_REMOTE, NULL, rg_cmd_health,

@@ -5,8 +5,7 @@
  *   status, wait, cancel, result, curves, distributions ID   GET|DELETE /v1/jobs/ID[/…]
  *           (a wait survives a restart of the daemon: it retries for --retry seconds)
  *   sweep   (--name value … | -) [--wait] [--format csv|json]   POST /v1/sweeps; sweep ID: GET
- *   list    [filters] [--all]                             GET /v1/jobs?…
- *   find    [parameters]                                  GET /v1/curves?… (stored curves)
+ *   (list, sweeps and find, the listings, are in listing.c)
  *   health, metrics                                       GET /healthz, /metrics */
 #include <math.h>
 #include <stdio.h>
@@ -261,97 +260,6 @@ int rg_cmd_curves(rg_conn *c, const rg_cli_args *a)
     }
     rg_reply_free(&r);
     return RG_EXIT_OK;
-}
-
-/* base?name=value&… for the names whose value is not NULL (values percent-encoded). */
-static int build_query(char *path, size_t size, const char *base, const char *const *names,
-                       const char *const *vals, int n, const char **bad)
-{
-    char esc[256];
-    size_t len = (size_t)snprintf(path, size, "%s", base);
-    int first = 1;
-    for (int k = 0; k < n; k++) {
-        if (vals[k] == NULL)
-            continue;
-        if (rg_url_escape(vals[k], esc, sizeof esc) != 0 || len + strlen(esc) + 16 >= size) {
-            *bad = names[k];
-            return -1;
-        }
-        len += (size_t)snprintf(path + len, size - len, "%c%s=%s", first ? '?' : '&', names[k],
-                                esc);
-        first = 0;
-    }
-    return 0;
-}
-
-/* GET /v1/jobs with filters; --all follows the "next" cursor and prints one list. */
-int rg_cmd_list(rg_conn *c, const rg_cli_args *a)
-{
-    static const char *const names[] = {"status", "kind", "label", "limit", "after"};
-    enum { N = sizeof names / sizeof *names, AFTER = N - 1 };
-    const char *vals[N];
-    for (int k = 0; k < N; k++)
-        vals[k] = rg_cli_value(a, names[k]);
-    char path[1024], cursor[32];
-    const char *bad = "";
-    if (build_query(path, sizeof path, "/v1/jobs", names, vals, N, &bad) != 0)
-        return usage_error(a, "option value too long", bad);
-    if (!rg_cli_given(a, "all"))
-        return rg_client_request_print(c, "GET", path);
-    json_t *all = json_array();
-    if (all == NULL)
-        return RG_EXIT_FAIL;
-    int ex = RG_EXIT_OK;
-    for (int page = 0; page < 100000; page++) {
-        json_t *j;
-        ex = rg_client_call(c, "GET", path, NULL, &j);
-        if (ex != RG_EXIT_OK)
-            break;
-        json_t *jobs = json_object_get(j, "jobs");
-        if (!json_is_array(jobs)) {
-            rg_client_print_error("bad_response", "the job list has no \"jobs\" array", "");
-            json_decref(j);
-            ex = RG_EXIT_FAIL;
-            break;
-        }
-        json_array_extend(all, jobs);
-        int more = rg_client_id_text(json_object_get(j, "next"), cursor, sizeof cursor) == 0;
-        json_decref(j);
-        if (!more)
-            break;
-        vals[AFTER] = cursor;
-        if (build_query(path, sizeof path, "/v1/jobs", names, vals, N, &bad) != 0) {
-            ex = RG_EXIT_FAIL;
-            break;
-        }
-    }
-    if (ex == RG_EXIT_OK) {
-        json_t *out = json_pack("{s:O,s:n}", "jobs", all, "next");
-        char *text = out ? rg_json_dump(out) : NULL;
-        if (text)
-            rg_client_print_text(stdout, text, strlen(text));
-        else
-            ex = RG_EXIT_FAIL;
-        free(text);
-        json_decref(out);
-    }
-    json_decref(all);
-    return ex;
-}
-
-/* GET /v1/curves: the stored curves of succeeded jobs with these parameters. */
-int rg_cmd_find(rg_conn *c, const rg_cli_args *a)
-{
-    static const char *const names[] = {"kind", "alpha", "beta", "kappa", "quantity", "limit"};
-    enum { N = sizeof names / sizeof *names };
-    const char *vals[N];
-    for (int k = 0; k < N; k++)
-        vals[k] = rg_cli_value(a, names[k]);
-    char path[1024];
-    const char *bad = "";
-    if (build_query(path, sizeof path, "/v1/curves", names, vals, N, &bad) != 0)
-        return usage_error(a, "option value too long", bad);
-    return rg_client_request_print(c, "GET", path);
 }
 
 /* A command on one job: METHOD /v1/jobs/ID<suffix>, its answer printed. */

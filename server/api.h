@@ -107,6 +107,8 @@ rg_submitter rg_submitter_of(rg_server *srv, const rg_req *r, const char *label)
 void rg_reply_quota(rg_server *srv, rg_reply *rp, const rg_quota_excess *ex);
 /* limit (1..1000, default 100) and after (the "next" of the previous page): -1 with a reply. */
 int rg_page_args(struct MHD_Connection *c, rg_reply *rp, long long *limit, long long *after);
+/* A listing's order (newest|oldest) and since (Unix s) into f; -1 with a reply (api_jobs.c). */
+int rg_list_args(struct MHD_Connection *c, rg_reply *rp, rg_job_filter *f);
 /* alpha, beta and (when k is not NULL) kappa filters: NaN when absent; -1 with a reply. */
 int rg_real_args(struct MHD_Connection *c, rg_reply *rp, double *a, double *b, double *k);
 /* The kind filter (NULL when absent): -1 with a reply when it names no engine. */

@@ -82,9 +82,10 @@ void rg_api_list_sweeps(rg_call *k)
     if (rg_kind_arg(c, rp, &kind))
         return;
     long long limit = 100, after = 0;
-    if (rg_page_args(c, rp, &limit, &after))
+    rg_job_filter f = {NULL, kind, rg_arg(c, "user"), rg_arg(c, "label"), NAN, NAN, 0, 0};
+    if (rg_page_args(c, rp, &limit, &after) || rg_real_args(c, rp, &f.alpha, &f.beta, NULL) ||
+        rg_list_args(c, rp, &f))
         return;
-    rg_job_filter f = {NULL, kind, rg_arg(c, "user"), rg_arg(c, "label"), NAN, NAN};
     json_t *o;
     if (rg_store_list_sweeps(k->db, &f, (int)limit, after, &o) != RG_OK) {
         rg_reply_store_error(rp, RG_ESTORE);

@@ -14,7 +14,7 @@ static const rg_route routes[] = {
     {"GET", "/healthz", rg_api_healthz, RG_ROLE_NONE, ""},
     {"GET", "/metrics", rg_api_metrics, RG_ROLE_READER, ""},
     {"GET", "/v1/jobs", rg_api_list_jobs, RG_ROLE_READER,
-     "status,kind,limit,after,user,label,alpha,beta"},
+     "status,kind,limit,after,user,label,alpha,beta,since,order"},
     {"POST", "/v1/jobs", rg_api_post_job, RG_ROLE_MEMBER, ""},
     {"GET", "/v1/jobs/{id}", rg_api_get_job, RG_ROLE_READER, ""},
     /* a member cancels their own jobs, an admin anyone's: the handler tells them apart */
@@ -22,7 +22,7 @@ static const rg_route routes[] = {
     {"GET", "/v1/jobs/{id}/result", rg_api_get_result, RG_ROLE_READER, ""},
     {"GET", "/v1/jobs/{id}/curves", rg_api_get_curves, RG_ROLE_READER, "quantity,format"},
     {"GET", "/v1/jobs/{id}/distributions", rg_api_get_distributions, RG_ROLE_READER, ""},
-    {"GET", "/v1/sweeps", rg_api_list_sweeps, RG_ROLE_READER, "kind,limit,after,user,label"},
+    {"GET", "/v1/sweeps", rg_api_list_sweeps, RG_ROLE_READER, "kind,limit,after,user,label,alpha,beta,since,order"},
     {"POST", "/v1/sweeps", rg_api_post_sweep, RG_ROLE_MEMBER, ""},
     {"GET", "/v1/sweeps/{id}", rg_api_get_sweep, RG_ROLE_READER, "format"},
     {"GET", "/v1/curves", rg_api_find_curves, RG_ROLE_READER,

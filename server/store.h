@@ -84,13 +84,15 @@ rg_status rg_store_job_json(sqlite3 *db, int64_t id, json_t **out);
 /* The job's state. */
 rg_status rg_store_job_state(sqlite3 *db, int64_t id, rg_job_state *state);
 
-/* The filters of GET /v1/jobs and GET /v1/sweeps: NULL / NaN = any. */
+/* The filters of GET /v1/jobs and GET /v1/sweeps: NULL / NaN / 0 = any. */
 typedef struct {
     const char *state, *kind, *user, *label;
     double alpha, beta;
+    double since; /* created at or after this Unix time; 0: any */
+    int newest;   /* newest first (id descending): then "after" means ids below it */
 } rg_job_filter;
-/* GET /v1/jobs: at most limit rows matching f with id > after, in id order. Sets *out to
- * {"jobs":[…],"next":id|null}. */
+/* GET /v1/jobs: at most limit rows matching f past after (0: from the start), in id order
+ * (f->newest: descending). Sets *out to {"jobs":[…],"next":id|null}. */
 rg_status rg_store_list_jobs(sqlite3 *db, const rg_job_filter *f, int limit, int64_t after,
                              json_t **out);
 /* The submitter of a job (0: nobody). */
@@ -133,7 +135,8 @@ rg_status rg_store_sweep_create(sqlite3 *db, const char *body, const rg_params *
                                 const rg_submitter *who, int64_t *sweep_id, int *cached,
                                 int *existing, rg_quota_excess *ex);
 /* GET /v1/sweeps: {"sweeps":[{"id","kind","points","user","label","created_at"}…],"next"},
- * filtered by f's user and label. */
+ * filtered by f's kind, user, label, since, and alpha, beta (a sweep with a point there);
+ * paged and ordered as rg_store_list_jobs. */
 rg_status rg_store_list_sweeps(sqlite3 *db, const rg_job_filter *f, int limit, int64_t after,
                                json_t **out);
 /* GET /v1/sweeps/{id}: {"id","kind","points_total","done","failed","progress","state",

@@ -328,11 +328,16 @@ rg_status rg_store_list_jobs(sqlite3 *db, const rg_job_filter *f, int limit, int
                              json_t **out)
 {
     *out = NULL;
-    sqlite3_stmt *s = store_prep(
-        db, "SELECT " JOB_COLS JOB_FROM "WHERE j.id>?1 AND (?2 IS NULL OR j.state=?2) AND "
-            "(?3 IS NULL OR j.kind=?3) AND (?5 IS NULL OR u.name=?5) AND (?6 IS NULL OR "
-            "j.label=?6) AND (?7 IS NULL OR j.alpha=?7) AND (?8 IS NULL OR j.beta=?8) ORDER BY "
-            "j.id LIMIT ?4");
+    /* Two texts, not a bound direction: SQLite cannot bind ORDER BY, and each text keeps its
+     * index on id. */
+#define LIST_JOBS_WHERE(cmp)                                                                      \
+    "SELECT " JOB_COLS JOB_FROM "WHERE (?1=0 OR j.id" cmp "?1) AND (?2 IS NULL OR j.state=?2) " \
+    "AND (?3 IS NULL OR j.kind=?3) AND (?5 IS NULL OR u.name=?5) AND (?6 IS NULL OR "            \
+    "j.label=?6) AND (?7 IS NULL OR j.alpha=?7) AND (?8 IS NULL OR j.beta=?8) AND (?9 IS NULL " \
+    "OR j.created_at>=?9) "
+    sqlite3_stmt *s = store_prep(db, f->newest ? LIST_JOBS_WHERE("<") "ORDER BY j.id DESC LIMIT ?4"
+                                               : LIST_JOBS_WHERE(">") "ORDER BY j.id LIMIT ?4");
+#undef LIST_JOBS_WHERE
     if (s == NULL)
         return RG_ESTORE;
     sqlite3_bind_int64(s, 1, after);
@@ -342,6 +347,7 @@ rg_status rg_store_list_jobs(sqlite3 *db, const rg_job_filter *f, int limit, int
     bind_text_or_null(s, 6, f->label);
     bind_real_or_null(s, 7, f->alpha);
     bind_real_or_null(s, 8, f->beta);
+    bind_real_or_null(s, 9, f->since > 0 ? f->since : NAN);
     sqlite3_bind_int(s, 4, limit + 1); /* one more tells whether there is a next page */
     json_t *jobs = json_array();
     int n = 0, step, bad = jobs == NULL;

@@ -109,10 +109,17 @@ rg_status rg_store_list_sweeps(sqlite3 *db, const rg_job_filter *f, int limit, i
                                json_t **out)
 {
     *out = NULL;
-    sqlite3_stmt *s = store_prep(
-        db, "SELECT s.id, s.kind, s.points, u.name, s.label, s.created_at FROM sweeps s LEFT JOIN "
-            "users u ON u.id=s.user_id WHERE s.id>?1 AND (?2 IS NULL OR u.name=?2) AND (?3 IS "
-            "NULL OR s.label=?3) AND (?5 IS NULL OR s.kind=?5) ORDER BY s.id LIMIT ?4");
+#define LIST_SWEEPS_WHERE(cmp)                                                                    \
+    "SELECT s.id, s.kind, s.points, u.name, s.label, s.created_at FROM sweeps s LEFT JOIN users " \
+    "u ON u.id=s.user_id WHERE (?1=0 OR s.id" cmp "?1) AND (?2 IS NULL OR u.name=?2) AND (?3 "   \
+    "IS NULL OR s.label=?3) AND (?5 IS NULL OR s.kind=?5) AND (?6 IS NULL OR s.created_at>=?6) " \
+    "AND (?7 IS NULL OR EXISTS (SELECT 1 FROM sweep_points p WHERE p.sweep_id=s.id AND "         \
+    "p.alpha=?7)) AND (?8 IS NULL OR EXISTS (SELECT 1 FROM sweep_points p WHERE "                \
+    "p.sweep_id=s.id AND p.beta=?8)) "
+    sqlite3_stmt *s = store_prep(db, f->newest
+                                         ? LIST_SWEEPS_WHERE("<") "ORDER BY s.id DESC LIMIT ?4"
+                                         : LIST_SWEEPS_WHERE(">") "ORDER BY s.id LIMIT ?4");
+#undef LIST_SWEEPS_WHERE
     if (s == NULL)
         return RG_ESTORE;
     sqlite3_bind_int64(s, 1, after);
@@ -122,6 +129,12 @@ rg_status rg_store_list_sweeps(sqlite3 *db, const rg_job_filter *f, int limit, i
         sqlite3_bind_text(s, 3, f->label, -1, SQLITE_STATIC);
     if (f->kind)
         sqlite3_bind_text(s, 5, f->kind, -1, SQLITE_STATIC);
+    if (f->since > 0)
+        sqlite3_bind_double(s, 6, f->since);
+    if (!isnan(f->alpha))
+        sqlite3_bind_double(s, 7, f->alpha);
+    if (!isnan(f->beta))
+        sqlite3_bind_double(s, 8, f->beta);
     sqlite3_bind_int(s, 4, limit + 1);
     json_t *list = json_array();
     int n = 0, bad = list == NULL;

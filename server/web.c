@@ -411,7 +411,7 @@ static int view_index(struct MHD_Connection *c, sqlite3 *db, rg_buf *b)
     long long next = 0, cursor = after;
     for (;;) {
         json_t *o;
-        rg_job_filter f = {status, kind, NULL, NULL, NAN, NAN};
+        rg_job_filter f = {status, kind, NULL, NULL, NAN, NAN, 0, 0};
         if (rg_store_list_jobs(db, &f, WEB_SCAN_PAGE, cursor, &o) != RG_OK) {
             raw(b, "</tbody></table></div><p class=\"err\">the database could not list the jobs</p>"
                    "</section>\n");
