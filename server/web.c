@@ -19,7 +19,7 @@
 #include "web.h"
 
 #define WEB_MAX_PAGE ((size_t)16 << 20) /* an HTML page is capped at 16 MiB */
-#define WEB_ROWS 200                    /* job rows on one page of the list */
+#define WEB_ROWS 50                     /* job rows on one page of the list */
 #define WEB_SWEEPS 50                   /* sweeps listed on the front page */
 #define WEB_SCAN_PAGE 1000              /* jobs read from the store at a time while filtering */
 
@@ -119,9 +119,10 @@ static void state_cell(rg_buf *b, const json_t *job)
             rg_buf_printf(b, ", ETA %.0f s", json_number_value(eta));
     }
     const json_t *err = json_object_get(job, "error");
-    if (json_is_object(err)) {
+    const char *code = json_string_value(json_object_get(err, "code"));
+    if (code && strcmp(code, state) != 0) { /* a cancelled job's code is its state again */
         raw(b, " <span class=\"err\">");
-        esc(b, json_string_value(json_object_get(err, "code")));
+        esc(b, code);
         raw(b, "</span>");
     }
     raw(b, "</td>");
@@ -368,33 +369,108 @@ static void sweep_list(rg_buf *b, sqlite3 *db)
     json_decref(o);
 }
 
-/* `/`: the filters, the jobs that pass them (WEB_ROWS at a time from ?after=), the sweeps, the
- * form. kind and status are filtered by the store, α, β and the label here. Returns the status. */
+/* The filters of the job list: kind and state by the store, α, β and the label here. */
+typedef struct {
+    const char *kind, *status, *label;
+    double alpha, beta;
+} web_filter;
+
+static int passes(const web_filter *wf, const json_t *job)
+{
+    const json_t *p = json_object_get(job, "params");
+    if (!isnan(wf->alpha) && !(fabs(json_number_value(json_object_get(p, "alpha")) - wf->alpha) < 1e-9))
+        return 0;
+    if (!isnan(wf->beta) && !(fabs(json_number_value(json_object_get(p, "beta")) - wf->beta) < 1e-9))
+        return 0;
+    const char *l = job_label(job);
+    return !wf->label || (l && strstr(l, wf->label));
+}
+
+/* Up to cap jobs passing wf, past cursor (0: from the start) in the order given, appended to
+ * out (NULL: only counted); *more when one more passes beyond them. 0, or -1 for the store. */
+static int scan_jobs(sqlite3 *db, const web_filter *wf, int newest, long long cursor, int cap,
+                     json_t *out, int *more)
+{
+    int n = 0;
+    *more = 0;
+    for (;;) {
+        json_t *o;
+        rg_job_filter f = {wf->status, wf->kind, NULL, NULL, NAN, NAN, 0, newest};
+        if (rg_store_list_jobs(db, &f, WEB_SCAN_PAGE, cursor, &o) != RG_OK)
+            return -1;
+        size_t i;
+        json_t *job;
+        json_array_foreach(json_object_get(o, "jobs"), i, job) {
+            cursor = (long long)json_integer_value(json_object_get(job, "id"));
+            if (!passes(wf, job))
+                continue;
+            if (n == cap) {
+                *more = 1;
+                break;
+            }
+            if (out)
+                json_array_append(out, job);
+            n++;
+        }
+        int next = json_is_integer(json_object_get(o, "next"));
+        json_decref(o);
+        if (*more || !next)
+            return 0;
+    }
+}
+
+/* A link to the list with the filters kept and one cursor (after= or before=). */
+static void page_link(rg_buf *b, struct MHD_Connection *c, const char *id, const char *cursor,
+                      long long at, const char *text)
+{
+    rg_buf_printf(b, " <a id=\"%s\" href=\"/?", id);
+    static const char *const keep[] = {"kind", "status", "alpha", "beta", "label"};
+    for (size_t k = 0; k < sizeof keep / sizeof keep[0]; k++) {
+        const char *v = arg(c, keep[k]);
+        if (v == NULL)
+            continue;
+        /* the value goes back into a URL: percent-encode what is not plain */
+        rg_buf_printf(b, "%s=", keep[k]);
+        for (const unsigned char *u = (const unsigned char *)v; *u; u++) {
+            if ((*u >= 'a' && *u <= 'z') || (*u >= 'A' && *u <= 'Z') ||
+                (*u >= '0' && *u <= '9') || *u == '.' || *u == '-' || *u == '_')
+                rg_buf_add(b, u, 1);
+            else
+                rg_buf_printf(b, "%%%02X", *u);
+        }
+        raw(b, "&amp;");
+    }
+    rg_buf_printf(b, "%s=%lld\">%s</a>", cursor, at, text);
+}
+
+/* `/`: the filters, the jobs that pass them newest first, WEB_ROWS a page (?after=ID: the
+ * older ones below ID; ?before=ID: the newer ones above it), the sweeps, the form. Returns the
+ * status. */
 static int view_index(struct MHD_Connection *c, sqlite3 *db, rg_buf *b)
 {
-    const char *kind = arg(c, "kind"), *status = arg(c, "status"), *label = arg(c, "label");
-    const char *alpha_s = arg(c, "alpha"), *beta_s = arg(c, "beta"), *after_s = arg(c, "after");
-    double alpha = NAN, beta = NAN; /* (a bad kind leaves them unparsed) */
+    web_filter wf = {arg(c, "kind"), arg(c, "status"), arg(c, "label"), NAN, NAN};
+    const char *alpha_s = arg(c, "alpha"), *beta_s = arg(c, "beta");
+    const char *after_s = arg(c, "after"), *before_s = arg(c, "before");
     char bad[160] = "";
-    if (kind && rg_kind_from_name(kind) < 0)
+    if (wf.kind && rg_kind_from_name(wf.kind) < 0)
         snprintf(bad, sizeof bad, "kind is not one of the kinds");
-    else if (status && rg_job_state_from_name(status) < 0)
+    else if (wf.status && rg_job_state_from_name(wf.status) < 0)
         snprintf(bad, sizeof bad, "status is not one of the states");
-    else if (real_filter(alpha_s, &alpha))
+    else if (real_filter(alpha_s, &wf.alpha))
         snprintf(bad, sizeof bad, "α must be a number");
-    else if (real_filter(beta_s, &beta))
+    else if (real_filter(beta_s, &wf.beta))
         snprintf(bad, sizeof bad, "β must be a number");
-    long long after = after_s ? atoll(after_s) : 0;
-    if (after < 0)
-        after = 0;
+    long long after = after_s ? atoll(after_s) : 0, before = before_s ? atoll(before_s) : 0;
+    after = after > 0 ? after : 0;
+    before = before > 0 && after == 0 ? before : 0;
 
     raw(b, "<section id=\"view\" data-view=\"index\">\n<h1>Jobs</h1>\n"
            "<form id=\"filters\" method=\"get\" action=\"/\">\n");
-    select_field(b, "kind", "kind", RG_NKINDS, kind_name_of, kind);
-    select_field(b, "status", "state", RG_NJOBSTATES, state_name_of, status);
+    select_field(b, "kind", "kind", RG_NKINDS, kind_name_of, wf.kind);
+    select_field(b, "status", "state", RG_NJOBSTATES, state_name_of, wf.status);
     text_filter(b, "alpha", "α", alpha_s);
     text_filter(b, "beta", "β", beta_s);
-    text_filter(b, "label", "label", label);
+    text_filter(b, "label", "label", wf.label);
     raw(b, "<button type=\"submit\">Filter</button> <a href=\"/\">all jobs</a> "
            "<span id=\"list-status\" role=\"status\"></span></form>\n");
     if (bad[0]) {
@@ -403,68 +479,46 @@ static int view_index(struct MHD_Connection *c, sqlite3 *db, rg_buf *b)
         raw(b, "</p></section>\n");
         return 400;
     }
-    raw(b, "<div class=\"table-scroll\"><table class=\"list\" id=\"job-table\"><thead><tr><th>job</th><th>kind</th>"
-           "<th>state</th><th>α</th><th>β</th><th>κ</th><th>N<sub>max</sub></th>"
-           "<th>particles</th><th>label</th><th>created (UTC)</th><th>data</th></tr></thead>"
-           "<tbody>\n");
-    int shown = 0;
-    long long next = 0, cursor = after;
-    for (;;) {
-        json_t *o;
-        rg_job_filter f = {status, kind, NULL, NULL, NAN, NAN, 0, 0};
-        if (rg_store_list_jobs(db, &f, WEB_SCAN_PAGE, cursor, &o) != RG_OK) {
-            raw(b, "</tbody></table></div><p class=\"err\">the database could not list the jobs</p>"
-                   "</section>\n");
-            return 503;
-        }
-        size_t i;
-        json_t *job;
-        json_array_foreach(json_object_get(o, "jobs"), i, job) {
-            const json_t *p = json_object_get(job, "params");
-            cursor = (long long)json_integer_value(json_object_get(job, "id"));
-            if (!isnan(alpha) && !(fabs(json_number_value(json_object_get(p, "alpha")) - alpha) < 1e-9))
-                continue;
-            if (!isnan(beta) && !(fabs(json_number_value(json_object_get(p, "beta")) - beta) < 1e-9))
-                continue;
-            const char *l = job_label(job);
-            if (label && (l == NULL || strstr(l, label) == NULL))
-                continue;
-            if (shown == WEB_ROWS) {
-                next = cursor - 1; /* this row starts the next page */
-                break;
-            }
-            job_row(b, job);
-            shown++;
-        }
-        int more = json_is_integer(json_object_get(o, "next"));
-        json_decref(o);
-        if (next || !more)
-            break;
+    /* This page's rows, newest first: before= scans upwards and turns the rows round. */
+    json_t *rows = json_array();
+    int more = 0, other = 0;
+    if (rows == NULL ||
+        scan_jobs(db, &wf, before == 0, before ? before : after, WEB_ROWS, rows, &more) != 0) {
+        json_decref(rows);
+        raw(b, "<p class=\"err\">the database could not list the jobs</p></section>\n");
+        return 503;
     }
-    raw(b, "</tbody></table></div>\n");
-    rg_buf_printf(b, "<p id=\"job-count\"><span id=\"job-count-n\">%d job%s shown</span>", shown,
-                  shown == 1 ? "" : "s");
-    if (next) {
-        raw(b, "; <a id=\"next-page\" href=\"/?");
-        static const char *const keep[] = {"kind", "status", "alpha", "beta", "label"};
-        for (size_t k = 0; k < sizeof keep / sizeof keep[0]; k++) {
-            const char *v = arg(c, keep[k]);
-            if (v == NULL)
-                continue;
-            /* the value goes back into a URL: percent-encode what is not plain */
-            rg_buf_printf(b, "%s=", keep[k]);
-            for (const unsigned char *u = (const unsigned char *)v; *u; u++) {
-                if ((*u >= 'a' && *u <= 'z') || (*u >= 'A' && *u <= 'Z') ||
-                    (*u >= '0' && *u <= '9') || *u == '.' || *u == '-' || *u == '_')
-                    rg_buf_add(b, u, 1);
-                else
-                    rg_buf_printf(b, "%%%02X", *u);
-            }
-            raw(b, "&amp;");
+    size_t n = json_array_size(rows);
+    if (before)
+        for (size_t i = 0; i < n / 2; i++) {
+            json_t *x = json_incref(json_array_get(rows, i));
+            json_array_set(rows, i, json_array_get(rows, n - 1 - i));
+            json_array_set_new(rows, n - 1 - i, x);
         }
-        rg_buf_printf(b, "after=%lld\">next %d</a>", next, WEB_ROWS);
-    }
-    raw(b, ". JSON: <a href=\"/v1/jobs\">/v1/jobs</a></p>\n</section>\n");
+    long long newest = n ? (long long)json_integer_value(json_object_get(json_array_get(rows, 0), "id")) : 0;
+    long long oldest = n ? (long long)json_integer_value(json_object_get(json_array_get(rows, n - 1), "id")) : 0;
+    /* Whether there are rows on the other side of this page (one row of a scan tells). */
+    if (n && (after || before) &&
+        scan_jobs(db, &wf, before != 0, before ? oldest : newest, 0, NULL, &other) != 0)
+        other = 0;
+    int newer = before ? more : other, older = before ? other : more;
+    rg_buf_printf(b, "<table class=\"list\" id=\"job-table\" data-rows=\"%d\"><thead><tr>"
+                     "<th>job</th><th>kind</th><th>state</th><th>α</th><th>β</th><th>κ</th>"
+                     "<th>N<sub>max</sub></th><th>particles</th><th>label</th><th>created (UTC)"
+                     "</th><th>data</th></tr></thead><tbody>\n", WEB_ROWS);
+    size_t i;
+    json_t *job;
+    json_array_foreach(rows, i, job)
+        job_row(b, job);
+    json_decref(rows);
+    raw(b, "</tbody></table>\n");
+    rg_buf_printf(b, "<p id=\"job-count\"><span id=\"job-count-n\">%zu job%s shown</span>, newest "
+                     "first", n, n == 1 ? "" : "s");
+    if (newer)
+        page_link(b, c, "prev-page", "before", newest, "← previous (newer)");
+    if (older)
+        page_link(b, c, "next-page", "after", oldest, "next (older) →");
+    raw(b, ". JSON: <a href=\"/v1/jobs?order=newest\">/v1/jobs?order=newest</a></p>\n</section>\n");
     sweep_list(b, db);
     submit_form(b);
     return 200;
@@ -590,10 +644,13 @@ static int view_job(sqlite3 *db, long long id, rg_buf *b, char *title, size_t ts
         raw(b, "</td></tr>\n");
     }
     const json_t *err = json_object_get(job, "error");
-    if (json_is_object(err)) {
+    const char *code = json_string_value(json_object_get(err, "code"));
+    if (code) {
         raw(b, "<tr><th>error</th><td class=\"err\">");
-        esc(b, json_string_value(json_object_get(err, "code")));
-        raw(b, ": ");
+        if (state == NULL || strcmp(code, state) != 0) { /* not "cancelled: cancelled …" */
+            esc(b, code);
+            raw(b, ": ");
+        }
         esc(b, json_string_value(json_object_get(err, "message")));
         raw(b, "</td></tr>\n");
     }
@@ -761,8 +818,9 @@ static int view_shell(rg_buf *b, const char *view, long long id)
 {
     rg_buf_printf(b, "<section id=\"view\" data-view=\"%s\" data-id=\"%lld\" data-restricted=\"1\">"
                      "\n<p id=\"restricted-note\">This daemon has accounts: the page shows its "
-                     "tables once it has your token (<code>roughgasd user token NAME</code> prints "
-                     "one).</p>\n<noscript><p>Without JavaScript the page cannot send a token: "
+                     "tables once it has your token: the one <code>roughgasd user add NAME</code> "
+                     "printed. <code>roughgasd user token NAME</code> replaces that user's token with "
+                     "a new one (the old one stops working) and prints it.</p>\n<noscript><p>Without JavaScript the page cannot send a token: "
                      "use the API with <code>curl -H 'Authorization: Bearer TOKEN'</code> "
                      "(docs/API.md).</p></noscript>\n</section>\n", view, id);
     return 200;

@@ -53,8 +53,8 @@ DSMC_ID=$(post /v1/jobs "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0.5,$SMALL}" 
 SWEEP_ID=$(post /v1/sweeps "{\"kind\":\"dsmc\",\"alpha\":[0.7,0.9],\"beta\":[-0.5,0,0.5,0.9],$SMALL}" | jq -r .id)
 check "the DSMC job and the sweep were created ($DSMC_ID, $SWEEP_ID)" \
   [ "$DSMC_ID" != null -a -n "$DSMC_ID" -a "$SWEEP_ID" != null -a -n "$SWEEP_ID" ]
-# api_ids: the ids of every job, from the API.
-api_ids() { curl -s "$URL/v1/jobs?limit=1000" | jq -r '[.jobs[].id] | join(",")'; }
+# api_ids: the ids of every job, newest first (as the page lists them), from the API.
+api_ids() { curl -s "$URL/v1/jobs?limit=1000&order=newest" | jq -r '[.jobs[].id] | join(",")'; }
 for i in $(seq 600); do
   left=$(curl -s "$URL/v1/jobs?limit=1000" | jq '[.jobs[] | select(.state == "queued" or .state == "running")] | length')
   [ "$left" = 0 ] && break
@@ -267,6 +267,33 @@ curl -s -X DELETE "$URL/v1/jobs/$LONG" >/dev/null
 check "the page shows the job's end (cancelled)" wait_for 'document.querySelector("#job-state td.s-cancelled")' 20
 errs=$(console_errors)
 check "the live page logs no console error: $errs" [ -z "$errs" ]
+
+# One state word: a cancelled job's row says "cancelled" once (its error code is its state).
+for i in $(seq 100); do
+  [ "$(curl -s "$URL/v1/jobs/$LONG" | jq -r .state)" = cancelled ] && break
+  sleep 0.1
+done
+crow=$(curl -s "$URL/?status=cancelled" | grep -o "<tr data-id=\"$LONG\".*</tr>" | head -n 1)
+check "a cancelled job's row says cancelled once ($(grep -o cancelled <<<"$crow" | wc -l) in its state cell)" \
+  bash -c '[[ "$1" == *"s-cancelled\">cancelled</td>"* ]]' _ "$crow"
+
+# Pages: newest first, 50 a page, next and previous keep the filter.
+for i in $(seq 55); do
+  post /v1/jobs "{\"kind\":\"theory\",\"alpha\":0.$((500 + i)),\"beta\":0,\"collisions\":10,\"samples\":5,\"label\":\"pg\"}" >/dev/null
+done
+PG=$(curl -s "$URL/v1/jobs?label=pg&order=newest&limit=1000" | jq -r '[.jobs[].id] | join(",")')
+ids_of() { curl -s "$URL$1" | grep -o '<tr data-id="[0-9]*" data-state=' | grep -o '[0-9]*' | paste -sd, -; }
+p1=$(ids_of '/?label=pg')
+check "the first page has the 50 newest, newest first" [ "$p1" = "$(cut -d, -f1-50 <<<"$PG")" ]
+nexturl=$(curl -s "$URL/?label=pg" | grep -o 'id="next-page" href="[^"]*"' | sed 's/.*href="//; s/"$//; s/&amp;/\&/g')
+check "the first page links the next one with the filter ($nexturl)" \
+  [ "$nexturl" = "/?label=pg&after=$(cut -d, -f50 <<<"$PG")" ]
+check "the first page has no previous link" bash -c '! curl -s "$1" | grep -q prev-page' _ "$URL/?label=pg"
+p2=$(ids_of "$nexturl")
+check "the next page has the 5 older ones ($p2)" [ "$p2" = "$(cut -d, -f51-55 <<<"$PG")" ]
+prevurl=$(curl -s "$URL$nexturl" | grep -o 'id="prev-page" href="[^"]*"' | sed 's/.*href="//; s/"$//; s/&amp;/\&/g')
+check "previous from there is the first page again ($prevurl)" [ "$(ids_of "$prevurl")" = "$p1" ]
+check "the last page has no next link" bash -c '! curl -s "$1" | grep -q next-page' _ "$URL$nexturl"
 
 for f in index job sweep form; do
   check "screenshot $f.png is a PNG" [ "$(head -c 4 "$SHOTS/$f.png" | od -An -c | tr -d ' ')" = '211PNG' ]

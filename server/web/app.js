@@ -89,7 +89,8 @@
                 ' ' + Math.round(100 * job.progress) + ' %');
       if (typeof job.eta_seconds === 'number') td.append(', ETA ' + Math.round(job.eta_seconds) + ' s');
     }
-    if (job.error) td.append(' ', el('span', { class: 'err' }, job.error.code));
+    if (job.error && job.error.code !== job.state) /* not "cancelled cancelled" */
+      td.append(' ', el('span', { class: 'err' }, job.error.code));
     return td;
   }
 
@@ -383,24 +384,29 @@
     await tick();
   }
 
-  /* The job table, from GET /v1/jobs with the filters (kind and state by the API, α, β and the
-   * label here), refreshed while any job shown is queued or running. */
+  /* The job table's page, from GET /v1/jobs with the filters (kind and state by the API, α, β
+   * and the label here), newest first as web.c's view_index pages it (?after=ID: the jobs below
+   * ID; ?before=ID: those above it), refreshed while any job shown is queued or running. */
   let listTimer = null;
   async function refreshList() {
     clearTimeout(listTimer);
-    const f = document.getElementById('filters'), tbody = document.querySelector('#job-table tbody');
-    if (!f || !tbody) return;
+    const f = document.getElementById('filters'), table = document.getElementById('job-table');
+    if (!f || !table) return;
+    const rows = Number(table.dataset.rows) || 50;
     const get = n => f.elements[n].value.trim();
+    const here = new URLSearchParams(location.search);
+    const before = Number(here.get('before')) || 0;
     const q = new URLSearchParams();
     for (const n of ['kind', 'status']) if (get(n)) q.set(n, get(n));
+    q.set('order', before ? 'oldest' : 'newest');
     const alpha = get('alpha'), beta = get('beta'), label = get('label');
     const status = document.getElementById('list-status');
     const near = (v, s) => s === '' || Math.abs(v - Number(s)) < 1e-9;
     const jobs = [];
-    let after = new URLSearchParams(location.search).get('after') || 0, pages = 0;
+    let cursor = before || Number(here.get('after')) || 0, pages = 0;
     for (;;) {
       q.set('limit', '1000');
-      q.set('after', after);
+      q.set('after', cursor);
       const r = await api('/v1/jobs?' + q);
       if (!r.ok) {
         status.textContent = r.data && r.data.error ? r.data.error.message : 'the daemon did not answer';
@@ -411,21 +417,42 @@
         if (near(j.params.alpha, alpha) && near(j.params.beta, beta) &&
             (label === '' || labelOf(j).includes(label)))
           jobs.push(j);
-      if (r.data.next === null || jobs.length >= 200 || ++pages >= 20) break;
-      after = r.data.next;
+      if (r.data.next === null || jobs.length > rows || ++pages >= 20) break;
+      cursor = r.data.next;
     }
     status.className = '';
     status.textContent = '';
-    const shown = jobs.slice(0, 200);
-    tbody.replaceChildren(...shown.map(jobRow));
-    const count = document.getElementById('job-count-n');
-    if (count) count.textContent = shown.length + (shown.length === 1 ? ' job' : ' jobs') + ' shown';
+    const shown = jobs.slice(0, rows), beyond = jobs.length > rows;
+    if (before) shown.reverse();
+    table.tBodies[0].replaceChildren(...shown.map(jobRow));
+    pageLinks(shown, before ? beyond : here.has('after'), before ? true : beyond);
     if (shown.some(j => j.state === 'queued' || j.state === 'running'))
       listTimer = setTimeout(refreshList, 2000);
   }
 
+  /* The count and the page links under the table, as view_index draws them. */
+  function pageLinks(shown, newer, older) {
+    const p = document.getElementById('job-count');
+    if (!p) return;
+    const link = (id, key, at, text) => {
+      const q = new URLSearchParams(location.search);
+      q.delete('after');
+      q.delete('before');
+      q.set(key, at);
+      return [' ', el('a', { id, href: '/?' + q }, text)];
+    };
+    p.replaceChildren(el('span', { id: 'job-count-n' },
+                         shown.length + (shown.length === 1 ? ' job' : ' jobs') + ' shown'),
+                      ', newest first');
+    if (shown.length && newer) p.append(...link('prev-page', 'before', shown[0].id, '← previous (newer)'));
+    if (shown.length && older)
+      p.append(...link('next-page', 'after', shown[shown.length - 1].id, 'next (older) →'));
+    p.append('. JSON: ', el('a', { href: '/v1/jobs?order=newest' }, '/v1/jobs?order=newest'));
+  }
+
   function indexView() {
     const f = document.getElementById('filters');
+    /* A new filter starts at the newest page. */
     const apply = ev => {
       if (ev) ev.preventDefault();
       const q = new URLSearchParams();
