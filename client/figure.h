@@ -26,6 +26,8 @@ typedef struct {
     int nkinds;
     sim_kind kinds[2];
     int missing; /* simulation jobs that did not succeed (their points are left out) */
+    int nr_left_out; /* Fig. 2's rows whose N_r is 0 or NaN: a log axis cannot show them, so
+                      * the figure says how many */
 } fig_opts;
 
 /* One figure: a row of the figure table (figure.c). */

@@ -116,6 +116,7 @@ static int row_relaxation(fig_opts *o, FILE *d, const json_t *pt, const char *x)
     if (ex != RG_EXIT_OK)
         return ex;
     const json_t *nr = json_object_get(json_object_get(doc, "relaxation"), "N_r");
+    o->nr_left_out += !(rg_client_number(json_object_get(nr, "max_resolved")) > 0);
     fig_num(d, json_object_get(pt, x));
     fig_num(d, json_object_get(nr, "max_resolved"));
     fig_num(d, json_object_get(nr, "max"));
@@ -255,8 +256,9 @@ static double beta_at(int k)
     return -0.99 + 1.99 * x * x * (3.0 - 2.0 * x) * 0.35 + 1.99 * 0.65 * x;
 }
 
-/* One block of rows "beta theta a20 a02 a11 a00_1 N_r tau_slowest" for alpha. */
-static int beta_block(FILE *d, double alpha)
+/* One block of rows "beta theta a20 a02 a11 a00_1 N_r tau_slowest" for alpha; *nr_bad counts
+ * the rows whose N_r is not positive. */
+static int beta_block(FILE *d, double alpha, int *nr_bad)
 {
     fprintf(d, "# alpha = %g: beta theta a20 a02 a11 a00_1 N_r tau_slowest\n", alpha);
     for (int k = 0; k < NBETA; k++) {
@@ -268,6 +270,7 @@ static int beta_block(FILE *d, double alpha)
         for (int q = 0; q < RG_NSTATE; q++)
             fprintf(d, " %.10g", fig_get(doc, "stationary", rg_quantity_name((rg_quantity)q)));
         const json_t *r = json_object_get(doc, "relaxation");
+        *nr_bad += !(fig_get(r, "N_r", "max") > 0);
         fprintf(d, " %.10g %.10g\n", fig_get(r, "N_r", "max"),
                 json_number_value(json_object_get(r, "tau_slowest")));
         json_decref(doc);
@@ -276,20 +279,23 @@ static int beta_block(FILE *d, double alpha)
     return 0;
 }
 
-static int stationary_data(const fig_opts *o, const char *name)
+static int stationary_data(fig_opts *o, const char *name)
 {
     FILE *d = fig_open(o, name);
     if (d == NULL)
         return -1;
     fprintf(d, "# GS stationary states and relaxation periods vs beta (kappa = 0.4, theta0 = 1);"
                " index 0: alpha = 0.9, index 1: alpha = 0.7\n");
-    int bad = beta_block(d, 0.9) || beta_block(d, 0.7);
+    int nr_bad = 0, bad = beta_block(d, 0.9, &nr_bad) || beta_block(d, 0.7, &nr_bad);
+    if (strcmp(name, "fig2.dat") == 0) /* (Fig. 3 does not draw N_r) */
+        o->nr_left_out += nr_bad;
     fclose(d);
     return bad ? -1 : 0;
 }
 
 int fig2_data(fig_opts *o)
 {
+    o->nr_left_out = 0;
     if (stationary_data(o, "fig2.dat"))
         return RG_EXIT_FAIL;
     FILE *d = fig_open(o, "fig2_inset.dat");
@@ -304,6 +310,7 @@ int fig2_data(fig_opts *o)
             return RG_EXIT_FAIL;
         }
         const json_t *r = json_object_get(doc, "relaxation");
+        o->nr_left_out += !(fig_get(r, "N_r", "max") > 0);
         fprintf(d, "%.4f %.10g %.10g\n", alpha, fig_get(r, "N_r", "max"),
                 json_number_value(json_object_get(r, "tau_slowest")));
         json_decref(doc);
@@ -333,8 +340,14 @@ void fig2_script(FILE *gp, const fig_opts *o)
     fig_title_line(gp, o, NULL, "Fig. 2, relaxation period N_r vs {/Symbol b}");
     fputs("set tmargin 3\nset logscale y\nset format y '10^{%L}'\nset xlabel '{/Symbol b}'\n"
           "set ylabel 'N_r'\nset grid\n"
-          "set xrange [-1:1]\nset key top right\n"
-          "plot 'fig2.dat' index 0 using 1:7 with lines lw 2 lc 1 title 'N_r, {/Symbol a} = 0.9',"
+          "set xrange [-1:1]\nset key top right\n",
+          gp);
+    /* Said under the plot, so that no point vanishes from the log axis unnoticed. */
+    if (o->nr_left_out > 0)
+        fprintf(gp, "set label 9 \"not drawn: %d point%s with N_r = 0 or NaN (nothing resolved; "
+                    "the rows are in the .dat files)\" at screen 0.01, screen 0.025 font ',9'\n",
+                o->nr_left_out, o->nr_left_out == 1 ? "" : "s");
+    fputs("plot 'fig2.dat' index 0 using 1:7 with lines lw 2 lc 1 title 'N_r, {/Symbol a} = 0.9',"
           " '' index 1 using 1:7 with lines lw 2 lc 2 title 'N_r, {/Symbol a} = 0.7',"
           " '' index 0 using 1:8 with lines dt 2 lc 1 title '-1/Re(s), {/Symbol a} = 0.9',"
           " '' index 1 using 1:8 with lines dt 2 lc 2 title '-1/Re(s), {/Symbol a} = 0.7'",
@@ -342,7 +355,7 @@ void fig2_script(FILE *gp, const fig_opts *o)
     fig_sim_plot(gp, o, "fig2", "index 0 using 1:2", "points", 1);
     fig_sim_plot(gp, o, "fig2", "index 1 using 1:2", "points", 2);
     fig_sim_key(gp, o);
-    fputs("\nset origin 0.42,0.42\nset size 0.36,0.36\nunset tmargin\nunset logscale y\nunset grid\n"
+    fputs("\nunset label 9\nset origin 0.42,0.42\nset size 0.36,0.36\nunset tmargin\nunset logscale y\nunset grid\n"
           "unset title\nset format y '%g'\n"
           "set xrange [0:1]\nset yrange [0:*]\nset xlabel '{/Symbol a}'\nset ylabel "
           "'N_r ({/Symbol b} = 0)'\nunset key\nset tics font ',9'\n"
@@ -398,7 +411,10 @@ void fig3_script(FILE *gp, const fig_opts *o)
     /* Columns of fig3_KIND.dat: θ 2:3, a20 4:5, a02 6:7, a11 8:9, a00_1 10:11. */
     fputs("# Fig. 3: the stationary state vs beta; inset of (c): beta_max(alpha) (GS)\n", gp);
     fig_title_line(gp, o, "2,2", "Fig. 3, the stationary state");
-    fputs("set xlabel '{/Symbol b}'\nset xrange [-1:1]\nset grid\nset key bottom right\n"
+    /* (a), (b): three curves that cross everywhere: headroom above them holds the key, in a
+     * row, so that it covers no curve and no point. */
+    fputs("set xlabel '{/Symbol b}'\nset xrange [-1:1]\nset grid\n"
+          "set offsets 0, 0, graph 0.3, 0\nset key inside top center horizontal samplen 2\n"
           "set title '(a) {/Symbol a} = 0.9'\n"
           "plot 'fig3.dat' index 0 using 1:3 w l lw 2 lc 1 t 'a_{20}', '' index 0 using 1:5 w l "
           "lw 2 lc 2 t 'a_{11}', '' index 0 using 1:6 w l lw 2 lc 3 t 'a_{00}^{(1)}'",
@@ -418,7 +434,7 @@ void fig3_script(FILE *gp, const fig_opts *o)
         }
         fig_sim_key(gp, o);
     }
-    fputs("\nset title '(c) a_{02}'\nset key top right\n"
+    fputs("\nset title '(c) a_{02}'\nset offsets 0, 0, 0, 0\nset key inside top right vertical\n"
           "plot 'fig3.dat' index 0 using 1:4 w l lw 2 lc 1 t '{/Symbol a} = 0.9', '' index 1 "
           "using 1:4 w l lw 2 lc 2 t '{/Symbol a} = 0.7'",
           gp);

@@ -139,6 +139,18 @@
     const a = Math.abs(v);
     return a !== 0 && (a < 1e-3 || a >= 1e5) ? v.toExponential(1) : String(Number(v.toPrecision(4)));
   };
+  /* A log y axis's ticks: powers of ten only, every k-th decade so that labels stay ~30 px
+   * apart (dygraphs' own log ticks crowd 5e-4, 4e-5, … into one another over many decades). */
+  const decades = (min, max, pixels) => {
+    if (!(min > 0 && max > min)) return [];
+    const lo = Math.ceil(Math.log10(min) - 1e-9), hi = Math.floor(Math.log10(max) + 1e-9);
+    const k = Math.max(1, Math.ceil((hi - lo + 1) / Math.max(2, Math.floor(pixels / 30))));
+    const ticks = [];
+    for (let e = hi; e >= lo; e -= k)
+      ticks.push({ v: Math.pow(10, e), label: e >= -3 && e <= 4 ? String(Number(Math.pow(10, e).toPrecision(1))) : '1e' + e });
+    return ticks;
+  };
+  const logY = { logscale: true, yRangePad: 10, axes: { y: { ticker: decades } } };
   /* [lo, hi] of every value and bar end in rows, padded by 6 % (in log space for a log axis). */
   function extent(rows, log) {
     let lo = Infinity, hi = -Infinity;
@@ -198,7 +210,7 @@
              : { id: 'theta', title: 'θ = T_r/T_t', names: ['theta'] },
       { id: 'cumulants', title: 'cumulants', names: ['a20', 'a02', 'a11', 'a00_1'] },
       { id: 'temperatures', title: 'temperatures T_t, T_r (log scale)', names: ['T_t', 'T_r'],
-        positive: true, opts: { logscale: true } },
+        positive: true, opts: logY },
     ];
     let drawn = 0;
     for (const g of groups) {
@@ -208,8 +220,9 @@
       const rows = idx.map(i => [c.N[i], ...names.map(n =>
         point(c[n][i], bars && c[n + '_se'] ? c[n + '_se'][i] : 0, bars, g.positive))]);
       chart(container, 'curve-' + g.id, g.title, ['N', ...names.map(symbol)], rows,
-            Object.assign({ customBars: bars, axes: { x: { logscale: true } },
-                            xlabel: 'N (collisions per particle, log scale)' }, g.opts || {}),
+            Object.assign({ customBars: bars, xlabel: 'N (collisions per particle, log scale)' },
+                          g.opts || {}, { axes: Object.assign({ x: { logscale: true } },
+                                                             (g.opts || {}).axes) }),
             bars ? 'bands: ± one standard error across replicas' : null);
       drawn++;
     }
@@ -234,8 +247,9 @@
         return i < 0 ? null : point(s.y[i], s.se ? s.se[i] : 0, bars, true);
       })]);
       chart(container, 'dist-' + v, 'φ_' + v + '(' + v + ')', [v, ...series.map(s => s.name)], rows,
-            { customBars: bars, logscale: true, connectSeparatedPoints: true,
-              xlabel: v === 'c' ? 'c = |v − u| / √(2T_t)' : 'w = |ω| / √(2T_r/I)' });
+            Object.assign({ customBars: bars, connectSeparatedPoints: true,
+                            xlabel: v === 'c' ? 'c = |v − u| / √(2T_t)' : 'w = |ω| / √(2T_r/I)' },
+                          logY));
       drawn++;
     }
     if (!drawn) container.append(el('p', {}, 'This document has no distributions.'));
