@@ -42,7 +42,7 @@ serve: build
 	@mkdir -p $(dir $(DB))
 	@if [ -x build/roughgasd ]; then \
 	  echo "roughgasd on http://$(LISTEN)  (database $(DB))"; \
-	  echo "try: curl -s -X POST http://$(LISTEN)/v1/jobs -d '{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"kappa\":0.4}'"; \
+	  echo "try: curl -s -X POST -H 'Content-Type: application/json' http://$(LISTEN)/v1/jobs -d '{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":0,\"kappa\":0.4}'"; \
 	  exec build/roughgasd --db $(DB) --listen $(LISTEN); \
 	else \
 	  echo '{"kind":"theory","alpha":0.9,"beta":0,"kappa":0.4}' | build/roughgas run --local -; \

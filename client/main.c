@@ -14,11 +14,8 @@ const rg_cli_flag rg_cli_global_flags[] = {
     {"verbose", RG_FLAG_BARE, NULL, NULL,
      "the HTTP exchanges (headers sent and received) on stderr"},
     {"cacert", RG_FLAG_TEXT, "FILE", NULL,
-     "an https daemon's certificate is checked against the CAs in FILE (PEM) (else "
-     "$CURL_CA_BUNDLE, else $SSL_CERT_FILE, else the system's)"},
-    {"insecure", RG_FLAG_BARE, NULL, NULL,
-     "do not check an https daemon's certificate (a warning says so): anyone between may "
-     "read and change the traffic"},
+     "https: trust the CAs in FILE (else $CURL_CA_BUNDLE, $SSL_CERT_FILE, the system's)"},
+    {"insecure", RG_FLAG_BARE, NULL, NULL, "https: check no certificate (warned on stderr)"},
     {NULL, 0, NULL, NULL, NULL},
 };
 

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "options.h"
 #include "server.h"
 
 static int fail(const char *msg, const char *arg)
@@ -118,6 +119,11 @@ static int clean_cmd(sqlite3 *db, const admin_args *a)
 
 int rg_admin_main(int argc, char **argv)
 {
+    for (int i = 1; i < argc; i++)
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+            rg_options_usage(stdout);
+            return 0;
+        }
     admin_args a;
     if (parse(argc, argv, &a))
         return 2;

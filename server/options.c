@@ -78,7 +78,8 @@ void rg_options_usage(FILE *f)
 {
     fprintf(f, "usage: roughgasd [OPTION]...\n"
                "       roughgasd user add NAME --role reader|member|admin [--db PATH]\n"
-               "       roughgasd user token NAME | user remove NAME | user list   [--db PATH]\n"
+               "       roughgasd user token NAME   (a new token: NAME's old one stops working)\n"
+               "       roughgasd user remove NAME | user list   [--db PATH]\n"
                "       roughgasd clean --older-than DAYS [--db PATH]\n"
                "       roughgasd help | --help\n"
                "options:\n");
