@@ -155,6 +155,7 @@ set(RG_TEST_LABELS
   "test_api_units        api fast"
   "test_checkpoint       physics api fast"
   "test_client           api cli concurrency slow"
+  "test_client_net       api cli slow"
   "test_cli_help         cli fast"
   "test_collision        physics fast"
   "test_dsmc             physics concurrency slow"
