@@ -818,9 +818,8 @@ static int view_shell(rg_buf *b, const char *view, long long id)
 {
     rg_buf_printf(b, "<section id=\"view\" data-view=\"%s\" data-id=\"%lld\" data-restricted=\"1\">"
                      "\n<p id=\"restricted-note\">This daemon has accounts: the page shows its "
-                     "tables once it has your token: the one <code>roughgasd user add NAME</code> "
-                     "printed. <code>roughgasd user token NAME</code> replaces that user's token with "
-                     "a new one (the old one stops working) and prints it.</p>\n<noscript><p>Without JavaScript the page cannot send a token: "
+                     "tables once it has your token, the one <code>roughgasd user add NAME</code> "
+                     "printed (the box above asks for it once).</p>\n<noscript><p>Without JavaScript the page cannot send a token: "
                      "use the API with <code>curl -H 'Authorization: Bearer TOKEN'</code> "
                      "(docs/API.md).</p></noscript>\n</section>\n", view, id);
     return 200;
