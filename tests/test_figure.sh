@@ -19,6 +19,17 @@ pass=0 fail=0
 check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
 is_png() { [ "$(head -c 8 "$1" | od -An -tx1 | tr -d " \n")" = "89504e470d0a1a0a" ]; }
 
+# left_out DIR: the Fig. 2 rows a log axis cannot draw (N_r 0 or NaN) in DIR's data files.
+left_out() { cat <(grep -hv '^#' "$1/fig2.dat" | awk 'NF { print $7 }') \
+                 <(grep -hv '^#' "$1/fig2_inset.dat" | awk 'NF { print $2 }') \
+                 <(cat "$1"/fig2_dsmc.dat "$1"/fig2_inset_dsmc.dat 2>/dev/null | grep -v '^#' | awk 'NF { print $2 }') |
+             awk '$1 == "NaN" || $1 == "nan" || !($1 + 0 > 0) { n++ } END { print n + 0 }'; }
+# note_ok DIR: fig2.gp says "not drawn: N point(s)" exactly when N > 0 rows are left out.
+note_ok() { local n; n=$(left_out "$1")
+  if [ "$n" -gt 0 ]; then grep -q "not drawn: $n point" "$1/fig2.gp"; else ! grep -q "not drawn" "$1/fig2.gp"; fi; }
+# Fig. 3 (a), (b): the key sits in headroom above the curves, not over them.
+keys_clear() { grep -q "set offsets 0, 0, graph 0.3, 0" "$1/fig3.gp" && grep -q "set key inside top center horizontal" "$1/fig3.gp" && ! grep -q "key bottom" "$1/fig3.gp"; }
+
 # --- theory only ------------------------------------------------------------------------------
 "$R" figure all --out "$T" --format png > "$T/out.txt" 2> "$T/err.txt"
 check "figure all exits 0 ($(cat "$T/err.txt"))" '[ $? -eq 0 ]'
@@ -28,6 +39,8 @@ for k in 1 2 3 4; do
   check "fig$k.gp plots again by itself" '(cd "$T" && rm -f fig$k.png && gnuplot fig$k.gp && [ -s fig$k.png ])'
 done
 check "the command prints the four image paths" '[ "$(wc -l < "$T/out.txt")" -eq 4 ]'
+check "fig2.gp notes the N_r 0/NaN rows it cannot draw ($(left_out "$T"))" 'note_ok "$T"'
+check "fig3.gp keeps the keys of (a), (b) above the curves" 'keys_clear "$T"'
 check "without a daemon there are no simulation files" '[ -z "$(ls "$T" | grep _dsmc)" ]'
 # The data are the theory's: a02 at (0.9, -0.75) in fig4.dat's header, and the stationary theta
 # at (0.9, beta of the first row) in fig3.dat, against a theory job run here.
@@ -102,6 +115,7 @@ while read -r line; do
   rows2=$((rows2 + 1))
 done < <(grep -v '^#' "$S/fig2_dsmc.dat" | grep .)
 check "fig2_dsmc.dat: the $rows2 rows equal the stored N_r ($bad2 differ)" '[ $rows2 -eq 20 -a $bad2 -eq 0 ]'
+check "with the DSMC points, fig2.gp notes the $(left_out "$S") rows it cannot draw" 'note_ok "$S"'
 # Fig. 1: the 10th row is the stored curves' point at that N.
 j1=$(sed -n 's/^# Fig. 1: DSMC job \([0-9]*\) .*/\1/p' "$S/fig1_dsmc.dat")
 row=$(grep -v '^#' "$S/fig1_dsmc.dat" | sed -n 10p)
