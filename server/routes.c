@@ -14,7 +14,7 @@ static const rg_route routes[] = {
     {"GET", "/healthz", rg_api_healthz, RG_ROLE_NONE, "", 0},
     {"GET", "/metrics", rg_api_metrics, RG_ROLE_READER, "", 0},
     {"GET", "/v1/jobs", rg_api_list_jobs, RG_ROLE_READER,
-     "status,kind,limit,after,user,label,alpha,beta", 1},
+     "status,kind,limit,after,user,label,alpha,beta,since,order", 1},
     {"POST", "/v1/jobs", rg_api_post_job, RG_ROLE_MEMBER, "", 0},
     {"GET", "/v1/jobs/{id}", rg_api_get_job, RG_ROLE_READER, "", 0},
     /* a member cancels their own jobs, an admin anyone's: the handler tells them apart */
@@ -22,7 +22,8 @@ static const rg_route routes[] = {
     {"GET", "/v1/jobs/{id}/result", rg_api_get_result, RG_ROLE_READER, "", 1},
     {"GET", "/v1/jobs/{id}/curves", rg_api_get_curves, RG_ROLE_READER, "quantity,format", 1},
     {"GET", "/v1/jobs/{id}/distributions", rg_api_get_distributions, RG_ROLE_READER, "", 1},
-    {"GET", "/v1/sweeps", rg_api_list_sweeps, RG_ROLE_READER, "kind,limit,after,user,label", 1},
+    {"GET", "/v1/sweeps", rg_api_list_sweeps, RG_ROLE_READER,
+     "kind,limit,after,user,label,alpha,beta,since,order", 1},
     {"POST", "/v1/sweeps", rg_api_post_sweep, RG_ROLE_MEMBER, "", 0},
     {"GET", "/v1/sweeps/{id}", rg_api_get_sweep, RG_ROLE_READER, "format", 1},
     {"GET", "/v1/curves", rg_api_find_curves, RG_ROLE_READER,

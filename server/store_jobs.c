@@ -442,18 +442,21 @@ rg_status rg_store_list_jobs(sqlite3 *db, const rg_job_filter *f, int limit, int
 {
     *out = NULL;
     /* Only the filters given are in the SQL, so that SQLite can take their indexes (009): an
-     * absent one written "?2 IS NULL OR …" would keep it from any. */
+     * absent one written "?2 IS NULL OR …" would keep it from any. Newest first (f->newest):
+     * descending ids, "after" then bounds them from above (0: from the newest). */
     char sql[1024];
-    int at = snprintf(sql, sizeof sql, "SELECT " JOB_COLS JOB_FROM "WHERE j.id>?1");
+    int at = snprintf(sql, sizeof sql, "SELECT " JOB_COLS JOB_FROM "WHERE %s",
+                      !f->newest ? "j.id>?1" : after > 0 ? "j.id<?1" : "?1=?1");
     static const char *const cond[] = {NULL, " AND j.state=?2", " AND j.kind=?3", NULL,
                                        " AND u.name=?5", " AND j.label=?6", " AND j.alpha=?7",
-                                       " AND j.beta=?8"};
+                                       " AND j.beta=?8", " AND j.created_at>=?9"};
     const int given[] = {0, f->state != NULL, f->kind != NULL, 0, f->user != NULL,
-                         f->label != NULL, !isnan(f->alpha), !isnan(f->beta)};
-    for (int i = 1; i < 8; i++)
+                         f->label != NULL, !isnan(f->alpha), !isnan(f->beta), f->since > 0};
+    for (int i = 1; i < 9; i++)
         if (cond[i] && given[i])
             at += snprintf(sql + at, sizeof sql - (size_t)at, "%s", cond[i]);
-    snprintf(sql + at, sizeof sql - (size_t)at, " ORDER BY j.id LIMIT ?4");
+    snprintf(sql + at, sizeof sql - (size_t)at, " ORDER BY j.id%s LIMIT ?4",
+             f->newest ? " DESC" : "");
     sqlite3_stmt *s = store_prep(db, sql);
     if (s == NULL)
         return RG_ESTORE;
@@ -470,6 +473,8 @@ rg_status rg_store_list_jobs(sqlite3 *db, const rg_job_filter *f, int limit, int
         bind_real_or_null(s, 7, f->alpha);
     if (!isnan(f->beta))
         bind_real_or_null(s, 8, f->beta);
+    if (f->since > 0)
+        bind_real_or_null(s, 9, f->since);
     sqlite3_bind_int(s, 4, limit + 1); /* one more tells whether there is a next page */
     json_t *jobs = json_array();
     int n = 0, step, bad = jobs == NULL;

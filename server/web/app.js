@@ -89,7 +89,8 @@
                 ' ' + Math.round(100 * job.progress) + ' %');
       if (typeof job.eta_seconds === 'number') td.append(', ETA ' + Math.round(job.eta_seconds) + ' s');
     }
-    if (job.error) td.append(' ', el('span', { class: 'err' }, job.error.code));
+    if (job.error && job.error.code !== job.state) /* not "cancelled cancelled" */
+      td.append(' ', el('span', { class: 'err' }, job.error.code));
     return td;
   }
 
@@ -138,6 +139,18 @@
     const a = Math.abs(v);
     return a !== 0 && (a < 1e-3 || a >= 1e5) ? v.toExponential(1) : String(Number(v.toPrecision(4)));
   };
+  /* A log y axis's ticks: powers of ten only, every k-th decade so that labels stay ~30 px
+   * apart (dygraphs' own log ticks crowd 5e-4, 4e-5, … into one another over many decades). */
+  const decades = (min, max, pixels) => {
+    if (!(min > 0 && max > min)) return [];
+    const lo = Math.ceil(Math.log10(min) - 1e-9), hi = Math.floor(Math.log10(max) + 1e-9);
+    const k = Math.max(1, Math.ceil((hi - lo + 1) / Math.max(2, Math.floor(pixels / 30))));
+    const ticks = [];
+    for (let e = hi; e >= lo; e -= k)
+      ticks.push({ v: Math.pow(10, e), label: e >= -3 && e <= 4 ? String(Number(Math.pow(10, e).toPrecision(1))) : '1e' + e });
+    return ticks;
+  };
+  const logY = { logscale: true, yRangePad: 10, axes: { y: { ticker: decades } } };
   /* [lo, hi] of every value and bar end in rows, padded by 6 % (in log space for a log axis). */
   function extent(rows, log) {
     let lo = Infinity, hi = -Infinity;
@@ -197,7 +210,7 @@
              : { id: 'theta', title: 'θ = T_r/T_t', names: ['theta'] },
       { id: 'cumulants', title: 'cumulants', names: ['a20', 'a02', 'a11', 'a00_1'] },
       { id: 'temperatures', title: 'temperatures T_t, T_r (log scale)', names: ['T_t', 'T_r'],
-        positive: true, opts: { logscale: true } },
+        positive: true, opts: logY },
     ];
     let drawn = 0;
     for (const g of groups) {
@@ -207,8 +220,9 @@
       const rows = idx.map(i => [c.N[i], ...names.map(n =>
         point(c[n][i], bars && c[n + '_se'] ? c[n + '_se'][i] : 0, bars, g.positive))]);
       chart(container, 'curve-' + g.id, g.title, ['N', ...names.map(symbol)], rows,
-            Object.assign({ customBars: bars, axes: { x: { logscale: true } },
-                            xlabel: 'N (collisions per particle, log scale)' }, g.opts || {}),
+            Object.assign({ customBars: bars, xlabel: 'N (collisions per particle, log scale)' },
+                          g.opts || {}, { axes: Object.assign({ x: { logscale: true } },
+                                                             (g.opts || {}).axes) }),
             bars ? 'bands: ± one standard error across replicas' : null);
       drawn++;
     }
@@ -233,8 +247,9 @@
         return i < 0 ? null : point(s.y[i], s.se ? s.se[i] : 0, bars, true);
       })]);
       chart(container, 'dist-' + v, 'φ_' + v + '(' + v + ')', [v, ...series.map(s => s.name)], rows,
-            { customBars: bars, logscale: true, connectSeparatedPoints: true,
-              xlabel: v === 'c' ? 'c = |v − u| / √(2T_t)' : 'w = |ω| / √(2T_r/I)' });
+            Object.assign({ customBars: bars, connectSeparatedPoints: true,
+                            xlabel: v === 'c' ? 'c = |v − u| / √(2T_t)' : 'w = |ω| / √(2T_r/I)' },
+                          logY));
       drawn++;
     }
     if (!drawn) container.append(el('p', {}, 'This document has no distributions.'));
@@ -383,24 +398,29 @@
     await tick();
   }
 
-  /* The job table, from GET /v1/jobs with the filters (kind and state by the API, α, β and the
-   * label here), refreshed while any job shown is queued or running. */
+  /* The job table's page, from GET /v1/jobs with the filters (kind and state by the API, α, β
+   * and the label here), newest first as web.c's view_index pages it (?after=ID: the jobs below
+   * ID; ?before=ID: those above it), refreshed while any job shown is queued or running. */
   let listTimer = null;
   async function refreshList() {
     clearTimeout(listTimer);
-    const f = document.getElementById('filters'), tbody = document.querySelector('#job-table tbody');
-    if (!f || !tbody) return;
+    const f = document.getElementById('filters'), table = document.getElementById('job-table');
+    if (!f || !table) return;
+    const rows = Number(table.dataset.rows) || 50;
     const get = n => f.elements[n].value.trim();
+    const here = new URLSearchParams(location.search);
+    const before = Number(here.get('before')) || 0;
     const q = new URLSearchParams();
     for (const n of ['kind', 'status']) if (get(n)) q.set(n, get(n));
+    q.set('order', before ? 'oldest' : 'newest');
     const alpha = get('alpha'), beta = get('beta'), label = get('label');
     const status = document.getElementById('list-status');
     const near = (v, s) => s === '' || Math.abs(v - Number(s)) < 1e-9;
     const jobs = [];
-    let after = new URLSearchParams(location.search).get('after') || 0, pages = 0;
+    let cursor = before || Number(here.get('after')) || 0, pages = 0;
     for (;;) {
       q.set('limit', '1000');
-      q.set('after', after);
+      q.set('after', cursor);
       const r = await api('/v1/jobs?' + q);
       if (!r.ok) {
         status.textContent = r.data && r.data.error ? r.data.error.message : 'the daemon did not answer';
@@ -411,21 +431,42 @@
         if (near(j.params.alpha, alpha) && near(j.params.beta, beta) &&
             (label === '' || labelOf(j).includes(label)))
           jobs.push(j);
-      if (r.data.next === null || jobs.length >= 200 || ++pages >= 20) break;
-      after = r.data.next;
+      if (r.data.next === null || jobs.length > rows || ++pages >= 20) break;
+      cursor = r.data.next;
     }
     status.className = '';
     status.textContent = '';
-    const shown = jobs.slice(0, 200);
-    tbody.replaceChildren(...shown.map(jobRow));
-    const count = document.getElementById('job-count-n');
-    if (count) count.textContent = shown.length + (shown.length === 1 ? ' job' : ' jobs') + ' shown';
+    const shown = jobs.slice(0, rows), beyond = jobs.length > rows;
+    if (before) shown.reverse();
+    table.tBodies[0].replaceChildren(...shown.map(jobRow));
+    pageLinks(shown, before ? beyond : here.has('after'), before ? true : beyond);
     if (shown.some(j => j.state === 'queued' || j.state === 'running'))
       listTimer = setTimeout(refreshList, 2000);
   }
 
+  /* The count and the page links under the table, as view_index draws them. */
+  function pageLinks(shown, newer, older) {
+    const p = document.getElementById('job-count');
+    if (!p) return;
+    const link = (id, key, at, text) => {
+      const q = new URLSearchParams(location.search);
+      q.delete('after');
+      q.delete('before');
+      q.set(key, at);
+      return [' ', el('a', { id, href: '/?' + q }, text)];
+    };
+    p.replaceChildren(el('span', { id: 'job-count-n' },
+                         shown.length + (shown.length === 1 ? ' job' : ' jobs') + ' shown'),
+                      ', newest first');
+    if (shown.length && newer) p.append(...link('prev-page', 'before', shown[0].id, '← previous (newer)'));
+    if (shown.length && older)
+      p.append(...link('next-page', 'after', shown[shown.length - 1].id, 'next (older) →'));
+    p.append('. JSON: ', el('a', { href: '/v1/jobs?order=newest' }, '/v1/jobs?order=newest'));
+  }
+
   function indexView() {
     const f = document.getElementById('filters');
+    /* A new filter starts at the newest page. */
     const apply = ev => {
       if (ev) ev.preventDefault();
       const q = new URLSearchParams();
