@@ -27,7 +27,8 @@ typedef struct {
     /* A state an earlier run of the SAME job saved (the caller has already checked the
      * engine version, the parameters and the checksum of its file), or NULL. When the
      * computation cannot use it (wrong format number, inconsistent sizes, another grid…)
-     * it calls resume_refused(ctx, why) and starts from zero; never a wrong result. */
+     * it calls resume_refused(ctx, why) and starts from zero; never a wrong result. The
+     * bytes are read during the whole run: keep them until the computation returns. */
     const void *resume;
     size_t resume_len;
     void (*resume_refused)(void *ctx, const char *why);
