@@ -259,6 +259,12 @@ endforeach()
 if(TEST test_dsmc_longrun)
   set_tests_properties(test_dsmc_longrun PROPERTIES PROCESSORS 2)
 endif()
+# test_checkpoint_api restarts daemons some twenty times around seconds-long jobs: about 2
+# minutes alone under ASan, but past 600 s on a machine loaded 15-fold; its checks have no
+# timing, only this budget is widened.
+if(TEST test_checkpoint_api)
+  set_tests_properties(test_checkpoint_api PROPERTIES TIMEOUT 1500)
+endif()
 foreach(name IN LISTS RG_LABELLED_TESTS)
   if(NOT name IN_LIST RG_ALL_TESTS)
     message(FATAL_ERROR "RG_TEST_LABELS (CMakeLists.txt) has a row for ${name}, but there is no "

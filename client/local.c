@@ -104,7 +104,7 @@ typedef struct {
     double written, t1, f1; /* t1 > 0: the first report with work done (for the daemon's ETA) */
     int ck_on;              /* executor_checkpoint given */
     int stop_saved;         /* the save at SIGTERM was made */
-    rg_ckpt_session ck;
+    rg_ckpt_job ck;
 } progress_state;
 
 /* SIGTERM with a checkpoint to write: save, then stop (the run then fails as cancelled). */

@@ -325,7 +325,7 @@ static double monotonic_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-rg_status rg_ckpt_begin(rg_ckpt_session *c, const char *path, const rg_params *p, double every,
+rg_status rg_ckpt_begin(rg_ckpt_job *c, const char *path, const rg_params *p, double every,
                         rg_error *err)
 {
     memset(c, 0, sizeof *c);
@@ -343,12 +343,12 @@ rg_status rg_ckpt_begin(rg_ckpt_session *c, const char *path, const rg_params *p
     return s;
 }
 
-int rg_ckpt_due(const rg_ckpt_session *c)
+int rg_ckpt_due(const rg_ckpt_job *c)
 {
     return c->every > 0.0 && monotonic_now() - c->last >= c->every;
 }
 
-rg_status rg_ckpt_save(rg_ckpt_session *c, const void *state, size_t len, rg_error *err)
+rg_status rg_ckpt_save(rg_ckpt_job *c, const void *state, size_t len, rg_error *err)
 {
     c->last = monotonic_now();
     rg_ckpt_piece piece = {state, len};
@@ -359,7 +359,7 @@ rg_status rg_ckpt_save(rg_ckpt_session *c, const void *state, size_t len, rg_err
     return s;
 }
 
-void rg_ckpt_end(rg_ckpt_session *c, int remove)
+void rg_ckpt_end(rg_ckpt_job *c, int remove)
 {
     if (remove && c->path[0])
         rg_checkpoint_remove(c->path, NULL);

@@ -83,19 +83,19 @@ typedef struct {
     void *resume;      /* the payload read at begin, or NULL (owned) */
     size_t resume_len;
     size_t saved_len;  /* the bytes of the last save (0: none yet) */
-} rg_ckpt_session;
+} rg_ckpt_job;
 
 /* Sets c up for job p's checkpoint at path. RG_OK with c->resume the payload to resume from, or
  * NULL when there is no file; RG_EINVAL when a file was refused (err: the log line, naming the
  * reason), the file then removed and the job starts from zero; RG_EINTERNAL / RG_ENOMEM when it
  * could not be read (err says why; the job starts from zero). In every case c is usable. */
-rg_status rg_ckpt_begin(rg_ckpt_session *c, const char *path, const rg_params *p, double every,
+rg_status rg_ckpt_begin(rg_ckpt_job *c, const char *path, const rg_params *p, double every,
                         rg_error *err);
 /* Whether the interval has passed since the start or the last save (never with every 0). */
-int rg_ckpt_due(const rg_ckpt_session *c);
+int rg_ckpt_due(const rg_ckpt_job *c);
 /* Writes state as the job's checkpoint (rg_checkpoint_write) and restarts the interval. */
-rg_status rg_ckpt_save(rg_ckpt_session *c, const void *state, size_t len, rg_error *err);
+rg_status rg_ckpt_save(rg_ckpt_job *c, const void *state, size_t len, rg_error *err);
 /* Frees c; removes the file when remove is set (the job ended, or its state was refused). */
-void rg_ckpt_end(rg_ckpt_session *c, int remove);
+void rg_ckpt_end(rg_ckpt_job *c, int remove);
 
 #endif

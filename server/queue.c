@@ -36,7 +36,7 @@ typedef struct {
     int cancelled; /* a user asked to cancel (as opposed to a shutdown) */
     int ck_on;      /* the job checkpoints (a simulation kind, and checkpoints enabled) */
     int stop_saved; /* the save asked by the daemon's stop was made (or skipped) */
-    rg_ckpt_session ck;
+    rg_ckpt_job ck;
 } run_ctx;
 
 /* The ETA (rg_eta_seconds) from the first report with work done. */

@@ -79,7 +79,7 @@ static rg_status precision_lookup(sqlite3 *db, const rg_params *p, int64_t *id)
         sqlite3_bind_text(s, 1, pk, -1, SQLITE_STATIC);
         sqlite3_bind_text(s, 2, rg_engine_version(p->kind), -1, SQLITE_STATIC);
         sqlite3_bind_int(s, 3, PRECISION_CANDIDATES);
-        int step;
+        int step = SQLITE_DONE;
         while (rc == RG_ENOTFOUND && (step = sqlite3_step(s)) == SQLITE_ROW) {
             json_t *doc = json_loads(store_col_text(s, 1), 0, NULL);
             if (doc && rg_precision_met(p, doc))

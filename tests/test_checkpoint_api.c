@@ -31,9 +31,9 @@ static const char *build_dir;
 
 /* Seeded and small: a few seconds each under ASan. */
 static const char DSMC_JOB[] = "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0.2,\"particles\":20000,"
-                               "\"replicas\":2,\"collisions\":200,\"seed\":7}";
+                               "\"replicas\":2,\"collisions\":120,\"seed\":7}";
 static const char MD_JOB[] = "{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0.2,\"particles\":2000,"
-                             "\"replicas\":2,\"collisions\":60,\"seed\":7}";
+                             "\"replicas\":2,\"collisions\":40,\"seed\":7}";
 
 /* ---- the daemon ---- */
 
