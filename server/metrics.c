@@ -77,8 +77,8 @@ rg_status rg_metrics_text(rg_server *srv, sqlite3 *db, char **out)
                   json_number_value(json_object_get(u, "expected_bytes")));
         json_decref(users);
     }
-    M("# HELP roughgas_store_write_failing 1 while a worker cannot write a job's outcome (a full "
-      "disk, an I/O error): it keeps the outcome and retries.\n"
+    M("# HELP roughgas_store_write_failing Workers that cannot write a job's outcome (a full "
+      "disk, an I/O error): each keeps its outcome and retries.\n"
       "# TYPE roughgas_store_write_failing gauge\nroughgas_store_write_failing %d\n"
       "# HELP roughgas_store_write_failures_total Outcome writes the store refused (each retried).\n"
       "# TYPE roughgas_store_write_failures_total counter\nroughgas_store_write_failures_total %lld\n",

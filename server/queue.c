@@ -70,9 +70,9 @@ static int on_progress(void *ctx, double fraction)
 /* Retries an outcome write with backoff (0.2 s doubling to STORE_BACKOFF_MAX) for up to
  * patience seconds (INFINITY: until it succeeds), and while the daemon is not stopping: the
  * outcome stays in memory, the row `running` with the worker holding it, so cancel and the
- * cache see a job that is still being finished. srv->store_failing shows it in /healthz and
- * /metrics. At shutdown the row stays `running` and start-up recovery puts it back in the queue:
- * a job ends requeued or finished, never stuck. */
+ * cache see a job that is still being finished. srv->store_failing counts the workers doing
+ * so, for /healthz and /metrics. At shutdown the row stays `running` and start-up recovery
+ * puts it back in the queue: a job ends requeued or finished, never stuck. */
 static int with_retry(rg_server *srv, int rc_first, double patience, int (*again)(void *),
                       void *arg)
 {
@@ -80,17 +80,19 @@ static int with_retry(rg_server *srv, int rc_first, double patience, int (*again
     double t0 = rg_now(), pause = 0.2;
     for (int i = 0; rc == RG_ESTORE; i++) {
         atomic_fetch_add(&srv->store_failures, 1);
-        atomic_store(&srv->store_failing, 1);
-        if (i == 0)
+        if (i == 0) {
+            atomic_fetch_add(&srv->store_failing, 1);
             rg_log("the store refuses a job's outcome: the worker keeps it and retries");
+        }
         if ((atomic_load(&srv->stopping) && i >= 3) || rg_now() - t0 > patience)
-            return rc;
+            break;
         struct timespec ts = {(time_t)pause, (long)((pause - floor(pause)) * 1e9)};
         nanosleep(&ts, NULL);
         pause = fmin(2.0 * pause, STORE_BACKOFF_MAX);
         rc = again(arg);
     }
-    atomic_store(&srv->store_failing, 0);
+    if (rc_first == RG_ESTORE) /* (counted at its first failure) */
+        atomic_fetch_sub(&srv->store_failing, 1);
     return rc;
 }
 

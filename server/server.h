@@ -99,7 +99,7 @@ typedef struct rg_server {
     atomic_llong jobs_succeeded;
     atomic_llong jobs_claimed;
     atomic_llong jobs_requeued;
-    atomic_int store_failing;      /* a worker cannot write its outcome (full disk, I/O) */
+    atomic_int store_failing;      /* workers that cannot write an outcome (full disk, I/O) */
     atomic_llong store_failures;   /* failed outcome writes, retried */
     _Atomic double dsmc_collisions; /* binary collisions simulated by this process */
     _Atomic double dsmc_seconds;    /* wall seconds those took */
