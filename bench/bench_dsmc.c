@@ -24,7 +24,8 @@ static double loop_rate_at(int64_t n, double alpha, double Nmax, int simd, doubl
     rg_error err;
     if (rg_dsmc_system_alloc(&sys, n, &err) != RG_OK)
         return NAN;
-    sys.simd = simd && sys.simd;
+    if (!simd)
+        sys.simd = RG_DSMC_PORTABLE;
     rg_rng rng;
     rg_rng_seed(&rng, 7);
     rg_dsmc_system_init(&sys, alpha, 0.0, 0.4, 1.0, &rng, &err);

@@ -31,7 +31,7 @@ static rg_dsmc_config config(double alpha, double beta, int64_t n, int R, const 
     return c;
 }
 
-/* A system of n particles (κ = 0.4) drawn from seed, on the AVX-512 path when simd and the CPU
+/* A system of n particles (κ = 0.4) drawn from seed, on the fastest SIMD path when simd and the CPU
  * has it; 0 (and a failed check) when it could not be set up. */
 static int new_system(rg_dsmc_system *sys, int64_t n, uint64_t seed, double alpha, double beta,
                       double theta0, int simd)
@@ -39,7 +39,8 @@ static int new_system(rg_dsmc_system *sys, int64_t n, uint64_t seed, double alph
     rg_error err;
     if (!CHECK(rg_dsmc_system_alloc(sys, n, &err) == RG_OK, "alloc: %s", err.message))
         return 0;
-    sys->simd = simd && sys->simd;
+    if (!simd)
+        sys->simd = RG_DSMC_PORTABLE; /* (else the fastest path the CPU has) */
     rg_rng rng;
     rg_rng_seed(&rng, seed);
     if (!CHECK(rg_dsmc_system_init(sys, alpha, beta, 0.4, theta0, &rng, &err) == RG_OK,

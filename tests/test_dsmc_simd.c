@@ -1,17 +1,18 @@
-/* test_dsmc_simd.c — the DSMC engine's AVX-512 path (dsmc.h) against its scalar path, bit
- * for bit. Split from test_dsmc.c so that a CPU without AVX-512, where there is only one path and
- * nothing to compare, shows this test as Skipped (exit 77) rather than as a pass. */
+/* test_dsmc_simd.c — the DSMC engine's AVX-512 and AVX2 paths (dsmc.h) against its scalar
+ * path, bit for bit. Split from test_dsmc.c so that a CPU with neither, where there is only one
+ * path and nothing to compare, shows this test as Skipped (exit 77) rather than as a pass; a
+ * path the CPU lacks is named as not compared. */
 #include <stdio.h>
 #include <string.h>
 
 #include "dsmc.h"
 #include "testlib.h"
 
-/* The AVX-512 path is a faster evaluation of the same sequence of candidates: it must give the
+/* A SIMD path is a faster evaluation of the same sequence of candidates: it must give the
  * scalar path's bits (particles, bounds, counters, τ) after collide calls that end anywhere in a
  * batch, maintenance passes and power-of-two rescaling, for systems small enough that batches
  * are full of shared particles (n = 2, 3, 17) and for larger ones. */
-static void test_simd_matches_scalar(void)
+static void test_simd_matches_scalar(rg_dsmc_path path)
 {
     /* (300000: large enough for the prefetching of the batches drawn ahead; one N only) */
     const int64_t sizes[] = {2, 3, 17, 400, 20000, 3000, 300000};
@@ -24,7 +25,7 @@ static void test_simd_matches_scalar(void)
         int ok = 1;
         for (int k = 0; k < 2; k++) {
             ok &= rg_dsmc_system_alloc(&s[k], sizes[q], &err) == RG_OK;
-            s[k].simd = k;
+            s[k].simd = k ? (int)path : RG_DSMC_PORTABLE;
             s[k].rescale_below = 1e-2; /* rescale often */
             rg_rng rng;
             rg_rng_seed(&rng, 100 + (uint64_t)q);
@@ -57,9 +58,9 @@ static void test_simd_matches_scalar(void)
                    memcmp(s[0].in_fast, s[1].in_fast, n) == 0;
             cycle++;
         }
-        CHECK(same && !s[0].broken, "n=%lld alpha=%g beta=%g: SIMD and scalar paths identical "
+        CHECK(same && !s[0].broken, "n=%lld alpha=%g beta=%g: %s and scalar paths identical "
               "(%d calls, %llu collisions, %d rescales)", (long long)sizes[q], params[q][0],
-              params[q][1], cycle, (unsigned long long)s[0].collisions, s[0].scale_exp);
+              params[q][1], path == RG_DSMC_AVX2 ? "AVX2" : "AVX-512", cycle, (unsigned long long)s[0].collisions, s[0].scale_exp);
         rg_dsmc_system_free(&s[0]);
         rg_dsmc_system_free(&s[1]);
     }
@@ -67,9 +68,17 @@ static void test_simd_matches_scalar(void)
 
 int main(void)
 {
-    if (!rg_dsmc_simd_available())
-        return rg_test_skip("this CPU has no AVX-512 (the DSMC AVX-512 path needs avx512f, dq, vl, "
-                            "bw, bmi, bmi2): only the scalar path exists here, nothing to compare");
-    test_simd_matches_scalar();
+    int avx512 = rg_dsmc_path_available(RG_DSMC_AVX512), avx2 = rg_dsmc_path_available(RG_DSMC_AVX2);
+    if (!avx512 && !avx2)
+        return rg_test_skip("this CPU has neither AVX-512 (avx512f, dq, vl, bw, bmi, bmi2) nor AVX2 "
+                            "(avx2, bmi, bmi2): only the scalar path exists here, nothing to compare");
+    if (avx512)
+        test_simd_matches_scalar(RG_DSMC_AVX512);
+    else
+        printf("# no AVX-512 on this CPU: that path not compared\n");
+    if (avx2)
+        test_simd_matches_scalar(RG_DSMC_AVX2);
+    else
+        printf("# no AVX2 on this CPU: that path not compared\n");
     return rg_test_done();
 }

@@ -13,3 +13,13 @@ int rg_cpu_has_avx512(void)
     return 0;
 #endif
 }
+
+int rg_cpu_has_avx2(void)
+{
+#if defined(__x86_64__) && defined(__GNUC__)
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi") &&
+           __builtin_cpu_supports("bmi2");
+#else
+    return 0;
+#endif
+}

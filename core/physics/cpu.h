@@ -6,4 +6,8 @@
  * x86-64 with GCC or Clang; 0 elsewhere. Cheap: it reads what libgcc filled in at start-up. */
 int rg_cpu_has_avx512(void);
 
+/* 1 when this CPU has what the AVX2 paths use (AVX2 and BMI1/2; no FMA: the paths keep the
+ * scalar code's separate roundings), on x86-64 with GCC or Clang; 0 elsewhere. */
+int rg_cpu_has_avx2(void);
+
 #endif

@@ -88,7 +88,7 @@ typedef struct {
     double ex[RG_DSMC_EBUF + 2 * RG_RNG_LANES], ey[RG_DSMC_EBUF + 2 * RG_RNG_LANES],
         ez[RG_DSMC_EBUF + 2 * RG_RNG_LANES];
     int ebuf_len, ebuf_pos;
-    int simd;                 /* 1: the AVX-512 path (set by alloc when the CPU has it) */
+    int simd;                 /* the path (rg_dsmc_path): alloc sets the fastest the CPU runs */
     double smax;              /* ≥ max s_k (exact at maintenance, raised by collisions) */
     uint32_t *fast;           /* level 1: the particles whose bound exceeded t0 since the last
                                * maintenance pass, in the order they did (no repeats) */
@@ -114,8 +114,14 @@ typedef struct {
                                * rg_dsmc_collide stop early */
 } rg_dsmc_system;
 
+/* The implementations of the passes, all giving the same bits: sys->simd is one of these. */
+typedef enum { RG_DSMC_PORTABLE = 0, RG_DSMC_AVX512 = 1, RG_DSMC_AVX2 = 2 } rg_dsmc_path;
+
 /* 1 when this CPU can run the AVX-512 path. */
 int rg_dsmc_simd_available(void);
+
+/* 1 when this CPU (and this build) can run the given path (the portable one always). */
+int rg_dsmc_path_available(rg_dsmc_path path);
 
 /* Allocates the particles of 2 ≤ n < 2^32 (the only allocation; reuse the system for many
  * replicas). */

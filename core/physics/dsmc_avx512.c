@@ -73,8 +73,8 @@ RG_AVX512 static void draw_batch_avx512(rg_dsmc_system *sys, rg_dsmc_batch *b)
         /* Large systems: prefetch the particles of the candidates whose level-0 test passes
          * with today's bounds (most still will when the batch is used). Below a few MB the
          * particles are near enough that this costs more than it saves. */
-        if (sys->n < RG_DSMC_PREFETCH_FROM)
-            continue;
+        if (sys->n < RG_DSMC_PREFETCH_FROM || sys->n >= RG_DSMC_TWO_STAGE_FROM)
+            continue; /* (from RG_DSMC_TWO_STAGE_FROM on: current_batch) */
         __m512d si = _mm512_cvtps_pd(_mm256_i32gather_ps(sys->s, i32, 4));
         __m512d y0 = _mm512_sub_pd(_mm512_mul_pd(uu, _mm512_set1_pd(sys->wtot)), _mm512_set1_pd(sys->w1));
         __mmask8 guess = _mm512_cmp_pd_mask(y0, _mm512_mul_pd(_mm512_set1_pd((double)n), si), _CMP_LT_OQ);

@@ -28,6 +28,12 @@ _Static_assert(RG_DSMC_EBUF >= 32, "a direction refill covers a collision pass o
  * bench_dsmc: a 25 % gain at 10^6 particles, a small loss at 10^5). */
 #define RG_DSMC_PREFETCH_FROM ((int64_t)1 << 18)
 
+/* From this size on (the speed bounds alone 16 MB, beyond what the caches keep) the prefetch
+ * is in two stages, bounds first and particles RG_DSMC_AHEAD / 2 batches later (dsmc_portable.c,
+ * current_batch), instead of the particles at the draw from bounds that may not be in cache
+ * (bench_scale, interleaved A/B: +8 % at 10^7; at 10^6 the one stage at the draw is 14 % faster). */
+#define RG_DSMC_TWO_STAGE_FROM ((int64_t)1 << 22)
+
 /* T₀ in units of √T_t, set at every maintenance pass. For a Maxwellian, W/n = T₀ + C₁/n (s_max −
  * T₀) is near its minimum here (≈ 10 % of the particles are above T₀); it only has to be
  * reasonable, the scheme is exact for any T₀. */
@@ -39,8 +45,11 @@ static inline double dmax(double a, double b)
     return a > b ? a : b;
 }
 
+/* (x86-64: the AVX-512 and AVX2 paths, each where the CPU has it) */
 #if defined(__x86_64__) && defined(__GNUC__)
 #define RG_HAVE_AVX512_PATH 1
+/* No FMA among the AVX2 path's extensions: it keeps the scalar code's separate roundings. */
+#define RG_AVX2 __attribute__((target("avx2,bmi,bmi2")))
 #endif
 
 /* The sums of a maintenance pass (Σv_x, Σv_y, Σv_z, Σ|v|², Σ|ω|²), each accumulated in 8 lanes
@@ -156,6 +165,7 @@ typedef struct {
 extern const dsmc_ops dsmc_portable;
 #ifdef RG_HAVE_AVX512_PATH
 extern const dsmc_ops dsmc_avx512;
+extern const dsmc_ops dsmc_avx2;
 #endif
 
 /* The one place a system's path is chosen: sys->simd is set by rg_dsmc_system_alloc from the
@@ -163,8 +173,10 @@ extern const dsmc_ops dsmc_avx512;
 static inline const dsmc_ops *dsmc_ops_of(const rg_dsmc_system *sys)
 {
 #ifdef RG_HAVE_AVX512_PATH
-    if (sys->simd)
+    if (sys->simd == RG_DSMC_AVX512)
         return &dsmc_avx512;
+    if (sys->simd == RG_DSMC_AVX2)
+        return &dsmc_avx2;
 #endif
     (void)sys;
     return &dsmc_portable;
@@ -174,9 +186,17 @@ static inline const dsmc_ops *dsmc_ops_of(const rg_dsmc_system *sys)
 void dsmc_candidates_from_bits(rg_dsmc_system *sys, rg_dsmc_batch *b, int g, const uint64_t *a,
                                const uint64_t *u, const uint64_t *r);
 void dsmc_ensure_dirs(rg_dsmc_system *sys, int need);
+void dsmc_prefetch_batch(const rg_dsmc_system *sys, const rg_dsmc_batch *b);
 int dsmc_change_majorant(rg_dsmc_system *sys, double m, uint64_t *epoch);
 void dsmc_set_majorant(rg_dsmc_system *sys);
 void dsmc_advance_tau(rg_dsmc_system *sys, double T_t);
+#ifdef RG_HAVE_AVX512_PATH
+/* The AVX2 path's passes that are dsmc_portable.c's code compiled for AVX2. */
+int dsmc_collision_pass_avx2(rg_dsmc_system *sys, const rg_collision_coeffs *co,
+                             const rg_dsmc_batch *b, int pos, uint64_t room, int *pos_out,
+                             uint64_t *epoch);
+uint32_t dsmc_fast_list_avx2(rg_dsmc_system *sys);
+#endif
 void dsmc_measure_scaled(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
                          rg_histogram *hw);
 

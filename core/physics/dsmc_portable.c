@@ -31,12 +31,61 @@ void dsmc_candidates_from_bits(rg_dsmc_system *sys, rg_dsmc_batch *b, int g, con
     }
 }
 
+/* The particle a candidate's first test would settle on with today's weights: its slot's
+ * particle for level 1 (when the slot is used), else its level-0 draw. *lv1 tells which. */
+static inline uint32_t guess_i(const rg_dsmc_system *sys, const rg_dsmc_batch *b, int l,
+                               int *lv1, uint32_t *slot)
+{
+    double y = b->u[l] * sys->wtot;
+    *lv1 = y < sys->w1;
+    *slot = *lv1 ? (uint32_t)(y * sys->inv_d1) : UINT32_MAX;
+    return b->i[l];
+}
+
+/* Large systems prefetch a batch in two stages, so that no load made for a prefetch waits on
+ * memory, and only what the tests will likely read (at 10^7 particles the loop is bound by how
+ * many lines are in flight, not by how early they are asked for). Stage 1, when the batch is
+ * drawn: the bounds of its level-0 particles, and the list slots of its level-1 draws. */
+static void prefetch_bounds(const rg_dsmc_system *sys, const rg_dsmc_batch *b)
+{
+    for (int l = 0; l < RG_DSMC_BATCH; l++) {
+        int lv1;
+        uint32_t slot, i = guess_i(sys, b, l, &lv1, &slot);
+        __builtin_prefetch(lv1 ? (const void *)(sys->fast + (slot < sys->nfast ? slot : 0))
+                               : (const void *)(sys->s + i));
+    }
+}
+
+/* Stage 2, RG_DSMC_AHEAD / 2 batches later (what stage 1 asked for has arrived): the particles
+ * and the partner's bound of the level-0 candidates whose first test passes with today's bounds (most still will when
+ * the batch is used; branch-free, the guess is a coin flip for the predictor: one not expected
+ * to pass prefetches particle 0, as good as nothing), and those of the list's slots. */
+static void prefetch_particles(const rg_dsmc_system *sys, const rg_dsmc_batch *b)
+{
+    for (int l = 0; l < RG_DSMC_BATCH; l++) {
+        int lv1;
+        uint32_t slot, i = guess_i(sys, b, l, &lv1, &slot);
+        size_t keep;
+        if (slot < sys->nfast) {
+            i = sys->fast[slot];
+            keep = 1;
+            __builtin_prefetch(sys->s + i);
+        } else {
+            keep = !lv1 && b->u[l] * sys->wtot - sys->w1 < (double)sys->n * (double)sys->s[i];
+        }
+        uint32_t j = b->j[l] + (b->j[l] >= i);
+        __builtin_prefetch(sys->s + keep * j); /* the partner's bound, read by the pair test */
+        prefetch_row(sys->p + keep * RG_DSMC_STRIDE * i);
+        prefetch_row(sys->p + keep * RG_DSMC_STRIDE * j);
+    }
+}
+
 /* Starts loading what the batch will need: the speed bounds of all its particles, and the
  * particles of the candidates whose first test passes with today's bounds (most still will). */
-static void prefetch_batch(const rg_dsmc_system *sys, const rg_dsmc_batch *b)
+void dsmc_prefetch_batch(const rg_dsmc_system *sys, const rg_dsmc_batch *b)
 {
-    if (sys->n < RG_DSMC_PREFETCH_FROM)
-        return;
+    if (sys->n < RG_DSMC_PREFETCH_FROM || sys->n >= RG_DSMC_TWO_STAGE_FROM)
+        return; /* (from RG_DSMC_TWO_STAGE_FROM on: current_batch) */
     for (int l = 0; l < RG_DSMC_BATCH; l++) {
         uint32_t i = b->i[l], j = b->j[l] + (b->j[l] >= i);
         __builtin_prefetch(sys->s + j);
@@ -59,7 +108,7 @@ static void draw_batch_portable(rg_dsmc_system *sys, rg_dsmc_batch *b)
         rg_rng_lanes_next(&sys->cand, r);
         dsmc_candidates_from_bits(sys, b, g, a, u, r);
     }
-    prefetch_batch(sys, b);
+    dsmc_prefetch_batch(sys, b);
 }
 
 /* The unit vectors, uniform on the sphere (Marsaglia 1972), are one sequence consumed in order:
@@ -127,9 +176,14 @@ static inline double collide_pair(rg_dsmc_system *sys, const rg_collision_coeffs
 static inline rg_dsmc_batch *current_batch(rg_dsmc_system *sys)
 {
     if (sys->ring_pos == RG_DSMC_BATCH) {
-        dsmc_ops_of(sys)->draw_batch(sys, &sys->ring[sys->ring_cur]);
+        rg_dsmc_batch *drawn = &sys->ring[sys->ring_cur];
+        dsmc_ops_of(sys)->draw_batch(sys, drawn);
         sys->ring_cur = (sys->ring_cur + 1) % RG_DSMC_AHEAD;
         sys->ring_pos = 0;
+        if (sys->n >= RG_DSMC_TWO_STAGE_FROM) {
+            prefetch_bounds(sys, drawn);
+            prefetch_particles(sys, &sys->ring[(sys->ring_cur + RG_DSMC_AHEAD / 2) % RG_DSMC_AHEAD]);
+        }
     }
     return &sys->ring[sys->ring_cur];
 }
@@ -221,8 +275,9 @@ static inline int sig_has(const uint64_t sig[RG_SIG_WORDS], uint32_t x)
 /* One pass over candidates pos..end−1 of b (pass_end), the same decisions as collision_pass_avx512: both
  * tests for all of them without branches, then the accepted ones in order until one (or a
  * candidate before it) touches a particle that an earlier collision of the pass changed. */
-static int collision_pass_portable(rg_dsmc_system *sys, const rg_collision_coeffs *co, const rg_dsmc_batch *b,
-                       int pos, uint64_t room, int *pos_out, uint64_t *epoch)
+static inline __attribute__((always_inline)) int
+collision_pass_body(rg_dsmc_system *sys, const rg_collision_coeffs *co, const rg_dsmc_batch *b,
+                    int pos, uint64_t room, int *pos_out, uint64_t *epoch)
 {
     const double *p = sys->p;
     const int end = pass_end(sys, pos);
@@ -295,6 +350,23 @@ static int collision_pass_portable(rg_dsmc_system *sys, const rg_collision_coeff
     return nc;
 }
 
+static int collision_pass_portable(rg_dsmc_system *sys, const rg_collision_coeffs *co,
+                                   const rg_dsmc_batch *b, int pos, uint64_t room, int *pos_out,
+                                   uint64_t *epoch)
+{
+    return collision_pass_body(sys, co, b, pos, room, pos_out, epoch);
+}
+
+#ifdef RG_HAVE_AVX512_PATH
+/* The AVX2 path's pass (dsmc_avx2.c): this code, compiled for AVX2. */
+RG_AVX2 int dsmc_collision_pass_avx2(rg_dsmc_system *sys, const rg_collision_coeffs *co,
+                                     const rg_dsmc_batch *b, int pos, uint64_t room, int *pos_out,
+                                     uint64_t *epoch)
+{
+    return collision_pass_body(sys, co, b, pos, room, pos_out, epoch);
+}
+#endif
+
 void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count)
 {
     dsmc_pass_fn pass = dsmc_ops_of(sys)->collision_pass;
@@ -341,7 +413,7 @@ static double maintenance_sums_portable(rg_dsmc_system *sys, double sums[SUM_N][
 
 /* The fast list of the current bounds: the particles with s_k > T₀ in index order, and their
  * flags. Returns how many. */
-static uint32_t fast_list_portable(rg_dsmc_system *sys)
+static inline __attribute__((always_inline)) uint32_t fast_list_body(rg_dsmc_system *sys)
 {
     uint32_t c = 0;
     const float t0 = sys->t0;
@@ -353,5 +425,17 @@ static uint32_t fast_list_portable(rg_dsmc_system *sys)
     }
     return c;
 }
+
+static uint32_t fast_list_portable(rg_dsmc_system *sys)
+{
+    return fast_list_body(sys);
+}
+
+#ifdef RG_HAVE_AVX512_PATH
+RG_AVX2 uint32_t dsmc_fast_list_avx2(rg_dsmc_system *sys)
+{
+    return fast_list_body(sys);
+}
+#endif
 
 const dsmc_ops dsmc_portable = DSMC_OPS(portable);

@@ -20,11 +20,18 @@ _Static_assert(RG_DSMC_STRIDE * sizeof(double) + sizeof(float) + sizeof(uint32_t
 
 int rg_dsmc_simd_available(void)
 {
+    return rg_dsmc_path_available(RG_DSMC_AVX512);
+}
+
+int rg_dsmc_path_available(rg_dsmc_path path)
+{
 #ifdef RG_HAVE_AVX512_PATH
-    return rg_cpu_has_avx512();
-#else
-    return 0;
+    if (path == RG_DSMC_AVX512)
+        return rg_cpu_has_avx512();
+    if (path == RG_DSMC_AVX2)
+        return rg_cpu_has_avx2();
 #endif
+    return path == RG_DSMC_PORTABLE;
 }
 
 rg_status rg_dsmc_system_alloc(rg_dsmc_system *sys, int64_t n, rg_error *err)
@@ -57,7 +64,9 @@ rg_status rg_dsmc_system_alloc(rg_dsmc_system *sys, int64_t n, rg_error *err)
     sys->fast = (uint32_t *)((char *)sys->mem + pbytes + sbytes);
     sys->in_fast = (uint8_t *)sys->mem + pbytes + sbytes + fbytes;
     memset(sys->in_fast, 0, (size_t)n + 3);
-    sys->simd = rg_dsmc_simd_available();
+    sys->simd = rg_dsmc_path_available(RG_DSMC_AVX512) ? RG_DSMC_AVX512
+                : rg_dsmc_path_available(RG_DSMC_AVX2)  ? RG_DSMC_AVX2
+                                                        : RG_DSMC_PORTABLE;
     return RG_OK;
 }
 
