@@ -1,8 +1,8 @@
 /* dsmc_avx2.c — the AVX2 implementation of the passes of dsmc_portable.c, for the x86-64 CPUs
  * without AVX-512: the same arithmetic in the same order, 4 doubles or 8 floats at a time, so
  * that all three paths give the same bits (tests/test_dsmc_simd.c compares them). Drawing the
- * candidates and the unit vectors and the maintenance sums are vector code here; the collision
- * pass and the fast list are dsmc_portable.c's code compiled for AVX2. No FMA: every product
+ * candidates and the unit vectors are vector code here; the collision pass, the maintenance
+ * sums and the fast list are dsmc_portable.c's code compiled for AVX2. No FMA: every product
  * is rounded before it is added, as in the scalar code. Used only where rg_cpu_has_avx2(). */
 #include "dsmc_internal.h"
 
@@ -143,76 +143,11 @@ RG_AVX2 static void fill_dirs_avx2(rg_dsmc_system *sys)
     sys->ebuf_len = k;
 }
 
-/* a·b + c·d + e·f in the scalar code's order ((a·b + c·d) + e·f). */
-RG_AVX2 static inline __m256d dot3(__m256d a, __m256d b, __m256d c, __m256d d, __m256d e,
-                                   __m256d f)
-{
-    return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a, b), _mm256_mul_pd(c, d)),
-                         _mm256_mul_pd(e, f));
-}
-
-/* speed_bound of 4 lanes: rounded to the nearest float and raised by one ulp where that is
- * below, as speed_bound does, then the float root raised by one ulp. */
-RG_AVX2 static inline __m128 speed_bound4(__m256d v2)
-{
-    const __m256d x = _mm256_mul_pd(v2, _mm256_set1_pd(1.0 + 0x1p-40));
-    __m128 f = _mm256_cvtpd_ps(x);
-    __m128i below = low32(_mm256_castpd_si256(_mm256_cmp_pd(_mm256_cvtps_pd(f), x, _CMP_LT_OQ)));
-    f = _mm_castsi128_ps(_mm_sub_epi32(_mm_castps_si128(f), below)); /* (true is −1) */
-    f = _mm_sqrt_ps(f);
-    return _mm_castsi128_ps(_mm_add_epi32(_mm_castps_si128(f), _mm_set1_epi32(1)));
-}
-
-/* maintenance_sums_portable, 4 particles at a time (lanes l, l + 1, …: half of the 8). */
-RG_AVX2 static double maintenance_sums_avx2(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LANES])
-{
-    const double *p = sys->p;
-    __m256d acc[SUM_N][2], smax = _mm256_setzero_pd();
-    for (int q = 0; q < SUM_N; q++)
-        acc[q][0] = acc[q][1] = _mm256_setzero_pd();
-    const __m256i off = _mm256_setr_epi64x(0, 6, 12, 18);
-    int64_t i = 0;
-    for (; i + RG_RNG_LANES <= sys->n; i += RG_RNG_LANES) {
-        for (int h = 0; h < 2; h++) {
-            const double *a = p + RG_DSMC_STRIDE * (i + 4 * h);
-            __m256d v0 = _mm256_i64gather_pd(a, off, 8), v1 = _mm256_i64gather_pd(a + 1, off, 8),
-                    v2 = _mm256_i64gather_pd(a + 2, off, 8), w0 = _mm256_i64gather_pd(a + 3, off, 8),
-                    w1 = _mm256_i64gather_pd(a + 4, off, 8), w2 = _mm256_i64gather_pd(a + 5, off, 8);
-            __m256d x = dot3(v0, v0, v1, v1, v2, v2);
-            acc[SUM_VX][h] = _mm256_add_pd(acc[SUM_VX][h], v0);
-            acc[SUM_VY][h] = _mm256_add_pd(acc[SUM_VY][h], v1);
-            acc[SUM_VZ][h] = _mm256_add_pd(acc[SUM_VZ][h], v2);
-            acc[SUM_V2][h] = _mm256_add_pd(acc[SUM_V2][h], x);
-            acc[SUM_W2][h] = _mm256_add_pd(acc[SUM_W2][h], dot3(w0, w0, w1, w1, w2, w2));
-            __m128 bnd = speed_bound4(x);
-            _mm_storeu_ps(sys->s + i + 4 * h, bnd);
-            smax = _mm256_max_pd(smax, _mm256_cvtps_pd(bnd));
-        }
-    }
-    for (int q = 0; q < SUM_N; q++)
-        _mm256_storeu_pd(sums[q], acc[q][0]), _mm256_storeu_pd(sums[q] + 4, acc[q][1]);
-    double mx[4];
-    _mm256_storeu_pd(mx, smax);
-    double m = dmax(dmax(mx[0], mx[1]), dmax(mx[2], mx[3]));
-    for (; i < sys->n; i++) { /* the last n mod 8, as the portable loop adds them */
-        const double *a = p + RG_DSMC_STRIDE * i, *w = a + 3;
-        int l = (int)(i & (RG_RNG_LANES - 1));
-        double x = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-        sums[SUM_VX][l] += a[0], sums[SUM_VY][l] += a[1], sums[SUM_VZ][l] += a[2];
-        sums[SUM_V2][l] += x;
-        sums[SUM_W2][l] += w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
-        float sb = speed_bound(x);
-        sys->s[i] = sb;
-        m = dmax(m, (double)sb);
-    }
-    return m;
-}
-
 const dsmc_ops dsmc_avx2 = {
     .draw_batch = draw_batch_avx2,
     .fill_dirs = fill_dirs_avx2,
     .collision_pass = dsmc_collision_pass_avx2,
-    .maintenance_sums = maintenance_sums_avx2,
+    .maintenance_sums = dsmc_maintenance_sums_avx2,
     .fast_list = dsmc_fast_list_avx2,
 };
 

@@ -196,6 +196,7 @@ int dsmc_collision_pass_avx2(rg_dsmc_system *sys, const rg_collision_coeffs *co,
                              const rg_dsmc_batch *b, int pos, uint64_t room, int *pos_out,
                              uint64_t *epoch);
 uint32_t dsmc_fast_list_avx2(rg_dsmc_system *sys);
+double dsmc_maintenance_sums_avx2(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LANES]);
 #endif
 void dsmc_measure_scaled(const rg_dsmc_system *sys, rg_moments *m, rg_histogram *hc,
                          rg_histogram *hw);

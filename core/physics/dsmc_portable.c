@@ -392,7 +392,8 @@ void rg_dsmc_collide(rg_dsmc_system *sys, uint64_t count)
 }
 
 /* The sums of a maintenance pass in 8 lanes, with the speed bounds and their maximum. */
-static double maintenance_sums_portable(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LANES])
+static inline __attribute__((always_inline)) double
+maintenance_sums_body(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LANES])
 {
     const double *p = sys->p;
     double smax = 0.0;
@@ -410,6 +411,19 @@ static double maintenance_sums_portable(rg_dsmc_system *sys, double sums[SUM_N][
     }
     return smax;
 }
+
+static double maintenance_sums_portable(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LANES])
+{
+    return maintenance_sums_body(sys, sums);
+}
+
+#ifdef RG_HAVE_AVX512_PATH
+/* (with gathers of the rows, as the AVX-512 path does, it took twice as long on this AMD core) */
+RG_AVX2 double dsmc_maintenance_sums_avx2(rg_dsmc_system *sys, double sums[SUM_N][RG_RNG_LANES])
+{
+    return maintenance_sums_body(sys, sums);
+}
+#endif
 
 /* The fast list of the current bounds: the particles with s_k > T₀ in index order, and their
  * flags. Returns how many. */
