@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "reproduce.h"
 
 const rg_cli_flag rg_cli_global_flags[] = {
     {"server", RG_FLAG_TEXT, "URL", NULL,
@@ -82,6 +83,11 @@ static const rg_cli_flag figure_flags[] = {
     {"md", RG_FLAG_BARE, NULL, NULL, "with a daemon: MD points beside the DSMC ones (slow)"},
     END_FLAGS,
 };
+static const rg_cli_flag reproduce_flags[] = {
+    {"size", RG_FLAG_CHOICE, "quick|paper|full", "quick", "the size of every run (the table below)"},
+    {"out", RG_FLAG_TEXT, "DIR", "reproduction", "where report.html, report.md, claims.json go"},
+    END_FLAGS,
+};
 static const rg_cli_flag no_flags[] = {END_FLAGS};
 
 static int cmd_run(const rg_cli_args *a, const rg_client_globals *g)
@@ -146,6 +152,9 @@ const rg_cli_command rg_cli_commands[] = {
     {"figure", "1|2|3|4|all", 1, RG_CMD_REMOTE, rg_client_figure, NULL,
      "the paper's figures with gnuplot: GS theory, with a daemon the simulation points too",
      figure_flags, rg_client_figure_help},
+    {"reproduce", "", 0, RG_CMD_REMOTE, rg_client_reproduce, NULL,
+     "the paper's 19 statements, each with GS, DSMC and MD numbers and a verdict (report.html)",
+     reproduce_flags, rg_client_reproduce_help},
     {"version", "", 0, 0, cmd_version, NULL,
      "this build's engine versions as JSON (the Slurm executor checks its nodes with it)",
      no_flags, NULL},
