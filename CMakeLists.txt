@@ -178,6 +178,7 @@ set(RG_TEST_LABELS
   "test_web_pages        api fast"
   "test_moments_simd     physics fast"
   "test_params           api fast"
+  "test_reproduce        api cli slow"
   "test_slurm            api concurrency slow"
   "test_toy_engine       physics api fast"
 )

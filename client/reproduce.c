@@ -17,7 +17,7 @@
 /* The sizes, in one place: every run of every claim takes its size from its row (the report
  * prints the table, and each claim names the runs it uses). */
 const rp_size rp_sizes[] = {
-    {"quick", 400, 2, 300, 2, {0.005, 0.02}, 3, 10, 20, 10, 4,
+    {"quick", 400, 2, 256, 2, {0.005, 0.02}, 3, 10, 14, 10, 4,
      "well under a minute: tiny runs, for the test; most verdicts are not_resolved"},
     {"paper", 100000, 8, 8000, 8, {0.005, 0.02}, 3, 60, 3200, 200, 8,
      "about 30-60 min on two cores (DSMC about 10 min, MD about 15 min, the a02 question's "

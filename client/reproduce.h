@@ -154,6 +154,8 @@ int rp_long_enough(const rp_job *j);
 rp_verdict rp_bool(int ok);
 rp_verdict rp_positive(double x, double se);
 rp_verdict rp_within(double r, double lo, double hi);
+/* v, but not resolved when run j is too short for a stationary window (rp_long_enough). */
+rp_verdict rp_on(const rp_job *j, rp_verdict v);
 
 /* The statements (reproduce_claims.c): id 1..19. */
 typedef struct {

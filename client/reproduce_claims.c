@@ -197,7 +197,7 @@ void rp_check_3(rp_ctx *c, rp_claim_out *o)
             json_t *n = rp_push(o->md, rp_num(m[k], l, p, sp));
             double x = rp_val(n) - dv[q], se = hypot(rp_se(n), ds[q]);
             double tol = q == 0 ? 0.03 * fabs(dv[0]) : 0.03;
-            rp_verdict v = rp_judge(x, se, 0, tol);
+            rp_verdict v = rp_on(m[k], rp_on(d, rp_judge(x, se, 0, tol)));
             v.rel = isfinite(dv[q]) && dv[q] != 0 ? x / fabs(dv[q]) : NAN;
             if (v.v != RP_REPRODUCED)
                 rp_say(o, "%s at phi %g: MD - DSMC = %.3g +- %.2g (%s). ", STATE[q],
@@ -260,8 +260,8 @@ void rp_check_4(rp_ctx *c, rp_claim_out *o)
     json_t *a02 = rp_push(o->dsmc, rp_num(d, "stationary a02", "stationary.a02",
                                           "stationary_se.a02"));
     json_t *ga02 = rp_push(o->gs, rp_num(gs, "stationary a02", "stationary.a02", NULL));
-    rp_verdict vb = rp_positive(rp_val(a02) - 0.3, rp_se(a02));
-    rp_verdict vc = rp_positive(rp_val(a02) - rp_val(ga02), rp_se(a02));
+    rp_verdict vb = rp_on(d, rp_positive(rp_val(a02) - 0.3, rp_se(a02)));
+    rp_verdict vc = rp_on(d, rp_positive(rp_val(a02) - rp_val(ga02), rp_se(a02)));
     rp_say(o, "(b) %s; (c) %s; ", rp_verdict_name(vb.v), rp_verdict_name(vc.v));
     rp_fold(o, vb), rp_fold(o, vc);
     rp_push(o->dsmc, rp_num(d, "N_r of theta", "relaxation.N_r.theta", NULL));
@@ -301,7 +301,7 @@ void rp_check_5(rp_ctx *c, rp_claim_out *o)
             json_array_append_new(in, rp_job_ref(g));
             rp_push(o->dsmc, rp_derived(at(l, sizeof l, "largest |DSMC - GS| over N", a, B[ib]),
                                         diff, se, "max over N and the cumulants", in));
-            rp_verdict v = rp_judge(diff, se, 0, 0.03);
+            rp_verdict v = rp_on(d, rp_judge(diff, se, 0, 0.03));
             if (peak < 0.3) {
                 small++;
                 agree += v.v == RP_REPRODUCED;
@@ -487,7 +487,7 @@ void rp_check_10(rp_ctx *c, rp_claim_out *o)
                                                          NULL)));
                 json_t *n = rp_push(o->dsmc, rp_num(d, at(l, sizeof l, q, a, B[ib]), p, sp));
                 double tol = k == 0 ? 0.03 * fabs(gv) : 0.015;
-                rp_verdict v = rp_judge(rp_val(n), rp_se(n), gv, tol);
+                rp_verdict v = rp_on(d, rp_judge(rp_val(n), rp_se(n), gv, tol));
                 if (v.v == RP_DIFFERS) {
                     bad[ia]++;
                     rp_say(o, "%s at (%g, %g) differs: %.4g vs GS %.4g. ", q, a, B[ib],

@@ -45,7 +45,7 @@ void rp_check_11(rp_ctx *c, rp_claim_out *o)
                                                      "stationary.a11", NULL)));
             json_t *n = rp_push(o->dsmc, rp_num(d, at(l, sizeof l, "a11", a, B[ib]),
                                                 "stationary.a11", "stationary_se.a11"));
-            rp_verdict v = rp_judge(rp_val(n), rp_se(n), gv, 0.02);
+            rp_verdict v = rp_on(d, rp_judge(rp_val(n), rp_se(n), gv, 0.02));
             if (rp_doc_num(d ? d->doc : NULL, "stationary.a02") < 0.3) {
                 rp_fold(o, v);
             } else {
@@ -65,13 +65,15 @@ void rp_check_11(rp_ctx *c, rp_claim_out *o)
 /* The grid points within 0.07 of the paper's β_max at alpha index ia, their DSMC a02 pushed;
  * *best the largest (index into B), *bmax its β. Returns the number object of the largest. */
 static json_t *peak_scan(rp_ctx *c, rp_claim_out *o, int ia, double *bmax, int *ambiguous,
-                         int *in_tol)
+                         int *in_tol, rp_job **bjob)
 {
     const double *B;
     int nb = rp_beta_grid(ia, &B);
     double a = rp_alphas[ia], x[32], s[32];
     int idx[32], n = 0, best = -1;
     json_t *nums[32];
+    rp_job *jobs[32];
+    *bjob = NULL;
     char l[96];
     for (int ib = 0; ib < nb && n < 32; ib++) {
         if (fabs(B[ib] - rp_peak_beta[ia]) > 0.07 + 1e-9)
@@ -79,6 +81,7 @@ static json_t *peak_scan(rp_ctx *c, rp_claim_out *o, int ia, double *bmax, int *
         rp_job *d = rp_sim(c, "dsmc", a, B[ib], 0);
         if (c->run.planning)
             continue;
+        jobs[n] = d;
         nums[n] = rp_push(o->dsmc, rp_num(d, at(l, sizeof l, "a02", a, B[ib]), "stationary.a02",
                                           "stationary_se.a02"));
         x[n] = rp_val(nums[n]), s[n] = rp_se(nums[n]), idx[n] = ib;
@@ -90,6 +93,7 @@ static json_t *peak_scan(rp_ctx *c, rp_claim_out *o, int ia, double *bmax, int *
     if (best < 0)
         return NULL;
     *bmax = B[idx[best]];
+    *bjob = jobs[best];
     /* Which β could be the maximum within 2 combined se of the largest. */
     for (int k = 0; k < n; k++)
         if (k != best && x[k] >= x[best] - 2 * hypot(s[k], s[best])) {
@@ -107,7 +111,8 @@ static void peak_claim(rp_ctx *c, rp_claim_out *o, int ia, double paper)
     o->paper_text = ia == 0 ? "a02 ~ 3 at beta_max ~ -0.78" : "a02 ~ 1.5 at beta_max ~ -0.58";
     double bmax;
     int amb, in_tol;
-    json_t *best = peak_scan(c, o, ia, &bmax, &amb, &in_tol);
+    rp_job *bj;
+    json_t *best = peak_scan(c, o, ia, &bmax, &amb, &in_tol, &bj);
     rp_job *g = rp_gs(c, a, pb);
     rp_job *m[2] = {rp_sim(c, "md", a, pb, c->size->md_phi[0]),
                     rp_sim(c, "md", a, pb, c->size->md_phi[1])};
@@ -115,13 +120,13 @@ static void peak_claim(rp_ctx *c, rp_claim_out *o, int ia, double paper)
         return;
     rp_push(o->gs, rp_num(g, at(l, sizeof l, "a02", a, pb), "stationary.a02", NULL));
     double tol = 0.1 * paper;
-    rp_verdict v = rp_judge(rp_val(best), rp_se(best), paper, tol);
+    rp_verdict v = rp_on(bj, rp_judge(rp_val(best), rp_se(best), paper, tol));
     rp_say(o, "Rule: the largest DSMC a02 of the grid around beta_max within 10 %% of the "
               "paper's value (2 se); its beta within 0.03 of the paper's; MD at the paper's "
               "beta_max judged the same way. DSMC maximum %.4g +- %.2g at beta %g (%s)",
            rp_val(best), rp_se(best), bmax, rp_verdict_name(v.v));
     rp_fold(o, v);
-    rp_verdict vb = rp_judge(bmax, 0, pb, 0.03 + 1e-9);
+    rp_verdict vb = rp_on(bj, rp_judge(bmax, 0, pb, 0.03 + 1e-9));
     if (amb && vb.v == RP_REPRODUCED && !in_tol)
         vb.v = RP_NOT_RESOLVED, vb.grow = 4;
     rp_say(o, "; beta_max %s (%d other grid points within 2 se of the maximum). ",
@@ -130,7 +135,7 @@ static void peak_claim(rp_ctx *c, rp_claim_out *o, int ia, double paper)
     for (int k = 0; k < 2; k++) {
         snprintf(l, sizeof l, "a02 at (%g, %g), phi = %g", a, pb, c->size->md_phi[k]);
         json_t *n = rp_push(o->md, rp_num(m[k], l, "stationary.a02", "stationary_se.a02"));
-        rp_verdict vm = rp_judge(rp_val(n), rp_se(n), paper, tol);
+        rp_verdict vm = rp_on(m[k], rp_judge(rp_val(n), rp_se(n), paper, tol));
         rp_say(o, "MD phi %g: %.4g +- %.2g (%s). ", c->size->md_phi[k], rp_val(n), rp_se(n),
                rp_verdict_name(vm.v));
         rp_fold(o, vm);
@@ -152,7 +157,7 @@ static double gs_beta_max(rp_ctx *c, double alpha, json_t **inputs)
 {
     double best = -INFINITY, bmax = NAN;
     for (int k = 0; k <= 55; k++) {
-        double b = -0.95 + 0.01 * k;
+        double b = (-95 + k) / 100.0; /* (exact decimals: the grid's -0.9 is the same job) */
         rp_job *g = rp_gs(c, alpha, b);
         double x = g && g->doc ? rp_doc_num(g->doc, "stationary.a02") : NAN;
         if (x > best)
@@ -172,7 +177,10 @@ void rp_check_14(rp_ctx *c, rp_claim_out *o)
         json_t *in = c->run.planning ? NULL : json_array();
         gb[ia] = gs_beta_max(c, rp_alphas[ia], &in);
         int amb, in_tol;
-        peak_scan(c, &scratch, ia, &db[ia], &amb, &in_tol);
+        rp_job *bj;
+        peak_scan(c, &scratch, ia, &db[ia], &amb, &in_tol, &bj);
+        if (!c->run.planning && !rp_long_enough(bj))
+            db[ia] = NAN; /* (a run too short has no stationary maximum) */
         if (c->run.planning)
             continue;
         char l[96];
@@ -209,7 +217,8 @@ void rp_check_15(rp_ctx *c, rp_claim_out *o)
     for (int ia = 0; ia < 2; ia++) {
         double a = rp_alphas[ia], bmax;
         int amb, in_tol;
-        json_t *best = peak_scan(c, &scratch, ia, &bmax, &amb, &in_tol);
+        rp_job *bj;
+        json_t *best = peak_scan(c, &scratch, ia, &bmax, &amb, &in_tol, &bj);
         rp_job *d9 = rp_sim(c, "dsmc", a, -0.9, 0), *g9 = rp_gs(c, a, -0.9);
         rp_job *gp = rp_gs(c, a, rp_peak_beta[ia]);
         if (c->run.planning)
@@ -218,7 +227,8 @@ void rp_check_15(rp_ctx *c, rp_claim_out *o)
         rp_push(o->dsmc, bn);
         json_t *n9 = rp_push(o->dsmc, rp_num(d9, at(l, sizeof l, "a02", a, -0.9),
                                              "stationary.a02", "stationary_se.a02"));
-        rp_fold(o, rp_positive(rp_val(best) - rp_val(n9), hypot(rp_se(best), rp_se(n9))));
+        rp_fold(o, rp_on(d9, rp_on(bj, rp_positive(rp_val(best) - rp_val(n9),
+                                                   hypot(rp_se(best), rp_se(n9))))));
         double g9a = rp_val(rp_push(o->gs, rp_num(g9, at(l, sizeof l, "a02", a, -0.9),
                                                   "stationary.a02", NULL)));
         double gpa = rp_val(rp_push(o->gs, rp_num(gp, at(l, sizeof l, "a02", a, rp_peak_beta[ia]),
@@ -306,7 +316,7 @@ void rp_check_16(rp_ctx *c, rp_claim_out *o)
             l[strlen(l) - 1] = '\0'; /* (no density for DSMC) */
         rp_push(k ? o->md : o->dsmc, rp_derived(l, dev, se, "over the stored histogram's bins",
                                                  refs2(s[k], NULL)));
-        rp_fold(o, rp_judge(dev, se, 0, 0.05 * peak));
+        rp_fold(o, rp_on(s[k], rp_judge(dev, se, 0, 0.05 * peak)));
     }
 }
 
@@ -314,7 +324,7 @@ void rp_check_16(rp_ctx *c, rp_claim_out *o)
  * its right; returns its depth over its error (se NULL: depth over the peak, for GS). x0 the w of
  * the dip. Histograms are first summed over `merge` bins. */
 static double dip(const json_t *phi, const json_t *se, size_t n, int merge, double *depth,
-                  size_t *where)
+                  double *minratio, size_t *where)
 {
     double y[512], e[512], best = 0;
     size_t m = 0;
@@ -327,7 +337,7 @@ static double dip(const json_t *phi, const json_t *se, size_t n, int merge, doub
         }
         e[m] = sqrt(e[m]);
     }
-    *depth = 0, *where = 0;
+    *depth = 0, *where = 0, *minratio = 1;
     double peak = 0;
     for (size_t j = 0; j < m; j++)
         peak = fmax(peak, y[j]);
@@ -342,7 +352,8 @@ static double dip(const json_t *phi, const json_t *se, size_t n, int merge, doub
         double d = fmin(L, R) - y[j], err = hypot(e[j], L < R ? eL : eR);
         double sig = se ? (err > 0 ? d / err : (d > 0 ? INFINITY : 0)) : d / peak;
         if (sig > best)
-            best = sig, *depth = d / peak, *where = j * (size_t)merge + (size_t)merge / 2;
+            best = sig, *depth = d, *minratio = y[j] / peak,
+            *where = j * (size_t)merge + (size_t)merge / 2;
     }
     return best;
 }
@@ -358,9 +369,9 @@ void rp_check_17(rp_ctx *c, rp_claim_out *o)
     const json_t *w = json_object_get(dist, "w"), *pw = json_object_get(dist, "phi_w");
     double depth, mn;
     size_t where;
-    dip(pw, NULL, json_array_size(w), 1, &depth, &where);
-    /* the local minimum over the peak: 1 − depth (an "almost zero" minimum: below 0.1) */
-    mn = 1 - depth;
+    /* the local minimum over the peak (an "almost zero" minimum: below 0.1) */
+    dip(pw, NULL, json_array_size(w), 1, &depth, &mn, &where);
+    double dip_w = hv(w, where);
     rp_push(o->gs, rp_derived("GS phi_w: local minimum over the maximum", mn, NAN,
                               "from the theory's phi_w", refs2(g, NULL)));
     rp_fold(o, rp_bool(mn < 0.1));
@@ -374,14 +385,14 @@ void rp_check_17(rp_ctx *c, rp_claim_out *o)
         xs[i] = 5.0 * i / 200;
     rg_gs_marginals(&st, xs, 201, pc, pe);
     json_t *ja = rg_json_array_of(pe, 201);
-    double edepth;
-    dip(ja, NULL, 201, 1, &edepth, &where);
+    double edepth, emin;
+    size_t ewhere;
+    dip(ja, NULL, 201, 1, &edepth, &emin, &ewhere);
     json_decref(ja);
     rp_push(o->gs, rp_derived("GS phi_w with the DSMC a02: local minimum over the maximum",
-                              1 - edepth, NAN, "the GS marginal with a02 from the DSMC run",
+                              emin, NAN, "the GS marginal with a02 from the DSMC run",
                               refs2(g, s[0])));
-    rp_fold(o, isfinite(a02) ? rp_bool(1 - edepth < 0.1) : rp_within(NAN, 0, 0));
-    double dip_w = xs[where];
+    rp_fold(o, isfinite(a02) ? rp_bool(emin < 0.1) : rp_within(NAN, 0, 0));
     rp_say(o, "Rule: bimodal = a local minimum below 10 %% of the maximum (GS, GS with the "
               "simulated a02, dip at w = %.2f); not bimodal = no dip of the simulated phi_w "
               "(bins merged by 4) deeper than 3 se, where the GS dip would be at least 4 se "
@@ -389,9 +400,9 @@ void rp_check_17(rp_ctx *c, rp_claim_out *o)
            dip_w);
     for (int k = 0; k < 3; k++) {
         hist h = hist_of(s[k], "w");
-        double sd;
+        double sd, smin;
         size_t wk;
-        double sig = h.n ? dip(h.phi, h.se, h.n, 4, &sd, &wk) : NAN;
+        double sig = h.n ? dip(h.phi, h.se, h.n, 4, &sd, &smin, &wk) : NAN;
         char l[96];
         snprintf(l, sizeof l, "significance of the deepest dip of phi_w (depth / se), %s%.3g",
                  k ? "MD phi = " : "DSMC", k ? c->size->md_phi[k - 1] : 0.0);
@@ -402,8 +413,8 @@ void rp_check_17(rp_ctx *c, rp_claim_out *o)
         /* how deep GS's dip would be at this run's noise */
         size_t bin = h.width > 0 ? (size_t)(dip_w / h.width) : 0;
         double se_there = bin < h.n ? hv(h.se, bin) / 2 : NAN; /* (4 bins merged: se / 2) */
-        double gdepth = edepth * maxwell(1.0);
-        if (!isfinite(sig))
+        double gdepth = edepth;
+        if (!isfinite(sig) || !rp_long_enough(s[k]))
             rp_fold(o, rp_within(NAN, 0, 0));
         else if (sig > 3)
             rp_fold(o, rp_bool(0));
@@ -484,8 +495,8 @@ void rp_check_18(rp_ctx *c, rp_claim_out *o)
                                 refs2(s[k], NULL)));
         snprintf(l, sizeof l, "ln(phi_w / Maxwellian) at the last tail bin, %s", who);
         rp_push(arr, rp_derived(l, ex, NAN, "the stored histogram", refs2(s[k], NULL)));
-        rp_fold(o, rp_judge(c2, c2se, 0, 0.1));
-        rp_fold(o, isfinite(ex) ? rp_bool(ex >= log(10.0)) : rp_within(NAN, 0, 0));
+        rp_fold(o, rp_on(s[k], rp_judge(c2, c2se, 0, 0.1)));
+        rp_fold(o, rp_on(s[k], isfinite(ex) ? rp_bool(ex >= log(10.0)) : rp_within(NAN, 0, 0)));
     }
 }
 
@@ -503,7 +514,7 @@ void rp_check_19(rp_ctx *c, rp_claim_out *o)
             double gv = rp_val(rp_push(o->gs, rp_num(g, at(l, sizeof l, STATE[q], a, 0.5), p,
                                                      NULL)));
             json_t *n = rp_push(o->dsmc, rp_num(d, at(l, sizeof l, STATE[q], a, 0.5), p, sp));
-            rp_fold(o, rp_judge(rp_val(n), rp_se(n), gv, q == 0 ? 0.02 * fabs(gv) : 0.01));
+            rp_fold(o, rp_on(d, rp_judge(rp_val(n), rp_se(n), gv, q == 0 ? 0.02 * fabs(gv) : 0.01)));
         }
         rp_push(o->gs, rp_num(g, at(l, sizeof l, "N_r", a, 0.5), "relaxation.N_r.max", NULL));
         rp_push(o->dsmc, rp_num(d, at(l, sizeof l, "N_r over the resolved quantities", a, 0.5),

@@ -115,8 +115,8 @@ static int fig_relaxation(rp_ctx *c, const fig_opts *o)
                "alpha 0.7\n");
     fprintf(s, "# DSMC: beta quantity(0 theta .. 4 a00_1) N_r job; resolved quantities only\n");
     for (int ia = 0; ia < 2; ia++) {
-        for (int k = 0; k <= 60; k++) {
-            double b = -0.97 + 1.97 * k / 60.0;
+        for (int k = 0; k <= 40; k++) {
+            double b = -0.97 + 1.97 * k / 40.0;
             json_t *doc = fig_theory(rp_alphas[ia], b, 10, 2);
             if (doc == NULL)
                 continue;
@@ -150,7 +150,7 @@ static int fig_relaxation(rp_ctx *c, const fig_opts *o)
                     "'black' t 'GS max'",
                 rp_alphas[ia], ia);
         for (int q = 0; q < 5; q++)
-            fprintf(gp, ", '' index %d using 1:%d w l lw 1 lc %d notitle, 'r2_dsmc.dat' index %d "
+            fprintf(gp, ", 'r2.dat' index %d using 1:%d w l lw 1 lc %d notitle, 'r2_dsmc.dat' index %d "
                         "using 1:($2 == %d ? $3 : 1/0) w p pt %d lc %d ps 1 t 'DSMC %s'",
                     ia, 2 + q, q + 1, ia, q, pt[q], q + 1, STATE[q]);
         fputc('\n', gp);
@@ -191,8 +191,8 @@ static int fig_a02(rp_ctx *c, const fig_opts *o)
         return RG_EXIT_FAIL;
     fprintf(d, "# GS stationary a02: beta a02; index 0 alpha 0.9, 1 alpha 0.7\n");
     for (int ia = 0; ia < 2; ia++) {
-        for (int k = 0; k <= 100; k++) {
-            double b = -0.97 + 1.97 * k / 100.0;
+        for (int k = 0; k <= 60; k++) {
+            double b = -0.97 + 1.97 * k / 60.0;
             json_t *doc = fig_theory(rp_alphas[ia], b, 10, 2);
             if (doc)
                 fprintf(d, "%.6g %.8g\n", b, fig_get(doc, "stationary", "a02"));
@@ -220,16 +220,16 @@ static int fig_a02(rp_ctx *c, const fig_opts *o)
           "$paper << EOD\n-0.78 3.0\n\n\n-0.58 1.5\nEOD\n"
           "set title 'all beta'\nset xrange [-1:1]\n"
           "plot 'r3.dat' index 0 w l lw 2 lc 1 t 'GS 0.9', '' index 1 w l lw 2 lc 2 t 'GS 0.7', "
-          "'r3_dsmc.dat' index 0 w yerrorbars pt 5 lc 1 t 'DSMC 0.9', '' index 1 w yerrorbars "
-          "pt 5 lc 2 t 'DSMC 0.7', $paper index 0 w p pt 3 ps 2 lc 1 t 'paper', $paper index 1 "
+          "'r3_dsmc.dat' index 0 u 1:2:3 w yerrorbars pt 5 lc 1 t 'DSMC 0.9', '' index 1 u 1:2:3 "
+          "w yerrorbars pt 5 lc 2 t 'DSMC 0.7', $paper index 0 w p pt 3 ps 2 lc 1 t 'paper', $paper index 1 "
           "w p pt 3 ps 2 lc 2 notitle\n",
           gp);
     for (int ia = 0; ia < 2; ia++)
         fprintf(gp, "set title 'close-up, alpha = %g'\nset xrange [%g:%g]\nset yrange [0:*]\n"
-                    "plot 'r3.dat' index %d w l lw 2 lc %d t 'GS', 'r3_dsmc.dat' index %d w "
-                    "yerrorbars pt 5 lc %d t 'DSMC', 'r3_md0.dat' index %d w yerrorbars pt 9 lc "
-                    "'black' t 'MD phi 1', 'r3_md1.dat' index %d w yerrorbars pt 11 lc 'gray30' "
-                    "t 'MD phi 2', $paper index %d w p pt 3 ps 2 lc %d t 'paper'\n",
+                    "plot 'r3.dat' index %d w l lw 2 lc %d t 'GS', 'r3_dsmc.dat' index %d u "
+                    "1:2:3 w yerrorbars pt 5 lc %d t 'DSMC', 'r3_md0.dat' index %d u 1:2:3 w "
+                    "yerrorbars pt 9 lc 'black' t 'MD phi 1', 'r3_md1.dat' index %d u 1:2:3 w "
+                    "yerrorbars pt 11 lc 'gray30' t 'MD phi 2', $paper index %d w p pt 3 ps 2 lc %d t 'paper'\n",
                 rp_alphas[ia], rp_peak_beta[ia] - 0.12, rp_peak_beta[ia] + 0.12, ia, ia + 1, ia,
                 ia + 1, ia, ia, ia, ia + 1);
     fputs("unset multiplot\n", gp);
@@ -372,10 +372,12 @@ static int fig_a02_question(rp_ctx *c, const fig_opts *o)
     fprintf(gp, "set multiplot layout 1,3 title 'The a02 question: single-time values (%d "
                 "single-replica runs per point) and running means'\nset grid\n"
                 "set key top right font ',9'\nset title 'single-time a02'\nset xlabel 'a02'\n"
-                "set ylabel 'density'\nset arrow 1 from 3,graph 0 to 3,graph 1 nohead lc 1 dt 2\n"
+                "set ylabel 'density'\nset xrange [0:*]\n$paper << EOD\n3 0\n1.5 0\nEOD\n"
+                "set arrow 1 from 3,graph 0 to 3,graph 1 nohead lc 1 dt 2\n"
                 "set arrow 2 from 1.5,graph 0 to 1.5,graph 1 nohead lc 2 dt 2\n"
                 "plot 'r5_hist.dat' index 0 w histeps lw 2 lc 1 t '(0.9, -0.78); paper 3', '' "
-                "index 1 w histeps lw 2 lc 2 t '(0.7, -0.58); paper 1.5'\nunset arrow\n",
+                "index 1 w histeps lw 2 lc 2 t '(0.7, -0.58); paper 1.5', $paper w p pt 3 ps 2 "
+                "lc 'black' t 'the paper readings'\nunset arrow\nset autoscale x\n",
             c->size->seeds);
     for (int ia = 0; ia < 2; ia++)
         fprintf(gp, "set title 'running mean, (%g, %g)'\nset xlabel 'N (end of the average)'\n"

@@ -263,3 +263,12 @@ rp_verdict rp_within(double r, double lo, double hi)
         v.rel = r < lo ? r / lo - 1 : r / hi - 1;
     return v;
 }
+
+rp_verdict rp_on(const rp_job *j, rp_verdict v)
+{
+    if (!rp_long_enough(j) && v.v != RP_NOT_RESOLVED) {
+        v.v = RP_NOT_RESOLVED;
+        v.grow = NAN; /* (a longer run, not a larger one) */
+    }
+    return v;
+}

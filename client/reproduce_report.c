@@ -158,11 +158,17 @@ static void claim(out *o, const json_t *c)
     para(o, "The paper:", buf);
     snprintf(buf, sizeof buf, "%s.", json_string_value(json_object_get(c, "verdict")));
     const json_t *d = json_object_get(c, "differs_by");
-    if (d)
+    double dz = d ? rg_client_number(json_object_get(d, "se")) : NAN,
+           dr = d ? rg_client_number(json_object_get(d, "relative")) : NAN;
+    if (d && isfinite(dz))
         snprintf(buf, sizeof buf, "differs, by %.3g se and %.3g relative (the largest "
                                   "difference).",
-                 rg_client_number(json_object_get(d, "se")),
-                 rg_client_number(json_object_get(d, "relative")));
+                 dz, dr);
+    else if (d)
+        snprintf(buf, sizeof buf, "differs%s%.3g%s (a number without a standard error: a "
+                                  "deterministic GS value or a condition).",
+                 isfinite(dr) ? ", by " : "", isfinite(dr) ? dr : 0.0,
+                 isfinite(dr) ? " relative" : "");
     if (json_object_get(c, "resolve_with"))
         snprintf(buf, sizeof buf, "not resolved at this size; it would take %s.",
                  json_string_value(json_object_get(c, "resolve_with")));
