@@ -152,12 +152,12 @@ void rp_check_13(rp_ctx *c, rp_claim_out *o)
     peak_claim(c, o, 1, 1.5);
 }
 
-/* GS β_max(α) by a scan of step 0.01 over [−0.95, −0.40] (theory jobs); its a02 in *a02. */
+/* GS β_max(α) by a scan of step 0.02 over [−0.95, −0.41] (theory jobs). */
 static double gs_beta_max(rp_ctx *c, double alpha, json_t **inputs)
 {
     double best = -INFINITY, bmax = NAN;
-    for (int k = 0; k <= 55; k++) {
-        double b = (-95 + k) / 100.0; /* (exact decimals: the grid's -0.9 is the same job) */
+    for (int k = 0; k <= 27; k++) {
+        double b = (-95 + 2 * k) / 100.0; /* (exact decimals: the grid's -0.9 is the same job) */
         rp_job *g = rp_gs(c, alpha, b);
         double x = g && g->doc ? rp_doc_num(g->doc, "stationary.a02") : NAN;
         if (x > best)
@@ -186,7 +186,7 @@ void rp_check_14(rp_ctx *c, rp_claim_out *o)
         char l[96];
         snprintf(l, sizeof l, "GS beta_max at alpha %g", rp_alphas[ia]);
         rp_push(o->gs, rp_derived(l, gb[ia], NAN, "argmax of the stationary a02 over beta in "
-                                                  "[-0.95, -0.40], step 0.01",
+                                                  "[-0.95, -0.41], step 0.02",
                                   in));
         snprintf(l, sizeof l, "DSMC beta_max at alpha %g", rp_alphas[ia]);
         rp_push(o->dsmc, rp_derived(l, db[ia], NAN, "argmax of the stationary a02 over the "

@@ -5,8 +5,9 @@
 # stored document at its path (fetched from the daemon), and its canonical parameters run again
 # in-process (`run --local`) give the same number; every shown value is in report.md; the daemon
 # holds exactly the jobs the report counts; report.html opens in headless Chromium without a
-# console error, with every figure decoded (a copy of it with a probe script appended), and a
-# screenshot goes to BUILD/test_reproduce/report.png. The Chromium part is skipped (said) when
+# console error, with every figure decoded (a copy of it with a probe script appended); the
+# report and its figures are copied to BUILD/test_reproduce/ (with RG_SCREENSHOT=1 a screenshot
+# too, report.png). The Chromium part is skipped (said) when
 # chromium is missing; the whole test is skipped (77) without gnuplot or python3's jsonschema.
 set -u
 B=${1:?usage: test_reproduce.sh BUILD_DIR}
@@ -122,10 +123,13 @@ else
   errs=$(grep -E 'CONSOLE|Uncaught|ERR_FILE_NOT_FOUND|Failed to load' "$T/chrome.err" | head -3)
   check "report.html opens without a console error ($errs)" [ -z "$errs" ]
   mkdir -p "$B/test_reproduce"
-  timeout 60 "$CHROMIUM" "${flags[@]}" --user-data-dir="$(mktemp -d -p "$T")" --hide-scrollbars \
-    --window-size=1280,4000 --screenshot="$B/test_reproduce/report.png" "file://$O/report.html" > /dev/null 2>&1
-  check "a screenshot of report.html was taken" [ -s "$B/test_reproduce/report.png" ]
   cp "$O"/r?.png "$O/report.html" "$B/test_reproduce/" 2>/dev/null
-  echo "screenshot and figures: $B/test_reproduce/"
+  # A screenshot only when asked (RG_SCREENSHOT=1): a second browser start costs ~15 s here.
+  if [ -n "${RG_SCREENSHOT:-}" ]; then
+    timeout 60 "$CHROMIUM" "${flags[@]}" --user-data-dir="$(mktemp -d -p "$T")" --hide-scrollbars \
+      --window-size=1280,4000 --screenshot="$B/test_reproduce/report.png" "file://$O/report.html" > /dev/null 2>&1
+    check "a screenshot of report.html was taken" [ -s "$B/test_reproduce/report.png" ]
+  fi
+  echo "the report and its figures: $B/test_reproduce/"
 fi
 rg_test_done test_reproduce
