@@ -18,13 +18,16 @@
  * prints the table, and each claim names the runs it uses). */
 const rp_size rp_sizes[] = {
     {"quick", 400, 2, 256, 2, {0.005, 0.02}, 3, 10, 14, 10, 4,
+     ",\"resolve\":[\"N_r\"],\"max_replicas\":4",
      "well under a minute: tiny runs, for the test; most verdicts are not_resolved"},
     {"paper", 100000, 8, 8000, 8, {0.005, 0.02}, 3, 60, 3200, 200, 8,
-     "about 30-60 min on two cores (DSMC about 10 min, MD about 15 min, the a02 question's "
-     "single-replica runs about 10 min; more on a loaded machine)"},
+     ",\"resolve\":[\"N_r\"],\"target_se\":{\"a02\":0.02},\"max_replicas\":32",
+     "about 1-2 h on two quiet cores (DSMC at the first batch about 15 min, up to 4 x that with "
+     "the precision batches; MD about 15 min; the a02 question about 15 min); more when loaded"},
     {"full", 200000, 16, 32000, 8, {0.005, 0.02}, 4, 80, 4200, 400, 16,
-     "about 4-8 h on two cores"},
-    {NULL, 0, 0, 0, 0, {0, 0}, 0, 0, 0, 0, 0, NULL},
+     ",\"resolve\":[\"N_r\"],\"target_se\":{\"a02\":0.01},\"max_replicas\":64",
+     "about 8-16 h on two cores"},
+    {NULL, 0, 0, 0, 0, {0, 0}, 0, 0, 0, 0, 0, NULL, NULL},
 };
 
 const rp_size *rp_size_named(const char *name)
@@ -102,9 +105,12 @@ rp_job *rp_sim(rp_ctx *c, const char *kind, double alpha, double beta, double ph
     const rp_size *s = c->size;
     int md = strcmp(kind, "md") == 0;
     double nmax = rp_sim_nmax(c, alpha, beta);
-    char extra[64] = "";
+    char extra[256] = "";
+    /* (DSMC asks for a resolved N_r and a02's error; MD, slower by 30, keeps its size) */
     if (md)
         snprintf(extra, sizeof extra, ",\"packing_fraction\":%.17g", phi);
+    else
+        snprintf(extra, sizeof extra, "%s", s->precision);
     return rp_job_get(&c->run,
                       "{\"kind\":\"%s\",\"alpha\":%.17g,\"beta\":%.17g,\"particles\":%lld,"
                       "\"replicas\":%d,\"collisions\":%.17g,\"samples\":%d,\"spacing\":\"linear\","
@@ -221,9 +227,9 @@ void rg_client_reproduce_help(FILE *f)
 {
     fputs("the sizes (every run of every claim takes its size from one row):\n", f);
     for (const rp_size *s = rp_sizes; s->name; s++)
-        fprintf(f, "  %-6s DSMC %lld x %d, MD %lld x %d at phi %g and %g, N_max %g x GS N_r in "
-                   "[%g, %g]: %s\n",
-                s->name, s->dsmc_particles, s->dsmc_replicas, s->md_particles, s->md_replicas,
-                s->md_phi[0], s->md_phi[1], s->nmax_factor, s->nmax_min, s->nmax_cap,
-                s->estimate);
+        fprintf(f, "  %-6s DSMC %lld x %d (stationary runs: %s), MD %lld x %d at phi %g and %g, "
+                   "N_max %g x GS N_r in [%g, %g]: %s\n",
+                s->name, s->dsmc_particles, s->dsmc_replicas, s->precision + 1, s->md_particles,
+                s->md_replicas, s->md_phi[0], s->md_phi[1], s->nmax_factor, s->nmax_min,
+                s->nmax_cap, s->estimate);
 }

@@ -32,6 +32,9 @@ typedef struct {
     double nmax_min, nmax_cap;
     double evo_nmax;    /* Fig. 1's runs */
     int seeds;          /* single-replica runs of the a02 question */
+    /* The precision fields of the DSMC stationary runs (a JSON fragment: resolve N_r, a02's
+     * target se, the replica cap; replicas is then the first batch). */
+    const char *precision;
     const char *estimate; /* the wall time on two cores, said in the help and the report */
 } rp_size;
 
@@ -61,7 +64,8 @@ rp_job *rp_job_get(rp_runner *r, const char *fmt, ...) __attribute__((format(pri
 /* Runs (or submits, then waits for) every recorded job that has no document yet. */
 int rp_runner_execute(rp_runner *r);
 void rp_runner_free(rp_runner *r);
-/* {"job": id} or {"params": canonical} plus "kind" and the sizes behind it. */
+/* {"job": id} or {"params": canonical} plus "kind" and the sizes behind it (with a precision
+ * job's replicas and batches as run). */
 json_t *rp_job_ref(const rp_job *j);
 
 /* ---- the report's state (reproduce.c) */

@@ -392,7 +392,7 @@ void rp_check_17(rp_ctx *c, rp_claim_out *o)
     rp_push(o->gs, rp_derived("GS phi_w with the DSMC a02: local minimum over the maximum",
                               emin, NAN, "the GS marginal with a02 from the DSMC run",
                               refs2(g, s[0])));
-    rp_fold(o, isfinite(a02) ? rp_bool(emin < 0.1) : rp_within(NAN, 0, 0));
+    rp_fold(o, rp_on(s[0], isfinite(a02) ? rp_bool(emin < 0.1) : rp_within(NAN, 0, 0)));
     rp_say(o, "Rule: bimodal = a local minimum below 10 %% of the maximum (GS, GS with the "
               "simulated a02, dip at w = %.2f); not bimodal = no dip of the simulated phi_w "
               "(bins merged by 4) deeper than 3 se, where the GS dip would be at least 4 se "

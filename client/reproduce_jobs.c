@@ -184,6 +184,13 @@ json_t *rp_job_ref(const rp_job *j)
         if (v)
             json_object_set(s, sizes[i], v);
     }
+    /* a precision job: the replicas it took (its "replicas" is the first batch) */
+    const json_t *pr = j->doc ? json_object_get(j->doc, "precision") : NULL;
+    if (s && pr) {
+        json_object_set(s, "replicas_run", json_object_get(pr, "replicas"));
+        json_object_set(s, "batches", json_object_get(pr, "batches"));
+        json_object_set(s, "precision_stopped", json_object_get(pr, "stopped"));
+    }
     json_object_set_new(ref, "sizes", s);
     return ref;
 }
