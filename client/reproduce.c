@@ -134,6 +134,18 @@ rp_job *rp_evo(rp_ctx *c, const char *kind, double phi)
                       md ? s->md_replicas : s->dsmc_replicas, s->evo_nmax, extra);
 }
 
+void rp_fig4_runs(rp_ctx *c, rp_job *s[3])
+{
+    s[0] = rp_sim(c, "dsmc", 0.9, -0.75, 0);
+    s[1] = rp_sim(c, "md", 0.9, -0.75, c->size->md_phi[0]);
+    s[2] = rp_sim(c, "md", 0.9, -0.75, c->size->md_phi[1]);
+}
+
+double rp_maxwell(double x)
+{
+    return 4 / sqrt(M_PI) * x * x * exp(-x * x);
+}
+
 rp_job *rp_single(rp_ctx *c, double alpha, double beta, long long particles, double theta0,
                   int seed)
 {

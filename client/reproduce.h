@@ -88,6 +88,10 @@ rp_job *rp_sim(rp_ctx *c, const char *kind, double alpha, double beta, double ph
 double rp_sim_nmax(const rp_ctx *c, double alpha, double beta);
 /* Fig. 1's run at (0.7, -0.575) (log grid). */
 rp_job *rp_evo(rp_ctx *c, const char *kind, double phi);
+/* Fig. 4's runs at (0.9, −0.75): DSMC, MD at the two densities. */
+void rp_fig4_runs(rp_ctx *c, rp_job *s[3]);
+/* The Maxwellian marginal 4/√π x² e^{−x²}. */
+double rp_maxwell(double x);
 /* A single-replica DSMC run for the a02 question. */
 rp_job *rp_single(rp_ctx *c, double alpha, double beta, long long particles, double theta0,
                   int seed);

@@ -106,7 +106,8 @@ static void halves(const rp_job *j, double *h1, double *h2)
     double s[2] = {0, 0};
     int k[2] = {0, 0};
     for (size_t i = 0; i < json_array_size(N); i++) {
-        double n = rg_client_number(json_array_get(N, i)), v = rg_client_number(json_array_get(q, i));
+        double n = rg_client_number(json_array_get(N, i));
+        double v = rg_client_number(json_array_get(q, i));
         if (n >= from && isfinite(v))
             s[n >= mid] += v, k[n >= mid]++;
     }
@@ -150,9 +151,11 @@ static json_t *point(rp_ctx *c, int ia, double paper)
     json_array_append_new(runs, rp_derived("mean of the replica-mean a02 curve, second half of "
                                            "the window", h2, NAN, "unweighted over grid points",
                                            in));
-    return json_pack("{s:f,s:f,s:f,s:o,s:o,s:o}", "alpha", a, "beta", b, "paper", paper, "runs",
-                     runs, "single_time", sg ? sg : json_null(), "single_values",
-                     values ? values : json_array());
+    double se = st && st->doc ? rp_doc_num(st->doc, "stationary_se.a02") : NAN;
+    return json_pack("{s:f,s:f,s:f,s:o,s:o,s:o,s:b,s:b}", "alpha", a, "beta", b, "paper", paper,
+                     "runs", runs, "single_time", sg ? sg : json_null(), "single_values",
+                     values ? values : json_array(), "long_enough", rp_long_enough(st), "flat",
+                     fabs(h1 - h2) <= 2 * se);
 }
 
 /* What the numbers support, in words built from them. */
@@ -176,12 +179,27 @@ static void conclusion(rp_ctx *c)
                               rp_doc_num(p, "alpha"), rp_doc_num(p, "beta"), x, se, paper,
                               se > 0 ? fabs(x - paper) / se : NAN, lo, hi, hot, q90, mx);
     }
+    /* What may be said depends on whether the runs are stationary and precise enough. */
+    int settled = 1, far = 1;
+    for (size_t i = 0; i < json_array_size(pts); i++) {
+        json_t *p = json_array_get(pts, i), *r0 = json_array_get(json_object_get(p, "runs"), 0);
+        settled &= json_is_true(json_object_get(p, "long_enough")) &&
+                   json_is_true(json_object_get(p, "flat"));
+        far &= rp_judge(rp_val(r0), rp_se(r0), rp_doc_num(p, "paper"),
+                        0.1 * rp_doc_num(p, "paper")).v == RP_DIFFERS;
+    }
+    const char *verdict =
+        !settled ? "At this size the runs are too short or not flat over their window: the "
+                   "question stays open here (run --size paper)."
+        : far    ? "The evidence supports stationary means of a02 well below the paper's "
+                   "readings, at both points, by many standard errors, flat over the window and "
+                   "the same for other particle numbers and starts as far as listed above; a "
+                   "reading like the paper's lies in the upper tail of single snapshots, not at "
+                   "the mean. Nothing here tells which procedure produced the paper's points."
+                 : "The runs do not separate this project's stationary a02 from the paper's "
+                   "readings within 10 % at two standard errors.";
     snprintf(text + (n < sizeof text ? n : sizeof text - 1),
-             n < sizeof text ? sizeof text - n : 1,
-             "The evidence supports a stationary mean a02 of these values, not the paper's "
-             "readings, where the runs are long enough and their errors small; a reading of ~3 "
-             "lies in the upper tail of single snapshots, not at the mean. Nothing here tells "
-             "which procedure produced the paper's points.");
+             n < sizeof text ? sizeof text - n : 1, "%s", verdict);
     json_object_set_new(c->a02, "conclusion", json_string(text));
 }
 

@@ -1,9 +1,9 @@
-/* reproduce_claims.c — the paper's 19 checkable statements in this project's words (the paper's
- * order, κ = 2/5, from the two-temperature Maxwellian with θ₀ = 1), and the checks of 1-10. Every
- * tolerance is fixed here, before any run, from what the statement says or what its figure can
- * show; nothing is tuned to match. N_r has no standard error in a job document, so a verdict on a
- * simulated N_r is on its value, and only where it is resolved (not noise-limited, window past
- * twice the GS N_r). */
+/* reproduce_claims.c — the paper's 19 checkable statements in this project's words (the
+ * paper's order, κ = 2/5, from the two-temperature Maxwellian with θ₀ = 1), and the checks of
+ * 1-10. Every tolerance is fixed here, before any run, from what the statement says or what
+ * its figure can show; nothing is tuned to match. N_r has no standard error in a job document,
+ * so a verdict on a simulated N_r is on its value, and only where it is resolved (not
+ * noise-limited, window past twice the GS N_r). */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>

@@ -245,11 +245,6 @@ void rp_check_15(rp_ctx *c, rp_claim_out *o)
 
 /* ---- 16, 17, 18: the marginals at (0.9, −0.75) */
 
-static double maxwell(double x)
-{
-    return 4 / sqrt(M_PI) * x * x * exp(-x * x);
-}
-
 /* The histogram x, φ, se arrays of a document ("c" or "w"). */
 typedef struct {
     const json_t *x, *phi, *se;
@@ -282,8 +277,8 @@ static double hv(const json_t *a, size_t i)
 
 void rp_check_16(rp_ctx *c, rp_claim_out *o)
 {
-    rp_job *s[3] = {rp_sim(c, "dsmc", 0.9, -0.75, 0), rp_sim(c, "md", 0.9, -0.75, c->size->md_phi[0]),
-                    rp_sim(c, "md", 0.9, -0.75, c->size->md_phi[1])};
+    rp_job *s[3];
+    rp_fig4_runs(c, s);
     rp_job *g = rp_gs(c, 0.9, -0.75);
     if (c->run.planning)
         return;
@@ -295,16 +290,16 @@ void rp_check_16(rp_ctx *c, rp_claim_out *o)
     double gdev = 0;
     for (size_t i = 0; i < json_array_size(json_object_get(dist, "c")); i++)
         gdev = fmax(gdev, fabs(hv(json_object_get(dist, "phi_c"), i) -
-                               maxwell(hv(json_object_get(dist, "c"), i))));
+                               rp_maxwell(hv(json_object_get(dist, "c"), i))));
     rp_push(o->gs, rp_derived("largest |phi_c - Maxwellian|, GS", gdev, NAN,
                               "over the theory's c grid", refs2(g, NULL)));
-    double peak = maxwell(1.0);
+    double peak = rp_maxwell(1.0);
     rp_fold(o, rp_judge(gdev, 0, 0, 0.05 * peak));
     for (int k = 0; k < 3; k++) {
         hist h = hist_of(s[k], "c");
         double dev = NAN, se = NAN, w = -INFINITY;
         for (size_t i = 0; i < h.n; i++) {
-            double d = fabs(hv(h.phi, i) - maxwell(hv(h.x, i))), e = hv(h.se, i);
+            double d = fabs(hv(h.phi, i) - rp_maxwell(hv(h.x, i))), e = hv(h.se, i);
             e = isfinite(e) ? e : 0;
             if (d - 2 * e > w)
                 w = d - 2 * e, dev = d, se = e;
@@ -360,8 +355,8 @@ static double dip(const json_t *phi, const json_t *se, size_t n, int merge, doub
 
 void rp_check_17(rp_ctx *c, rp_claim_out *o)
 {
-    rp_job *s[3] = {rp_sim(c, "dsmc", 0.9, -0.75, 0), rp_sim(c, "md", 0.9, -0.75, c->size->md_phi[0]),
-                    rp_sim(c, "md", 0.9, -0.75, c->size->md_phi[1])};
+    rp_job *s[3];
+    rp_fig4_runs(c, s);
     rp_job *g = rp_gs(c, 0.9, -0.75);
     if (c->run.planning || g->doc == NULL)
         return;
@@ -460,7 +455,7 @@ static int tail_fit(const hist *h, double *c2, double *c2se, double *A, double *
         for (int i = 0; i < m; i++)
             sx += xs[i], sy += ys[i], sxx += xs[i] * xs[i], sxy += xs[i] * ys[i];
         *A = -(m * sxy - sx * sy) / (m * sxx - sx * sx);
-        *excess = ys[m - 1] - log(maxwell(xs[m - 1]));
+        *excess = ys[m - 1] - log(rp_maxwell(xs[m - 1]));
     }
     gsl_matrix_free(X), gsl_matrix_free(cov), gsl_vector_free(y), gsl_vector_free(cf);
     if (ws)
@@ -470,8 +465,8 @@ static int tail_fit(const hist *h, double *c2, double *c2se, double *A, double *
 
 void rp_check_18(rp_ctx *c, rp_claim_out *o)
 {
-    rp_job *s[3] = {rp_sim(c, "dsmc", 0.9, -0.75, 0), rp_sim(c, "md", 0.9, -0.75, c->size->md_phi[0]),
-                    rp_sim(c, "md", 0.9, -0.75, c->size->md_phi[1])};
+    rp_job *s[3];
+    rp_fig4_runs(c, s);
     if (c->run.planning)
         return;
     rp_say(o, "Rule: over the tail bins (w >= 2.5, >= 25 counts, at least 6) ln phi_w = a - A w "
@@ -514,7 +509,8 @@ void rp_check_19(rp_ctx *c, rp_claim_out *o)
             double gv = rp_val(rp_push(o->gs, rp_num(g, at(l, sizeof l, STATE[q], a, 0.5), p,
                                                      NULL)));
             json_t *n = rp_push(o->dsmc, rp_num(d, at(l, sizeof l, STATE[q], a, 0.5), p, sp));
-            rp_fold(o, rp_on(d, rp_judge(rp_val(n), rp_se(n), gv, q == 0 ? 0.02 * fabs(gv) : 0.01)));
+            double tol = q == 0 ? 0.02 * fabs(gv) : 0.01;
+            rp_fold(o, rp_on(d, rp_judge(rp_val(n), rp_se(n), gv, tol)));
         }
         rp_push(o->gs, rp_num(g, at(l, sizeof l, "N_r", a, 0.5), "relaxation.N_r.max", NULL));
         rp_push(o->dsmc, rp_num(d, at(l, sizeof l, "N_r over the resolved quantities", a, 0.5),

@@ -150,8 +150,9 @@ static int fig_relaxation(rp_ctx *c, const fig_opts *o)
                     "'black' t 'GS max'",
                 rp_alphas[ia], ia);
         for (int q = 0; q < 5; q++)
-            fprintf(gp, ", 'r2.dat' index %d using 1:%d w l lw 1 lc %d notitle, 'r2_dsmc.dat' index %d "
-                        "using 1:($2 == %d ? $3 : 1/0) w p pt %d lc %d ps 1 t 'DSMC %s'",
+            fprintf(gp, ", 'r2.dat' index %d using 1:%d w l lw 1 lc %d notitle, "
+                        "'r2_dsmc.dat' index %d using 1:($2 == %d ? $3 : 1/0) w p pt %d lc %d "
+                        "ps 1 t 'DSMC %s'",
                     ia, 2 + q, q + 1, ia, q, pt[q], q + 1, STATE[q]);
         fputc('\n', gp);
     }
@@ -221,7 +222,8 @@ static int fig_a02(rp_ctx *c, const fig_opts *o)
           "set title 'all beta'\nset xrange [-1:1]\n"
           "plot 'r3.dat' index 0 w l lw 2 lc 1 t 'GS 0.9', '' index 1 w l lw 2 lc 2 t 'GS 0.7', "
           "'r3_dsmc.dat' index 0 u 1:2:3 w yerrorbars pt 5 lc 1 t 'DSMC 0.9', '' index 1 u 1:2:3 "
-          "w yerrorbars pt 5 lc 2 t 'DSMC 0.7', $paper index 0 w p pt 3 ps 2 lc 1 t 'paper', $paper index 1 "
+          "w yerrorbars pt 5 lc 2 t 'DSMC 0.7', $paper index 0 w p pt 3 ps 2 lc 1 t 'paper', "
+          "$paper index 1 "
           "w p pt 3 ps 2 lc 2 notitle\n",
           gp);
     for (int ia = 0; ia < 2; ia++)
@@ -229,7 +231,8 @@ static int fig_a02(rp_ctx *c, const fig_opts *o)
                     "plot 'r3.dat' index %d w l lw 2 lc %d t 'GS', 'r3_dsmc.dat' index %d u "
                     "1:2:3 w yerrorbars pt 5 lc %d t 'DSMC', 'r3_md0.dat' index %d u 1:2:3 w "
                     "yerrorbars pt 9 lc 'black' t 'MD phi 1', 'r3_md1.dat' index %d u 1:2:3 w "
-                    "yerrorbars pt 11 lc 'gray30' t 'MD phi 2', $paper index %d w p pt 3 ps 2 lc %d t 'paper'\n",
+                    "yerrorbars pt 11 lc 'gray30' t 'MD phi 2', $paper index %d w p pt 3 ps 2 "
+                    "lc %d t 'paper'\n",
                 rp_alphas[ia], rp_peak_beta[ia] - 0.12, rp_peak_beta[ia] + 0.12, ia, ia + 1, ia,
                 ia + 1, ia, ia, ia, ia + 1);
     fputs("unset multiplot\n", gp);
@@ -263,8 +266,8 @@ static int hist_file(const fig_opts *o, const rp_job *j, const char *name)
 
 static int fig_marginals(rp_ctx *c, const fig_opts *o)
 {
-    rp_job *js[3] = {rp_sim(c, "dsmc", 0.9, -0.75, 0), rp_sim(c, "md", 0.9, -0.75, c->size->md_phi[0]),
-                     rp_sim(c, "md", 0.9, -0.75, c->size->md_phi[1])};
+    rp_job *js[3];
+    rp_fig4_runs(c, js);
     rp_job *g = rp_gs(c, 0.9, -0.75);
     static const char *const files[3] = {"r4_dsmc.dat", "r4_md0.dat", "r4_md1.dat"};
     for (int k = 0; k < 3; k++)
@@ -288,7 +291,7 @@ static int fig_marginals(rp_ctx *c, const fig_opts *o)
         double x = 8.0 * i / 300, pc, pw, ec, ew;
         rg_gs_marginals(&st, &x, 1, &pc, &pw);
         rg_gs_marginals(&emp, &x, 1, &ec, &ew);
-        fprintf(d, "%.5g %.8g %.8g %.8g %.8g\n", x, pc, pw, ew, 4 / sqrt(M_PI) * x * x * exp(-x * x));
+        fprintf(d, "%.5g %.8g %.8g %.8g %.8g\n", x, pc, pw, ew, rp_maxwell(x));
     }
     fclose(d);
     FILE *gp = fig_script(o, "r4");

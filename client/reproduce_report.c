@@ -226,10 +226,11 @@ static void sizes(out *o, const rp_ctx *c)
              c->size->name, c->run.conn ? "through the daemon's cache" : "in this process");
     para(o, NULL, buf);
     table_open(o);
-    static const char *const head[6] = {"size", "DSMC particles x replicas",
+    static const char *const head[7] = {"size", "DSMC particles x replicas",
+                                        "DSMC stationary runs: precision fields",
                                         "MD particles x replicas, phi", "N_max",
                                         "single-replica runs", "estimate (two cores)"};
-    row(o, head, 6, 1);
+    row(o, head, 7, 1);
     for (const rp_size *s = rp_sizes; s->name; s++) {
         char a[64], b[96], n[96], seeds[16];
         snprintf(a, sizeof a, "%lld x %d", s->dsmc_particles, s->dsmc_replicas);
@@ -238,8 +239,8 @@ static void sizes(out *o, const rp_ctx *c)
         snprintf(n, sizeof n, "%g x GS N_r in [%g, %g]; Fig. 1 to %g", s->nmax_factor,
                  s->nmax_min, s->nmax_cap, s->evo_nmax);
         snprintf(seeds, sizeof seeds, "%d", s->seeds);
-        const char *cells[6] = {s->name, a, b, n, seeds, s->estimate};
-        row(o, cells, 6, 0);
+        const char *cells[7] = {s->name, a, s->precision + 1, b, n, seeds, s->estimate};
+        row(o, cells, 7, 0);
     }
     table_close(o);
 }
@@ -306,7 +307,8 @@ static void a02_section(out *o, const rp_ctx *c)
     }
     para(o, "Independent evidence (quoted, not run here):",
          json_string_value(json_object_get(c->a02, "independent")));
-    para(o, "What the evidence supports:", json_string_value(json_object_get(c->a02, "conclusion")));
+    para(o, "What the evidence supports:",
+         json_string_value(json_object_get(c->a02, "conclusion")));
     para(o, NULL, "No method was adjusted to match a figure.");
 }
 
@@ -363,18 +365,22 @@ int rp_write_reports(rp_ctx *c)
     json_t *sz = json_array();
     for (const rp_size *s = rp_sizes; s->name; s++)
         json_array_append_new(
-            sz, json_pack("{s:s,s:I,s:i,s:I,s:i,s:[f,f],s:f,s:f,s:f,s:f,s:i,s:s}", "name",
+            sz, json_pack("{s:s,s:I,s:i,s:I,s:i,s:[f,f],s:f,s:f,s:f,s:f,s:i,s:s,s:s}", "name",
                           s->name, "dsmc_particles", (json_int_t)s->dsmc_particles,
                           "dsmc_replicas", s->dsmc_replicas, "md_particles",
                           (json_int_t)s->md_particles, "md_replicas", s->md_replicas, "md_phi",
                           s->md_phi[0], s->md_phi[1], "nmax_factor", s->nmax_factor, "nmax_min",
                           s->nmax_min, "nmax_cap", s->nmax_cap, "evo_nmax", s->evo_nmax,
-                          "seeds", s->seeds, "estimate", s->estimate));
-    json_t *doc = json_pack("{s:s,s:s,s:s,s:o,s:O,s:O,s:O,s:i}", "schema",
+                          "seeds", s->seeds, "estimate", s->estimate, "precision",
+                          s->precision + 1));
+    json_t *jobs = json_array();
+    for (int i = 0; jobs && i < c->run.n; i++)
+        json_array_append_new(jobs, rp_job_ref(c->run.jobs[i]));
+    json_t *doc = json_pack("{s:s,s:s,s:s,s:o,s:O,s:O,s:O,s:o}", "schema",
                             "roughgas-reproduction-1", "size", c->size->name, "mode",
                             c->run.conn ? "daemon" : "local", "sizes", sz, "claims", c->claims,
                             "a02_question", c->a02 ? c->a02 : json_null(), "figures", c->figures,
-                            "jobs", c->run.n);
+                            "jobs", jobs ? jobs : json_array());
     char path[1200];
     snprintf(path, sizeof path, "%s/claims.json", c->out);
     int bad = doc == NULL || json_dump_file(doc, path, JSON_INDENT(1) | JSON_REAL_PRECISION(17));

@@ -92,7 +92,8 @@ sys.exit(1 if bad or n < 100 else 0)
 EOF
 check "every number equals its stored job ($(tail -n 3 "$T/cmp.txt" | tr '\n' ' '))" [ $? -eq 0 ]
 njobs=$("$R" list --all --server "$URL" | jq '.jobs | length')
-check "the daemon holds the report's $(jq .jobs "$O/claims.json") jobs ($njobs)" [ "$njobs" = "$(jq .jobs "$O/claims.json")" ]
+nrep=$(jq '.jobs | length' "$O/claims.json")
+check "the daemon holds the report's $nrep jobs ($njobs)" [ "$njobs" = "$nrep" ]
 # The canonical parameters of a stored job run again here give the same number (bit for bit).
 for k in 0 1; do
   sel=$(jq -c "[.. | objects | select(has(\"path\") and .value != null and (.ref.sizes.kind == \"dsmc\"))][$((k * 7))]" "$O/claims.json")
