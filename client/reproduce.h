@@ -138,6 +138,7 @@ typedef struct {
     int verdict;
     double z, rel; /* for differs (NaN: not one number) */
     double grow;   /* not resolved: how much particles x replicas must grow (NaN: unknown) */
+    int longer;    /* not resolved (also) because a run is too short or has no number yet */
     char detail[1200];
     char resolve[300];
 } rp_claim_out;

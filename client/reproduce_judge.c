@@ -162,27 +162,32 @@ void rp_fold(rp_claim_out *o, rp_verdict v)
     o->verdict = rp_worse(o->verdict, v.v);
     if (v.v == RP_DIFFERS && (was != RP_DIFFERS || !(fabs(o->z) >= fabs(v.z))))
         o->z = v.z, o->rel = v.rel;
-    if (v.v == RP_NOT_RESOLVED && (!isfinite(o->grow) || v.grow > o->grow))
+    if (v.v == RP_NOT_RESOLVED && isfinite(v.grow) && (!isfinite(o->grow) || v.grow > o->grow))
         o->grow = v.grow;
+    if (v.v == RP_NOT_RESOLVED && !isfinite(v.grow))
+        o->longer = 1;
 }
 
 /* "a paper-size run (×F particles × replicas) would resolve it", from the size table. */
 static void resolve_text(const rp_ctx *c, const rp_claim_out *o, char *buf, size_t size)
 {
     double have = (double)c->size->dsmc_particles * c->size->dsmc_replicas;
-    if (!isfinite(o->grow) || o->grow <= 0) {
-        snprintf(buf, size, "a longer or larger run (the check has no number yet at this size)");
+    size_t n = 0;
+    if (o->longer || !isfinite(o->grow))
+        n = (size_t)snprintf(buf, size, "longer runs (N_max past 2.5 x the GS N_r, as --size "
+                                        "paper has: some checks have no stationary number yet)");
+    if (!isfinite(o->grow) || o->grow <= 0)
         return;
-    }
+    const char *sep = n ? "; and " : "";
     for (const rp_size *s = rp_sizes; s->name; s++)
         if ((double)s->dsmc_particles * s->dsmc_replicas >= o->grow * have && s != c->size &&
             (double)s->dsmc_particles * s->dsmc_replicas > have) {
-            snprintf(buf, size, "about %.3g x the particles x replicas of this size: --size %s",
-                     o->grow, s->name);
+            snprintf(buf + n, size - n, "%sabout %.3g x the particles x replicas of this size: "
+                                        "--size %s", sep, o->grow, s->name);
             return;
         }
-    snprintf(buf, size, "about %.3g x the particles x replicas of this size (beyond --size full)",
-             o->grow);
+    snprintf(buf + n, size - n, "%sabout %.3g x the particles x replicas of this size (beyond "
+                                "--size full)", sep, o->grow);
 }
 
 void rp_claim_add(rp_ctx *c, int id, rp_claim_out *o)
