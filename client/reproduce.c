@@ -201,7 +201,7 @@ int rg_client_reproduce(const rg_cli_args *a, const rg_client_globals *g)
         server = getenv("ROUGHGAS_SERVER");
     rg_conn conn;
     if (server && *server) {
-        ex = rg_client_connect(&conn, server, g->token, g->verbose);
+        ex = rg_client_connect(&conn, server, g);
         if (ex != RG_EXIT_OK)
             return ex;
         c.run.conn = &conn;

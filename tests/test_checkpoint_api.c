@@ -273,6 +273,12 @@ static void interrupted(CURL *h, const char *what, const char *job, const char *
         CHECK(log_count(&d, "daemon stopping)") == kills,
               "%s: each SIGTERM saved before stopping", what);
     CHECK(metrics_seen, "%s: /metrics showed the checkpoint's bytes and file while it ran", what);
+    /* The worker removes the file right after it stores the result, a moment after the state
+     * the test polled reads succeeded: give it a few seconds on a loaded machine. */
+    for (int i = 0; i < 100 && exists(path); i++) {
+        struct timespec ts = {0, 100000000};
+        nanosleep(&ts, NULL);
+    }
     CHECK(!exists(path), "%s: the checkpoint is removed after success", what);
     CHECK(metric(&d, h, "roughgas_checkpoint_files") == 0.0 &&
               metric(&d, h, "roughgas_checkpoint_bytes") == 0.0,
