@@ -8,6 +8,7 @@
 
 #include "checkpoint.h"
 #include "client.h"
+#include "engine.h"
 #include "job.h"
 #include "params.h"
 
@@ -249,7 +250,7 @@ int rg_client_run_local(int argc, char **argv)
         return RG_EXIT_USAGE;
     }
     rg_hooks hooks = {.progress = show_progress, .ctx = &ps};
-    if (ckpt_file[0] && p.kind != RG_KIND_THEORY)
+    if (ckpt_file[0] && rg_engine_simulates(p.kind))
         checkpoint_start(&ps, ckpt_file, ckpt_every, &p, &hooks);
     json_t *doc = NULL;
     s = rg_job_run(&p, &hooks, &doc, &err);

@@ -46,17 +46,17 @@ static const rg_engine_param md_params[] = {
 static const rg_engine engines[] = {
     {.kind = RG_KIND_THEORY, .name = "theory", .version = "theory-1", .params = theory_params,
      .quantities = RG_Q_STATE_TAU | RG_QBIT(LN_THETA), .fill = rg_theory_fill,
-     .seconds_per_job = 0.1},
+     .seconds_per_job = 0.1, .stored_bytes_per_job = 24e3, .stored_bytes_per_sample = 350.0},
     {.kind = RG_KIND_DSMC, .name = "dsmc", .version = "dsmc-5", .params = dsmc_params,
      .quantities = RG_Q_SIMULATION | RG_QBIT(ACCEPTANCE), .fill = rg_simulation_fill,
      .seconds_per_job = 0.1, .seconds_per_collision = 1.0 / 4e6,
      .bytes_per_particle = RG_DSMC_BYTES_PER_PARTICLE, .replicas = &rg_dsmc_replicas,
-     .keys = rg_dsmc_keys},
+     .keys = rg_dsmc_keys, .stored_bytes_per_job = 12e3, .stored_bytes_per_sample = 700.0},
     {.kind = RG_KIND_MD, .name = "md", .version = "md-1", .params = md_params,
      .quantities = RG_Q_SIMULATION | RG_QBIT(FLOW_EXCESS) | RG_QBIT(DENSITY_VARIANCE),
      .fill = rg_simulation_fill, .seconds_per_job = 0.1, .seconds_per_collision = 1.0 / 1e5,
      .bytes_per_particle = RG_MD_BYTES_PER_PARTICLE, .replicas = &rg_md_replicas,
-     .keys = rg_md_keys},
+     .keys = rg_md_keys, .stored_bytes_per_job = 16e3, .stored_bytes_per_sample = 1000.0},
 #ifdef RG_EXTRA_ENGINE_ROW
     RG_EXTRA_ENGINE_ROW,
 #endif
@@ -99,6 +99,20 @@ double rg_engine_cost_seconds(const rg_params *p)
     /* (particles is 0 for a kind without particles) */
     double binary = 0.5 * (double)p->particles * (double)p->replicas * p->collisions;
     return e->seconds_per_job + binary * e->seconds_per_collision;
+}
+
+double rg_engine_stored_bytes(const rg_params *p)
+{
+    const rg_engine *e = rg_engine_of(p->kind);
+    if (e == NULL)
+        return 0.0;
+    return e->stored_bytes_per_job + e->stored_bytes_per_sample * (p->samples > 0 ? p->samples : 0);
+}
+
+int rg_engine_simulates(rg_kind kind)
+{
+    const rg_engine *e = rg_engine_of(kind);
+    return e != NULL && e->replicas != NULL;
 }
 
 static const char *engine_name(int i)

@@ -56,6 +56,9 @@ typedef struct {
      * one core per job, plus per binary collision (particles x replicas x collisions / 2). */
     double seconds_per_job, seconds_per_collision;
     double bytes_per_particle; /* what a simulated particle holds (the memory cap); 0: none */
+    /* What a stored result takes (document and rows), measured on the engine's documents with a
+     * margin: a fixed part plus the curves' share per sample (the --user-storage estimate). */
+    double stored_bytes_per_job, stored_bytes_per_sample;
     const rg_replica_ops *replicas; /* a simulation's replicas (sim.h); NULL: no simulation */
     rg_engine_keys_fn keys;         /* a simulation's own document keys */
 } rg_engine;
@@ -75,6 +78,10 @@ static inline int rg_engine_gives(const rg_engine *e, rg_quantity q)
 
 /* The estimated core-seconds of a run of p, from its engine's nominal cost. */
 double rg_engine_cost_seconds(const rg_params *p);
+/* The estimated bytes of p's stored result, from its engine's row. */
+double rg_engine_stored_bytes(const rg_params *p);
+/* 1 when the kind's engine simulates replicas (and so has threads, checkpoints, a physics key). */
+int rg_engine_simulates(rg_kind kind);
 
 /* The engines' fill functions (core/gs_doc.c; the simulations' shared one, core/sim_doc.c) and
  * the simulations' own keys (core/dsmc_doc.c, core/md_doc.c). */

@@ -15,6 +15,7 @@
 
 #include "executor.h"
 #include "job.h"
+#include "engine.h"
 #include "slurm_internal.h"
 
 /* The task script: static text (the paths come as arguments, never spliced into shell). */
@@ -149,7 +150,7 @@ int rg_slurm_write_input(struct rg_slurm *sl, rg_server *srv, const char *canon,
     json_t *j = json_loads(canon, 0, NULL);
     if (j == NULL)
         return -1;
-    if (p->kind != RG_KIND_THEORY)
+    if (rg_engine_simulates(p->kind))
         json_object_set_new(j, "threads", json_integer(threads));
     json_object_set_new(j, "max_seconds", json_real(budget > 0.0 ? budget : srv->limits.max_seconds));
     /* Not parameters: the runner takes them out, echoes the nonce into what it writes and
@@ -158,7 +159,7 @@ int rg_slurm_write_input(struct rg_slurm *sl, rg_server *srv, const char *canon,
     rg_slurm_spool_path(sl, "progress", name, path, sizeof path);
     json_object_set_new(j, "executor_nonce", json_string(nonce));
     json_object_set_new(j, "executor_progress", json_string(path));
-    if (srv->checkpoint_seconds > 0.0 && p->kind != RG_KIND_THEORY) {
+    if (srv->checkpoint_seconds > 0.0 && rg_engine_simulates(p->kind)) {
         char dir[PATH_MAX + 8];
         rg_slurm_ckpt_dir(sl, dir, sizeof dir);
         rg_checkpoint_path(dir, job, path, sizeof path);

@@ -21,7 +21,7 @@
  * engine table's nominal cost (the one the quotas use), the replicas shared by the threads. */
 static double estimate_seconds(const rg_params *p, int threads)
 {
-    int t = p->kind == RG_KIND_THEORY ? 1 : threads < p->replicas ? threads : p->replicas;
+    int t = !rg_engine_simulates(p->kind) ? 1 : threads < p->replicas ? threads : p->replicas;
     return 1.0 + rg_engine_cost_seconds(p) / (t > 0 ? t : 1);
 }
 
@@ -64,7 +64,7 @@ static int claim_jobs(rg_server *srv, sqlite3 *db, claimed *c, int cap)
         int own = 0;
         rg_store_job_threads(db, id, &own);
         int want = own > 0 ? own : sl->cfg.threads;
-        k->threads = p.kind == RG_KIND_THEORY ? 1
+        k->threads = !rg_engine_simulates(p.kind) ? 1
                      : want < p.replicas ? want
                                          : (p.replicas > 0 ? p.replicas : 1);
         double b = budget > 0.0 ? budget : srv->limits.max_seconds;

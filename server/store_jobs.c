@@ -39,15 +39,8 @@ char *store_cache_key(const rg_params *p, char **canon_out)
 
 double rg_store_estimate_bytes(const rg_params *p)
 {
-    /* Bytes per job and per sample of the curves (the document's text and the rows derived from
-     * it), measured on the engines' documents with some margin: the histograms and the
-     * stationary values are a fixed part, the curves grow with the samples. */
-    double base = 24e3, per_sample = 350.0;
-    if (p->kind == RG_KIND_DSMC)
-        base = 12e3, per_sample = 700.0;
-    else if (p->kind == RG_KIND_MD)
-        base = 16e3, per_sample = 1000.0;
-    return base + per_sample * (p->samples > 0 ? p->samples : 0);
+    /* The engine's row knows what its results take (engine.h, stored_bytes_per_*). */
+    return rg_engine_stored_bytes(p);
 }
 
 /* The submitter's columns: user (NULL for nobody), label, estimated cost, the job's own
@@ -112,7 +105,7 @@ static rg_status precision_lookup(sqlite3 *db, const rg_params *p, int64_t *id)
 /* The physics key of a new simulation job, for later precision lookups. */
 static rg_status note_physics_key(sqlite3 *db, int64_t id, const rg_params *p)
 {
-    if (p->kind == RG_KIND_THEORY)
+    if (!rg_engine_simulates(p->kind))
         return RG_OK;
     char *pk = rg_params_physics_key(p);
     sqlite3_stmt *s = pk ? store_prep(db, "UPDATE jobs SET physics_key=?2 WHERE id=?1") : NULL;
