@@ -79,6 +79,9 @@ double rg_engine_cost_seconds(const rg_params *p);
 /* The engines' fill functions (core/gs_doc.c; the simulations' shared one, core/sim_doc.c) and
  * the simulations' own keys (core/dsmc_doc.c, core/md_doc.c). */
 rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err);
+/* A theory document's "distributions": the GS marginals phi_c, phi_w at the stationary a20, a02
+ * on the fixed grid (the store rebuilds them from these two instead of keeping 804 numbers). */
+json_t *rg_theory_distributions(double a20, double a02);
 rg_status rg_simulation_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
                              rg_error *err);
 int rg_dsmc_keys(const rg_params *p, const rg_dsmc_result *res, const double *N, double from,

@@ -64,6 +64,18 @@ static json_t *curves_obj(const double *N, const double *tau, const double *ln_t
     return o;
 }
 
+json_t *rg_theory_distributions(double a20, double a02)
+{
+    double x[DIST_POINTS], phi_c[DIST_POINTS], phi_w[DIST_POINTS];
+    for (int i = 0; i < DIST_POINTS; i++)
+        x[i] = DIST_MAX * i / (DIST_POINTS - 1);
+    const rg_gs_state s = {.a20 = a20, .a02 = a02}; /* the marginals depend on these two only */
+    rg_gs_marginals(&s, x, DIST_POINTS, phi_c, phi_w);
+    return json_pack("{s:o,s:o,s:o,s:o}", "c", rg_json_array_of(x, DIST_POINTS), "phi_c",
+                     rg_json_array_of(phi_c, DIST_POINTS), "w", rg_json_array_of(x, DIST_POINTS),
+                     "phi_w", rg_json_array_of(phi_w, DIST_POINTS));
+}
+
 rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err)
 {
     const double al = p->alpha, be = p->beta, ka = p->kappa;
@@ -75,7 +87,6 @@ rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
     double *lnth = malloc((size_t)n * sizeof *lnth);
     double *col = malloc((size_t)(n > DIST_POINTS ? n : DIST_POINTS) * sizeof *col);
     rg_gs_state *curve = malloc((size_t)n * sizeof *curve);
-    double x[DIST_POINTS], phi_c[DIST_POINTS], phi_w[DIST_POINTS];
     if (w == NULL || N == NULL || tau == NULL || lnth == NULL || col == NULL || curve == NULL) {
         st = rg_fail(err, RG_ENOMEM, "samples", "out of memory for a theory job of %d samples", n);
         goto done;
@@ -114,9 +125,6 @@ rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
                          0.5, 0.95, err);
     if (st != RG_OK)
         goto done;
-    for (int i = 0; i < DIST_POINTS; i++)
-        x[i] = DIST_MAX * i / (DIST_POINTS - 1);
-    rg_gs_marginals(&stat, x, DIST_POINTS, phi_c, phi_w);
 
     json_t *eig = json_array();
     for (int i = 0; eig && i < RG_GS_DIM && isfinite(re[i]); i++)
@@ -162,11 +170,7 @@ rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
     bad |= json_object_set_new(doc, "relaxation", ro);
     bad |= json_object_set_new(doc, "curves", curves_obj(N, tau, smooth ? lnth : NULL, curve, n,
                                                          col));
-    bad |= json_object_set_new(doc, "distributions",
-                               json_pack("{s:o,s:o,s:o,s:o}", "c", rg_json_array_of(x, DIST_POINTS),
-                                         "phi_c", rg_json_array_of(phi_c, DIST_POINTS), "w",
-                                         rg_json_array_of(x, DIST_POINTS), "phi_w",
-                                         rg_json_array_of(phi_w, DIST_POINTS)));
+    bad |= json_object_set_new(doc, "distributions", rg_theory_distributions(stat.a20, stat.a02));
     if (bad) {
         st = rg_fail(err, RG_ENOMEM, "", "out of memory building the theory document");
         goto done;

@@ -2,7 +2,8 @@
  * queued job, run it through the core and store the result.
  *
  * Jobs run only here, never in an HTTP callback. A worker owns one SQLite connection. Claiming
- * is one write transaction (rg_store_claim), so two workers never get the same job. While a job
+ * is one write transaction (rg_store_claim_batch: a job, or a batch of queued theory jobs in the
+ * queue's order), so two workers never get the same job. While a job
  * runs, its progress hook writes progress and ETA at most every PROGRESS_EVERY seconds and reads
  * back the cancel flag that DELETE /v1/jobs/{id} sets; the engine then stops within its own
  * hook period (≤ 0.25 s), which keeps cancellation well inside a second. */
@@ -75,14 +76,16 @@ static int with_retry(int rc_first, int (*again)(void *), void *arg)
 
 typedef struct {
     sqlite3 *db;
-    int64_t id;
-    const json_t *doc;
+    int n;
+    const int64_t *ids;
+    const json_t *const *docs;
+    const double (*ran)[2];
 } ok_args;
 
 static int finish_ok_again(void *a)
 {
     ok_args *o = a;
-    return rg_store_finish_ok(o->db, o->id, o->doc);
+    return rg_store_finish_ok_batch(o->db, o->n, o->ids, o->docs, o->ran);
 }
 
 /* The end of a job that did not succeed, as a retryable store write. */
@@ -105,45 +108,65 @@ static int fail_again(void *a)
     return rg_store_finish_err(o->db, o->id, RG_JOB_FAILED, o->err);
 }
 
-static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, int attempt,
-                    double max_seconds)
+/* Stores n succeeded jobs of one kind in one transaction (retried); ran: each one's start and
+ * end. A result that cannot be stored fails its job. */
+static void store_succeeded(rg_server *srv, sqlite3 *db, rg_kind kind, int n, const int64_t *ids,
+                            const json_t *const *docs, const double (*ran)[2])
+{
+    if (n == 0)
+        return;
+    ok_args a = {db, n, ids, docs, ran};
+    int rc = with_retry(finish_ok_again(&a), finish_ok_again, &a);
+    for (int i = 0; i < n; i++) {
+        double wall = ran[i][1] - ran[i][0];
+        if (rc == RG_OK) {
+            rg_log("job %lld running -> succeeded (%.3f s)", (long long)ids[i], wall);
+            atomic_fetch_add(&srv->jobs_succeeded, 1);
+            const json_t *c = json_object_get(docs[i], "collisions");
+            if (kind == RG_KIND_DSMC && json_is_number(c))
+                rg_count_dsmc(srv, json_number_value(c), wall);
+        } else {
+            rg_error err;
+            rg_fail(&err, RG_EINTERNAL, "", "the result could not be stored");
+            rg_store_finish_err(db, ids[i], RG_JOB_FAILED, &err);
+            rg_log("job %lld running -> failed (the result could not be stored)",
+                   (long long)ids[i]);
+        }
+        atomic_fetch_add(&srv->jobs_finished, 1);
+    }
+}
+
+/* Runs a claimed job. RG_OK: *doc is its document, for the caller to store, and ran its start
+ * and end; otherwise (failed, cancelled, stopped) its end is stored here. */
+static rg_status run_claimed(rg_slot *slot, sqlite3 *db, const rg_claimed *c, rg_params *p,
+                             json_t **doc, double ran[2])
 {
     rg_server *srv = slot->srv;
-    rg_params p;
-    if (rg_claimed_params(srv, db, id, params, &p))
-        return;
+    int64_t id = c->id;
+    *doc = NULL;
+    if (rg_claimed_params(srv, db, id, c->params, p))
+        return RG_EINVAL;
     rg_error err;
     rg_error_clear(&err);
     /* Every simulation kind shares the cores among the workers (MD jobs once took one thread per
      * core in every worker); theory jobs have no threads and ignore it. */
-    p.threads = srv->job_threads;
+    p->threads = srv->job_threads;
     /* The job's budget, else the daemon's (--max-job-seconds): no job holds a worker for ever. */
-    p.max_seconds = max_seconds > 0.0 ? max_seconds : srv->limits.max_seconds;
-    rg_log("job %lld queued -> running (%s, attempt %d)", (long long)id, rg_kind_name(p.kind),
-           attempt);
+    p->max_seconds = c->max_seconds > 0.0 ? c->max_seconds : srv->limits.max_seconds;
+    rg_log("job %lld queued -> running (%s, attempt %d)", (long long)id, rg_kind_name(p->kind),
+           c->attempts);
     run_ctx r = {.srv = srv, .slot = slot, .db = db, .id = id, .t0 = rg_now(), .last = 0.0, .cancelled = 0};
     r.last = r.t0;
     rg_hooks hooks = {.progress = on_progress, .ctx = &r};
-    json_t *doc = NULL;
-    rg_status s = rg_job_run(&p, &hooks, &doc, &err);
-    double wall = rg_now() - r.t0;
-    if (s == RG_OK) {
-        ok_args a = {db, id, doc};
-        int rc = with_retry(rg_store_finish_ok(db, id, doc), finish_ok_again, &a);
-        if (rc == RG_OK) {
-            rg_log("job %lld running -> succeeded (%.3f s)", (long long)id, wall);
-            atomic_fetch_add(&srv->jobs_succeeded, 1);
-            const json_t *c = json_object_get(doc, "collisions");
-            if (p.kind == RG_KIND_DSMC && json_is_number(c))
-                rg_count_dsmc(srv, json_number_value(c), wall);
-        } else {
-            rg_fail(&err, RG_EINTERNAL, "", "the result could not be stored");
-            rg_store_finish_err(db, id, RG_JOB_FAILED, &err);
-            rg_log("job %lld running -> failed (the result could not be stored)", (long long)id);
-        }
-        atomic_fetch_add(&srv->jobs_finished, 1);
-        json_decref(doc);
-    } else if (s == RG_ECANCELLED) {
+    rg_status s = rg_job_run(p, &hooks, doc, &err);
+    ran[0] = r.t0;
+    ran[1] = rg_now();
+    double wall = ran[1] - r.t0;
+    if (s == RG_OK)
+        return RG_OK;
+    json_decref(*doc);
+    *doc = NULL;
+    if (s == RG_ECANCELLED) {
         /* Stopped early, by a cancel or by the shutdown. The store decides from the row: a
          * cancel still pending ends it cancelled; otherwise (shutdown, or a cancel withdrawn by
          * a resubmission of the same job) it goes back to the queue. */
@@ -165,6 +188,43 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
         rg_log("job %lld running -> failed (%s %s: %s)", (long long)id, rg_status_name(err.code),
                err.field, err.message);
     }
+    return s;
+}
+
+/* Theory jobs take about a millisecond: a worker claims up to this many queued ones at once
+ * and stores their results in one transaction, two transactions per batch instead of per job.
+ * (A batch of the slowest ones, near beta = -1, takes well under a second.) */
+#define BATCH_MAX 32
+
+/* Runs a claimed batch in order and stores what succeeded; at a shutdown the jobs not started
+ * go back to the queue. */
+static void run_batch(rg_slot *slot, sqlite3 *db, rg_claimed *c, int n)
+{
+    rg_server *srv = slot->srv;
+    int64_t ids[BATCH_MAX];
+    json_t *docs[BATCH_MAX];
+    double ran[BATCH_MAX][2];
+    int ok = 0;
+    rg_kind kind = RG_KIND_THEORY;
+    for (int i = 0; i < n; i++) {
+        if (i > 0 && atomic_load(&srv->stopping)) {
+            for (int k = i; k < n; k++)
+                if (rg_store_requeue(db, c[k].id) == RG_OK)
+                    atomic_fetch_add(&srv->jobs_requeued, 1);
+            break;
+        }
+        atomic_store(&slot->cancel_id, 0);
+        atomic_store(&slot->job, (long long)c[i].id);
+        rg_params p;
+        if (run_claimed(slot, db, &c[i], &p, &docs[ok], ran[ok]) == RG_OK) {
+            ids[ok++] = c[i].id;
+            kind = p.kind;
+        }
+        atomic_store(&slot->job, 0);
+    }
+    store_succeeded(srv, db, kind, ok, ids, (const json_t *const *)docs, (const double (*)[2])ran);
+    for (int i = 0; i < ok; i++)
+        json_decref(docs[i]);
 }
 
 static void *worker_main(void *arg)
@@ -182,18 +242,14 @@ static void *worker_main(void *arg)
         return NULL;
     }
     while (!atomic_load(&srv->stopping)) {
-        int64_t id;
-        char *params = NULL;
-        int attempts = 0;
-        double budget = 0.0;
-        int rc = rg_store_claim(db, &id, &params, &attempts, &budget);
-        if (rc == RG_OK) {
-            atomic_fetch_add(&srv->jobs_claimed, 1);
-            atomic_store(&slot->cancel_id, 0);
-            atomic_store(&slot->job, (long long)id);
-            run_one(slot, db, id, params, attempts, budget);
-            atomic_store(&slot->job, 0);
-            free(params);
+        rg_claimed batch[BATCH_MAX];
+        int n = 0;
+        if (rg_store_claim_batch(db, rg_kind_name(RG_KIND_THEORY), BATCH_MAX, batch, &n) ==
+            RG_OK) {
+            atomic_fetch_add(&srv->jobs_claimed, n);
+            run_batch(slot, db, batch, n);
+            for (int i = 0; i < n; i++)
+                free(batch[i].params);
             continue;
         }
         /* Empty queue (or a failed claim): sleep until a submission or the next tick. */

@@ -108,6 +108,17 @@ rg_status rg_store_cancel(sqlite3 *db, int64_t id, rg_job_state *now_state);
  * Returns RG_OK with *id, *params (malloc'd canonical text) and the job's own wall-time
  * budget *max_seconds (0: none given), RG_ENOTFOUND when the queue is empty. */
 rg_status rg_store_claim(sqlite3 *db, int64_t *id, char **params, int *attempts, double *max_seconds);
+/* A claimed job of a batch. */
+typedef struct {
+    int64_t id;
+    char *params;        /* malloc'd canonical text */
+    int attempts;
+    double max_seconds;  /* 0: none given */
+} rg_claimed;
+/* Claims the oldest queued job and, when it is of `kind`, the queued jobs after it up to max in
+ * all, as long as they are of that kind too (the queue's order is kept): one transaction.
+ * RG_OK with *n ≥ 1 jobs in id order, RG_ENOTFOUND when the queue is empty. */
+rg_status rg_store_claim_batch(sqlite3 *db, const char *kind, int max, rg_claimed *out, int *n);
 /* The job's own "threads" as submitted (0: it gave none). */
 rg_status rg_store_job_threads(sqlite3 *db, int64_t id, int *threads);
 /* Records progress and ETA of a running job; *cancel is set when a cancel was requested. */
@@ -115,6 +126,10 @@ rg_status rg_store_progress(sqlite3 *db, int64_t id, double fraction, double eta
 /* Stores the result document and every row derived from it, and marks the job succeeded: one
  * transaction. */
 rg_status rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc);
+/* The same for n jobs at once (a worker's batch, rg_store_claim_batch): one transaction for
+ * all. ran (NULL: now) holds each job's start and end (Unix s), its started_at and finished_at. */
+rg_status rg_store_finish_ok_batch(sqlite3 *db, int n, const int64_t *ids, const json_t *const *docs,
+                                   const double (*ran)[2]);
 /* Marks a job failed or cancelled with err. */
 rg_status rg_store_finish_err(sqlite3 *db, int64_t id, rg_job_state state, const rg_error *err);
 /* Puts a running job back in the queue (drain at shutdown), not counting the attempt. */

@@ -41,4 +41,19 @@ rg_status store_recover_running(sqlite3 *db, int max_attempts, const char *keep,
 /* The normalized parameters of a canonical text, the way result documents show them. */
 json_t *store_params_json(const char *canon);
 
+/* Packed theory results (store_packed.c): a theory document as the skeleton text and the blob
+ * of the results row (RG_OK), or RG_EINVAL when it is not of the packed shape (store it whole).
+ * store_theory_unpack gives the document back (NULL when the row is damaged or on OOM). */
+typedef struct {
+    unsigned char *bytes;
+    size_t len;
+} rg_packed;
+rg_status store_theory_pack(const json_t *doc, char **skeleton, rg_packed *out);
+json_t *store_theory_unpack(const char *skeleton, const void *blob, size_t len);
+/* A results row's document from a statement's columns `document` and `packed`: as JSON (with
+ * the length of its text), or as its text (malloc'd), byte for byte the document stored. NULL
+ * on OOM or a damaged row. */
+json_t *store_result_json(sqlite3_stmt *s, int doc_col, int packed_col, size_t *text_len);
+char *store_result_text(sqlite3_stmt *s, int doc_col, int packed_col);
+
 #endif

@@ -371,8 +371,8 @@ rg_status rg_store_list_jobs(sqlite3 *db, const rg_job_filter *f, int limit, int
 rg_status rg_store_result_text(sqlite3 *db, int64_t id, char **text, rg_job_state *state)
 {
     *text = NULL;
-    sqlite3_stmt *s = store_prep_kept(db, "SELECT j.state, r.document FROM jobs j LEFT JOIN results r ON "
-                               "r.job_id=j.id WHERE j.id=?1");
+    sqlite3_stmt *s = store_prep_kept(db, "SELECT j.state, r.document, r.packed FROM jobs j LEFT JOIN "
+                               "results r ON r.job_id=j.id WHERE j.id=?1");
     if (s == NULL)
         return RG_ESTORE;
     sqlite3_bind_int64(s, 1, id);
@@ -382,7 +382,7 @@ rg_status rg_store_result_text(sqlite3 *db, int64_t id, char **text, rg_job_stat
         if (sqlite3_column_type(s, 1) == SQLITE_NULL) {
             rc = RG_ECONFLICT;
         } else {
-            *text = strdup(store_col_text(s, 1));
+            *text = store_result_text(s, 1, 2);
             rc = *text ? RG_OK : RG_ESTORE;
         }
     } else if (step == SQLITE_DONE) {
@@ -476,6 +476,89 @@ fail:
     free(*params);
     *params = NULL;
     return RG_ESTORE;
+}
+
+/* The ids of the batch: the oldest queued job, then the queued ones after it while they are of
+ * kind (at most max). Inside the claim's transaction. */
+static rg_status batch_range(sqlite3 *db, const char *kind, int max, int64_t *first, int64_t *last,
+                             int *n)
+{
+    sqlite3_stmt *s = store_prep_kept(db, "SELECT id, kind FROM jobs WHERE state=:queued "
+                                      "ORDER BY id LIMIT ?1");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int(s, 1, max);
+    *n = 0;
+    int step;
+    while ((step = sqlite3_step(s)) == SQLITE_ROW) {
+        int same = strcmp(store_col_text(s, 1), kind) == 0;
+        if (*n > 0 && !same)
+            break;
+        *last = sqlite3_column_int64(s, 0);
+        if ((*n)++ == 0)
+            *first = *last;
+        if (!same)
+            break;
+    }
+    store_keep(s);
+    if (step != SQLITE_ROW && step != SQLITE_DONE) {
+        store_log_db(db, "claim batch");
+        return RG_ESTORE;
+    }
+    return *n ? RG_OK : RG_ENOTFOUND;
+}
+
+rg_status rg_store_claim_batch(sqlite3 *db, const char *kind, int max, rg_claimed *out, int *n)
+{
+    *n = 0;
+    if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK)
+        return RG_ESTORE;
+    int64_t first = 0, last = 0;
+    int want = 0;
+    rg_status rc = batch_range(db, kind, max, &first, &last, &want);
+    sqlite3_stmt *s = NULL;
+    if (rc == RG_OK) {
+        /* The queued jobs between first and last are exactly the batch (same transaction). */
+        s = store_prep_kept(db, "UPDATE jobs SET state=:running, attempts=attempts+1, "
+                            "started_at=?1, progress=0, eta_seconds=NULL WHERE id BETWEEN ?2 AND "
+                            "?3 AND state=:queued RETURNING id, params, attempts, max_seconds");
+        rc = s ? RG_OK : RG_ESTORE;
+    }
+    if (rc == RG_OK) {
+        sqlite3_bind_double(s, 1, rg_now());
+        sqlite3_bind_int64(s, 2, first);
+        sqlite3_bind_int64(s, 3, last);
+        int step = SQLITE_DONE;
+        while (rc == RG_OK && (step = sqlite3_step(s)) == SQLITE_ROW && *n < want) {
+            rg_claimed *c = &out[(*n)++];
+            c->id = sqlite3_column_int64(s, 0);
+            c->params = strdup(store_col_text(s, 1));
+            c->attempts = sqlite3_column_int(s, 2);
+            c->max_seconds = sqlite3_column_type(s, 3) == SQLITE_NULL ? 0.0
+                                                                       : sqlite3_column_double(s, 3);
+            rc = c->params ? RG_OK : RG_ESTORE;
+        }
+        if (rc == RG_OK && (step != SQLITE_DONE || *n != want)) {
+            store_log_db(db, "claim batch");
+            rc = RG_ESTORE;
+        }
+        store_keep(s);
+    }
+    if (rc == RG_OK && store_exec(db, "COMMIT") == RG_OK) {
+        /* RETURNING gives no order: the batch runs in the queue's. */
+        for (int i = 1; i < *n; i++)
+            for (int j = i; j > 0 && out[j].id < out[j - 1].id; j--) {
+                rg_claimed t = out[j];
+                out[j] = out[j - 1];
+                out[j - 1] = t;
+            }
+        return RG_OK;
+    }
+    store_exec(db, "ROLLBACK");
+    for (int i = 0; i < *n; i++)
+        free(out[i].params);
+    *n = 0;
+    return rc == RG_ENOTFOUND ? RG_ENOTFOUND : RG_ESTORE;
 }
 
 rg_status rg_store_progress(sqlite3 *db, int64_t id, double fraction, double eta, int *cancel)

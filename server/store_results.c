@@ -75,7 +75,7 @@ static rg_status store_named(sqlite3 *db, const char *sql, int64_t id, const jso
 {
     if (!json_is_object(obj))
         return RG_OK;
-    sqlite3_stmt *s = store_prep(db, sql);
+    sqlite3_stmt *s = store_prep_kept(db, sql);
     if (s == NULL)
         return RG_ESTORE;
     const char *key;
@@ -92,7 +92,7 @@ static rg_status store_named(sqlite3 *db, const char *sql, int64_t id, const jso
         if (store_step_row(db, s, sql) != RG_OK)
             return RG_ESTORE;
     }
-    sqlite3_finalize(s);
+    store_keep(s);
     return RG_OK;
 }
 
@@ -100,7 +100,7 @@ static rg_status store_eigen(sqlite3 *db, int64_t id, const json_t *eig)
 {
     if (!json_is_array(eig))
         return RG_OK;
-    sqlite3_stmt *s = store_prep(db, "INSERT INTO eigenvalues (job_id, rank, re, im) VALUES (?1,?2,?3,?4)");
+    sqlite3_stmt *s = store_prep_kept(db, "INSERT INTO eigenvalues (job_id, rank, re, im) VALUES (?1,?2,?3,?4)");
     if (s == NULL)
         return RG_ESTORE;
     size_t i;
@@ -117,7 +117,7 @@ static rg_status store_eigen(sqlite3 *db, int64_t id, const json_t *eig)
         if (store_step_row(db, s, "eigenvalues") != RG_OK)
             return RG_ESTORE;
     }
-    sqlite3_finalize(s);
+    store_keep(s);
     return RG_OK;
 }
 
@@ -157,48 +157,103 @@ static rg_status store_dist(sqlite3 *db, int64_t id, const char *source, const j
     return RG_OK;
 }
 
-rg_status rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc)
+/* A previous attempt's rows (none in practice: rows are only written with the job's end state,
+ * in one transaction) are replaced. */
+static rg_status store_clear_rows(sqlite3 *db, int64_t id)
 {
-    char *text = rg_json_dump(doc);
-    if (text == NULL)
-        return RG_ESTORE;
-    if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK) {
-        free(text);
-        return RG_ESTORE;
-    }
-    /* A previous attempt's rows (none in practice: rows are only written here, in this one
-     * transaction) are replaced. */
     static const char *const clear[] = {
         "DELETE FROM results WHERE job_id=?1",     "DELETE FROM curves WHERE job_id=?1",
         "DELETE FROM stationary WHERE job_id=?1",  "DELETE FROM eigenvalues WHERE job_id=?1",
         "DELETE FROM relaxation_periods WHERE job_id=?1",
         "DELETE FROM distributions WHERE job_id=?1", NULL};
-    rg_status rc = RG_OK;
-    for (int i = 0; clear[i] && rc == RG_OK; i++) {
-        sqlite3_stmt *s = store_prep(db, clear[i]);
-        if (s)
-            sqlite3_bind_int64(s, 1, id);
-        rc = store_run(db, s);
-    }
-    double t = rg_now();
-    const json_t *relax = json_object_get(doc, "relaxation");
-    if (rc == RG_OK) {
-        sqlite3_stmt *s = store_prep(db, "INSERT INTO results (job_id, document, theta_maxwell, "
-                                   "tau_slowest, collisions, wall_seconds, collisions_per_second, "
-                                   "stored_at) VALUES (?1,?2,?3,?4,?5,?6,?7,?8)");
-        if (s) {
-            sqlite3_bind_int64(s, 1, id);
-            sqlite3_bind_text(s, 2, text, -1, SQLITE_STATIC);
-            store_bind_real_or_null(s, 3, json_object_get(doc, "theta_maxwell"));
-            store_bind_real_or_null(s, 4, json_object_get(relax, "tau_slowest"));
-            store_bind_real_or_null(s, 5, json_object_get(doc, "collisions"));
-            store_bind_real_or_null(s, 6, json_object_get(doc, "wall_seconds"));
-            store_bind_real_or_null(s, 7, json_object_get(doc, "collisions_per_second"));
-            sqlite3_bind_double(s, 8, t);
+    for (int i = 0; clear[i]; i++) {
+        sqlite3_stmt *s = store_prep_kept(db, clear[i]);
+        if (s == NULL)
+            return RG_ESTORE;
+        sqlite3_bind_int64(s, 1, id);
+        int rc = sqlite3_step(s);
+        store_keep(s);
+        if (rc != SQLITE_DONE) {
+            store_log_db(db, clear[i]);
+            return RG_ESTORE;
         }
-        rc = store_run(db, s);
     }
+    return RG_OK;
+}
+
+/* The results row: the document text (a packed theory result's skeleton, with packed its
+ * numbers; see store_theory_pack) and the document's scalar figures. */
+static rg_status store_result_row(sqlite3 *db, int64_t id, const json_t *doc, const char *text,
+                                  const rg_packed *packed, double t)
+{
+    sqlite3_stmt *s = store_prep_kept(db, "INSERT INTO results (job_id, document, packed, "
+                                      "theta_maxwell, tau_slowest, collisions, wall_seconds, "
+                                      "collisions_per_second, stored_at) VALUES "
+                                      "(?1,?2,?9,?3,?4,?5,?6,?7,?8)");
+    if (s == NULL)
+        return RG_ESTORE;
+    const json_t *relax = json_object_get(doc, "relaxation");
+    sqlite3_bind_int64(s, 1, id);
+    sqlite3_bind_text(s, 2, text, -1, SQLITE_STATIC);
+    store_bind_real_or_null(s, 3, json_object_get(doc, "theta_maxwell"));
+    store_bind_real_or_null(s, 4, json_object_get(relax, "tau_slowest"));
+    store_bind_real_or_null(s, 5, json_object_get(doc, "collisions"));
+    store_bind_real_or_null(s, 6, json_object_get(doc, "wall_seconds"));
+    store_bind_real_or_null(s, 7, json_object_get(doc, "collisions_per_second"));
+    sqlite3_bind_double(s, 8, t);
+    if (packed)
+        sqlite3_bind_blob(s, 9, packed->bytes, (int)packed->len, SQLITE_STATIC);
+    int rc = sqlite3_step(s);
+    store_keep(s);
+    if (rc != SQLITE_DONE) {
+        store_log_db(db, "results");
+        return RG_ESTORE;
+    }
+    return RG_OK;
+}
+
+/* started: when the job's run began, for a job of a batch (it was claimed earlier); NaN leaves
+ * started_at as the claim set it. */
+static rg_status store_mark_succeeded(sqlite3 *db, int64_t id, double started, double t)
+{
+    sqlite3_stmt *s = store_prep_kept(db, "UPDATE jobs SET state=:succeeded, progress=1, "
+                                      "eta_seconds=0, finished_at=?2, error_code=NULL, "
+                                      "error_field=NULL, error_message=NULL, "
+                                      "started_at=coalesce(?3, started_at) WHERE id=?1");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, id);
+    sqlite3_bind_double(s, 2, t);
+    if (isfinite(started))
+        sqlite3_bind_double(s, 3, started);
+    int rc = sqlite3_step(s);
+    store_keep(s);
+    if (rc != SQLITE_DONE) {
+        store_log_db(db, "succeeded");
+        return RG_ESTORE;
+    }
+    return RG_OK;
+}
+
+/* Inside the caller's transaction: a job's result and every row derived from it, and its end
+ * state. A theory document is stored packed when it can be (store_theory_pack): no curves or
+ * distributions rows then, the document rebuilt from the packed row when read. */
+static rg_status store_result_rows(sqlite3 *db, int64_t id, const json_t *doc, double started,
+                                   double finished)
+{
+    rg_packed packed;
+    char *text = NULL;
+    int is_packed = store_theory_pack(doc, &text, &packed) == RG_OK;
+    if (!is_packed)
+        text = rg_json_dump(doc);
+    if (text == NULL)
+        return RG_ESTORE;
+    double t = isfinite(finished) ? finished : rg_now();
+    const json_t *relax = json_object_get(doc, "relaxation");
+    rg_status rc = store_clear_rows(db, id);
     if (rc == RG_OK)
+        rc = store_result_row(db, id, doc, text, is_packed ? &packed : NULL, t);
+    if (rc == RG_OK && !is_packed)
         rc = store_curves(db, id, doc);
     if (rc == RG_OK)
         rc = store_named(db, "INSERT INTO stationary (job_id, quantity, value, se) VALUES "
@@ -209,24 +264,33 @@ rg_status rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc)
     if (rc == RG_OK)
         rc = store_named(db, "INSERT INTO relaxation_periods (job_id, quantity, N_r) VALUES "
                              "(?1,?2,?3)", id, json_object_get(relax, "N_r"), NULL);
-    if (rc == RG_OK)
+    if (rc == RG_OK && !is_packed)
         rc = store_dist(db, id, "gs", json_object_get(doc, "distributions"));
     if (rc == RG_OK)
         rc = store_dist(db, id, "histogram", json_object_get(doc, "histograms"));
-    if (rc == RG_OK) {
-        sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state=:succeeded, progress=1, "
-                                   "eta_seconds=0, finished_at=?2, error_code=NULL, "
-                                   "error_field=NULL, error_message=NULL WHERE id=?1");
-        if (s) {
-            sqlite3_bind_int64(s, 1, id);
-            sqlite3_bind_double(s, 2, t);
-        }
-        rc = store_run(db, s);
-    }
+    if (rc == RG_OK)
+        rc = store_mark_succeeded(db, id, started, t);
     free(text);
+    if (is_packed)
+        free(packed.bytes);
+    return rc;
+}
+
+rg_status rg_store_finish_ok(sqlite3 *db, int64_t id, const json_t *doc)
+{
+    return rg_store_finish_ok_batch(db, 1, &id, &doc, NULL);
+}
+
+rg_status rg_store_finish_ok_batch(sqlite3 *db, int n, const int64_t *ids, const json_t *const *docs,
+                                   const double (*ran)[2])
+{
+    if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK)
+        return RG_ESTORE;
+    rg_status rc = RG_OK;
+    for (int i = 0; i < n && rc == RG_OK; i++)
+        rc = store_result_rows(db, ids[i], docs[i], ran ? ran[i][0] : NAN, ran ? ran[i][1] : NAN);
     if (rc == RG_OK && store_exec(db, "COMMIT") == RG_OK)
         return RG_OK;
     store_exec(db, "ROLLBACK");
     return RG_ESTORE;
 }
-

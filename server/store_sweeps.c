@@ -331,7 +331,7 @@ rg_status rg_store_find_curves(sqlite3 *db, const char *kind, double alpha, doub
 {
     *out = NULL;
     /* Parameters match to 1e-12: a query written as 0.9 finds a job submitted as 0.9. */
-    sqlite3_stmt *s = store_prep(db, "SELECT j.id, j.params, r.document FROM jobs j JOIN results r ON "
+    sqlite3_stmt *s = store_prep(db, "SELECT j.id, j.params, r.document, r.packed FROM jobs j JOIN results r ON "
                                "r.job_id=j.id WHERE j.state=:succeeded AND (?1 IS NULL OR "
                                "j.kind=?1) AND (?2 IS NULL OR abs(j.alpha-?2)<1e-12) AND (?3 IS "
                                "NULL OR abs(j.beta-?3)<1e-12) AND (?4 IS NULL OR "
@@ -361,8 +361,9 @@ rg_status rg_store_find_curves(sqlite3 *db, const char *kind, double alpha, doub
         }
         n++;
         last = sqlite3_column_int64(s, 0);
-        bytes += (size_t)sqlite3_column_bytes(s, 2);
-        json_t *doc = json_loads(store_col_text(s, 2), 0, NULL);
+        size_t doc_bytes = 0;
+        json_t *doc = store_result_json(s, 2, 3, &doc_bytes);
+        bytes += doc_bytes;
         char badq[48];
         json_t *c = doc ? rg_curves_select(doc, quantity, badq) : NULL;
         if (c == NULL && doc && badq[0]) { /* this job has no such curve */

@@ -405,14 +405,22 @@ static long long t_submit_cache(int theory_ok)
     free(ltext);
     /* The rows agree with the document. */
     json_t *stn = json_object_get(remote, "stationary");
-    char sql[256];
+    char sql[512];
     snprintf(sql, sizeof sql, "SELECT value FROM stationary WHERE job_id=%lld AND quantity='theta'", id);
     char *v = db_text(sql);
     CHECK_NEAR(atof(v), json_number_value(json_object_get(stn, "theta")), 1e-12, "stationary theta row");
     free(v);
-    snprintf(sql, sizeof sql, "SELECT count(*) FROM curves WHERE job_id=%lld", id);
-    CHECK(db_int(sql) == (long long)json_array_size(json_object_get(json_object_get(remote, "curves"), "N")),
-          "one curve row per grid point");
+    /* A theory result is stored packed: its curves and distributions are in the results row
+     * only (the text above is rebuilt from it), not a second time as rows. */
+    snprintf(sql, sizeof sql, "SELECT (SELECT count(*) FROM results WHERE job_id=%lld AND packed "
+             "IS NOT NULL AND length(packed) = 20 + 8 * %zu) || ' ' || (SELECT count(*) FROM "
+             "curves WHERE job_id=%lld) || ' ' || (SELECT count(*) FROM distributions WHERE "
+             "job_id=%lld)", id,
+             7 * json_array_size(json_object_get(json_object_get(remote, "curves"), "N")), id, id);
+    v = db_text(sql);
+    CHECK(strcmp(v, "1 0 0") == 0, "a packed results row with the 7 curves, no curve or "
+          "distribution rows (%s)", v);
+    free(v);
     snprintf(sql, sizeof sql, "SELECT count(*) FROM eigenvalues WHERE job_id=%lld", id);
     CHECK(db_int(sql) == (long long)json_array_size(json_object_get(remote, "eigenvalues")),
           "one eigenvalue row per eigenvalue");
