@@ -1,5 +1,5 @@
-/* figure.c — `roughgas figure 1|2|3|4|all`: the paper's four figures with this project's
- * numbers, rendered by gnuplot (Debian's gnuplot-nox). Here the figure table (one row per
+/* figure.c — `roughgas figure 1|2|3|4|map|all`: the paper's four figures with this project's
+ * numbers (and the (alpha, beta) maps), rendered by gnuplot (Debian's gnuplot-nox). Here the figure table (one row per
  * figure: what it runs on the daemon, its data files, its gnuplot script) and the driver; the
  * rows are in figure_rows.c, the data files in figure_data.c, the scripts in figure_gnuplot.c.
  *
@@ -25,13 +25,15 @@
 /* The figures, in the order of their numbers. */
 static const fig_row figures[] = {
     {"1", "fig1", "theta and the four cumulants vs N at (alpha, beta) = (0.7, -0.575)",
-     fig1_submit, fig1_data, fig1_script},
+     fig1_submit, fig1_data, fig1_script, 0},
     {"2", "fig2", "N_r and -1/Re(s) vs beta at alpha = 0.9, 0.7; inset: N_r vs alpha at beta = 0",
-     fig2_submit, fig2_data, fig2_script},
+     fig2_submit, fig2_data, fig2_script, 0},
     {"3", "fig3", "the stationary cumulants and theta vs beta; inset: beta_max(alpha) of a02",
-     fig3_submit, fig3_data, fig3_script},
+     fig3_submit, fig3_data, fig3_script, 0},
     {"4", "fig4", "the marginals phi_c, phi_w at (0.9, -0.75) beside the Maxwellian",
-     fig4_submit, fig4_data, fig4_script},
+     fig4_submit, fig4_data, fig4_script, 0},
+    {"map", "map", "maps of the GS a02, theta and N_r over (alpha, beta), with beta_max(alpha)",
+     map_submit, map_data, map_script, 1},
 };
 #define NFIGURES (int)(sizeof figures / sizeof *figures)
 
@@ -142,8 +144,10 @@ static int read_options(const rg_cli_args *a, fig_opts *o)
     memset(o, 0, sizeof *o);
     o->dir = rg_cli_value(a, "out");
     o->format = rg_cli_value(a, "format");
-    double w, h, particles, replicas;
+    double w, h, particles, replicas, grid;
     int ex = whole_flag(a, "width", 200, 10000, &w);
+    if (ex == RG_EXIT_OK)
+        ex = whole_flag(a, "grid", 2, 100, &grid);
     if (ex == RG_EXIT_OK)
         ex = whole_flag(a, "height", 150, 10000, &h);
     if (ex == RG_EXIT_OK)
@@ -157,7 +161,7 @@ static int read_options(const rg_cli_args *a, fig_opts *o)
     o->collisions = strtod(c, &end);
     if (!*c || *end != '\0' || !isfinite(o->collisions) || !(o->collisions > 0))
         return rg_cli_usage_error("figure", "--collisions takes a number above 0", "collisions");
-    o->width = (int)w, o->height = (int)h;
+    o->width = (int)w, o->height = (int)h, o->grid = (int)grid;
     o->particles = (long long)particles, o->replicas = (int)replicas;
     return RG_EXIT_OK;
 }
@@ -199,11 +203,11 @@ int rg_client_figure(const rg_cli_args *a, const rg_client_globals *g)
     const char *which = a->rest[0];
     int all = strcmp(which, "all") == 0, want[NFIGURES], any = 0;
     for (int k = 0; k < NFIGURES; k++) {
-        want[k] = all || strcmp(which, figures[k].which) == 0;
+        want[k] = (all && !figures[k].not_in_all) || strcmp(which, figures[k].which) == 0;
         any |= want[k];
     }
     if (!any)
-        return rg_cli_usage_error("figure", "the figure is 1, 2, 3, 4 or all", "");
+        return rg_cli_usage_error("figure", "the figure is 1, 2, 3, 4, map or all", "");
     if (mkdir(o.dir, 0755) != 0 && errno != EEXIST) {
         char msg[1200];
         snprintf(msg, sizeof msg, "cannot create %s: %s", o.dir, strerror(errno));

@@ -26,6 +26,8 @@ typedef struct {
     int nkinds;
     sim_kind kinds[2];
     int missing; /* simulation jobs that did not succeed (their points are left out) */
+    int grid;              /* figure map: grid x grid points of (alpha, beta) */
+    long long map_sweep;   /* figure map: its theory sweep on the daemon (0: none) */
 } fig_opts;
 
 /* One figure: a row of the figure table (figure.c). */
@@ -41,6 +43,7 @@ typedef struct {
     int (*data)(fig_opts *o);
     /* Writes its gnuplot script after the terminal lines. */
     void (*script)(FILE *gp, const fig_opts *o);
+    int not_in_all; /* 1: drawn only when named, not by `figure all` (the paper's figures) */
 } fig_row;
 
 /* The rows' functions (figure_rows.c). */
@@ -56,6 +59,10 @@ void fig3_script(FILE *gp, const fig_opts *o);
 int fig4_submit(fig_opts *o, sim_kind *k);
 int fig4_data(fig_opts *o);
 void fig4_script(FILE *gp, const fig_opts *o);
+/* The (alpha, beta) maps (figure_map.c). */
+int map_submit(fig_opts *o, sim_kind *k);
+int map_data(fig_opts *o);
+void map_script(FILE *gp, const fig_opts *o);
 
 /* ---- the daemon (figure.c) */
 /* POSTs a simulation job at (alpha, beta), or a sweep over alphas x betas, at the figure's

@@ -80,6 +80,7 @@ static const rg_cli_flag figure_flags[] = {
     {"replicas", RG_FLAG_TEXT, "R", "4", "with a daemon: replicas of each simulation"},
     {"collisions", RG_FLAG_TEXT, "N_MAX", "200", "with a daemon: collisions per particle"},
     {"md", RG_FLAG_BARE, NULL, NULL, "with a daemon: MD points beside the DSMC ones (slow)"},
+    {"grid", RG_FLAG_TEXT, "N", "100", "figure map: N x N points of (alpha, beta), 2 to 100"},
     END_FLAGS,
 };
 static const rg_cli_flag no_flags[] = {END_FLAGS};
@@ -143,7 +144,7 @@ const rg_cli_command rg_cli_commands[] = {
      "whether the daemon answers (GET /healthz)", no_flags, NULL},
     {"metrics", "", 0, RG_CMD_REMOTE, NULL, rg_cmd_metrics,
      "the daemon's counters, Prometheus text (GET /metrics)", no_flags, NULL},
-    {"figure", "1|2|3|4|all", 1, RG_CMD_REMOTE, rg_client_figure, NULL,
+    {"figure", "1|2|3|4|map|all", 1, RG_CMD_REMOTE, rg_client_figure, NULL,
      "the paper's figures with gnuplot: GS theory, with a daemon the simulation points too",
      figure_flags, rg_client_figure_help},
     {"version", "", 0, 0, cmd_version, NULL,

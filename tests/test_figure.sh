@@ -37,6 +37,23 @@ row=$(grep -v '^#' "$T/fig3.dat" | head -1)
 b=$(echo "$row" | awk '{print $1}'); th=$(echo "$row" | awk '{print $2}')
 th2=$(echo "{\"kind\":\"theory\",\"alpha\":0.9,\"beta\":$b,\"collisions\":10,\"samples\":2}" | "$R" run --local - | jq -r '.stationary.theta')
 check "fig3.dat theta at beta $b ($th) is the theory's ($th2)" "awk -v a=$th -v b=$th2 'BEGIN{exit !(a/b-1 < 1e-8 && b/a-1 < 1e-8)}'"
+# The (alpha, beta) maps at a small grid: not part of `figure all`, a PNG with its files, the
+# theory's numbers, beta_max(alpha) the beta of the largest a02 of each alpha's block.
+check "figure all does not draw the map" '[ ! -e "$T/map.png" ]'
+"$R" figure map --grid 5 --out "$T/map" > "$T/map.out" 2> "$T/map.err"
+check "figure map exits 0 ($(cat "$T/map.err"))" '[ $? -eq 0 ]'
+check "map.png is a PNG, map.gp plots again by itself" 'is_png "$T/map/map.png" && (cd "$T/map" && rm -f map.png && gnuplot map.gp && is_png map.png)'
+check "map.dat has the 5 x 5 points" '[ "$(grep -v "^#" "$T/map/map.dat" | grep -c .)" -eq 25 ]'
+row=$(grep -v '^#' "$T/map/map.dat" | sed -n 7p)
+ma=$(echo "$row" | awk '{print $1}'); mb=$(echo "$row" | awk '{print $2}')
+want=$(echo "{\"kind\":\"theory\",\"alpha\":$ma,\"beta\":$mb,\"collisions\":10,\"samples\":2}" | "$R" run --local - |
+  jq -r '[.stationary.a02, .stationary.theta, .relaxation.N_r.max] | map(if . == null then "NaN" else tostring end) | join(" ")')
+check "map.dat at ($ma, $mb) is the theory's a02, theta, N_r ($want)" "awk -v r=\"$(echo "$row" | cut -d' ' -f3-)\" -v w=\"$want\" 'BEGIN { n = split(r, x, \" \"); split(w, y, \" \"); for (i = 1; i <= 3; i++) if (x[i] == \"NaN\" || y[i] == \"NaN\") { if (x[i] != y[i]) exit 1 } else if (x[i] / y[i] - 1 > 1e-12 || y[i] / x[i] - 1 > 1e-12) exit 1; exit n != 3 }'"
+want_bm=$(awk '/^#/ { next } NF == 0 { if (n) print a, b; n = 0; next } { if (!n || $3 > best) { best = $3; b = $2 }; a = $1; n = 1 }' "$T/map/map.dat" | awk '$1 < 1' | tr '\n' ' ')
+got_bm=$(grep -v '^#' "$T/map/map_betamax.dat" | awk '{print $1, $2}' | tr '\n' ' ')
+check "map_betamax.dat is each alpha's beta of the largest a02 ($got_bm)" '[ -n "$got_bm" ] && [ "$got_bm" = "$want_bm" ]'
+"$R" figure map --grid 1 --out "$T/map" > /dev/null 2>&1; rc=$?
+check "figure map --grid 1 is a usage error (exit 2, got $rc)" '[ $rc -eq 2 ]'
 "$R" figure 5 --out "$T" > /dev/null 2>&1; rc=$?
 check "figure 5 is a usage error (exit 2, got $rc)" '[ $rc -eq 2 ]'
 "$R" figure 1 --out "$T" --format gif > /dev/null 2>&1; rc=$?
@@ -127,6 +144,11 @@ jobs_after_second=$("$R" list --all --server "$URL" | jq '.jobs | length')
 check "… submits nothing new: $jobs_after_first jobs before, $jobs_after_second after" '[ "$jobs_after_second" -eq "$jobs_after_first" ]'
 check "… and writes the same data rows" '(for f in "$T"/first/*.dat; do cmp <(grep -v "^#" "$f") <(grep -v "^#" "$S/$(basename "$f")") || exit 1; done)'
 check "… no job ran twice (every job has 1 attempt)" '[ "$("$R" list --all --server "$URL" | jq "[.jobs[].attempts] | unique | join(\",\")" -r)" = 1 ]'
+# The maps through the daemon: one theory sweep, the same numbers as the theory run here.
+"$R" figure map --grid 5 --out "$T/map_d" --server "$URL" > /dev/null 2> "$T/map_d.err"
+check "figure map against the daemon exits 0 ($(head -c 300 "$T/map_d.err"))" '[ $? -eq 0 ]'
+check "… its map.dat holds the in-process numbers" 'cmp <(grep -v "^#" "$T/map/map.dat") <(grep -v "^#" "$T/map_d/map.dat")'
+check "… and names the stored sweep" 'grep -q "^# GS maps: theory sweep [0-9]" "$T/map_d/map.dat"'
 # --md adds the MD points (one figure, the smallest sizes).
 "$R" figure 4 --md --out "$T/md" --server "$URL" --particles 200 --replicas 2 --collisions 2 > /dev/null 2> "$T/md.err"
 check "figure 4 --md exits 0 ($(head -c 300 "$T/md.err"))" '[ $? -eq 0 ]'
