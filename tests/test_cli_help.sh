@@ -48,7 +48,7 @@ done
 check "submit --help lists the kinds theory, dsmc and md" 'grep -q "\"theory\", \"dsmc\" or \"md\"" "$T/h_submit"'
 check "submit and sweep --help list --label" 'grep -q "^  --label TEXT" "$T/h_submit" && grep -q "^  --label TEXT" "$T/h_sweep"'
 check "run --help lists the job parameters (packing_fraction among them)" 'grep -q "^  --packing_fraction" "$T/h_run"'
-check "figure --help lists the four figures" '[ "$(awk "/^the figures/ { f = 1; next } /^[^ ]/ { f = 0 } f" "$T/h_figure" | wc -l)" -eq 4 ]'
+check "figure --help lists the four figures and the map" '[ "$(awk "/^the figures/ { f = 1; next } /^[^ ]/ { f = 0 } f" "$T/h_figure" | wc -l)" -eq 5 ] && grep -q "^  map " "$T/h_figure"'
 
 # Errors: exit 2, a JSON error naming what is wrong.
 "$R" frobnicate > /dev/null 2> "$T/err"; rc=$?
