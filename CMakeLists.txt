@@ -29,6 +29,14 @@ if(RG_TSAN)
   add_compile_options(-fsanitize=thread -O1 -g -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
+# libFuzzer (clang only; scripts/fuzz.sh, make fuzz): everything instrumented for coverage with
+# ASan+UBSan, and one program per tests/fuzz/fuzz_*.c (the tests are not built there).
+option(RG_FUZZ "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
+if(RG_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g -O1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # The libraries, each with the oldest version roughgas works with (Debian 12 has all of them:
 # sqlite3 3.40.1, jansson 2.14, libmicrohttpd 0.9.75, gsl 2.7.1, libcurl 7.88.1).
@@ -54,7 +62,7 @@ rg_require_module(JANSSON jansson 2.13 "job and result documents" libjansson-dev
 rg_require_module(SQLITE sqlite3 3.35 "the store uses RETURNING" libsqlite3-dev)
 rg_require_module(MHD libmicrohttpd 0.9.71 "the HTTP API of roughgasd" libmicrohttpd-dev)
 rg_require_module(CURL libcurl 7.68 "the HTTP client in roughgas" libcurl4-openssl-dev)
-rg_require_module(GNUTLS gnutls 3.6 "token hashes and random tokens of roughgasd" libgnutls28-dev)
+rg_require_module(GNUTLS gnutls 3.6 "token hashes, random tokens, the checkpoints' checksum" libgnutls28-dev)
 find_package(Threads REQUIRED)
 include(GNUInstallDirs)
 
@@ -72,7 +80,8 @@ set_source_files_properties(${CMAKE_SOURCE_DIR}/core/physics/md.c PROPERTIES
 file(GLOB RG_CORE_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/*.c)
 add_library(rgcore STATIC ${RG_CORE_SRC})
 target_include_directories(rgcore PUBLIC ${CMAKE_SOURCE_DIR}/core)
-target_link_libraries(rgcore PUBLIC rgphysics PkgConfig::JANSSON)
+# (GnuTLS: the SHA-256 of the checkpoint file, core/checkpoint.c)
+target_link_libraries(rgcore PUBLIC rgphysics PkgConfig::JANSSON PkgConfig::GNUTLS)
 target_compile_definitions(rgcore PUBLIC RG_VERSION="${PROJECT_VERSION}")
 
 # schema/: every NNN_*.sql file, in order, embedded as C strings (migration NNN sets user_version NNN).
@@ -134,10 +143,17 @@ foreach(src ${RG_BENCH_SRC})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE rgcore PkgConfig::CURL PkgConfig::SQLITE)
-  if(name STREQUAL "bench_checkpoint" AND TARGET rgserver)
-    target_link_libraries(${name} PRIVATE rgserver) # (the checkpoint file)
-  endif()
 endforeach()
+
+if(RG_FUZZ)
+  file(GLOB RG_FUZZ_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_*.c)
+  foreach(src ${RG_FUZZ_SRC})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE rgserver)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+endif()
 
 # tests/: each tests/test_*.c is one ctest; it gets the two binaries' paths as arguments.
 # tests/test_*.sh likewise, run with bash. Every test has one row in RG_TEST_LABELS (configure
@@ -154,6 +170,7 @@ set(RG_TEST_LABELS
   "test_api_tables       api fast"
   "test_api_units        api fast"
   "test_checkpoint       physics api fast"
+  "test_checkpoint_api   api concurrency slow"
   "test_client           api cli concurrency slow"
   "test_cli_help         cli fast"
   "test_collision        physics fast"
@@ -164,7 +181,12 @@ set(RG_TEST_LABELS
   "test_dsmc_moments     physics fast"
   "test_dsmc_simd        physics fast"
   "test_golden           physics api fast"
+  "test_http_flood       api concurrency slow"
+  "test_http_slow        api concurrency slow"
+  "test_http_strict      api fast"
   "test_figure           physics api cli slow"
+  "test_fulldisk         api slow"
+  "test_fuzz             api slow"
   "test_gs_cli           physics cli fast"
   "test_gs_evolve        physics fast"
   "test_gs_job           physics api fast"
@@ -174,10 +196,13 @@ set(RG_TEST_LABELS
   "test_md               physics concurrency slow"
   "test_shared           api concurrency slow"
   "test_store_migrate    api fast"
+  "test_storage          api slow"
   "test_web              api slow"
   "test_web_pages        api fast"
   "test_moments_simd     physics fast"
   "test_params           api fast"
+  "test_precision        physics api concurrency slow"
+  "test_resume           physics api concurrency slow"
   "test_slurm            api concurrency slow"
   "test_toy_engine       physics api fast"
 )
@@ -222,7 +247,7 @@ file(GLOB RG_TEST_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.c)
 list(FILTER RG_TEST_SRC EXCLUDE REGEX ".*/tests/test_toy_engine\\.c$")
 add_library(rgcore_toy STATIC EXCLUDE_FROM_ALL ${RG_CORE_SRC} ${CMAKE_SOURCE_DIR}/tests/toy_engine.c)
 target_include_directories(rgcore_toy PUBLIC ${CMAKE_SOURCE_DIR}/core ${CMAKE_SOURCE_DIR}/tests)
-target_link_libraries(rgcore_toy PUBLIC rgphysics PkgConfig::JANSSON)
+target_link_libraries(rgcore_toy PUBLIC rgphysics PkgConfig::JANSSON PkgConfig::GNUTLS)
 target_compile_definitions(rgcore_toy PUBLIC RG_VERSION="${PROJECT_VERSION}"
                            RG_EXTRA_KIND=RG_KIND_TOY RG_EXTRA_ENGINE_H="toy_engine.h")
 add_executable(test_toy_engine ${CMAKE_SOURCE_DIR}/tests/test_toy_engine.c ${CMAKE_SOURCE_DIR}/tests/testlib.c)

@@ -37,11 +37,35 @@ static int budget_progress(void *ctx, double fraction)
     return rg_hooks_progress(b->outer, fraction);
 }
 
+/* The caller's checkpoint hooks, through the budget's context. */
+static int budget_checkpoint_due(void *ctx)
+{
+    const rg_hooks *o = ((budget *)ctx)->outer;
+    return rg_hooks_checkpoint_due(o);
+}
+
+static int budget_checkpoint(void *ctx, const void *state, size_t len)
+{
+    const rg_hooks *o = ((budget *)ctx)->outer;
+    return o->checkpoint(o->ctx, state, len);
+}
+
+static void budget_resume_refused(void *ctx, const char *why)
+{
+    rg_hooks_resume_refused(((budget *)ctx)->outer, why);
+}
+
 rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg_error *err)
 {
     *doc = NULL;
     budget b = {hooks, monotonic_seconds() + p->max_seconds, 0};
-    rg_hooks bounded = {budget_progress, &b};
+    rg_hooks bounded = {.progress = budget_progress, .ctx = &b};
+    if (hooks != NULL) {
+        bounded.checkpoint_due = budget_checkpoint_due;
+        bounded.checkpoint = hooks->checkpoint ? budget_checkpoint : NULL;
+        bounded.resume = hooks->resume, bounded.resume_len = hooks->resume_len;
+        bounded.resume_refused = budget_resume_refused;
+    }
     if (p->max_seconds > 0.0)
         hooks = &bounded;
     json_t *d = json_object();
@@ -54,6 +78,12 @@ rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg
         return rg_fail(err, RG_ENOMEM, "", "out of memory building the result document");
     }
     const rg_engine *e = rg_engine_of(p->kind);
+    if (hooks && hooks->resume && (e == NULL || e->replicas == NULL)) {
+        char why[96]; /* (only the shared runner of the simulations resumes) */
+        snprintf(why, sizeof why, "a %s job takes no checkpoints: it starts afresh",
+                 rg_kind_name(p->kind));
+        rg_hooks_resume_refused(hooks, why);
+    }
     rg_status s = e ? e->fill(p, hooks, d, err)
                     : rg_fail(err, RG_EINVAL, "kind", "no engine for kind %d", (int)p->kind);
     if (s == RG_ECANCELLED && b.expired)
@@ -68,9 +98,108 @@ rg_status rg_job_run(const rg_params *p, const rg_hooks *hooks, json_t **doc, rg
     return RG_OK;
 }
 
+/* A real the way jansson writes one (a ".0" where the text would read back as an integer, no
+ * '+' nor leading zeros in the exponent): with 15 significant digits, or (exact) where those do
+ * not read back to the same double, in the shortest form that does. */
+static void dump_real(rg_buf *b, double x, int exact)
+{
+    char t[40];
+    snprintf(t, sizeof t, "%.15g", x);
+    if (exact && strtod(t, NULL) != x) /* (1000 stays 1000.0, not 1e3) */
+        rg_format_double(x, t, sizeof t);
+    char *e = strchr(t, 'e');
+    if (e == NULL && strchr(t, '.') == NULL)
+        strcat(t, ".0");
+    if (e) {
+        char *from = e + 1, *to = e + 1;
+        if (*from == '+')
+            from++;
+        else if (*from == '-')
+            from++, to++;
+        while (from[0] == '0' && from[1] != '\0')
+            from++;
+        memmove(to, from, strlen(from) + 1);
+    }
+    rg_buf_add(b, t, strlen(t));
+}
+
+/* A string (or a key) escaped by jansson itself. */
+static int dump_string(rg_buf *b, const json_t *v)
+{
+    char *t = json_dumps(v, JSON_ENCODE_ANY);
+    if (t == NULL)
+        return -1;
+    rg_buf_add(b, t, strlen(t));
+    free(t);
+    return 0;
+}
+
+/* The compact form of v; exact inside a "params" object, whose reals must read back to the
+ * doubles they were keyed by (resubmitting a job's shown parameters is then a cache hit). */
+static int dump_value(rg_buf *b, const json_t *v, int exact)
+{
+    switch (json_typeof(v)) {
+    case JSON_OBJECT: {
+        const char *key;
+        json_t *m;
+        int first = 1;
+        rg_buf_add(b, "{", 1);
+        json_object_foreach((json_t *)v, key, m) {
+            json_t *k = json_string(key);
+            int bad = k == NULL || (!first && rg_buf_add(b, ",", 1)) || dump_string(b, k);
+            json_decref(k);
+            if (bad || rg_buf_add(b, ":", 1) ||
+                dump_value(b, m, exact || (json_is_object(m) && strcmp(key, "params") == 0)))
+                return -1;
+            first = 0;
+        }
+        return rg_buf_add(b, "}", 1) == RG_OK ? 0 : -1;
+    }
+    case JSON_ARRAY: {
+        size_t i;
+        json_t *m;
+        rg_buf_add(b, "[", 1);
+        json_array_foreach(v, i, m)
+            if ((i && rg_buf_add(b, ",", 1)) || dump_value(b, m, exact))
+                return -1;
+        return rg_buf_add(b, "]", 1) == RG_OK ? 0 : -1;
+    }
+    case JSON_STRING: return dump_string(b, v);
+    case JSON_INTEGER:
+        return rg_buf_printf(b, "%" JSON_INTEGER_FORMAT, json_integer_value(v)) == RG_OK ? 0 : -1;
+    case JSON_REAL:
+        if (!isfinite(json_real_value(v)))
+            return -1; /* as jansson: no JSON for them */
+        dump_real(b, json_real_value(v), exact);
+        return 0;
+    case JSON_TRUE: return rg_buf_add(b, "true", 4) == RG_OK ? 0 : -1;
+    case JSON_FALSE: return rg_buf_add(b, "false", 5) == RG_OK ? 0 : -1;
+    case JSON_NULL: return rg_buf_add(b, "null", 4) == RG_OK ? 0 : -1;
+    }
+    return -1;
+}
+
+static char *dump(const json_t *doc, int exact)
+{
+    if (doc == NULL)
+        return NULL;
+    rg_buf b;
+    rg_buf_init(&b, (size_t)-1 / 2);
+    if (dump_value(&b, doc, exact) != 0) {
+        rg_buf_free(&b);
+        return NULL;
+    }
+    return rg_buf_take(&b);
+}
+
 char *rg_json_dump(const json_t *doc)
 {
-    return json_dumps(doc, JSON_COMPACT | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(15));
+    return dump(doc, 0);
+}
+
+char *rg_json_dump_params(const json_t *params)
+{
+    return dump(params, 1);
 }
 
 json_t *rg_json_number(double x)

@@ -6,6 +6,7 @@
 -- relaxation_periods rows stay). The API serves the document rebuilt, byte for byte the one
 -- computed. Rows of older databases keep their whole document (packed NULL) and are read as
 -- before: nothing is converted.
+-- A packed job's stored_bytes (migration 010) counts its skeleton and its blob.
 ALTER TABLE results ADD COLUMN packed BLOB;   -- NULL: `document` is the whole document
 
 PRAGMA user_version = 11;

@@ -70,8 +70,15 @@ static int http_config(rg_http_config *h, const rg_daemon_opts *o)
     h->no_auth = o->no_auth;
     h->allow_hosts = o->allow_hosts;
     h->user_quota = o->user_quota;
+    h->user_storage = o->user_storage;
     h->queue_cap = (long long)o->max_queued;
     h->request_timeout = o->request_timeout;
+    h->header_timeout = o->header_timeout;
+    h->body_timeout = o->body_timeout;
+    h->send_timeout = o->send_timeout;
+    h->min_rate = o->min_rate;
+    h->heavy_limit = (int)o->heavy_requests;
+    h->response_memory = o->max_response_memory * 1024 * 1024;
     h->conn_limit = (unsigned)o->max_connections;
     h->per_ip_limit = (unsigned)o->max_connections_per_ip;
     if ((o->tls_cert == NULL) != (o->tls_key == NULL)) {
@@ -97,7 +104,8 @@ int main(int argc, char **argv)
 {
     /* GSL's default handler aborts the process; the core checks every GSL status itself. */
     gsl_set_error_handler_off();
-    if (argc > 1 && (strcmp(argv[1], "user") == 0 || strcmp(argv[1], "clean") == 0))
+    if (argc > 1 && (strcmp(argv[1], "user") == 0 || strcmp(argv[1], "clean") == 0 ||
+                      strcmp(argv[1], "backup") == 0))
         return rg_admin_main(argc - 1, argv + 1);
     static rg_server srv; /* the one daemon of this process */
     memset(&srv, 0, sizeof srv);
@@ -162,6 +170,8 @@ int main(int argc, char **argv)
     srv.started_at = rg_now();
     pthread_mutex_init(&srv.mu, NULL);
     pthread_cond_init(&srv.cv, NULL);
+    if (rg_checkpoint_setup(&srv, &o, db) != 0)
+        return 1;
     srv.executor = &rg_executor_local; /* rg_slurm_init sets the Slurm executor's row */
     if (slurm_cfg.enabled && rg_slurm_init(&srv, &slurm_cfg, db) != 0)
         return 1;
@@ -183,6 +193,7 @@ int main(int argc, char **argv)
     }
     int64_t users = 0;
     rg_store_user_count(c, &users);
+    rg_checkpoint_prune(&srv, c); /* the files of jobs that ended or were cleaned meanwhile */
     rg_store_put(&srv.store, c);
     /* Without accounts anyone who can connect may do everything: only this machine, unless
      * --no-auth says otherwise on purpose. With accounts every request needs a token. */

@@ -3,6 +3,7 @@
 #include <stdatomic.h>
 
 #include "buf.h"
+#include "executor.h"
 #include "jobstate.h"
 #include "api.h"
 #include "server.h"
@@ -13,6 +14,9 @@ rg_status rg_metrics_text(rg_server *srv, sqlite3 *db, char **out)
     int64_t counts[RG_NJOBSTATES];
     double stored_coll;
     rg_status st = rg_store_counts(db, counts, &stored_coll);
+    double stored_bytes = 0.0;
+    if (st == RG_OK)
+        st = rg_store_stored_bytes(db, &stored_bytes);
     if (st != RG_OK)
         return st;
     rg_buf b;
@@ -53,10 +57,46 @@ rg_status rg_metrics_text(rg_server *srv, sqlite3 *db, char **out)
       (long long)atomic_load(&srv->requests_total), (long long)atomic_load(&srv->requests_4xx),
       (long long)atomic_load(&srv->requests_5xx));
     M("# HELP roughgas_http_connections_reaped_total Connections shut down because their request "
-      "did not arrive whole within --request-timeout.\n"
+      "did not arrive within its deadline or an answer was read too slowly.\n"
       "# TYPE roughgas_http_connections_reaped_total counter\n"
       "roughgas_http_connections_reaped_total %lld\n",
       (long long)atomic_load(&srv->connections_reaped));
+    double ck_bytes;
+    long ck_files;
+    rg_checkpoint_usage(srv->state_dir, &ck_bytes, &ck_files);
+    M("# HELP roughgas_checkpoint_bytes Bytes of the running jobs' checkpoints in the state "
+      "directory.\n# TYPE roughgas_checkpoint_bytes gauge\nroughgas_checkpoint_bytes %.0f\n"
+      "# HELP roughgas_checkpoint_files Checkpoint files in the state directory.\n"
+      "# TYPE roughgas_checkpoint_files gauge\nroughgas_checkpoint_files %ld\n", ck_bytes,
+      ck_files);
+    M("# HELP roughgas_stored_bytes What the stored results take (documents and rows), "
+      "measured as they were stored.\n# TYPE roughgas_stored_bytes gauge\n"
+      "roughgas_stored_bytes %.0f\n", stored_bytes);
+    json_t *users = NULL;
+    if (rg_store_user_list(db, &users) == RG_OK) {
+        M("# HELP roughgas_user_stored_bytes A user's stored results and their queued and running "
+          "jobs' estimates (the --user-storage measure).\n"
+          "# TYPE roughgas_user_stored_bytes gauge\n");
+        size_t i;
+        json_t *u;
+        json_array_foreach(json_object_get(users, "users"), i, u)
+            M("roughgas_user_stored_bytes{user=\"%s\"} %.0f\n",
+              json_string_value(json_object_get(u, "name")),
+              json_number_value(json_object_get(u, "stored_bytes")) +
+                  json_number_value(json_object_get(u, "expected_bytes")));
+        json_decref(users);
+    }
+    M("# HELP roughgas_store_write_failing 1 while a worker cannot write a job's outcome (a full "
+      "disk, an I/O error): it keeps the outcome and retries.\n"
+      "# TYPE roughgas_store_write_failing gauge\nroughgas_store_write_failing %d\n"
+      "# HELP roughgas_store_write_failures_total Outcome writes the store refused (each retried).\n"
+      "# TYPE roughgas_store_write_failures_total counter\nroughgas_store_write_failures_total %lld\n",
+      atomic_load(&srv->store_failing), (long long)atomic_load(&srv->store_failures));
+    M("# HELP roughgas_http_connections_evicted_total Connections closed at --max-connections to "
+      "admit a new one (the one waiting longest for a request head).\n"
+      "# TYPE roughgas_http_connections_evicted_total counter\n"
+      "roughgas_http_connections_evicted_total %lld\n",
+      (long long)atomic_load(&srv->connections_evicted));
     M("# HELP roughgas_uptime_seconds Seconds since the daemon started.\n"
       "# TYPE roughgas_uptime_seconds gauge\nroughgas_uptime_seconds %.3f\n",
       rg_now() - srv->started_at);
@@ -74,9 +114,14 @@ void rg_api_healthz(rg_call *k)
         rg_reply_store_error(rp, RG_ESTORE);
         return;
     }
-    rg_reply_json(rp, 200, json_pack("{s:s,s:i,s:i,s:f}", "status", "ok", "schema_version",
-                                     rg_store_schema_version(), "workers", srv->n_workers,
-                                  "uptime_seconds", rg_now() - srv->started_at));
+    /* A store that refuses the workers' writes (a full disk) answers reads but cannot finish a
+     * job: degraded, 503, until a write goes through again. */
+    int failing = atomic_load(&srv->store_failing);
+    rg_reply_json(rp, failing ? 503 : 200,
+                  json_pack("{s:s,s:i,s:i,s:f,s:b}", "status", failing ? "degraded" : "ok",
+                            "schema_version", rg_store_schema_version(), "workers",
+                            srv->n_workers, "uptime_seconds", rg_now() - srv->started_at,
+                            "store_writable", !failing));
 }
 
 void rg_api_metrics(rg_call *k)

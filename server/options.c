@@ -20,9 +20,23 @@ static const rg_option options[] = {
      "it may ask for", RG_OPT_NUMBER, O(max_job_seconds), 1e-3, 1e9},
     {"--user-quota", "S", "0", "core-seconds of queued and running work a member may have (0: "
      "none)", RG_OPT_NUMBER, O(user_quota), 0, 1e15},
+    {"--user-storage", "BYTES", "0", "bytes of results a member may keep, their queued and running "
+     "jobs' estimates included (0: none)", RG_OPT_NUMBER, O(user_storage), 0, 1e18},
     {"--max-queued", "N", "100000", "queued jobs in all", RG_OPT_NUMBER, O(max_queued), 0, 1e9},
     {"--request-timeout", "S", "30", "a request's head and body must arrive within S",
      RG_OPT_NUMBER, O(request_timeout), 1, 3600},
+    {"--header-timeout", "S", "10", "a request's head must arrive within S of the connection's "
+     "start or of the previous answer", RG_OPT_NUMBER, O(header_timeout), 0.5, 3600},
+    {"--body-timeout", "S", "10", "a body must arrive within S of its head, plus its length at "
+     "--min-rate", RG_OPT_NUMBER, O(body_timeout), 0.5, 3600},
+    {"--send-timeout", "S", "120", "an answer must be sent within S", RG_OPT_NUMBER,
+     O(send_timeout), 1, 86400},
+    {"--min-rate", "B", "1024", "bytes/s a body or an answer must average past its first "
+     "--header-timeout s", RG_OPT_NUMBER, O(min_rate), 0, 1e9},
+    {"--heavy-requests", "N", "http-threads - 1", "listings, curves and results answered at once "
+     "(the rest wait, without a thread)", RG_OPT_INTEGER, O(heavy_requests), 1, 256},
+    {"--max-response-memory", "MB", "256", "answer bytes held at once (503 beyond)",
+     RG_OPT_NUMBER, O(max_response_memory), 1, 1e6},
     {"--max-connections", "N", "1024", "open connections (lowered to the open-files limit)",
      RG_OPT_NUMBER, O(max_connections), 4, 1e6},
     {"--max-connections-per-ip", "N", "64", "open connections from one address", RG_OPT_NUMBER,
@@ -35,6 +49,12 @@ static const rg_option options[] = {
      0, 0},
     {"--no-auth", NULL, "", "a non-loopback --listen without accounts: anyone who can "
      "connect may do everything", RG_OPT_FLAG, O(no_auth), 0, 0},
+    {"--state-dir", "DIR", "DB.state", "the running jobs' checkpoints (created private, 0700)",
+     RG_OPT_TEXT, O(state_dir), 0, 0},
+    {"--checkpoint-seconds", "S", "300", "a running DSMC or MD job saves its state every S "
+     "(fractions allowed; 0: never)", RG_OPT_NUMBER, O(checkpoint_seconds), 0, 1e9},
+    {"--checkpoint-max-bytes", "B", "4000000000", "the checkpoints' total size: a save past it is "
+     "skipped", RG_OPT_NUMBER, O(checkpoint_max_bytes), 0, 1e18},
     {"--executor", "local|slurm", "local", "run jobs in worker threads or through Slurm",
      RG_OPT_SLURM, 0, 0, 0},
     {"--slurm-partition", "P", "", "sbatch's --partition", RG_OPT_SLURM, 0, 0, 0},
@@ -77,7 +97,8 @@ void rg_options_usage(FILE *f)
     fprintf(f, "usage: roughgasd [OPTION]...\n"
                "       roughgasd user add NAME --role reader|member|admin [--db PATH]\n"
                "       roughgasd user token NAME | user remove NAME | user list   [--db PATH]\n"
-               "       roughgasd clean --older-than DAYS [--db PATH]\n"
+               "       roughgasd clean --older-than DAYS | --user NAME [--older-than DAYS]   [--db PATH]\n"
+               "       roughgasd backup DEST [--db PATH]\n"
                "       roughgasd help | --help\n"
                "options:\n");
     for (int i = 0; i < NOPTIONS; i++) {

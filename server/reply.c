@@ -20,6 +20,17 @@ void rg_reply_text(rg_reply *rp, int status, char *text, const char *ctype)
     rp->ctype = ctype;
 }
 
+void rg_reply_stream(rg_reply *rp, rg_stream *st, const char *ctype)
+{
+    if (rp->body) { /* an error was answered already */
+        st->free(st);
+        return;
+    }
+    rp->status = 200;
+    rp->stream = st;
+    rp->ctype = ctype;
+}
+
 /* Takes the reference j. */
 void rg_reply_json(rg_reply *rp, int status, json_t *j)
 {
@@ -178,6 +189,14 @@ json_t *rg_body_json(rg_req *r, rg_reply *rp)
         rg_reply_error(rp, RG_EJSON, "body", "the request needs a JSON body");
         return NULL;
     }
+    /* jansson stops at a NUL as at the end of the text: what follows it would go unread. */
+    const char *nul = memchr(r->body.data, '\0', r->body.len);
+    if (nul) {
+        rg_reply_error(rp, RG_EJSON, "body",
+                       "the body has a NUL byte at offset %zu: a JSON text has none, and nothing "
+                       "may follow its value", (size_t)(nul - r->body.data));
+        return NULL;
+    }
     char field[64], num[48];
     if (number_out_of_range(r->body.data, r->body.len, field, num)) {
         rg_reply_error(rp, RG_EINVAL, field[0] ? field : "body",
@@ -227,16 +246,22 @@ int rg_take_label(json_t *body, char label[129], rg_reply *rp)
 /* Who submits, with the caps that apply to them (an admin's own work is not capped). */
 rg_submitter rg_submitter_of(rg_server *srv, const rg_req *r, const char *label)
 {
+    int admin = r->user.role == RG_ROLE_ADMIN;
     rg_submitter w = {r->user.id, label && *label ? label : NULL,
-                      r->user.role == RG_ROLE_ADMIN ? 0.0 : srv->http.user_quota,
-                      srv->http.queue_cap};
+                      admin ? 0.0 : srv->http.user_quota, srv->http.queue_cap,
+                      admin ? 0.0 : srv->http.user_storage};
     return w;
 }
 
 /* 429: what is over its cap, and when to try again (the excess shared by the workers). */
 void rg_reply_quota(rg_server *srv, rg_reply *rp, const rg_quota_excess *ex)
 {
-    if (ex->user) {
+    if (ex->user == RG_QUOTA_STORAGE) {
+        rg_reply_error(rp, RG_ESTORAGEQUOTA, "user",
+                       "this would make your stored and expected results %.0f bytes, over your "
+                       "storage quota of %.0f; delete finished jobs (roughgasd clean --user) or "
+                       "ask for fewer samples", ex->used, ex->limit);
+    } else if (ex->user) {
         double wait = (ex->used - ex->limit) / (srv->n_workers > 0 ? srv->n_workers : 1);
         rp->retry_after = wait < 1 ? 1 : wait > 86400 ? 86400 : (int)ceil(wait);
         rg_reply_error(rp, RG_EQUOTA, "user",
@@ -288,6 +313,26 @@ int rg_kind_arg(struct MHD_Connection *c, rg_reply *rp, const char **kind)
         rg_kind_list(kinds, sizeof kinds);
         rg_reply_error(rp, RG_EINVAL, "kind", "kind must be %s", kinds);
         return -1;
+    }
+    return 0;
+}
+
+int rg_quantity_arg(struct MHD_Connection *c, rg_reply *rp, const char **q)
+{
+    *q = rg_arg(c, "quantity");
+    for (const char *p = *q; p && *p;) {
+        size_t len = strcspn(p, ",");
+        int ok = len > 0 && len < 40;
+        for (size_t i = 0; ok && i < len; i++)
+            ok = (p[i] >= 'a' && p[i] <= 'z') || (p[i] >= 'A' && p[i] <= 'Z') ||
+                 (p[i] >= '0' && p[i] <= '9') || p[i] == '_';
+        if (!ok || (p[len] == ',' && p[len + 1] == '\0')) {
+            rg_reply_error(rp, RG_EINVAL, "quantity",
+                           "quantity must be comma-separated curve names (letters, digits, _; "
+                           "none empty), got \"%.60s\"", *q);
+            return -1;
+        }
+        p += len + (p[len] == ',');
     }
     return 0;
 }

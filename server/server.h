@@ -17,6 +17,8 @@
 #define RG_MAX_REPLY_BYTES (8 << 20) /* a listing stops past this many bytes and gives "next" */
 
 struct rg_server;
+struct MHD_Connection;
+#define RG_HEAVY_QUEUE 1024 /* heavy requests waiting for a place; 503 busy past it */
 
 /* How the HTTP front is set up (main.c fills it from the command line). */
 typedef struct {
@@ -28,19 +30,36 @@ typedef struct {
     int require_auth;        /* every request but /healthz and the page's files needs a token */
     const char *allow_hosts; /* --allow-host: more Host names (comma-separated), or NULL */
     double user_quota;       /* --user-quota: core-seconds of queued work per member; 0 = none */
+    double user_storage;     /* --user-storage: bytes of results per member; 0 = none */
     long long queue_cap;     /* --max-queued: queued jobs in all; 0 = none */
     double request_timeout;  /* --request-timeout: headers and body must arrive within it, s */
+    double header_timeout;   /* --header-timeout: the head, from the connection or last reply, s */
+    double body_timeout;     /* --body-timeout: the body after its head (plus its length at min_rate) */
+    double send_timeout;     /* --send-timeout: an answer's whole sending, s */
+    double min_rate;         /* --min-rate: bytes/s a body or an answer must average */
+    int heavy_limit;         /* --heavy-requests: heavy routes answered at once (0: threads / 2) */
+    double response_memory;  /* --max-response-memory: bytes of answers held at once */
     unsigned conn_limit, per_ip_limit;
     char *tls_cert, *tls_key; /* PEM text (--tls-cert, --tls-key), or NULL */
 } rg_http_config;
 
-/* An open connection, for the reaper that enforces the absolute request deadline. */
+/* An open connection, for the reaper that enforces the deadlines and rates of http.c and for
+ * the choice of which connection to close when the daemon is at its connection limit. */
+typedef enum {
+    RG_CONN_HEAD,    /* waiting for a request's head (idle between requests included) */
+    RG_CONN_BODY,    /* the head is in; reading the body */
+    RG_CONN_HANDLING,/* the handler runs: no deadline (it is the daemon's own work) */
+    RG_CONN_SENDING, /* an answer is being sent: the send deadline and the minimum rate */
+} rg_conn_phase;
 typedef struct rg_conn {
     struct rg_conn *prev, *next;
     int fd;
-    int responding; /* a reply is being written: the deadline does not apply */
+    rg_conn_phase phase;
     int reaped;
-    double deadline; /* Unix s by which the request being read must be complete */
+    double deadline;          /* Unix s by which the head or the body must be complete */
+    double since;             /* when it connected or last finished an answer */
+    double send_t0;           /* when its answer was queued */
+    _Atomic long long sent;   /* bytes of that answer handed to the socket */
 } rg_conn;
 
 /* What one worker is running, so that DELETE can flag it without waiting for the worker's
@@ -87,9 +106,24 @@ typedef struct rg_server {
     pthread_t reaper;
     int reaper_started;
     atomic_llong connections_reaped; /* closed at their deadline */
+    atomic_llong connections_evicted; /* closed to admit a new one at the connection limit */
+    int n_conns;                      /* open connections (conn_mu) */
+    int soft_conns;                   /* past this many, a new one evicts the longest waiting */
+    /* Heavy routes being answered (routes.c), and the requests waiting for one of the
+     * --heavy-requests places, suspended (no thread held), oldest first (heavy_mu). */
+    pthread_mutex_t heavy_mu;
+    int heavy_running, heavy_nwait, heavy_first;
+    struct rg_heavy_wait {
+        struct MHD_Connection *c;
+        int *granted; /* set to 1 when the place is handed over */
+    } heavy_wait[RG_HEAVY_QUEUE];
+    atomic_llong response_bytes;      /* answer bytes held by the senders (http.c) */
     const struct rg_executor *executor; /* how jobs run (executor.h); NULL: the local pool */
     struct rg_slurm *slurm; /* the Slurm executor's state (slurm.h) when it is the executor */
     double started_at;
+    /* Checkpoints of running jobs (queue.c): DIR/JOB.ckpt; state_dir "" or seconds 0: none. */
+    char state_dir[1024];
+    double checkpoint_seconds, checkpoint_max_bytes;
     /* Counters since start, for /metrics. */
     atomic_llong requests_total;
     atomic_llong requests_4xx;
@@ -98,6 +132,8 @@ typedef struct rg_server {
     atomic_llong jobs_succeeded;
     atomic_llong jobs_claimed;
     atomic_llong jobs_requeued;
+    atomic_int store_failing;      /* a worker cannot write its outcome (full disk, I/O) */
+    atomic_llong store_failures;   /* failed outcome writes, retried */
     _Atomic double dsmc_collisions; /* binary collisions simulated by this process */
     _Atomic double dsmc_seconds;    /* wall seconds those took */
 } rg_server;
@@ -121,7 +157,7 @@ void rg_http_stop(rg_server *srv);
 /* The port actually bound (for --listen HOST:0), or fallback when MHD cannot say. */
 int rg_http_port(rg_server *srv, int fallback);
 
-/* roughgasd user … and roughgasd clean … (admin.c): argv[0] is "user" or "clean". */
+/* roughgasd user …, clean … and backup … (admin.c): argv[0] is "user", "clean" or "backup". */
 int rg_admin_main(int argc, char **argv);
 
 /* /metrics (metrics.c): the text, malloc'd into *out. */

@@ -50,10 +50,8 @@ typedef struct {
 } rg_packed;
 rg_status store_theory_pack(const json_t *doc, char **skeleton, rg_packed *out);
 json_t *store_theory_unpack(const char *skeleton, const void *blob, size_t len);
-/* A results row's document from a statement's columns `document` and `packed`: as JSON (with
- * the length of its text), or as its text (malloc'd), byte for byte the document stored. NULL
- * on OOM or a damaged row. */
-json_t *store_result_json(sqlite3_stmt *s, int doc_col, int packed_col, size_t *text_len);
+/* A results row's document from a statement's columns `document` and `packed`, as its text
+ * (malloc'd), byte for byte the document stored. NULL on OOM or a damaged row. */
 char *store_result_text(sqlite3_stmt *s, int doc_col, int packed_col);
 
 #endif

@@ -37,6 +37,20 @@ char *store_cache_key(const rg_params *p, char **canon_out)
     return key;
 }
 
+double rg_store_estimate_bytes(const rg_params *p)
+{
+    /* Bytes per job and per sample of the curves (the document's text and the rows derived from
+     * it), measured on the engines' documents with some margin: the histograms and the
+     * stationary values are a fixed part, the curves grow with the samples. A theory result is
+     * stored packed (store_packed.c): its curves' doubles, 8 bytes a value. */
+    double base = 4e3, per_sample = 70.0;
+    if (p->kind == RG_KIND_DSMC)
+        base = 12e3, per_sample = 700.0;
+    else if (p->kind == RG_KIND_MD)
+        base = 16e3, per_sample = 1000.0;
+    return base + per_sample * (p->samples > 0 ? p->samples : 0);
+}
+
 /* The submitter's columns: user (NULL for nobody), label, estimated cost, the job's own
  * threads (NULL when it gave none). */
 static void bind_who(sqlite3_stmt *s, int col, const rg_params *p, const rg_submitter *who)
@@ -54,6 +68,64 @@ static void bind_who(sqlite3_stmt *s, int col, const rg_params *p, const rg_subm
         sqlite3_bind_int(s, col + 3, p->threads);
     else
         sqlite3_bind_null(s, col + 3);
+}
+
+/* ---- the cache for precision targets ---- */
+
+#define PRECISION_CANDIDATES 32 /* stored jobs of one physics looked at, at most */
+
+/* A precision request that no row has the key of: a succeeded job of the same physics key and
+ * engine version whose document already meets its targets (rg_precision_met) answers it.
+ * RG_OK with *id, RG_ENOTFOUND when none does (or p has no targets), RG_ESTORE. */
+static rg_status precision_lookup(sqlite3 *db, const rg_params *p, int64_t *id)
+{
+    if (!rg_params_precision(p))
+        return RG_ENOTFOUND;
+    char *pk = rg_params_physics_key(p);
+    if (pk == NULL)
+        return RG_ESTORE;
+    sqlite3_stmt *s = store_prep(db, "SELECT j.id, r.document, r.packed FROM jobs j JOIN results "
+                                     "r ON r.job_id=j.id WHERE j.physics_key=?1 AND "
+                                     "j.engine_version=?2 AND j.state=:succeeded ORDER BY j.id "
+                                     "LIMIT ?3");
+    rg_status rc = s ? RG_ENOTFOUND : RG_ESTORE;
+    if (s) {
+        sqlite3_bind_text(s, 1, pk, -1, SQLITE_STATIC);
+        sqlite3_bind_text(s, 2, rg_engine_version(p->kind), -1, SQLITE_STATIC);
+        sqlite3_bind_int(s, 3, PRECISION_CANDIDATES);
+        int step;
+        while (rc == RG_ENOTFOUND && (step = sqlite3_step(s)) == SQLITE_ROW) {
+            char *text = store_result_text(s, 1, 2); /* (only theory is packed: never here) */
+            json_t *doc = text ? json_loads(text, 0, NULL) : NULL;
+            free(text);
+            if (doc && rg_precision_met(p, doc))
+                *id = sqlite3_column_int64(s, 0), rc = RG_OK;
+            json_decref(doc);
+        }
+        if (rc == RG_ENOTFOUND && step != SQLITE_DONE) {
+            store_log_db(db, "precision lookup");
+            rc = RG_ESTORE;
+        }
+        sqlite3_finalize(s);
+    }
+    free(pk);
+    return rc;
+}
+
+/* The physics key of a new simulation job, for later precision lookups. */
+static rg_status note_physics_key(sqlite3 *db, int64_t id, const rg_params *p)
+{
+    if (p->kind == RG_KIND_THEORY)
+        return RG_OK;
+    char *pk = rg_params_physics_key(p);
+    sqlite3_stmt *s = pk ? store_prep(db, "UPDATE jobs SET physics_key=?2 WHERE id=?1") : NULL;
+    if (s) {
+        sqlite3_bind_int64(s, 1, id);
+        sqlite3_bind_text(s, 2, pk, -1, free);
+        return store_run(db, s);
+    }
+    free(pk);
+    return RG_ESTORE;
 }
 
 static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *who, int64_t *id,
@@ -78,10 +150,15 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
         if (cancelling) {
             /* Asked for again while its cancel is pending: the cancel is withdrawn, and the
              * worker, if it already stopped, puts the job back in the queue
-             * (rg_store_stopped) instead of ending it cancelled. */
-            s = store_prep(db, "UPDATE jobs SET cancel_requested=0 WHERE id=?1");
-            if (s)
+             * (rg_store_stopped) instead of ending it cancelled. The job is then the
+             * resubmitter's (whoever cancelled it no longer wants it): their quotas hold it. */
+            s = store_prep(db, "UPDATE jobs SET cancel_requested=0, user_id=COALESCE(?2, user_id) "
+                               "WHERE id=?1");
+            if (s) {
                 sqlite3_bind_int64(s, 1, *id);
+                if (who && who->user_id > 0)
+                    sqlite3_bind_int64(s, 2, who->user_id);
+            }
             rc = store_run(db, s);
             *outcome = RG_SUBMIT_CACHED;
             goto out;
@@ -95,12 +172,14 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
         s = store_prep(db, "UPDATE jobs SET state=:queued, progress=0, eta_seconds=NULL, attempts=0, "
                      "cancel_requested=0, created_at=?2, started_at=NULL, finished_at=NULL, "
                      "error_code=NULL, error_field=NULL, error_message=NULL, max_seconds=?3, "
-                     "user_id=?4, label=COALESCE(?5, label), cost_seconds=?6, threads=?7 WHERE id=?1");
+                     "user_id=?4, label=COALESCE(?5, label), cost_seconds=?6, threads=?7, "
+                     "stored_bytes=0, estimated_bytes=?8 WHERE id=?1");
         if (s) {
             sqlite3_bind_int64(s, 1, *id);
             sqlite3_bind_double(s, 2, rg_now());
             bind_budget(s, 3, p);
             bind_who(s, 4, p, who);
+            sqlite3_bind_double(s, 8, rg_store_estimate_bytes(p));
         }
         rc = store_run(db, s);
         *outcome = RG_SUBMIT_RERUN;
@@ -111,9 +190,15 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
         store_log_db(db, "submit lookup");
         goto out;
     }
+    if ((rc = precision_lookup(db, p, id)) != RG_ENOTFOUND) { /* met by a stored job */
+        *outcome = RG_SUBMIT_CACHED;
+        goto out;
+    }
+    rc = RG_ESTORE;
     s = store_prep(db, "INSERT INTO jobs (kind, params, engine_version, cache_key, alpha, beta, kappa, "
-                 "created_at, max_seconds, user_id, label, cost_seconds, threads, params_doc) "
-                 "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)");
+                 "created_at, max_seconds, user_id, label, cost_seconds, threads, params_doc, "
+                 "estimated_bytes) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, "
+                 "?14, ?15)");
     if (s == NULL)
         goto out;
     sqlite3_bind_text(s, 1, rg_kind_name(p->kind), -1, SQLITE_STATIC);
@@ -126,8 +211,9 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
     sqlite3_bind_double(s, 8, rg_now());
     bind_budget(s, 9, p);
     bind_who(s, 10, p, who);
+    sqlite3_bind_double(s, 15, rg_store_estimate_bytes(p));
     json_t *doc = rg_params_to_json(p);
-    char *doc_text = doc ? rg_json_dump(doc) : NULL;
+    char *doc_text = doc ? rg_json_dump_params(doc) : NULL;
     json_decref(doc);
     if (doc_text) /* else NULL: the job is shown from its canonical text */
         sqlite3_bind_text(s, 14, doc_text, -1, free);
@@ -135,6 +221,7 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
     if (rc == RG_OK) {
         *id = sqlite3_last_insert_rowid(db);
         *outcome = RG_SUBMIT_NEW;
+        rc = note_physics_key(db, *id, p);
     }
 out:
     free(canon);
@@ -142,8 +229,37 @@ out:
     return rc;
 }
 
+/* The storage quota: what who's finished jobs hold and their queued and running ones are
+ * expected to (a sweep's new points are in by now, so it is their sum). */
+static rg_status storage_check(sqlite3 *db, const rg_submitter *who, rg_quota_excess *ex)
+{
+    if (who == NULL || who->user_storage <= 0.0 || who->user_id <= 0)
+        return RG_OK;
+    sqlite3_stmt *s = store_prep(db, "SELECT total(CASE WHEN state IN (:queued, :running) THEN "
+                                     "estimated_bytes ELSE stored_bytes END) FROM jobs WHERE user_id=?1");
+    if (s == NULL)
+        return RG_ESTORE;
+    sqlite3_bind_int64(s, 1, who->user_id);
+    rg_status rc = RG_ESTORE;
+    if (sqlite3_step(s) == SQLITE_ROW) {
+        double bytes = sqlite3_column_double(s, 0);
+        rc = RG_OK;
+        if (bytes > who->user_storage) {
+            *ex = (rg_quota_excess){RG_QUOTA_STORAGE, bytes, who->user_storage};
+            rc = RG_EQUOTA;
+        }
+    } else {
+        store_log_db(db, "storage quota");
+    }
+    sqlite3_finalize(s);
+    return rc;
+}
+
 rg_status rg_store_quota_check(sqlite3 *db, const rg_submitter *who, rg_quota_excess *ex)
 {
+    rg_status st = storage_check(db, who, ex);
+    if (st != RG_OK)
+        return st;
     if (who == NULL || (who->queue_cap <= 0 && (who->user_quota <= 0.0 || who->user_id <= 0)))
         return RG_OK;
     sqlite3_stmt *s = store_prep(db, "SELECT (SELECT count(*) FROM jobs WHERE state=:queued), "
@@ -328,20 +444,35 @@ rg_status rg_store_list_jobs(sqlite3 *db, const rg_job_filter *f, int limit, int
                              json_t **out)
 {
     *out = NULL;
-    sqlite3_stmt *s = store_prep(
-        db, "SELECT " JOB_COLS JOB_FROM "WHERE j.id>?1 AND (?2 IS NULL OR j.state=?2) AND "
-            "(?3 IS NULL OR j.kind=?3) AND (?5 IS NULL OR u.name=?5) AND (?6 IS NULL OR "
-            "j.label=?6) AND (?7 IS NULL OR j.alpha=?7) AND (?8 IS NULL OR j.beta=?8) ORDER BY "
-            "j.id LIMIT ?4");
+    /* Only the filters given are in the SQL, so that SQLite can take their indexes (009): an
+     * absent one written "?2 IS NULL OR …" would keep it from any. */
+    char sql[1024];
+    int at = snprintf(sql, sizeof sql, "SELECT " JOB_COLS JOB_FROM "WHERE j.id>?1");
+    static const char *const cond[] = {NULL, " AND j.state=?2", " AND j.kind=?3", NULL,
+                                       " AND u.name=?5", " AND j.label=?6", " AND j.alpha=?7",
+                                       " AND j.beta=?8"};
+    const int given[] = {0, f->state != NULL, f->kind != NULL, 0, f->user != NULL,
+                         f->label != NULL, !isnan(f->alpha), !isnan(f->beta)};
+    for (int i = 1; i < 8; i++)
+        if (cond[i] && given[i])
+            at += snprintf(sql + at, sizeof sql - (size_t)at, "%s", cond[i]);
+    snprintf(sql + at, sizeof sql - (size_t)at, " ORDER BY j.id LIMIT ?4");
+    sqlite3_stmt *s = store_prep(db, sql);
     if (s == NULL)
         return RG_ESTORE;
     sqlite3_bind_int64(s, 1, after);
-    bind_text_or_null(s, 2, f->state);
-    bind_text_or_null(s, 3, f->kind);
-    bind_text_or_null(s, 5, f->user);
-    bind_text_or_null(s, 6, f->label);
-    bind_real_or_null(s, 7, f->alpha);
-    bind_real_or_null(s, 8, f->beta);
+    if (f->state)
+        bind_text_or_null(s, 2, f->state);
+    if (f->kind)
+        bind_text_or_null(s, 3, f->kind);
+    if (f->user)
+        bind_text_or_null(s, 5, f->user);
+    if (f->label)
+        bind_text_or_null(s, 6, f->label);
+    if (!isnan(f->alpha))
+        bind_real_or_null(s, 7, f->alpha);
+    if (!isnan(f->beta))
+        bind_real_or_null(s, 8, f->beta);
     sqlite3_bind_int(s, 4, limit + 1); /* one more tells whether there is a next page */
     json_t *jobs = json_array();
     int n = 0, step, bad = jobs == NULL;
@@ -583,6 +714,14 @@ rg_status rg_store_progress(sqlite3 *db, int64_t id, double fraction, double eta
     }
     sqlite3_finalize(s);
     return rc;
+}
+
+rg_status rg_store_checkpointed(sqlite3 *db, int64_t id)
+{
+    sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET attempts=1 WHERE id=?1 AND state=:running");
+    if (s)
+        sqlite3_bind_int64(s, 1, id);
+    return store_run(db, s);
 }
 
 rg_status rg_store_finish_err(sqlite3 *db, int64_t id, rg_job_state state, const rg_error *err)

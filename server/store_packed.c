@@ -156,22 +156,6 @@ json_t *store_theory_unpack(const char *skeleton, const void *blob, size_t len)
     return doc;
 }
 
-json_t *store_result_json(sqlite3_stmt *s, int doc_col, int packed_col, size_t *text_len)
-{
-    const char *text = store_col_text(s, doc_col);
-    if (sqlite3_column_type(s, packed_col) == SQLITE_NULL) {
-        *text_len = (size_t)sqlite3_column_bytes(s, doc_col);
-        return json_loads(text, 0, NULL);
-    }
-    const void *blob = sqlite3_column_blob(s, packed_col);
-    json_t *doc = store_theory_unpack(text, blob, (size_t)sqlite3_column_bytes(s, packed_col));
-    /* The length of the text the document is served as (a listing's page ends by it). */
-    char *full = doc ? rg_json_dump(doc) : NULL;
-    *text_len = full ? strlen(full) : 0;
-    free(full);
-    return doc;
-}
-
 char *store_result_text(sqlite3_stmt *s, int doc_col, int packed_col)
 {
     if (sqlite3_column_type(s, packed_col) == SQLITE_NULL)
