@@ -46,7 +46,7 @@ static const rg_engine_param md_params[] = {
 static const rg_engine engines[] = {
     {.kind = RG_KIND_THEORY, .name = "theory", .version = "theory-1", .params = theory_params,
      .quantities = RG_Q_STATE_TAU | RG_QBIT(LN_THETA), .fill = rg_theory_fill,
-     .seconds_per_job = 0.1, .stored_bytes_per_job = 24e3, .stored_bytes_per_sample = 350.0},
+     .seconds_per_job = 0.1, .stored_bytes_per_job = 4e3, .stored_bytes_per_sample = 70.0},
     {.kind = RG_KIND_DSMC, .name = "dsmc", .version = "dsmc-5", .params = dsmc_params,
      .quantities = RG_Q_SIMULATION | RG_QBIT(ACCEPTANCE), .fill = rg_simulation_fill,
      .seconds_per_job = 0.1, .seconds_per_collision = 1.0 / 4e6,

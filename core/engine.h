@@ -57,7 +57,8 @@ typedef struct {
     double seconds_per_job, seconds_per_collision;
     double bytes_per_particle; /* what a simulated particle holds (the memory cap); 0: none */
     /* What a stored result takes (document and rows), measured on the engine's documents with a
-     * margin: a fixed part plus the curves' share per sample (the --user-storage estimate). */
+     * margin: a fixed part plus the curves' share per sample (the --user-storage estimate; a
+     * theory result is stored packed, 8 bytes a curve value: server/store_packed.c). */
     double stored_bytes_per_job, stored_bytes_per_sample;
     const rg_replica_ops *replicas; /* a simulation's replicas (sim.h); NULL: no simulation */
     rg_engine_keys_fn keys;         /* a simulation's own document keys */
@@ -86,6 +87,9 @@ int rg_engine_simulates(rg_kind kind);
 /* The engines' fill functions (core/gs_doc.c; the simulations' shared one, core/sim_doc.c) and
  * the simulations' own keys (core/dsmc_doc.c, core/md_doc.c). */
 rg_status rg_theory_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc, rg_error *err);
+/* A theory document's "distributions": the GS marginals phi_c, phi_w at the stationary a20, a02
+ * on the fixed grid (the store rebuilds them from these two instead of keeping 804 numbers). */
+json_t *rg_theory_distributions(double a20, double a02);
 rg_status rg_simulation_fill(const rg_params *p, const rg_hooks *hooks, json_t *doc,
                              rg_error *err);
 int rg_dsmc_keys(const rg_params *p, const rg_dsmc_result *res, const double *N, double from,

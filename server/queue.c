@@ -2,7 +2,8 @@
  * queued job, run it through the core and store the result.
  *
  * Jobs run only here, never in an HTTP callback. A worker owns one SQLite connection. Claiming
- * is one write transaction (rg_store_claim), so two workers never get the same job. While a job
+ * is one write transaction (rg_store_claim_batch: a job, or a batch of queued theory jobs in the
+ * queue's order), so two workers never get the same job. While a job
  * runs, its progress hook writes progress and ETA at most every PROGRESS_EVERY seconds and reads
  * back the cancel flag that DELETE /v1/jobs/{id} sets; the engine then stops within its own
  * hook period (≤ 0.25 s), which keeps cancellation well inside a second. A DSMC or MD job saves
@@ -20,6 +21,7 @@
 #include <unistd.h>
 
 #include "checkpoint.h"
+#include "engine.h"
 #include "executor.h"
 #include "job.h"
 
@@ -124,7 +126,7 @@ static void on_resume_refused(void *ctx, const char *why)
 static void checkpoint_start(run_ctx *r, const rg_params *p, rg_hooks *hooks)
 {
     rg_server *srv = r->srv;
-    r->ck_on = srv->state_dir[0] && srv->checkpoint_seconds > 0.0 && p->kind != RG_KIND_THEORY;
+    r->ck_on = srv->state_dir[0] && srv->checkpoint_seconds > 0.0 && rg_engine_simulates(p->kind);
     if (!r->ck_on)
         return;
     char path[sizeof srv->state_dir + 32];
@@ -191,14 +193,16 @@ static int with_retry(rg_server *srv, int rc_first, double patience, int (*again
 
 typedef struct {
     sqlite3 *db;
-    int64_t id;
-    const json_t *doc;
+    int n;
+    const int64_t *ids;
+    const json_t *const *docs;
+    const double (*ran)[2];
 } ok_args;
 
 static int finish_ok_again(void *a)
 {
     ok_args *o = a;
-    return rg_store_finish_ok(o->db, o->id, o->doc);
+    return rg_store_finish_ok_batch(o->db, o->n, o->ids, o->docs, o->ran);
 }
 
 /* The end of a job that did not succeed, as a retryable store write. */
@@ -235,45 +239,72 @@ static void end_failed(rg_server *srv, sqlite3 *db, int64_t id, const rg_error *
            rg_status_name(err->code), err->field, err->message, wall);
 }
 
-static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, int attempt,
-                    double max_seconds)
+/* Stores n succeeded jobs of one kind in one transaction, retried as a whole (with_retry);
+ * ran: each one's start and end. When the store still refuses it after STORE_PATIENCE, each
+ * job ends failed; at a shutdown they stay running, for start-up recovery to queue again. */
+static void store_succeeded(rg_server *srv, sqlite3 *db, rg_kind kind, int n, const int64_t *ids,
+                            const json_t *const *docs, const double (*ran)[2])
+{
+    if (n == 0)
+        return;
+    ok_args a = {db, n, ids, docs, ran};
+    int rc = with_retry(srv, finish_ok_again(&a), STORE_PATIENCE, finish_ok_again, &a);
+    for (int i = 0; i < n; i++) {
+        double wall = ran[i][1] - ran[i][0];
+        if (rc == RG_OK) {
+            rg_log("job %lld running -> succeeded (%.3f s)", (long long)ids[i], wall);
+            atomic_fetch_add(&srv->jobs_succeeded, 1);
+            const json_t *c = json_object_get(docs[i], "collisions");
+            if (kind == RG_KIND_DSMC && json_is_number(c))
+                rg_count_dsmc(srv, json_number_value(c), wall);
+            atomic_fetch_add(&srv->jobs_finished, 1);
+        } else if (atomic_load(&srv->stopping)) { /* not one retried end per job of a batch */
+            rg_log("job %lld left running (the store refuses writes; recovered at start-up)",
+                   (long long)ids[i]);
+        } else {
+            rg_error err;
+            rg_fail(&err, RG_EINTERNAL, "", "the result could not be stored");
+            end_failed(srv, db, ids[i], &err, wall);
+        }
+    }
+}
+
+/* Runs a claimed job, its checkpoint read first (r: the caller's, for checkpoint_finish once
+ * the job's end is stored). RG_OK: *doc is its document, for the caller to store, and ran its
+ * start and end; otherwise (failed, cancelled, stopped) its end is stored here. */
+static rg_status run_claimed(rg_slot *slot, sqlite3 *db, const rg_claimed *c, run_ctx *r,
+                             rg_kind *kind, json_t **doc, double ran[2])
 {
     rg_server *srv = slot->srv;
+    int64_t id = c->id;
+    *doc = NULL;
+    *r = (run_ctx){.srv = srv, .slot = slot, .db = db, .id = id, .cancelled = 0, .ck_on = 0};
     rg_params p;
-    if (rg_claimed_params(srv, db, id, params, &p))
-        return;
+    if (rg_claimed_params(srv, db, id, c->params, &p))
+        return RG_EINVAL;
+    *kind = p.kind;
     rg_error err;
     rg_error_clear(&err);
     /* Every simulation kind shares the cores among the workers (MD jobs once took one thread per
      * core in every worker); theory jobs have no threads and ignore it. */
     p.threads = srv->job_threads;
     /* The job's budget, else the daemon's (--max-job-seconds): no job holds a worker for ever. */
-    p.max_seconds = max_seconds > 0.0 ? max_seconds : srv->limits.max_seconds;
+    p.max_seconds = c->max_seconds > 0.0 ? c->max_seconds : srv->limits.max_seconds;
     rg_log("job %lld queued -> running (%s, attempt %d)", (long long)id, rg_kind_name(p.kind),
-           attempt);
-    run_ctx r = {.srv = srv, .slot = slot, .db = db, .id = id, .t0 = rg_now(), .last = 0.0, .cancelled = 0};
-    r.last = r.t0;
-    rg_hooks hooks = {.progress = on_progress, .ctx = &r};
-    checkpoint_start(&r, &p, &hooks);
-    json_t *doc = NULL;
-    rg_status s = rg_job_run(&p, &hooks, &doc, &err);
-    double wall = rg_now() - r.t0;
-    if (s == RG_OK) {
-        ok_args a = {db, id, doc};
-        int rc = with_retry(srv, rg_store_finish_ok(db, id, doc), STORE_PATIENCE, finish_ok_again, &a);
-        if (rc == RG_OK) {
-            rg_log("job %lld running -> succeeded (%.3f s)", (long long)id, wall);
-            atomic_fetch_add(&srv->jobs_succeeded, 1);
-            const json_t *c = json_object_get(doc, "collisions");
-            if (p.kind == RG_KIND_DSMC && json_is_number(c))
-                rg_count_dsmc(srv, json_number_value(c), wall);
-            atomic_fetch_add(&srv->jobs_finished, 1);
-        } else {
-            rg_fail(&err, RG_EINTERNAL, "", "the result could not be stored");
-            end_failed(srv, db, id, &err, wall);
-        }
-        json_decref(doc);
-    } else if (s == RG_ECANCELLED) {
+           c->attempts);
+    r->t0 = rg_now();
+    r->last = r->t0;
+    rg_hooks hooks = {.progress = on_progress, .ctx = r};
+    checkpoint_start(r, &p, &hooks);
+    rg_status s = rg_job_run(&p, &hooks, doc, &err);
+    ran[0] = r->t0;
+    ran[1] = rg_now();
+    double wall = ran[1] - r->t0;
+    if (s == RG_OK)
+        return RG_OK;
+    json_decref(*doc);
+    *doc = NULL;
+    if (s == RG_ECANCELLED) {
         /* Stopped early, by a cancel or by the shutdown. The store decides from the row: a
          * cancel still pending ends it cancelled; otherwise (shutdown, or a cancel withdrawn by
          * a resubmission of the same job) it goes back to the queue. */
@@ -288,12 +319,61 @@ static void run_one(rg_slot *slot, sqlite3 *db, int64_t id, const char *params, 
         } else {
             atomic_fetch_add(&srv->jobs_requeued, 1);
             rg_log("job %lld running -> queued (%s, %.3f s)", (long long)id,
-                   r.cancelled ? "cancel withdrawn" : "daemon stopping", wall);
+                   r->cancelled ? "cancel withdrawn" : "daemon stopping", wall);
         }
     } else {
         end_failed(srv, db, id, &err, wall);
     }
-    checkpoint_finish(&r, db);
+    return s;
+}
+
+/* Theory jobs take about a millisecond: a worker claims up to this many queued ones at once
+ * and stores their results in one transaction, two transactions per batch instead of per job.
+ * (A batch of the slowest ones, near beta = -1, takes well under a second.) */
+#define BATCH_MAX 32
+
+typedef struct {
+    int n;
+    rg_kind kind;
+    int64_t ids[BATCH_MAX];
+    json_t *docs[BATCH_MAX];
+    double ran[BATCH_MAX][2];
+} pending;
+
+static void store_pending(rg_server *srv, sqlite3 *db, pending *q)
+{
+    store_succeeded(srv, db, q->kind, q->n, q->ids, (const json_t *const *)q->docs,
+                    (const double (*)[2])q->ran);
+    for (int i = 0; i < q->n; i++)
+        json_decref(q->docs[i]);
+    q->n = 0;
+}
+
+/* Runs a claimed batch in order and stores what succeeded; at a shutdown the jobs not started
+ * go back to the queue. A job that checkpoints (never a theory job, so alone in its batch) has
+ * its result stored before its checkpoint goes (checkpoint_finish reads the job's state). */
+static void run_batch(rg_slot *slot, sqlite3 *db, rg_claimed *c, int n)
+{
+    rg_server *srv = slot->srv;
+    pending q = {.n = 0, .kind = RG_KIND_THEORY};
+    for (int i = 0; i < n; i++) {
+        if (i > 0 && atomic_load(&srv->stopping)) {
+            for (int k = i; k < n; k++)
+                if (rg_store_requeue(db, c[k].id) == RG_OK)
+                    atomic_fetch_add(&srv->jobs_requeued, 1);
+            break;
+        }
+        atomic_store(&slot->cancel_id, 0);
+        atomic_store(&slot->job, (long long)c[i].id);
+        run_ctx r;
+        if (run_claimed(slot, db, &c[i], &r, &q.kind, &q.docs[q.n], q.ran[q.n]) == RG_OK)
+            q.ids[q.n++] = c[i].id;
+        if (r.ck_on)
+            store_pending(srv, db, &q);
+        checkpoint_finish(&r, db);
+        atomic_store(&slot->job, 0);
+    }
+    store_pending(srv, db, &q);
 }
 
 static void *worker_main(void *arg)
@@ -311,18 +391,14 @@ static void *worker_main(void *arg)
         return NULL;
     }
     while (!atomic_load(&srv->stopping)) {
-        int64_t id;
-        char *params = NULL;
-        int attempts = 0;
-        double budget = 0.0;
-        int rc = rg_store_claim(db, &id, &params, &attempts, &budget);
-        if (rc == RG_OK) {
-            atomic_fetch_add(&srv->jobs_claimed, 1);
-            atomic_store(&slot->cancel_id, 0);
-            atomic_store(&slot->job, (long long)id);
-            run_one(slot, db, id, params, attempts, budget);
-            atomic_store(&slot->job, 0);
-            free(params);
+        rg_claimed batch[BATCH_MAX];
+        int n = 0;
+        if (rg_store_claim_batch(db, rg_kind_name(RG_KIND_THEORY), BATCH_MAX, batch, &n) ==
+            RG_OK) {
+            atomic_fetch_add(&srv->jobs_claimed, n);
+            run_batch(slot, db, batch, n);
+            for (int i = 0; i < n; i++)
+                free(batch[i].params);
             continue;
         }
         /* Empty queue (or a failed claim): sleep until a submission or the next tick. */
