@@ -8,6 +8,7 @@
 #include <stddef.h>
 
 #include "buf.h"
+#include "http_parse.h"
 #include "server.h"
 
 /* One request, from MHD's first call (uri_log) to its last (completed). */
@@ -63,6 +64,8 @@ void rg_reply_core_error(rg_reply *rp, const rg_error *err);
 /* A store failure other than not-found or conflict. */
 void rg_reply_store_error(rg_reply *rp, rg_status s);
 void rg_reply_not_found(rg_reply *rp, const char *what, long long id);
+/* A refusal of http_parse.c: its code, field and message. */
+void rg_reply_verdict(rg_reply *rp, const rg_verdict *v);
 
 /* ---- a route's call ---- */
 
@@ -124,19 +127,20 @@ int rg_take_label(json_t *body, char label[129], rg_reply *rp);
 rg_submitter rg_submitter_of(rg_server *srv, const rg_req *r, const char *label);
 /* 429: what is over its cap, and when to try again (the excess shared by the workers). */
 void rg_reply_quota(rg_server *srv, rg_reply *rp, const rg_quota_excess *ex);
-/* limit (1..1000, default 100) and after (the "next" of the previous page): -1 with a reply. */
+/* The query arguments, each parsed by http_parse.c's rg_query_* of the same name; -1 with the
+ * refusal answered (a 400 naming the argument). */
+/* limit (1..1000, default: untouched) and after (the "next" of the previous page). */
 int rg_page_args(struct MHD_Connection *c, rg_reply *rp, long long *limit, long long *after);
-/* A listing's order (newest|oldest) and since (Unix s) into f; -1 with a reply (api_jobs.c). */
-int rg_list_args(struct MHD_Connection *c, rg_reply *rp, rg_job_filter *f);
-/* alpha, beta and (when k is not NULL) kappa filters: NaN when absent; -1 with a reply. */
+/* A listing's filters (GET /v1/jobs with_status, /v1/sweeps), paging, order and since into f. */
+int rg_listing_args(struct MHD_Connection *c, rg_reply *rp, int with_status, rg_job_filter *f,
+                    long long *limit, long long *after);
+/* alpha, beta and (when k is not NULL) kappa filters: NaN when absent. */
 int rg_real_args(struct MHD_Connection *c, rg_reply *rp, double *a, double *b, double *k);
-/* The kind filter (NULL when absent): -1 with a reply when it names no engine. */
+/* The kind filter (NULL when absent). */
 int rg_kind_arg(struct MHD_Connection *c, rg_reply *rp, const char **kind);
-/* The quantity list (NULL when absent): -1 with a 400 naming "quantity" when it has an empty
- * name (a,,b, a trailing comma) or one that is not a curve name (letters, digits, '_'; under
- * 40 bytes). */
+/* The quantity list (NULL when absent). */
 int rg_quantity_arg(struct MHD_Connection *c, rg_reply *rp, const char **q);
-/* format=json|csv into *csv: -1 with a reply for anything else. */
+/* format=json|csv into *csv. */
 int rg_format_arg(struct MHD_Connection *c, rg_reply *rp, int *csv);
 
 /* ---- the handlers ---- */

@@ -89,40 +89,12 @@ void rg_api_post_job(rg_call *k)
                           outcome == RG_SUBMIT_CACHED);
 }
 
-int rg_list_args(struct MHD_Connection *c, rg_reply *rp, rg_job_filter *f)
-{
-    const char *order = rg_arg(c, "order"), *since = rg_arg(c, "since");
-    if (order && strcmp(order, "newest") != 0 && strcmp(order, "oldest") != 0) {
-        rg_reply_error(rp, RG_EINVAL, "order", "order must be newest or oldest");
-        return -1;
-    }
-    f->newest = order && strcmp(order, "newest") == 0;
-    char *end = NULL;
-    f->since = since ? strtod(since, &end) : 0;
-    if (since && (*since == '\0' || *end || !(f->since >= 0 && f->since < 1e11))) {
-        rg_reply_error(rp, RG_EINVAL, "since", "since must be a Unix time in seconds");
-        return -1;
-    }
-    return 0;
-}
-
 void rg_api_list_jobs(rg_call *k)
 {
-    struct MHD_Connection *c = k->c;
     rg_reply *rp = k->rp;
-    const char *state = rg_arg(c, "status"), *kind;
-    if (state && rg_job_state_from_name(state) < 0) {
-        char states[96];
-        rg_job_state_list(states, sizeof states);
-        rg_reply_error(rp, RG_EINVAL, "status", "status must be %s", states);
-        return;
-    }
-    if (rg_kind_arg(c, rp, &kind))
-        return;
     long long limit = 100, after = 0;
-    rg_job_filter f = {state, kind, rg_arg(c, "user"), rg_arg(c, "label"), NAN, NAN, 0, 0};
-    if (rg_page_args(c, rp, &limit, &after) || rg_real_args(c, rp, &f.alpha, &f.beta, NULL) ||
-        rg_list_args(c, rp, &f))
+    rg_job_filter f;
+    if (rg_listing_args(k->c, rp, 1, &f, &limit, &after))
         return;
     json_t *o;
     if (rg_store_list_jobs(k->db, &f, (int)limit, after, &o) != RG_OK) {

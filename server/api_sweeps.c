@@ -76,15 +76,10 @@ void rg_api_post_sweep(rg_call *k)
 
 void rg_api_list_sweeps(rg_call *k)
 {
-    struct MHD_Connection *c = k->c;
     rg_reply *rp = k->rp;
-    const char *kind;
-    if (rg_kind_arg(c, rp, &kind))
-        return;
     long long limit = 100, after = 0;
-    rg_job_filter f = {NULL, kind, rg_arg(c, "user"), rg_arg(c, "label"), NAN, NAN, 0, 0};
-    if (rg_page_args(c, rp, &limit, &after) || rg_real_args(c, rp, &f.alpha, &f.beta, NULL) ||
-        rg_list_args(c, rp, &f))
+    rg_job_filter f;
+    if (rg_listing_args(k->c, rp, 0, &f, &limit, &after))
         return;
     json_t *o;
     if (rg_store_list_sweeps(k->db, &f, (int)limit, after, &o) != RG_OK) {

@@ -29,60 +29,13 @@
 
 #include "api.h"
 #include "buf.h"
-
-#define RG_MAX_DROP ((size_t)64 * 1024 * 1024)
+#include "http_parse.h"
 
 /* ---- what is checked before a request's body is read ---- */
 
 static const char *header(struct MHD_Connection *c, const char *name)
 {
     return MHD_lookup_connection_value(c, MHD_HEADER_KIND, name);
-}
-
-/* Whether a Host header's value names this daemon: a loopback name, the address it listens on,
- * or one of --allow-host ("*" allows any). The port is not compared (a proxy may change it). */
-static int host_allowed(const rg_http_config *h, const char *host)
-{
-    if (host == NULL || *host == '\0')
-        return 0;
-    char name[256];
-    const char *e;
-    if (host[0] == '[') {
-        e = strchr(host, ']');
-        if (e == NULL)
-            return 0;
-        host++;
-    } else {
-        e = strrchr(host, ':');
-        if (e == NULL)
-            e = host + strlen(host);
-    }
-    size_t n = (size_t)(e - host);
-    if (n == 0 || n >= sizeof name)
-        return 0;
-    for (size_t i = 0; i < n; i++)
-        name[i] = (char)(host[i] >= 'A' && host[i] <= 'Z' ? host[i] + 32 : host[i]);
-    name[n] = '\0';
-    if (strcmp(name, "localhost") == 0 || strcmp(name, "127.0.0.1") == 0 ||
-        strcmp(name, "::1") == 0)
-        return 1;
-    for (int i = 0; i < h->n_addr; i++)
-        if (strcmp(name, h->addr[i].host) == 0)
-            return 1;
-    return h->allow_hosts &&
-           (rg_list_has(h->allow_hosts, "*", 1) || rg_list_has(h->allow_hosts, name, n));
-}
-
-/* A browser's Origin must be this very daemon as the request's Host names it: a page of another
- * site (or a DNS-rebound name) cannot drive the API with the user's network position. */
-static int origin_allowed(const char *origin, const char *host)
-{
-    if (origin == NULL)
-        return 1; /* not a browser's cross-origin request (curl, the client) */
-    const char *rest = strncmp(origin, "http://", 7) == 0    ? origin + 7
-                       : strncmp(origin, "https://", 8) == 0 ? origin + 8
-                                                             : NULL;
-    return rest && host && strcasecmp(rest, host) == 0;
 }
 
 /* The number of users, from the cache when it is fresh and not 0. */
@@ -138,10 +91,9 @@ static rg_status user_by_token(rg_server *srv, const char *hash, rg_user *u)
 }
 
 /* Who asks: the token's user, or nobody when the daemon has no accounts. 0, or -1 with rp set. */
-static int authenticate(rg_server *srv, struct MHD_Connection *c, const char *url, rg_req *r,
+static int authenticate(rg_server *srv, const rg_head *hd, const char *url, rg_req *r,
                         rg_reply *rp)
 {
-    const char *auth = header(c, "Authorization");
     memset(&r->user, 0, sizeof r->user);
     int64_t users = 1;
     if (!srv->http.require_auth && user_count(srv, &users) != RG_OK) {
@@ -152,22 +104,16 @@ static int authenticate(rg_server *srv, struct MHD_Connection *c, const char *ur
         r->user.role = RG_ROLE_ADMIN;
         return 0;
     }
-    if (auth == NULL) {
-        if (rg_route_public(url)) {
-            r->user.role = RG_ROLE_NONE;
-            return 0;
-        }
+    const char *token;
+    rg_verdict v;
+    if (rg_authorization(hd->authorization, url, &token, &v)) {
         rp->www_authenticate = 1;
-        rg_reply_error(rp, RG_EUNAUTH, "Authorization",
-                       "this daemon has accounts: send Authorization: Bearer <token> (roughgasd "
-                    "user add NAME --role member prints one)");
+        rg_reply_verdict(rp, &v);
         return -1;
     }
-    const char *why = NULL, *token = rg_bearer_token(auth, &why);
-    if (token == NULL) {
-        rp->www_authenticate = 1;
-        rg_reply_error(rp, RG_EUNAUTH, "Authorization", "%s", why);
-        return -1;
+    if (token == NULL) { /* a public path without a token */
+        r->user.role = RG_ROLE_NONE;
+        return 0;
     }
     char hash[RG_HASH_HEX];
     rg_status st = rg_sha256_hex(token, RG_TOKEN_LEN, hash);
@@ -185,51 +131,17 @@ static int authenticate(rg_server *srv, struct MHD_Connection *c, const char *ur
     return 0;
 }
 
-/* How a request says where its body ends: its Content-Length headers and Transfer-Encoding. */
-typedef struct {
-    const char *cl;  /* the first Content-Length */
-    int cl_conflict; /* another one with a different value, or a list ("5, 6") */
-    const char *te;  /* Transfer-Encoding */
-} framing;
-
-static enum MHD_Result framing_header(void *cls, enum MHD_ValueKind kind, const char *key,
-                                      const char *value)
+static enum MHD_Result head_header(void *cls, enum MHD_ValueKind kind, const char *key,
+                                   const char *value)
 {
     (void)kind;
-    framing *f = cls;
-    if (strcasecmp(key, "Content-Length") == 0) {
-        if ((f->cl && strcmp(f->cl, value) != 0) || strchr(value, ','))
-            f->cl_conflict = 1;
-        if (f->cl == NULL)
-            f->cl = value;
-    } else if (strcasecmp(key, "Transfer-Encoding") == 0) {
-        f->te = value;
-    }
+    rg_head_add(cls, key, value);
     return MHD_YES;
 }
 
-/* A body whose end two parties could see differently (a proxy in front by one header, the
- * daemon by another) is how requests are smuggled: refused, as RFC 9112 section 6.3 asks. */
-static int framing_refused(struct MHD_Connection *c, rg_reply *rp)
-{
-    framing f = {NULL, 0, NULL};
-    MHD_get_connection_values(c, MHD_HEADER_KIND, framing_header, &f);
-    if (f.cl_conflict) {
-        rg_reply_error(rp, RG_EBADREQ, "Content-Length",
-                       "conflicting Content-Length headers: the body's length must be said once");
-        return 1;
-    }
-    if (f.cl && f.te) {
-        rg_reply_error(rp, RG_EBADREQ, "Transfer-Encoding",
-                       "Transfer-Encoding (%s) with Content-Length: the body's end must be said "
-                       "one way", f.te);
-        return 1;
-    }
-    return 0;
-}
-
-/* The checks of a request's head, before its body is read: the raw URI, Host and Origin, the
- * token and its role, the body's type and declared size. Fills rp when the request is refused. */
+/* The checks of a request's head, before its body is read: the raw URI, the framing, Host and
+ * Origin (http_parse.c), the token and its role, the body's type and declared size. Fills rp
+ * when the request is refused. */
 static void check_head(rg_server *srv, struct MHD_Connection *c, const char *url,
                        const char *method, rg_req *r, rg_reply *rp)
 {
@@ -237,23 +149,14 @@ static void check_head(rg_server *srv, struct MHD_Connection *c, const char *url
         rg_reply_error(rp, RG_EBADREQ, "path", "%s", r->bad_uri);
         return;
     }
-    if (framing_refused(c, rp))
-        return;
-    const char *host = header(c, "Host");
-    int check_host = !srv->http.require_auth || srv->http.allow_hosts;
-    if (check_host && !host_allowed(&srv->http, host)) {
-        rg_reply_error(rp, RG_EFORBIDDEN, "Host",
-                       "Host \"%s\" is not a name of this daemon (roughgasd --allow-host NAME adds "
-                    "one)", host ? host : "");
+    rg_head hd = {0};
+    MHD_get_connection_values(c, MHD_HEADER_KIND, head_header, &hd);
+    rg_verdict v;
+    if (rg_head_check_front(&srv->http, &hd, &v)) {
+        rg_reply_verdict(rp, &v);
         return;
     }
-    if (!origin_allowed(header(c, "Origin"), host)) {
-        rg_reply_error(rp, RG_EFORBIDDEN, "Origin",
-                    "cross-origin requests are refused (Origin %s, Host %s)", header(c, "Origin"),
-                    host ? host : "none");
-        return;
-    }
-    if (authenticate(srv, c, url, r, rp))
+    if (authenticate(srv, &hd, url, r, rp))
         return;
     rg_role need = rg_route_role(method, url);
     if (need != RG_ROLE_NONE && r->user.role == RG_ROLE_NONE) {
@@ -272,22 +175,8 @@ static void check_head(rg_server *srv, struct MHD_Connection *c, const char *url
                            rg_role_name(need));
         return;
     }
-    if (strcmp(method, "POST") == 0) {
-        const char *ct = header(c, "Content-Type");
-        size_t n = strlen("application/json");
-        if (ct == NULL || strncasecmp(ct, "application/json", n) != 0 ||
-            (ct[n] != '\0' && ct[n] != ';' && ct[n] != ' ')) {
-            rg_reply_error(rp, RG_EMEDIA, "Content-Type",
-                        "the body must be application/json (got %s)", ct ? ct : "no Content-Type");
-            return;
-        }
-    }
-    /* A body over the cap but within RG_MAX_DROP is read and dropped, then answered 413: an
-     * answer before the client has sent it all would end in a reset that loses the answer.
-     * Past RG_MAX_DROP the 413 goes at once, without reading 64 MiB first. */
-    const char *cl = header(c, "Content-Length");
-    if (cl && strtoull(cl, NULL, 10) > RG_MAX_DROP)
-        rg_reply_error(rp, RG_EBODY, "body", "the request body is over %d bytes", RG_MAX_BODY);
+    if (rg_head_check_body(&hd, method, &v))
+        rg_reply_verdict(rp, &v);
 }
 
 /* ---- the connections' deadlines, rates and the connection limit ----
@@ -637,20 +526,6 @@ static enum MHD_Result handler(void *cls, struct MHD_Connection *c, const char *
     return send_reply(srv, c, r, &rp);
 }
 
-/* Why a raw URI is refused, or NULL: MHD decodes %2F into a '/' before routing (so that
- * /v1/jobs%2F1 would be /v1/jobs/1), and %00 would cut the path or a parameter short. */
-static const char *uri_refusal(const char *uri)
-{
-    size_t path = strcspn(uri, "?");
-    for (const char *p = uri; (p = strchr(p, '%')) != NULL; p++) {
-        if (p[1] == '0' && p[2] == '0')
-            return "%00 (an encoded NUL) is refused in a URI";
-        if ((size_t)(p - uri) < path && p[1] == '2' && (p[2] == 'f' || p[2] == 'F'))
-            return "%2F (an encoded '/') is refused in a path";
-    }
-    return NULL;
-}
-
 /* MHD's first call for a request, with the URI as sent (query included): the request's
  * context starts here, so that the log line shows what was asked. */
 static void *uri_log(void *cls, const char *uri, struct MHD_Connection *c)
@@ -661,7 +536,7 @@ static void *uri_log(void *cls, const char *uri, struct MHD_Connection *c)
         return NULL;
     rg_buf_init(&r->body, RG_MAX_BODY);
     r->t0 = rg_now();
-    r->bad_uri = uri_refusal(uri);
+    r->bad_uri = rg_uri_refusal(uri);
     const union MHD_ConnectionInfo *ci =
         MHD_get_connection_info(c, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
     r->conn = ci ? ci->socket_context : NULL;

@@ -82,6 +82,11 @@ void rg_reply_not_found(rg_reply *rp, const char *what, long long id)
     rg_reply_error(rp, RG_ENOTFOUND, "id", "no %s with id %lld", what, id);
 }
 
+void rg_reply_verdict(rg_reply *rp, const rg_verdict *v)
+{
+    rg_reply_error(rp, v->code, v->field, "%s", v->message);
+}
+
 
 /* ---- request helpers ---- */
 
@@ -89,38 +94,6 @@ const char *rg_arg(struct MHD_Connection *c, const char *name)
 {
     const char *v = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, name);
     return v && *v ? v : NULL;
-}
-
-/* A decimal id in [1, 2^62]; 0 when s is not one. */
-/* An integer query argument in [lo, hi]: 0 ok (or absent: *x untouched), -1 bad. */
-static int int_arg(struct MHD_Connection *c, const char *name, long long lo, long long hi,
-                   long long *x)
-{
-    const char *v = rg_arg(c, name);
-    if (v == NULL)
-        return 0;
-    char *end;
-    errno = 0;
-    long long n = strtoll(v, &end, 10);
-    if (errno || *end || end == v || n < lo || n > hi)
-        return -1;
-    *x = n;
-    return 0;
-}
-
-/* A finite real query argument: 0 ok (absent leaves NaN), -1 bad. */
-static int real_arg(struct MHD_Connection *c, const char *name, double *x)
-{
-    *x = NAN;
-    const char *v = rg_arg(c, name);
-    if (v == NULL)
-        return 0;
-    char *end;
-    double d = strtod(v, &end);
-    if (*end || end == v || !isfinite(d))
-        return -1;
-    *x = d;
-    return 0;
 }
 
 /* Whether the JSON text holds a number that overflows a double or underflows to 0 or a
@@ -276,77 +249,60 @@ void rg_reply_quota(rg_server *srv, rg_reply *rp, const rg_quota_excess *ex)
     }
 }
 
-/* limit (1..1000, default 100) and after (the "next" of the previous page): -1 with a reply. */
+/* ---- the query arguments, parsed by http_parse.c ---- */
+
+static const char *mhd_arg(void *c, const char *name)
+{
+    return rg_arg(c, name);
+}
+
+/* rc with the verdict answered when it is a refusal. */
+static int answered(rg_reply *rp, int rc, const rg_verdict *v)
+{
+    if (rc)
+        rg_reply_verdict(rp, v);
+    return rc;
+}
+
 int rg_page_args(struct MHD_Connection *c, rg_reply *rp, long long *limit, long long *after)
 {
-    if (int_arg(c, "limit", 1, 1000, limit)) {
-        rg_reply_error(rp, RG_EINVAL, "limit", "limit must be an integer in [1, 1000]");
-        return -1;
-    }
-    if (int_arg(c, "after", 0, (long long)1 << 62, after)) {
-        rg_reply_error(rp, RG_EINVAL, "after",
-                       "after must be an id (the \"next\" of the previous page)");
-        return -1;
-    }
-    return 0;
+    rg_query q = {mhd_arg, c};
+    rg_verdict v;
+    return answered(rp, rg_query_page(&q, limit, after, &v), &v);
 }
 
-/* alpha, beta and (when k is not NULL) kappa filters: NaN when absent; -1 with a reply. */
+int rg_listing_args(struct MHD_Connection *c, rg_reply *rp, int with_status, rg_job_filter *f,
+                    long long *limit, long long *after)
+{
+    rg_query q = {mhd_arg, c};
+    rg_verdict v;
+    return answered(rp, rg_query_listing(&q, with_status, f, limit, after, &v), &v);
+}
+
 int rg_real_args(struct MHD_Connection *c, rg_reply *rp, double *a, double *b, double *k)
 {
-    static const char *const names[] = {"alpha", "beta", "kappa"};
-    double *vals[] = {a, b, k};
-    for (int i = 0; i < 3; i++)
-        if (vals[i] && real_arg(c, names[i], vals[i])) {
-            rg_reply_error(rp, RG_EINVAL, names[i], "%s must be a finite number", names[i]);
-            return -1;
-        }
-    return 0;
+    rg_query q = {mhd_arg, c};
+    rg_verdict v;
+    return answered(rp, rg_query_reals(&q, a, b, k, &v), &v);
 }
 
-/* The kind filter (NULL when absent): -1 with a reply when it names no engine. */
 int rg_kind_arg(struct MHD_Connection *c, rg_reply *rp, const char **kind)
 {
-    *kind = rg_arg(c, "kind");
-    if (*kind && rg_kind_from_name(*kind) < 0) {
-        char kinds[64];
-        rg_kind_list(kinds, sizeof kinds);
-        rg_reply_error(rp, RG_EINVAL, "kind", "kind must be %s", kinds);
-        return -1;
-    }
-    return 0;
+    rg_query q = {mhd_arg, c};
+    rg_verdict v;
+    return answered(rp, rg_query_kind(&q, kind, &v), &v);
 }
 
-int rg_quantity_arg(struct MHD_Connection *c, rg_reply *rp, const char **q)
+int rg_quantity_arg(struct MHD_Connection *c, rg_reply *rp, const char **list)
 {
-    *q = rg_arg(c, "quantity");
-    for (const char *p = *q; p && *p;) {
-        size_t len = strcspn(p, ",");
-        int ok = len > 0 && len < 40;
-        for (size_t i = 0; ok && i < len; i++)
-            ok = (p[i] >= 'a' && p[i] <= 'z') || (p[i] >= 'A' && p[i] <= 'Z') ||
-                 (p[i] >= '0' && p[i] <= '9') || p[i] == '_';
-        if (!ok || (p[len] == ',' && p[len + 1] == '\0')) {
-            rg_reply_error(rp, RG_EINVAL, "quantity",
-                           "quantity must be comma-separated curve names (letters, digits, _; "
-                           "none empty), got \"%.60s\"", *q);
-            return -1;
-        }
-        p += len + (p[len] == ',');
-    }
-    return 0;
+    rg_query q = {mhd_arg, c};
+    rg_verdict v;
+    return answered(rp, rg_query_quantity(&q, list, &v), &v);
 }
 
 int rg_format_arg(struct MHD_Connection *c, rg_reply *rp, int *csv)
 {
-    const char *f = rg_arg(c, "format");
-    *csv = 0;
-    if (f == NULL || strcmp(f, "json") == 0)
-        return 0;
-    if (strcmp(f, "csv") == 0) {
-        *csv = 1;
-        return 0;
-    }
-    rg_reply_error(rp, RG_EINVAL, "format", "format must be json or csv");
-    return -1;
+    rg_query q = {mhd_arg, c};
+    rg_verdict v;
+    return answered(rp, rg_query_format(&q, csv, &v), &v);
 }
