@@ -198,6 +198,7 @@ set(RG_TEST_LABELS
   "test_shared           api concurrency slow"
   "test_store_migrate    api fast"
   "test_storage          api slow"
+  "test_storage_api      api fast"
   "test_web              api slow"
   "test_web_pages        api fast"
   "test_moments_simd     physics fast"
