@@ -1,6 +1,6 @@
 /* http.c — the HTTP front over libmicrohttpd: what is checked before a request's body is read
- * (the raw URI, Host, Origin, the token and the role its route needs), the connections'
- * deadline, MHD's callbacks and the listening socket. The routes are a table (routes.c), their
+ * (the raw URI, Host, Origin, the token and the role its route needs; what needs no connection
+ * is in http_parse.c), the connections' deadline, MHD's callbacks and the listening socket. The routes are a table (routes.c), their
  * handlers one file per resource (api_*.c); docs/DESIGN.md, "Jobs, documents and the API
  * contract", says what they answer.
  *
