@@ -52,7 +52,11 @@ const char *rg_bearer_token(const char *a, const char **why)
     size_t len = strlen(t);
     while (len > 0 && (t[len - 1] == ' ' || t[len - 1] == '\t'))
         len--;
-    if (len != RG_TOKEN_LEN || strncmp(t, "rg_", 3) != 0) {
+    int hex = len == RG_TOKEN_LEN && strncmp(t, "rg_", 3) == 0;
+    for (size_t i = 3; hex && i < len; i++)
+        hex = (t[i] >= '0' && t[i] <= '9') || (t[i] >= 'a' && t[i] <= 'f') ||
+              (t[i] >= 'A' && t[i] <= 'F');
+    if (!hex) { /* (a blank or other byte inside would be hashed and looked up for nothing) */
         *why = "the bearer token is malformed: a token is rg_ and 64 hex digits, as roughgasd "
                "user add or user token printed it";
         return NULL;
