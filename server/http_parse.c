@@ -42,8 +42,22 @@ const char *rg_uri_refusal(const char *uri)
     return NULL;
 }
 
+/* Whether a header's name is an HTTP token (RFC 9110 section 5.6.2). */
+static int is_token(const char *s)
+{
+    if (*s == '\0')
+        return 0;
+    for (; *s; s++)
+        if (!((*s >= 'a' && *s <= 'z') || (*s >= 'A' && *s <= 'Z') || (*s >= '0' && *s <= '9') ||
+              strchr("!#$%&'*+-.^_`|~", *s)))
+            return 0;
+    return 1;
+}
+
 void rg_head_add(rg_head *hd, const char *name, const char *value)
 {
+    if (hd->bad_name == NULL && !is_token(name))
+        hd->bad_name = name;
     static const struct {
         const char *name;
         size_t at; /* the member of rg_head that keeps its first value */
@@ -114,6 +128,13 @@ int rg_head_check_front(const rg_http_config *h, const rg_head *hd, rg_verdict *
 {
     /* A body whose end two parties could see differently (a proxy in front by one header, the
      * daemon by another) is how requests are smuggled: refused, as RFC 9112 section 6.3 asks. */
+    /* MHD keeps "Content-Length : 5" as a header named "Content-Length ", which is not the
+     * body's length to it: a proxy that reads it as one would send a body MHD takes for the next
+     * request. RFC 9112 section 5.1 asks for a 400. */
+    if (hd->bad_name)
+        return refuse(v, RG_EBADREQ, "header",
+                      "the header name \"%.60s\" is not a token (no blank before its colon, no "
+                      "control byte): the request could be read two ways", hd->bad_name);
     if (hd->cl_conflict)
         return refuse(v, RG_EBADREQ, "Content-Length",
                       "conflicting Content-Length headers: the body's length must be said once");

@@ -33,13 +33,14 @@ typedef struct {
     const char *cl;  /* the first Content-Length */
     int cl_conflict; /* another one with a different value, or a list ("5, 6") */
     const char *te;  /* Transfer-Encoding */
+    const char *bad_name; /* the first name that is no token (a blank before its colon…) */
 } rg_head;
 
 /* Adds one header (its name in any case). */
 void rg_head_add(rg_head *hd, const char *name, const char *value);
 
-/* What is checked before who asks: the body's framing, Host (unless h requires tokens without
- * --allow-host) and Origin. */
+/* What is checked before who asks: the headers' names, the body's framing, Host (unless h
+ * requires tokens without --allow-host) and Origin. */
 int rg_head_check_front(const rg_http_config *h, const rg_head *hd, rg_verdict *v);
 
 /* What is checked once the role is known: a POST's Content-Type is JSON, and a declared length

@@ -1,11 +1,12 @@
 /* fuzz_head.c — libFuzzer over a request's head as http.c checks it before the body is read
  * (http_parse.c): the input is "METHOD URI" and header lines "Name: value" (\n or \r\n; MHD's
- * trimming of the value mimicked). It goes through the raw URI's check, the framing, Host and
- * Origin (for a daemon that checks Host, and one that requires tokens without --allow-host), the
- * Authorization header and the body's checks, in http.c's order. Compared with the headers as
- * sent: what is let through has one Content-Length value and not both it and
- * Transfer-Encoding, a Host that is one of the daemon's names whatever its case or port, an Origin
- * that is the Host, a POST's JSON Content-Type; every refusal is a well-formed 4xx. */
+ * trimming of the value mimicked, and its keeping of the blanks of a name). It goes through the
+ * raw URI's check, the names and framing, Host and Origin (for a daemon that checks Host, and
+ * one that requires tokens without --allow-host), the Authorization header and the body's
+ * checks, in http.c's order. Compared with the headers as sent: what is let through has names
+ * that are tokens, one Content-Length value and not both it and Transfer-Encoding, a Host that
+ * is one of the daemon's names whatever its case or port, an Origin that is the Host, a POST's
+ * JSON Content-Type; every refusal is a well-formed 4xx. */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,7 +16,7 @@
 
 #define MAX_HEADERS 64
 
-static const char *const fields[] = {"path", "Content-Length", "Transfer-Encoding", "Host",
+static const char *const fields[] = {"path", "header", "Content-Length", "Transfer-Encoding", "Host",
                                      "Origin", "Authorization", "Content-Type", "body", NULL};
 
 typedef struct {
@@ -59,6 +60,11 @@ static void check_front_accepted(const rg_http_config *cfg, const headers *h, co
 {
     const char *cl = NULL, *te = NULL, *host = NULL;
     for (int i = 0; i < h->n; i++) {
+        for (const char *c = h->name[i]; *c; c++)
+            if (*c <= ' ' || *c >= 0x7f || strchr("\"(),/:;<=>?@[\\]{}", *c)) {
+                fprintf(stderr, "the header name \"%s\" let through\n", h->name[i]);
+                abort();
+            }
         if (strcasecmp(h->name[i], "Content-Length") == 0) {
             if (strchr(h->value[i], ',') || (cl && strcmp(cl, h->value[i]) != 0)) {
                 fprintf(stderr, "two Content-Length values let through\n");
