@@ -185,6 +185,7 @@ set(RG_TEST_LABELS
   "test_http_flood       api concurrency slow"
   "test_http_slow        api concurrency slow"
   "test_http_strict      api fast"
+  "test_interests        api fast"
   "test_figure           physics api cli slow"
   "test_fulldisk         api slow"
   "test_fuzz             api slow"

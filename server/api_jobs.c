@@ -144,58 +144,66 @@ void rg_api_get_job(rg_call *k)
         rg_reply_json(k->rp, 200, j);
 }
 
+/* DELETE /v1/jobs/{id}: withdraws the caller's interest (docs/API.md, "Shared jobs"); the job
+ * stops when no one holds one any more. An admin stops it outright with ?force=1, or when they
+ * hold no interest of their own; so does a daemon without accounts. */
 void rg_api_cancel_job(rg_call *k)
 {
-    sqlite3 *db = k->db;
     const rg_req *r = k->r;
     long long id = k->id;
     rg_reply *rp = k->rp;
-    rg_job_state state = RG_JOB_QUEUED;
-    rg_status rc;
-    if (r->user.id > 0 && r->user.role != RG_ROLE_ADMIN) {
-        int64_t owner = 0;
-        rc = rg_store_job_owner(db, id, &owner);
-        if (rc == RG_ENOTFOUND) {
-            rg_reply_not_found(rp, "job", id);
-            return;
-        }
-        if (rc != RG_OK) {
-            rg_reply_store_error(rp, rc);
-            return;
-        }
-        if (owner != r->user.id) {
-            rg_reply_error(rp, RG_EFORBIDDEN, "id",
-                           "job %lld was submitted by another user: only they or an admin can "
-                        "cancel it", id);
-            return;
-        }
+    const char *force = rg_arg(k->c, "force");
+    if (force && strcmp(force, "1") != 0 && strcmp(force, "0") != 0) {
+        rg_reply_error(rp, RG_EINVAL, "force", "force must be 1 or 0");
+        return;
     }
-    rc = rg_store_cancel(db, id, &state);
+    int admin = r->user.id <= 0 || r->user.role == RG_ROLE_ADMIN;
+    int forced = force && strcmp(force, "1") == 0;
+    if (forced && !admin) {
+        rg_reply_error(rp, RG_EFORBIDDEN, "force", "only an admin can stop a job outright");
+        return;
+    }
+    rg_withdrawal w;
+    rg_status rc = rg_store_withdraw(k->db, id, r->user.id,
+                                     forced  ? RG_CANCEL_STOP
+                                     : admin ? RG_CANCEL_MINE_OR_STOP
+                                             : RG_CANCEL_MINE, &w);
     if (rc == RG_ENOTFOUND) {
         rg_reply_not_found(rp, "job", id);
         return;
     }
-    if (rc == RG_ECONFLICT && state != RG_JOB_CANCELLED) {
+    if (rc == RG_EFORBIDDEN) {
+        rg_reply_error(rp, RG_EFORBIDDEN, "id",
+                       "you hold no interest in job %lld: only its holders or an admin can "
+                       "cancel it", id);
+        return;
+    }
+    if (rc == RG_ECONFLICT && w.state != RG_JOB_CANCELLED) {
         rg_reply_error(rp, RG_ECONFLICT, "id", "job %lld already %s: nothing to cancel", id,
-                       rg_job_state_name(state));
+                       rg_job_state_name(w.state));
         return;
     }
     if (rc != RG_OK && rc != RG_ECONFLICT) {
         rg_reply_store_error(rp, rc);
         return;
     }
-    if (rc == RG_OK) {
-        rg_log("job %lld cancel requested (%s)", id, rg_job_state_name(state));
-        if (state == RG_JOB_RUNNING)
+    if (rc == RG_OK && w.stopped) {
+        rg_log("job %lld cancel requested (%s)", id, rg_job_state_name(w.state));
+        if (w.state == RG_JOB_RUNNING)
             rg_workers_cancel(k->srv, id);
     }
-    /* 202: a running job stops within a second; poll GET /v1/jobs/{id}. */
     json_t *j;
-    rc = rg_store_job_json(db, id, &j);
-    if (rc != RG_OK)
+    rc = rg_store_job_json(k->db, id, &j);
+    if (rc != RG_OK) {
         rg_reply_store_error(rp, rc);
-    else
-        rg_reply_json(rp, state == RG_JOB_RUNNING ? 202 : 200, j);
+        return;
+    }
+    int wanted = rc == RG_OK && !w.stopped && w.others > 0;
+    json_object_set_new(j, "cancel", json_string(wanted ? "interest withdrawn" : "job stopped"));
+    if (wanted)
+        json_object_set_new(j, "wanted_by", json_integer(w.others));
+    /* 202: a running job stops within a second; poll GET /v1/jobs/{id}. */
+    rg_reply_json(rp, w.stopped && w.state == RG_JOB_RUNNING ? 202 : 200, j);
 }
 
 json_t *rg_api_load_doc(sqlite3 *db, long long id, rg_reply *rp)

@@ -60,8 +60,8 @@ rg_status rg_store_recover(sqlite3 *db, int max_attempts, int *requeued, int *ab
 
 /* Submission outcome. */
 enum { RG_SUBMIT_NEW = 0, RG_SUBMIT_CACHED = 1, RG_SUBMIT_RERUN = 2 };
-/* Who submits, and the queue limits that apply to them. A job that the submission adds or puts
- * back in the queue is theirs (a cache hit stays its first submitter's). */
+/* Who submits, and the queue limits that apply to them. Every submission, a cache hit too, adds
+ * their interest (with the label) in the job; a re-run starts afresh with theirs alone. */
 typedef struct {
     int64_t user_id;       /* 0: nobody (a daemon without accounts) */
     const char *label;     /* the request's "label", NULL when none */
@@ -109,16 +109,41 @@ typedef struct {
  * (f->newest: descending). Sets *out to {"jobs":[…],"next":id|null}. */
 rg_status rg_store_list_jobs(sqlite3 *db, const rg_job_filter *f, int limit, int64_t after,
                              json_t **out);
-/* The submitter of a job (0: nobody). */
-rg_status rg_store_job_owner(sqlite3 *db, int64_t id, int64_t *user_id);
 
 /* The stored result document text (malloc'd) of a succeeded job. RG_ECONFLICT when the
  * job exists but has no result (*state says which). */
 rg_status rg_store_result_text(sqlite3 *db, int64_t id, char **text, rg_job_state *state);
 
-/* Cancel: a queued job becomes cancelled at once (*now_state "cancelled"); a running one is
- * flagged (the worker stops it, *now_state "running"). A finished job: RG_ECONFLICT. */
+/* Interests (store_interests.c, schema/012): each user who submits a job or a sweep (or hits the
+ * cache for it) holds an interest in it, with their own labels. A job counts against the quotas
+ * of its holder: the earliest interest still held (the next one when that is withdrawn); a cache
+ * hit by another user costs them nothing while someone earlier holds the job. */
+typedef enum { RG_INTEREST_JOB = 0, RG_INTEREST_SWEEP = 1 } rg_interest_of;
+typedef enum {
+    RG_CANCEL_MINE,         /* a member: withdraws their interest (RG_EFORBIDDEN when none) */
+    RG_CANCEL_MINE_OR_STOP, /* an admin, or nobody: theirs, or stops the job when they hold none */
+    RG_CANCEL_STOP          /* stops the job outright, withdrawing every interest */
+} rg_cancel_mode;
+typedef struct {
+    rg_job_state state; /* the job's state after it (queued → cancelled once stopped) */
+    int held;           /* the caller held an interest */
+    int64_t others;     /* users still holding one */
+    int stopped;        /* no one wants it any more: queued → cancelled, running → cancel requested */
+} rg_withdrawal;
+/* DELETE /v1/jobs/{id} by user_id (0: nobody), in one transaction: withdraws their interest; the
+ * job stops only when no one holds one any more. A finished job: RG_ECONFLICT (w->state). */
+rg_status rg_store_withdraw(sqlite3 *db, int64_t id, int64_t user_id, rg_cancel_mode mode,
+                            rg_withdrawal *w);
+/* Stops a job outright (RG_CANCEL_STOP): a queued job becomes cancelled at once (*now_state
+ * "cancelled"); a running one is flagged (the worker stops it, *now_state "running"). A finished
+ * job: RG_ECONFLICT. */
 rg_status rg_store_cancel(sqlite3 *db, int64_t id, rg_job_state *now_state);
+/* Adds and removes labels of user_id's interest in a job or sweep (one transaction); the last
+ * label removed leaves the interest without one. RG_ENOTFOUND: no such thing; RG_EFORBIDDEN:
+ * the user holds no interest in it. */
+rg_status rg_store_labels(sqlite3 *db, rg_interest_of what, int64_t id, int64_t user_id,
+                          const char *const *add, int n_add, const char *const *remove,
+                          int n_remove);
 
 /* Worker side. Claims the oldest queued job (state → running, attempts + 1, one transaction).
  * Returns RG_OK with *id, *params (malloc'd canonical text) and the job's own wall-time

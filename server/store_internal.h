@@ -41,4 +41,20 @@ rg_status store_recover_running(sqlite3 *db, int max_attempts, const char *keep,
 /* The normalized parameters of a canonical text, the way result documents show them. */
 json_t *store_params_json(const char *canon);
 
+/* Adds user_id's interest (0: nobody) in a job or sweep, with label (NULL: none), inside the
+ * caller's transaction; for a job, its holder follows. */
+rg_status store_interest_add(sqlite3 *db, rg_interest_of what, int64_t id, int64_t user_id,
+                             const char *label);
+/* A column of the interests of the row outer_id of table's owner, as JSON text
+ * [{"user","labels":[…]}…] in the order they were taken; store_col_interests reads it (an empty
+ * array when unreadable). */
+#define STORE_INTERESTS(table, idcol, outer_id)                                                    \
+    "(SELECT json_group_array(json_object('user', name, 'labels', json(labels))) FROM (SELECT "    \
+    "u2.name AS name, json_group_array(i.label) FILTER (WHERE i.label IS NOT NULL) AS labels "     \
+    "FROM " table " i LEFT JOIN users u2 ON u2.id=i.user_id WHERE i." idcol "=" outer_id          \
+    " GROUP BY coalesce(i.user_id, 0) ORDER BY min(i.created_at), min(i.rowid)))"
+json_t *store_col_interests(sqlite3_stmt *s, int col);
+/* Sets job id's holder_id to its earliest interest still held (NULL: none). */
+rg_status store_job_holder(sqlite3 *db, int64_t id);
+
 #endif

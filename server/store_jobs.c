@@ -145,25 +145,21 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
         int cancelling = state == RG_JOB_RUNNING && sqlite3_column_int(s, 2) != 0;
         store_keep(s);
         if (cancelling) {
-            /* Asked for again while its cancel is pending: the cancel is withdrawn, and the
-             * worker, if it already stopped, puts the job back in the queue
-             * (rg_store_stopped) instead of ending it cancelled. The job is then the
-             * resubmitter's (whoever cancelled it no longer wants it): their quotas hold it. */
-            s = store_prep(db, "UPDATE jobs SET cancel_requested=0, user_id=COALESCE(?2, user_id) "
-                               "WHERE id=?1");
-            if (s) {
+            /* Asked for again while its stop is pending: no one wanted it any more, this
+             * submission does, so the stop is lifted (the worker, if it already stopped, puts
+             * the job back in the queue: rg_store_stopped). Whoever withdrew keeps their
+             * withdrawal: the job is held by this submitter alone. */
+            s = store_prep(db, "UPDATE jobs SET cancel_requested=0 WHERE id=?1");
+            if (s)
                 sqlite3_bind_int64(s, 1, *id);
-                if (who && who->user_id > 0)
-                    sqlite3_bind_int64(s, 2, who->user_id);
-            }
             rc = store_run(db, s);
             *outcome = RG_SUBMIT_CACHED;
-            goto out;
+            goto interest;
         }
         if (!rerun) {
             *outcome = RG_SUBMIT_CACHED;
             rc = RG_OK;
-            goto out;
+            goto interest;
         }
         /* A failed or cancelled job does not block a re-run: the same row starts afresh. */
         s = store_prep(db, "UPDATE jobs SET state=:queued, progress=0, eta_seconds=NULL, attempts=0, "
@@ -180,7 +176,13 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
         }
         rc = store_run(db, s);
         *outcome = RG_SUBMIT_RERUN;
-        goto out;
+        /* A re-run starts afresh: its interests are this submitter's alone. */
+        s = rc == RG_OK ? store_prep(db, "DELETE FROM job_interests WHERE job_id=?1") : NULL;
+        if (s)
+            sqlite3_bind_int64(s, 1, *id);
+        if (rc == RG_OK)
+            rc = store_run(db, s);
+        goto interest;
     }
     store_keep(s);
     if (step != SQLITE_DONE) {
@@ -189,7 +191,7 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
     }
     if ((rc = precision_lookup(db, p, id)) != RG_ENOTFOUND) { /* met by a stored job */
         *outcome = RG_SUBMIT_CACHED;
-        goto out;
+        goto interest;
     }
     rc = RG_ESTORE;
     s = store_prep(db, "INSERT INTO jobs (kind, params, engine_version, cache_key, alpha, beta, kappa, "
@@ -220,6 +222,10 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
         *outcome = RG_SUBMIT_NEW;
         rc = note_physics_key(db, *id, p);
     }
+interest:
+    if (rc == RG_OK)
+        rc = store_interest_add(db, RG_INTEREST_JOB, *id, who ? who->user_id : 0,
+                                who ? who->label : NULL);
 out:
     free(canon);
     free(key);
@@ -233,7 +239,7 @@ static rg_status storage_check(sqlite3 *db, const rg_submitter *who, rg_quota_ex
     if (who == NULL || who->user_storage <= 0.0 || who->user_id <= 0)
         return RG_OK;
     sqlite3_stmt *s = store_prep(db, "SELECT total(CASE WHEN state IN (:queued, :running) THEN "
-                                     "estimated_bytes ELSE stored_bytes END) FROM jobs WHERE user_id=?1");
+                                     "estimated_bytes ELSE stored_bytes END) FROM jobs WHERE holder_id=?1");
     if (s == NULL)
         return RG_ESTORE;
     sqlite3_bind_int64(s, 1, who->user_id);
@@ -260,7 +266,7 @@ rg_status rg_store_quota_check(sqlite3 *db, const rg_submitter *who, rg_quota_ex
     if (who == NULL || (who->queue_cap <= 0 && (who->user_quota <= 0.0 || who->user_id <= 0)))
         return RG_OK;
     sqlite3_stmt *s = store_prep(db, "SELECT (SELECT count(*) FROM jobs WHERE state=:queued), "
-                                     "(SELECT total(cost_seconds) FROM jobs WHERE user_id=?1 AND "
+                                     "(SELECT total(cost_seconds) FROM jobs WHERE holder_id=?1 AND "
                                      "state IN (:queued, :running))");
     if (s == NULL)
         return RG_ESTORE;
@@ -306,8 +312,18 @@ rg_status rg_store_submit(sqlite3 *db, const rg_params *p, int in_tx, const rg_s
 #define JOB_COLS                                                                                   \
     "j.id, j.kind, j.params, j.engine_version, j.state, j.progress, j.eta_seconds, j.attempts, "    \
     "j.cancel_requested, j.created_at, j.started_at, j.finished_at, j.error_code, j.error_field, "  \
-    "j.error_message, j.max_seconds, u.name, j.label, j.params_doc"
+    "j.error_message, j.max_seconds, u.name, j.label, j.params_doc, "                         \
+    STORE_INTERESTS("job_interests", "job_id", "j.id")
 #define JOB_FROM " FROM jobs j LEFT JOIN users u ON u.id=j.user_id "
+/* ?user= and ?label=: a job is found for every user and label holding it (both: that user's
+ * interest under that label). */
+#define INTEREST_BY_USER                                                                           \
+    " AND j.id IN (SELECT i.job_id FROM job_interests i JOIN users u3 ON u3.id=i.user_id WHERE "  \
+    "u3.name=?5)"
+#define INTEREST_BY_LABEL " AND j.id IN (SELECT job_id FROM job_interests WHERE label=?6)"
+#define INTEREST_BY_BOTH                                                                           \
+    " AND j.id IN (SELECT i.job_id FROM job_interests i JOIN users u3 ON u3.id=i.user_id WHERE "  \
+    "u3.name=?5 AND i.label=?6)"
 
 static json_t *job_row_json(sqlite3_stmt *s)
 {
@@ -344,6 +360,7 @@ static json_t *job_row_json(sqlite3_stmt *s)
                                                ? json_null()
                                                : json_string(store_col_text(s, 17)));
     bad |= json_object_set_new(j, "error", error ? error : json_null());
+    bad |= json_object_set_new(j, "interests", store_col_interests(s, 19));
     if (bad) {
         json_decref(j);
         return NULL;
@@ -416,11 +433,6 @@ static rg_status job_integer(sqlite3 *db, const char *sql, int64_t id, int64_t *
     return step == SQLITE_ROW ? RG_OK : step == SQLITE_DONE ? RG_ENOTFOUND : RG_ESTORE;
 }
 
-rg_status rg_store_job_owner(sqlite3 *db, int64_t id, int64_t *user_id)
-{
-    return job_integer(db, "SELECT user_id FROM jobs WHERE id=?1", id, user_id);
-}
-
 static void bind_text_or_null(sqlite3_stmt *s, int i, const char *v)
 {
     if (v)
@@ -444,17 +456,19 @@ rg_status rg_store_list_jobs(sqlite3 *db, const rg_job_filter *f, int limit, int
     /* Only the filters given are in the SQL, so that SQLite can take their indexes (009): an
      * absent one written "?2 IS NULL OR …" would keep it from any. Newest first (f->newest):
      * descending ids, "after" then bounds them from above (0: from the newest). */
-    char sql[1024];
+    char sql[2048];
     int at = snprintf(sql, sizeof sql, "SELECT " JOB_COLS JOB_FROM "WHERE %s",
                       !f->newest ? "j.id>?1" : after > 0 ? "j.id<?1" : "?1=?1");
     static const char *const cond[] = {NULL, " AND j.state=?2", " AND j.kind=?3", NULL,
-                                       " AND u.name=?5", " AND j.label=?6", " AND j.alpha=?7",
+                                       INTEREST_BY_USER, INTEREST_BY_LABEL, " AND j.alpha=?7",
                                        " AND j.beta=?8", " AND j.created_at>=?9"};
     const int given[] = {0, f->state != NULL, f->kind != NULL, 0, f->user != NULL,
                          f->label != NULL, !isnan(f->alpha), !isnan(f->beta), f->since > 0};
     for (int i = 1; i < 9; i++)
-        if (cond[i] && given[i])
+        if (cond[i] && given[i] && !(given[4] && given[5] && (i == 4 || i == 5)))
             at += snprintf(sql + at, sizeof sql - (size_t)at, "%s", cond[i]);
+    if (given[4] && given[5])
+        at += snprintf(sql + at, sizeof sql - (size_t)at, "%s", INTEREST_BY_BOTH);
     snprintf(sql + at, sizeof sql - (size_t)at, " ORDER BY j.id%s LIMIT ?4",
              f->newest ? " DESC" : "");
     sqlite3_stmt *s = store_prep(db, sql);
@@ -523,41 +537,6 @@ rg_status rg_store_result_text(sqlite3 *db, int64_t id, char **text, rg_job_stat
     }
     store_keep(s);
     return rc;
-}
-
-rg_status rg_store_cancel(sqlite3 *db, int64_t id, rg_job_state *now_state)
-{
-    if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK)
-        return RG_ESTORE;
-    rg_job_state state;
-    rg_status rc = rg_store_job_state(db, id, &state);
-    if (rc != RG_OK)
-        goto done;
-    if (state == RG_JOB_QUEUED) {
-        sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET state=:cancelled, finished_at=?2, "
-                                   "error_code='cancelled', error_field='', error_message="
-                                   "'cancelled before it ran' WHERE id=?1");
-        if (s) {
-            sqlite3_bind_int64(s, 1, id);
-            sqlite3_bind_double(s, 2, rg_now());
-        }
-        rc = store_run(db, s);
-        *now_state = RG_JOB_CANCELLED;
-    } else if (state == RG_JOB_RUNNING) {
-        sqlite3_stmt *s = store_prep(db, "UPDATE jobs SET cancel_requested=1 WHERE id=?1");
-        if (s)
-            sqlite3_bind_int64(s, 1, id);
-        rc = store_run(db, s);
-        *now_state = RG_JOB_RUNNING;
-    } else {
-        *now_state = state;
-        rc = RG_ECONFLICT;
-    }
-done:
-    if (rc == RG_OK && store_exec(db, "COMMIT") == RG_OK)
-        return RG_OK;
-    store_exec(db, "ROLLBACK");
-    return rc == RG_OK ? RG_ESTORE : rc;
 }
 
 /* ---- worker side ---- */

@@ -50,6 +50,7 @@ rg_status rg_store_sweep_create(sqlite3 *db, const char *body, const rg_params *
         *existing = 1;
     }
     sqlite3_finalize(s);
+    /* (the interest in the sweep is added once it exists, below) */
     if (!*existing) {
         s = store_prep(db, "INSERT INTO sweeps (kind, body, points, created_at, user_id, label, "
                            "sweep_key) VALUES (?1,?2,?3,?4,?5,?6,?7)");
@@ -68,6 +69,10 @@ rg_status rg_store_sweep_create(sqlite3 *db, const char *body, const rg_params *
             goto fail;
         *sweep_id = sqlite3_last_insert_rowid(db);
     }
+    /* Whoever submits it, first or again, holds an interest in it with their label. */
+    if (store_interest_add(db, RG_INTEREST_SWEEP, *sweep_id, who ? who->user_id : 0,
+                           who ? who->label : NULL) != RG_OK)
+        goto fail;
     /* An existing sweep's points are submitted again too: cache hits cost nothing, and a
      * failed or cancelled point runs again, as it would alone. */
     s = *existing ? NULL
@@ -105,14 +110,19 @@ fail:
     return rc == RG_EQUOTA ? RG_EQUOTA : RG_ESTORE;
 }
 
+#define SWEEP_INTERESTS STORE_INTERESTS("sweep_interests", "sweep_id", "s.id")
+
 rg_status rg_store_list_sweeps(sqlite3 *db, const rg_job_filter *f, int limit, int64_t after,
                                json_t **out)
 {
     *out = NULL;
 #define LIST_SWEEPS_WHERE(cmp)                                                                    \
-    "SELECT s.id, s.kind, s.points, u.name, s.label, s.created_at FROM sweeps s LEFT JOIN users " \
-    "u ON u.id=s.user_id WHERE (?1=0 OR s.id" cmp "?1) AND (?2 IS NULL OR u.name=?2) AND (?3 "   \
-    "IS NULL OR s.label=?3) AND (?5 IS NULL OR s.kind=?5) AND (?6 IS NULL OR s.created_at>=?6) " \
+    "SELECT s.id, s.kind, s.points, u.name, s.label, s.created_at, " SWEEP_INTERESTS " FROM "     \
+    "sweeps s LEFT JOIN users u ON u.id=s.user_id WHERE (?1=0 OR s.id" cmp "?1) AND (?2 IS NULL " \
+    "OR s.id IN (SELECT i.sweep_id FROM sweep_interests i JOIN users u3 ON u3.id=i.user_id "      \
+    "WHERE u3.name=?2)) AND (?3 IS NULL OR s.id IN (SELECT sweep_id FROM sweep_interests WHERE " \
+    "label=?3)) AND (?2 IS NULL OR ?3 IS NULL OR s.id IN (SELECT i.sweep_id FROM sweep_interests "  \
+    "i JOIN users u4 ON u4.id=i.user_id WHERE u4.name=?2 AND i.label=?3)) AND (?5 IS NULL OR s.kind=?5) AND (?6 IS NULL OR s.created_at>=?6) " \
     "AND (?7 IS NULL OR EXISTS (SELECT 1 FROM sweep_points p WHERE p.sweep_id=s.id AND "         \
     "p.alpha=?7)) AND (?8 IS NULL OR EXISTS (SELECT 1 FROM sweep_points p WHERE "                \
     "p.sweep_id=s.id AND p.beta=?8)) "
@@ -144,12 +154,12 @@ rg_status rg_store_list_sweeps(sqlite3 *db, const rg_job_filter *f, int limit, i
             break;
         last = sqlite3_column_int64(s, 0);
         json_t *row = json_pack(
-            "{s:I,s:s,s:i,s:o,s:o,s:f}", "id", (json_int_t)last, "kind", store_col_text(s, 1),
+            "{s:I,s:s,s:i,s:o,s:o,s:f,s:o}", "id", (json_int_t)last, "kind", store_col_text(s, 1),
             "points", sqlite3_column_int(s, 2), "user",
             sqlite3_column_type(s, 3) == SQLITE_NULL ? json_null() : json_string(store_col_text(s, 3)),
             "label",
             sqlite3_column_type(s, 4) == SQLITE_NULL ? json_null() : json_string(store_col_text(s, 4)),
-            "created_at", sqlite3_column_double(s, 5));
+            "created_at", sqlite3_column_double(s, 5), "interests", store_col_interests(s, 6));
         bad |= row == NULL || json_array_append_new(list, row);
     }
     sqlite3_finalize(s);
@@ -192,8 +202,9 @@ static int in_table_order(json_t *o, const char *key)
 rg_status rg_store_sweep_json(sqlite3 *db, int64_t id, int n_workers, json_t **out)
 {
     *out = NULL;
-    sqlite3_stmt *s = store_prep(db, "SELECT s.kind, s.points, s.created_at, s.body, u.name, s.label "
-                                     "FROM sweeps s LEFT JOIN users u ON u.id=s.user_id WHERE s.id=?1");
+    sqlite3_stmt *s = store_prep(db, "SELECT s.kind, s.points, s.created_at, s.body, u.name, s.label, "
+                                     SWEEP_INTERESTS " FROM sweeps s LEFT JOIN users u ON "
+                                     "u.id=s.user_id WHERE s.id=?1");
     if (s == NULL)
         return RG_ESTORE;
     sqlite3_bind_int64(s, 1, id);
@@ -212,7 +223,8 @@ rg_status rg_store_sweep_json(sqlite3 *db, int64_t id, int n_workers, json_t **o
         json_object_set_new(o, "user", sqlite3_column_type(s, 4) == SQLITE_NULL
                                            ? json_null() : json_string(store_col_text(s, 4))) ||
         json_object_set_new(o, "label", sqlite3_column_type(s, 5) == SQLITE_NULL
-                                            ? json_null() : json_string(store_col_text(s, 5)))) {
+                                            ? json_null() : json_string(store_col_text(s, 5))) ||
+        json_object_set_new(o, "interests", store_col_interests(s, 6))) {
         sqlite3_finalize(s);
         json_decref(o);
         return RG_ESTORE;

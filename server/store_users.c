@@ -83,9 +83,9 @@ rg_status rg_store_user_list(sqlite3 *db, json_t **out)
 {
     *out = NULL;
     sqlite3_stmt *s = store_prep(db, "SELECT u.name, u.role, u.created_at, (SELECT total(cost_seconds) "
-                                     "FROM jobs WHERE user_id=u.id AND state IN (:queued, :running)), "
-                                     "(SELECT total(stored_bytes) FROM jobs WHERE user_id=u.id), "
-                                     "(SELECT total(estimated_bytes) FROM jobs WHERE user_id=u.id "
+                                     "FROM jobs WHERE holder_id=u.id AND state IN (:queued, :running)), "
+                                     "(SELECT total(stored_bytes) FROM jobs WHERE holder_id=u.id), "
+                                     "(SELECT total(estimated_bytes) FROM jobs WHERE holder_id=u.id "
                                      "AND state IN (:queued, :running)) FROM users u ORDER BY u.name");
     if (s == NULL)
         return RG_ESTORE;

@@ -6,8 +6,8 @@
  * of two points) whose estimate takes the user over it, with the storage code, and never a cache
  * hit; `roughgasd user list` shows the bytes; `roughgasd clean --user` deletes the user's
  * finished jobs but not one in another user's sweep; a member's resubmission of a job whose
- * cancel another member asked for withdraws the cancel and makes the job theirs (the quota
- * follows); `roughgasd backup` makes a copy that opens with every job and result.
+ * only holder withdrew (a cancel pending) makes it wanted again, held by them alone: the first
+ * member's withdrawal stands and the quota follows the holder; `roughgasd backup` makes a copy that opens with every job and result.
  * Then over HTTP, on the backup: the daemon starts on it, and a job's parameters as the job, its
  * result and the listing show them, resubmitted as they are shown, are a cache hit of the same
  * job for awkward values (0.14444444444444443, 1e-3, 0.1 + 0.2). */
@@ -154,9 +154,11 @@ static int roughgasd(const char *dbpath, const char *args, char *out, size_t siz
 
 static void t_cancel_withdrawn(sqlite3 *db, int64_t alice, int64_t bob)
 {
-    /* Pinned: alice's job runs, alice asks to cancel it, bob submits the same job before the
-     * worker stops: a cache hit that withdraws the cancel; the job is bob's from then on (his
-     * quota holds it, alice's no longer does); the worker, once stopped, requeues it. */
+    /* Pinned: alice's job runs, alice cancels it (her interest withdrawn, no one else holds
+     * one: a stop is pending), bob submits the same job before the worker stops: a cache hit
+     * that adds his interest, so the job is wanted again (the stop is lifted) and held by bob
+     * alone; alice's withdrawal stands (her quota no longer holds it), though the job's first
+     * submitter is still alice. */
     rg_params p;
     if (!parse("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":1000,\"collisions\":3,"
                "\"seed\":99}", &p))
@@ -168,19 +170,25 @@ static void t_cancel_withdrawn(sqlite3 *db, int64_t alice, int64_t bob)
     char *params = NULL;
     double budget;
     rg_job_state now = RG_JOB_QUEUED;
+    rg_withdrawal w;
     CHECK(rg_store_submit(db, &p, 0, &a, &id, &outcome, &ex) == RG_OK &&
               rg_store_claim(db, &claimed, &params, &attempts, &budget) == RG_OK && claimed == id,
           "alice's job runs");
     free(params);
-    CHECK(rg_store_cancel(db, id, &now) == RG_OK && now == RG_JOB_RUNNING, "alice's cancel is "
-          "pending while it runs");
+    CHECK(rg_store_withdraw(db, id, alice, RG_CANCEL_MINE, &w) == RG_OK && w.held && w.stopped &&
+              w.state == RG_JOB_RUNNING, "alice's cancel is pending while it runs");
     CHECK(rg_store_submit(db, &p, 0, &b, &id2, &outcome, &ex) == RG_OK && id2 == id &&
               outcome == RG_SUBMIT_CACHED, "bob's resubmission is a cache hit of the same job");
-    char sql[160];
+    char sql[200];
     snprintf(sql, sizeof sql, "SELECT cancel_requested FROM jobs WHERE id=%lld", (long long)id);
-    CHECK(db_int(db, sql) == 0, "the cancel is withdrawn");
+    CHECK(db_int(db, sql) == 0, "the job is wanted again: the stop is lifted");
+    snprintf(sql, sizeof sql, "SELECT holder_id FROM jobs WHERE id=%lld", (long long)id);
+    CHECK(db_int(db, sql) == bob, "the job is held by bob now (%lld)", db_int(db, sql));
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM job_interests WHERE job_id=%lld AND user_id=%lld",
+             (long long)id, (long long)alice);
+    CHECK(db_int(db, sql) == 0, "alice's withdrawal stands");
     snprintf(sql, sizeof sql, "SELECT user_id FROM jobs WHERE id=%lld", (long long)id);
-    CHECK(db_int(db, sql) == bob, "the job is bob's now (%lld)", db_int(db, sql));
+    CHECK(db_int(db, sql) == alice, "its first submitter is still alice");
     rg_quota_excess over;
     b.user_quota = 1e-9;
     CHECK(rg_store_quota_check(db, &b, &over) == RG_EQUOTA, "bob's queue quota holds it");

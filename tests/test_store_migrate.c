@@ -5,7 +5,7 @@
  * intact, and an MD job must then be accepted. Then a version-6 database (001–006, the last
  * before 007 rebuilt jobs without a CHECK on kind) with every jobs column filled, an account and
  * a Slurm task: every value must survive 007, and the kind is no longer checked by SQLite (the
- * engine table is: core/engine.c). */
+ * engine table is: core/engine.c); 012 gives each job its submitter's interest, with the label. */
 #include <sqlite3.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -136,9 +136,19 @@ static void from_version_6(const char *dir)
     CHECK(count(c, "SELECT count(*) FROM sqlite_master WHERE name='jobs' AND sql LIKE"
                    " '%CHECK (kind%'") == 0,
           "no CHECK on kind is left (the engine table validates kinds)");
+    CHECK(count(c, "SELECT count(*) FROM job_interests WHERE job_id=5 AND user_id=7 AND"
+                   " label='run a' AND created_at=10") == 1 &&
+              count(c, "SELECT count(*) FROM job_interests WHERE job_id=6 AND user_id IS NULL AND"
+                       " label IS NULL") == 1 &&
+              count(c, "SELECT count(*) FROM job_interests") == 2 &&
+              count(c, "SELECT count(*) FROM jobs WHERE id=5 AND holder_id=7") == 1,
+          "012: each job's submitter holds an interest with their label, and is its holder");
     CHECK(sqlite3_exec(c, "DELETE FROM users WHERE id=7", NULL, NULL, NULL) == SQLITE_OK &&
               count(c, "SELECT count(*) FROM jobs WHERE id=5 AND user_id IS NULL") == 1,
           "ON DELETE SET NULL of the owner still works");
+    CHECK(count(c, "SELECT count(*) FROM job_interests WHERE user_id=7") == 0 &&
+              count(c, "SELECT count(*) FROM jobs WHERE holder_id=7") == 0,
+          "a removed user's interests go with them, and the job is held by no one");
     CHECK(sqlite3_exec(c, "DELETE FROM jobs WHERE id=6", NULL, NULL, NULL) == SQLITE_OK &&
               count(c, "SELECT count(*) FROM slurm_jobs") == 0,
           "ON DELETE CASCADE to the Slurm tasks still works");
