@@ -120,6 +120,8 @@ json_t *rg_body_json(rg_req *r, rg_reply *rp);
  * parameter): into label[129], "" when absent. -1 with an error reply when it is not a short
  * printable string. */
 int rg_take_label(json_t *body, char label[129], rg_reply *rp);
+/* Whether l is a label: a string of 1 to 128 printable characters. */
+int rg_label_ok(const json_t *l);
 /* Who submits, with the caps that apply to them (an admin's own work is not capped). */
 rg_submitter rg_submitter_of(rg_server *srv, const rg_req *r, const char *label);
 /* 429: what is over its cap, and when to try again (the excess shared by the workers). */
@@ -145,6 +147,9 @@ void rg_api_post_job(rg_call *k);
 void rg_api_list_jobs(rg_call *k);
 void rg_api_get_job(rg_call *k);
 void rg_api_cancel_job(rg_call *k);
+/* POST /v1/jobs/{id}/labels and /v1/sweeps/{id}/labels (api_labels.c). */
+void rg_api_job_labels(rg_call *k);
+void rg_api_sweep_labels(rg_call *k);
 void rg_api_get_result(rg_call *k);
 /* The stored document of job id, or an error reply: 404 unknown, 409 no result (yet). */
 json_t *rg_api_load_doc(sqlite3 *db, long long id, rg_reply *rp);

@@ -222,6 +222,16 @@ json_t *rg_body_json(rg_req *r, rg_reply *rp)
 /* Takes the request's "label" out of body (it names a job or sweep for its submitter and is
  * no parameter): into label[129], "" when absent. -1 with an error reply when it is not a short
  * printable string. */
+int rg_label_ok(const json_t *l)
+{
+    const char *v = json_string_value(l);
+    size_t n = v ? strlen(v) : 0;
+    int ok = v && n >= 1 && n <= 128 && json_string_length(l) == n;
+    for (size_t i = 0; ok && i < n; i++)
+        ok = (unsigned char)v[i] >= 0x20 && v[i] != 0x7f;
+    return ok;
+}
+
 int rg_take_label(json_t *body, char label[129], rg_reply *rp)
 {
     label[0] = '\0';
@@ -230,10 +240,7 @@ int rg_take_label(json_t *body, char label[129], rg_reply *rp)
         return 0;
     const char *v = json_string_value(l);
     size_t n = v ? strlen(v) : 0;
-    int ok = v && n >= 1 && n <= 128 && json_string_length(l) == n;
-    for (size_t i = 0; ok && i < n; i++)
-        ok = (unsigned char)v[i] >= 0x20 && v[i] != 0x7f;
-    if (!ok) {
+    if (!rg_label_ok(l)) {
         rg_reply_error(rp, RG_EINVAL, "label",
                        "label must be a string of 1 to 128 printable characters");
         return -1;

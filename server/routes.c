@@ -17,8 +17,10 @@ static const rg_route routes[] = {
      "status,kind,limit,after,user,label,alpha,beta,since,order", 1},
     {"POST", "/v1/jobs", rg_api_post_job, RG_ROLE_MEMBER, "", 0},
     {"GET", "/v1/jobs/{id}", rg_api_get_job, RG_ROLE_READER, "", 0},
-    /* a member cancels their own jobs, an admin anyone's: the handler tells them apart */
-    {"DELETE", "/v1/jobs/{id}", rg_api_cancel_job, RG_ROLE_MEMBER, "", 0},
+    /* a member withdraws their interest, an admin may stop it outright: the handler tells
+     * them apart (docs/API.md, "Shared jobs") */
+    {"DELETE", "/v1/jobs/{id}", rg_api_cancel_job, RG_ROLE_MEMBER, "force", 0},
+    {"POST", "/v1/jobs/{id}/labels", rg_api_job_labels, RG_ROLE_MEMBER, "", 0},
     {"GET", "/v1/jobs/{id}/result", rg_api_get_result, RG_ROLE_READER, "", 1},
     {"GET", "/v1/jobs/{id}/curves", rg_api_get_curves, RG_ROLE_READER, "quantity,format", 1},
     {"GET", "/v1/jobs/{id}/distributions", rg_api_get_distributions, RG_ROLE_READER, "", 1},
@@ -26,6 +28,7 @@ static const rg_route routes[] = {
      "kind,limit,after,user,label,alpha,beta,since,order", 1},
     {"POST", "/v1/sweeps", rg_api_post_sweep, RG_ROLE_MEMBER, "", 0},
     {"GET", "/v1/sweeps/{id}", rg_api_get_sweep, RG_ROLE_READER, "format", 1},
+    {"POST", "/v1/sweeps/{id}/labels", rg_api_sweep_labels, RG_ROLE_MEMBER, "", 0},
     {"GET", "/v1/curves", rg_api_find_curves, RG_ROLE_READER,
      "kind,alpha,beta,kappa,quantity,limit,after,format", 1},
 };

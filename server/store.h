@@ -122,7 +122,7 @@ typedef enum { RG_INTEREST_JOB = 0, RG_INTEREST_SWEEP = 1 } rg_interest_of;
 typedef enum {
     RG_CANCEL_MINE,         /* a member: withdraws their interest (RG_EFORBIDDEN when none) */
     RG_CANCEL_MINE_OR_STOP, /* an admin, or nobody: theirs, or stops the job when they hold none */
-    RG_CANCEL_STOP          /* stops the job outright, withdrawing every interest */
+    RG_CANCEL_STOP          /* stops the job outright, whoever holds it */
 } rg_cancel_mode;
 typedef struct {
     rg_job_state state; /* the job's state after it (queued → cancelled once stopped) */
@@ -130,8 +130,9 @@ typedef struct {
     int64_t others;     /* users still holding one */
     int stopped;        /* no one wants it any more: queued → cancelled, running → cancel requested */
 } rg_withdrawal;
-/* DELETE /v1/jobs/{id} by user_id (0: nobody), in one transaction: withdraws their interest; the
- * job stops only when no one holds one any more. A finished job: RG_ECONFLICT (w->state). */
+/* DELETE /v1/jobs/{id} by user_id (0: nobody), in one transaction: withdraws their interest while
+ * other users hold one; when no one else does, the job stops (keeping the interests it had, a
+ * record of whose it was). A finished job: RG_ECONFLICT (w->state). */
 rg_status rg_store_withdraw(sqlite3 *db, int64_t id, int64_t user_id, rg_cancel_mode mode,
                             rg_withdrawal *w);
 /* Stops a job outright (RG_CANCEL_STOP): a queued job becomes cancelled at once (*now_state

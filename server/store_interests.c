@@ -1,6 +1,7 @@
 /* store_interests.c — shared jobs are shared interests (schema/012): who holds an interest in a
  * job or a sweep, with which labels; the withdrawal of one (a member's cancel) and the stop of a
  * job no one wants any more; the holder whose quotas a job counts against. See store.h. */
+/* (rg_store_cancel is here too: an outright stop is the withdrawal of every interest.) */
 #include <stdio.h>
 #include <string.h>
 
@@ -138,20 +139,23 @@ static rg_status withdraw_tx(sqlite3 *db, int64_t id, int64_t user_id, rg_cancel
     int stop = mode == RG_CANCEL_STOP || (!w->held && mode == RG_CANCEL_MINE_OR_STOP);
     if (!w->held && !stop)
         return RG_EFORBIDDEN;
-    rc = run_for(db, RG_INTEREST_JOB, stop ? "DELETE FROM %s WHERE %s=?1 AND ?2=?2"
-                                           : "DELETE FROM %s WHERE %s=?1 AND coalesce(user_id, 0)=?2",
-                 id, user_id, NULL);
-    if (rc == RG_OK)
-        w->others = count_for(db, RG_INTEREST_JOB, "SELECT count(DISTINCT coalesce(user_id, 0)) "
-                                                   "FROM %s WHERE %s=?1 AND ?2=?2", id, user_id, &rc);
-    if (rc == RG_OK)
-        rc = store_job_holder(db, id);
-    if (rc == RG_OK && w->others == 0) {
-        rc = stop_job(db, id, w->state);
-        w->stopped = 1;
-        if (w->state == RG_JOB_QUEUED)
-            w->state = RG_JOB_CANCELLED;
+    w->others = count_for(db, RG_INTEREST_JOB, "SELECT count(DISTINCT coalesce(user_id, 0)) FROM "
+                                               "%s WHERE %s=?1 AND coalesce(user_id, 0)<>?2",
+                          id, user_id, &rc);
+    if (rc != RG_OK)
+        return rc;
+    if (!stop && w->others > 0) { /* wanted by others: the caller's interest goes, the job runs on */
+        rc = run_for(db, RG_INTEREST_JOB, "DELETE FROM %s WHERE %s=?1 AND coalesce(user_id, 0)=?2",
+                     id, user_id, NULL);
+        return rc == RG_OK ? store_job_holder(db, id) : rc;
     }
+    /* No one else wants it (or an outright stop): it stops, and keeps the interests it had, a
+     * record of whose it was (?user= still lists it for them; a new submission while the stop
+     * is pending replaces them: submit_tx). */
+    rc = stop_job(db, id, w->state);
+    w->stopped = 1;
+    if (w->state == RG_JOB_QUEUED)
+        w->state = RG_JOB_CANCELLED;
     return rc;
 }
 

@@ -145,14 +145,23 @@ static rg_status submit_tx(sqlite3 *db, const rg_params *p, const rg_submitter *
         int cancelling = state == RG_JOB_RUNNING && sqlite3_column_int(s, 2) != 0;
         store_keep(s);
         if (cancelling) {
-            /* Asked for again while its stop is pending: no one wanted it any more, this
-             * submission does, so the stop is lifted (the worker, if it already stopped, puts
-             * the job back in the queue: rg_store_stopped). Whoever withdrew keeps their
-             * withdrawal: the job is held by this submitter alone. */
+            /* Asked for again while its stop is pending: no one wanted it any more (the
+             * interests it keeps are of those who withdrew or were stopped), this submission
+             * does, so the stop is lifted (the worker, if it already stopped, puts the job back
+             * in the queue: rg_store_stopped) and it is held by this submitter alone. The same
+             * user asking again simply wants it again. */
             s = store_prep(db, "UPDATE jobs SET cancel_requested=0 WHERE id=?1");
             if (s)
                 sqlite3_bind_int64(s, 1, *id);
             rc = store_run(db, s);
+            s = rc == RG_OK ? store_prep(db, "DELETE FROM job_interests WHERE job_id=?1 AND "
+                                             "coalesce(user_id, 0)<>?2") : NULL;
+            if (s) {
+                sqlite3_bind_int64(s, 1, *id);
+                sqlite3_bind_int64(s, 2, who && who->user_id > 0 ? who->user_id : 0);
+            }
+            if (rc == RG_OK)
+                rc = store_run(db, s);
             *outcome = RG_SUBMIT_CACHED;
             goto interest;
         }

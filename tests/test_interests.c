@@ -2,8 +2,9 @@
  * a fresh store through its own functions: alice and bob submit the same physics with their own
  * labels (one job, a cache hit for bob): each finds it by their user and their label, and its
  * interests name both; alice's cancel withdraws her interest and the job runs on, held by bob
- * (the quota follows the holder, the earliest interest still held); bob's cancel then stops it.
- * A member holding no interest cannot cancel; an admin's outright stop withdraws every interest.
+ * (the quota follows the holder, the earliest interest still held); bob's cancel then stops it
+ * (it stays among his); his resubmission while it stops makes it wanted again. A member holding
+ * no interest cannot cancel; an admin stops it outright though two hold it.
  * Labels are added and removed after the fact (the last removed leaves the interest). A sweep
  * submitted again by bob is his too, under his label. */
 #include <math.h>
@@ -131,7 +132,8 @@ static void t_shared(sqlite3 *db, int64_t alice, int64_t bob)
     CHECK(rg_store_withdraw(db, id, bob, RG_CANCEL_MINE, &w) == RG_OK && w.held && w.stopped &&
               w.others == 0 && w.state == RG_JOB_RUNNING,
           "bob cancels too: no one wants it, the stop is requested");
-    CHECK(db_int(db, sql) == 1 && !quota_holds(db, bob), "cancel_requested, held by no one");
+    CHECK(db_int(db, sql) == 1 && listed(db, "bob", NULL, id) == 1,
+          "cancel_requested; it stays among bob's (a record of whose it was)");
     /* The old scenario: bob wants it again before the worker stops: wanted again, his. */
     CHECK(rg_store_submit(db, &p, 0, &b, &id2, &outcome, &ex) == RG_OK && id2 == id &&
               outcome == RG_SUBMIT_CACHED && db_int(db, sql) == 0,
@@ -142,9 +144,9 @@ static void t_shared(sqlite3 *db, int64_t alice, int64_t bob)
     CHECK(rg_store_submit(db, &p, 0, &a, &id2, &outcome, &ex) == RG_OK && id2 == id,
           "alice wants it again");
     CHECK(rg_store_withdraw(db, id, 0, RG_CANCEL_STOP, &w) == RG_OK && w.stopped &&
-              db_int(db, sql) == 1, "an admin stops it outright though two hold it");
-    snprintf(sql, sizeof sql, "SELECT count(*) FROM job_interests WHERE job_id=%lld", (long long)id);
-    CHECK(db_int(db, sql) == 0, "... withdrawing every interest");
+              w.others == 2 && db_int(db, sql) == 1, "an admin stops it outright though two hold it");
+    CHECK(listed(db, "alice", NULL, id) == 1 && listed(db, "bob", NULL, id) == 1,
+          "... and it stays among both users' jobs");
     rg_error err;
     int cancelled = 0;
     rg_fail(&err, RG_ECANCELLED, "", "cancelled while running");
