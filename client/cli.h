@@ -92,6 +92,7 @@ int rg_cmd_submit(rg_conn *c, const rg_cli_args *a);
 int rg_cmd_status(rg_conn *c, const rg_cli_args *a);
 int rg_cmd_wait(rg_conn *c, const rg_cli_args *a);
 int rg_cmd_cancel(rg_conn *c, const rg_cli_args *a);
+int rg_cmd_label(rg_conn *c, const rg_cli_args *a); /* labels.c */
 int rg_cmd_result(rg_conn *c, const rg_cli_args *a);
 int rg_cmd_curves(rg_conn *c, const rg_cli_args *a);
 int rg_cmd_distributions(rg_conn *c, const rg_cli_args *a);

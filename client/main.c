@@ -42,6 +42,12 @@ static const rg_cli_flag submit_flags[] = {
     END_FLAGS,
 };
 static const rg_cli_flag wait_flags[] = {POLL_FLAGS, END_FLAGS};
+static const rg_cli_flag label_flags[] = {
+    {"add", RG_FLAG_TEXT, "L[,L…]", NULL, "labels to add to your interest in it"},
+    {"remove", RG_FLAG_TEXT, "L[,L…]", NULL, "labels to remove from it"},
+    {"sweep", RG_FLAG_BARE, NULL, NULL, "ID is a sweep's"},
+    END_FLAGS,
+};
 static const rg_cli_flag curves_flags[] = {
     {"quantity", RG_FLAG_TEXT, "Q[,Q…]", NULL,
      "only these curves (theta, a20, a02, a11, a00_1, …)"},
@@ -143,8 +149,11 @@ const rg_cli_command rg_cli_commands[] = {
     {"wait", "ID", 1, RG_CMD_REMOTE, NULL, rg_cmd_wait,
      "wait for a job to end (a progress bar on a terminal); exit 1 unless it succeeded",
      wait_flags, NULL},
-    {"cancel", "ID", 1, RG_CMD_REMOTE, NULL, rg_cmd_cancel, "cancel a job (DELETE /v1/jobs/ID)",
+    {"cancel", "ID", 1, RG_CMD_REMOTE, NULL, rg_cmd_cancel,
+     "withdraw your interest in a job; it stops once no one wants it (DELETE /v1/jobs/ID)",
      no_flags, NULL},
+    {"label", "ID", 1, RG_CMD_REMOTE, NULL, rg_cmd_label,
+     "add or remove your labels on a job or sweep (POST /v1/jobs/ID/labels)", label_flags, NULL},
     {"result", "ID", 1, RG_CMD_REMOTE, NULL, rg_cmd_result,
      "a job's result document (GET /v1/jobs/ID/result)", no_flags, NULL},
     {"curves", "ID", 1, RG_CMD_REMOTE, NULL, rg_cmd_curves,
