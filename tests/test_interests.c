@@ -6,17 +6,26 @@
  * (it stays among his); his resubmission while it stops makes it wanted again. A member holding
  * no interest cannot cancel; an admin stops it outright though two hold it.
  * Labels are added and removed after the fact (the last removed leaves the interest). A sweep
- * submitted again by bob is his too, under his label. */
+ * submitted again by bob is his too, under his label.
+ * Then over HTTP (a daemon with accounts alice, bob, members, and root, admin): bob's cache hit
+ * of alice's running job with his label, found by ?user=bob and ?label=; his labels edited with
+ * POST /v1/jobs/ID/labels (400 for a bad list); alice's DELETE says "interest withdrawn", wanted
+ * by 1, and the job runs on; a member's ?force=1 is 403; the admin's ?force=1 stops it; a sweep's
+ * labels edited by its second submitter. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
+#include <curl/curl.h>
+#include <signal.h>
+
 #include "errors.h"
 #include "job.h"
 #include "store.h"
 #include "testlib.h"
+#include "testlib_http.h"
 
 static int parse(const char *text, rg_params *p)
 {
@@ -237,17 +246,149 @@ static void t_sweep(sqlite3 *db, int64_t alice, int64_t bob)
           "the sweep's points are found by bob's user and label");
 }
 
-int main(void)
+/* ---- over HTTP ---- */
+
+static CURL *g_curl;
+static rg_test_daemon g_d;
+static char g_tok[3][RG_TOKEN_LEN + 1]; /* alice, bob, root */
+
+static json_t *call(int who, const char *method, const char *path, const char *body, long *st)
 {
-    char dir[] = "/tmp/rg_test_interests.XXXXXX", path[600];
-    if (mkdtemp(dir) == NULL) {
+    rg_test_req opt = {.token = g_tok[who]};
+    char *out = NULL;
+    *st = rg_test_http_ex(g_curl, g_d.base, method, path, body, &opt, &out);
+    json_t *j = out ? json_loads(out, 0, NULL) : NULL;
+    free(out);
+    return j;
+}
+
+static const char *jstr(const json_t *j, const char *key)
+{
+    return json_string_value(json_object_get(j, key)) ?: "";
+}
+
+/* Whether GET /v1/jobs?QUERY lists job id (-1: the listing failed). */
+static int n_listed(const char *query, long long id)
+{
+    char path[200];
+    long st;
+    size_t i;
+    json_t *row;
+    int found = 0;
+    snprintf(path, sizeof path, "/v1/jobs?%s", query);
+    json_t *j = call(0, "GET", path, NULL, &st);
+    json_array_foreach(json_object_get(j, "jobs"), i, row)
+        found |= json_integer_value(json_object_get(row, "id")) == id;
+    json_decref(j);
+    return st == 200 ? found : -1;
+}
+
+static void t_http(void)
+{
+    const char *slow = "{\"kind\":\"dsmc\",\"alpha\":0.7,\"beta\":0.3,\"particles\":200000,"
+                       "\"collisions\":3000,\"seed\":8,\"label\":\"%s\"}";
+    char body[300], path[100];
+    long st;
+    snprintf(body, sizeof body, slow, "mylab");
+    json_t *j = call(0, "POST", "/v1/jobs", body, &st);
+    long long id = json_integer_value(json_object_get(j, "id"));
+    CHECK(st == 201, "alice submits a long job (%ld)", st);
+    json_decref(j);
+    snprintf(body, sizeof body, slow, "otherlab");
+    j = call(1, "POST", "/v1/jobs", body, &st);
+    CHECK(st == 200 && json_integer_value(json_object_get(j, "id")) == id &&
+              json_array_size(json_object_get(j, "interests")) == 2 &&
+              strcmp(jstr(j, "user"), "alice") == 0 && strcmp(jstr(j, "label"), "mylab") == 0,
+          "bob's same physics: a cache hit, two interests, user and label still alice's (%ld)", st);
+    json_decref(j);
+    CHECK(n_listed("label=otherlab", id) == 1 && n_listed("user=bob", id) == 1 &&
+              n_listed("user=alice&label=mylab", id) == 1 &&
+              n_listed("user=alice&label=otherlab", id) == 0,
+          "?label=otherlab and ?user=bob find it; user and label together are one interest");
+    snprintf(path, sizeof path, "/v1/jobs/%lld/labels", id);
+    j = call(1, "POST", path, "{\"add\":[\"x\"],\"remove\":[\"otherlab\"]}", &st);
+    json_t *bi = json_array_get(json_object_get(j, "interests"), 1);
+    CHECK(st == 200 && strcmp(jstr(bi, "user"), "bob") == 0 &&
+              json_array_size(json_object_get(bi, "labels")) == 1 &&
+              strcmp(json_string_value(json_array_get(json_object_get(bi, "labels"), 0)) ?: "",
+                     "x") == 0, "bob relabels his interest: [x] (%ld)", st);
+    json_decref(j);
+    CHECK(n_listed("label=otherlab", id) == 0 && n_listed("label=x", id) == 1, "?label= follows");
+    j = call(1, "POST", path, "{\"add\":\"x\"}", &st);
+    CHECK(st == 400 && strcmp(jstr(json_object_get(j, "error"), "field"), "add") == 0,
+          "add must be a list: 400 naming add (%ld)", st);
+    json_decref(j);
+    j = call(1, "POST", path, "{\"add\":[\"x\"],\"colour\":1}", &st);
+    CHECK(st == 400, "an unknown field: 400 (%ld)", st);
+    json_decref(j);
+    snprintf(path, sizeof path, "/v1/jobs/%lld", id);
+    j = call(0, "DELETE", path, NULL, &st);
+    CHECK(st == 200 && strcmp(jstr(j, "cancel"), "interest withdrawn") == 0 &&
+              json_integer_value(json_object_get(j, "wanted_by")) == 1 &&
+              !json_is_true(json_object_get(j, "cancel_requested")),
+          "alice's DELETE: 200, interest withdrawn, wanted by 1, runs on (%ld)", st);
+    json_decref(j);
+    CHECK(n_listed("user=alice", id) == 0 && n_listed("user=bob", id) == 1,
+          "no longer among alice's");
+    snprintf(path, sizeof path, "/v1/jobs/%lld?force=1", id);
+    j = call(1, "DELETE", path, NULL, &st);
+    CHECK(st == 403 && strcmp(jstr(json_object_get(j, "error"), "field"), "force") == 0,
+          "a member's ?force=1: 403 naming force (%ld)", st);
+    json_decref(j);
+    j = call(2, "DELETE", path, NULL, &st);
+    CHECK((st == 200 || st == 202) && strcmp(jstr(j, "cancel"), "job stopped") == 0,
+          "the admin's ?force=1 stops it though bob wants it (%ld)", st);
+    json_decref(j);
+    snprintf(path, sizeof path, "/v1/jobs/%lld", id);
+    const char *state = "";
+    for (double t0 = rg_test_now(); rg_test_now() - t0 < 60; rg_test_nap(0.2)) {
+        j = call(0, "GET", path, NULL, &st);
+        int done = strcmp(jstr(j, "state"), "cancelled") == 0;
+        json_decref(j);
+        if (done) {
+            state = "cancelled";
+            break;
+        }
+    }
+    CHECK(strcmp(state, "cancelled") == 0, "it ends cancelled");
+
+    const char *sw = "{\"kind\":\"theory\",\"alpha\":{\"from\":0.2,\"to\":0.3,\"step\":0.1},"
+                     "\"beta\":0,\"label\":\"%s\"}";
+    snprintf(body, sizeof body, sw, "sa");
+    j = call(0, "POST", "/v1/sweeps", body, &st);
+    long long sid = json_integer_value(json_object_get(j, "id"));
+    json_decref(j);
+    snprintf(body, sizeof body, sw, "sb");
+    j = call(1, "POST", "/v1/sweeps", body, &st);
+    CHECK(st == 200 && json_integer_value(json_object_get(j, "id")) == sid &&
+              json_array_size(json_object_get(j, "interests")) == 2,
+          "bob's same sweep: existing, two interests (%ld)", st);
+    json_decref(j);
+    snprintf(path, sizeof path, "/v1/sweeps/%lld/labels", sid);
+    j = call(1, "POST", path, "{\"add\":[\"hsc\"]}", &st);
+    CHECK(st == 200, "bob labels the sweep (%ld)", st);
+    json_decref(j);
+    j = call(0, "GET", "/v1/sweeps?label=hsc", NULL, &st);
+    CHECK(st == 200 && json_array_size(json_object_get(j, "sweeps")) == 1 &&
+              json_integer_value(json_object_get(json_array_get(json_object_get(j, "sweeps"), 0),
+                                                 "id")) == sid, "?label=hsc finds it");
+    json_decref(j);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "usage: test_interests BUILD_DIR\n");
+        return 2;
+    }
+    rg_test_daemon_init(&g_d, argv[1]);
+    if (!rg_test_daemon_mkdir(&g_d, "/tmp/rg_test_interests.XXXXXX")) {
         perror("mkdtemp");
         return 1;
     }
-    snprintf(path, sizeof path, "%s/store.db", dir);
     rg_store st;
     rg_error err;
-    if (!CHECK(rg_store_open(&st, path, &err) == RG_OK, "open %s: %s", path, err.message))
+    if (!CHECK(rg_store_open(&st, g_d.db, &err) == RG_OK, "open %s: %s", g_d.db, err.message))
         return rg_test_done();
     sqlite3 *db = rg_store_get(&st);
     CHECK(rg_store_user_add(db, "alice", RG_ROLE_MEMBER, "ha") == RG_OK &&
@@ -259,13 +400,31 @@ int main(void)
     t_shared(db, alice, bob);
     t_queued_and_labels(db, alice, bob, carol);
     t_sweep(db, alice, bob);
+    static const char *const names[3] = {"alice", "bob", "root"};
+    for (int u = 0; u < 3; u++) {
+        char hash[RG_HASH_HEX];
+        CHECK(rg_token_new(g_tok[u]) == RG_OK &&
+                  rg_sha256_hex(g_tok[u], RG_TOKEN_LEN, hash) == RG_OK &&
+                  (u == 2 ? rg_store_user_add(db, names[u], RG_ROLE_ADMIN, hash)
+                          : rg_store_user_set_token(db, names[u], hash)) == RG_OK,
+              "%s's token", names[u]);
+    }
     rg_store_put(&st, db);
     rg_store_close(&st);
-    if (rg_test_failed == 0) {
-        char cmd[700];
-        snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-        if (system(cmd) != 0)
-            fprintf(stderr, "could not remove %s\n", dir);
+    curl_global_init(CURL_GLOBAL_DEFAULT);
+    g_curl = curl_easy_init();
+    g_d.extra[0] = "--workers";
+    g_d.extra[1] = "1";
+    if (CHECK(rg_test_daemon_pick_port(&g_d) && rg_test_daemon_start(&g_d, g_curl, 60),
+              "the daemon starts")) {
+        t_http();
+        CHECK(rg_test_daemon_stop(&g_d, SIGINT, 60) == 0, "it stops cleanly");
     }
+    curl_easy_cleanup(g_curl);
+    curl_global_cleanup();
+    if (rg_test_failed == 0)
+        rg_test_daemon_rmdir(&g_d);
+    else
+        fprintf(stderr, "files kept in %s\n", g_d.dir);
     return rg_test_done();
 }
