@@ -220,11 +220,12 @@ rg_status rg_store_user_list(sqlite3 *db, json_t **out);
 /* Deletes failed and cancelled jobs that finished before `before` (Unix s) and that no sweep
  * holds, with their rows; *deleted counts them. */
 rg_status rg_store_clean(sqlite3 *db, double before, int64_t *deleted);
-/* Frees a user's space (one transaction): deletes their sweeps whose points all finished before
- * `before`, then their jobs finished (succeeded, failed or cancelled) before it that no sweep
- * still holds, with their result rows. A job in another user's sweep is depended on and stays; a
- * cache hit by another user is not recorded and does not keep it. *deleted counts the jobs,
- * *freed their stored bytes. RG_ENOTFOUND: no such user. */
+/* Frees a user's space (one transaction): of what they hold an interest in, deletes their sweeps
+ * whose points all finished before `before` and no other user holds, then their jobs finished
+ * (succeeded, failed or cancelled) before it that no sweep holds and no other user wants, with
+ * their result rows; from such a sweep or job that another user holds too, their interest is
+ * withdrawn (it passes to the next holder). *deleted counts the jobs deleted, *freed their
+ * stored bytes. RG_ENOTFOUND: no such user. */
 rg_status rg_store_clean_user(sqlite3 *db, const char *name, double before, int64_t *deleted,
                               double *freed);
 /* The stored bytes of every job's result (for /metrics). */

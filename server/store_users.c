@@ -140,18 +140,40 @@ rg_status rg_store_clean_user(sqlite3 *db, const char *name, double before, int6
         return step == SQLITE_DONE ? RG_ENOTFOUND : RG_ESTORE;
     if (store_exec(db, "BEGIN IMMEDIATE") != RG_OK)
         return RG_ESTORE;
-    /* Their sweeps whose every point is finished before `before` go first (a sweep is a view of
-     * its points); then their finished jobs that no sweep still holds: a point of another
-     * user's sweep (or of one of theirs still running) is depended on and stays. */
+    /* Theirs: what they hold an interest in (schema/012). Their sweeps whose every point is
+     * finished before `before` go first (a sweep is a view of its points) when no other user
+     * holds one, else their interest is withdrawn; then their finished jobs that no sweep holds
+     * and no other user wants; from a finished job another user holds too, their interest is
+     * withdrawn (the job, and its bytes, pass to the next holder). A point of a sweep still
+     * running is depended on and stays. */
+#define CLEAN_FINISHED "state IN (:succeeded, :failed, :cancelled) AND finished_at<?2"
+#define CLEAN_SWEEP_DONE(sw)                                                                       \
+    "NOT EXISTS (SELECT 1 FROM sweep_points p JOIN jobs j ON j.id=p.job_id WHERE p.sweep_id=" sw   \
+    " AND NOT (j.state IN (:succeeded, :failed, :cancelled) AND j.finished_at<?2))"
+#define CLEAN_OTHERS(tbl, col, outer)                                                              \
+    "EXISTS (SELECT 1 FROM " tbl " o WHERE o." col "=" outer " AND coalesce(o.user_id, 0)<>?1)"
     static const char *const sql[] = {
         "CREATE TEMP TABLE IF NOT EXISTS clean_ids (id INTEGER PRIMARY KEY)",
+        "CREATE TEMP TABLE IF NOT EXISTS clean_shared (id INTEGER PRIMARY KEY)",
         "DELETE FROM temp.clean_ids",
-        "DELETE FROM sweeps WHERE user_id=?1 AND NOT EXISTS (SELECT 1 FROM sweep_points p JOIN "
-        "jobs j ON j.id=p.job_id WHERE p.sweep_id=sweeps.id AND NOT (j.state IN (:succeeded, "
-        ":failed, :cancelled) AND j.finished_at<?2))",
-        "INSERT INTO temp.clean_ids SELECT id FROM jobs WHERE user_id=?1 AND state IN (:succeeded, "
-        ":failed, :cancelled) AND finished_at<?2 AND id NOT IN (SELECT job_id FROM sweep_points)",
+        "DELETE FROM temp.clean_shared",
+        "DELETE FROM sweeps WHERE id IN (SELECT sweep_id FROM sweep_interests WHERE user_id=?1) "
+        "AND NOT " CLEAN_OTHERS("sweep_interests", "sweep_id", "sweeps.id") " AND "
+        CLEAN_SWEEP_DONE("sweeps.id"),
+        "DELETE FROM sweep_interests WHERE user_id=?1 AND " CLEAN_SWEEP_DONE("sweep_interests.sweep_id"),
+        "INSERT INTO temp.clean_ids SELECT id FROM jobs WHERE id IN (SELECT job_id FROM "
+        "job_interests WHERE user_id=?1) AND " CLEAN_FINISHED " AND id NOT IN (SELECT job_id FROM "
+        "sweep_points) AND NOT " CLEAN_OTHERS("job_interests", "job_id", "jobs.id"),
+        "INSERT INTO temp.clean_shared SELECT id FROM jobs WHERE id IN (SELECT job_id FROM "
+        "job_interests WHERE user_id=?1) AND " CLEAN_FINISHED " AND "
+        CLEAN_OTHERS("job_interests", "job_id", "jobs.id"),
+        "DELETE FROM job_interests WHERE user_id=?1 AND job_id IN (SELECT id FROM temp.clean_shared)",
+        "UPDATE jobs SET holder_id=(SELECT user_id FROM job_interests WHERE job_id=jobs.id ORDER BY "
+        "created_at, rowid LIMIT 1) WHERE id IN (SELECT id FROM temp.clean_shared)",
         NULL};
+#undef CLEAN_FINISHED
+#undef CLEAN_SWEEP_DONE
+#undef CLEAN_OTHERS
     rg_status rc = RG_OK;
     for (int i = 0; sql[i] && rc == RG_OK; i++) {
         s = store_prep(db, sql[i]);

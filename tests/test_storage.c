@@ -206,7 +206,8 @@ static void t_cancel_withdrawn(sqlite3 *db, int64_t alice, int64_t bob)
 
 static void t_clean_user(sqlite3 *db, const char *dbpath, int64_t alice, int64_t bob)
 {
-    /* A job of bob's that alice's sweep holds stays; bob's other finished jobs go. */
+    /* A job of bob's that alice's sweep holds stays (his interest in it withdrawn, alice holds
+     * it); bob's other finished jobs go. */
     rg_params pt;
     if (!parse("{\"kind\":\"theory\",\"alpha\":0.4,\"beta\":0,\"samples\":50}", &pt))
         return;
@@ -227,6 +228,8 @@ static void t_clean_user(sqlite3 *db, const char *dbpath, int64_t alice, int64_t
     char sql[128];
     snprintf(sql, sizeof sql, "SELECT count(*) FROM jobs WHERE id=%lld", (long long)held);
     CHECK(db_int(db, sql) == 1, "the job alice's sweep holds stays");
+    snprintf(sql, sizeof sql, "SELECT holder_id FROM jobs WHERE id=%lld", (long long)held);
+    CHECK(db_int(db, sql) == alice, "... held by alice now: bob's interest in it is withdrawn");
     CHECK(db_int(db, "SELECT count(*) FROM jobs WHERE user_id=(SELECT id FROM users WHERE "
                      "name='bob')") == 1 && bobs > 1, "bob's other finished jobs are deleted "
           "(%lld had)", bobs);
