@@ -286,7 +286,21 @@ int main(int argc, char **argv)
     t_framing();
     t_quantity(ids[0]);
     t_heavy_queue();
-    if (done)
+    /* t_framing's accepted POSTs queue theory jobs of their own: the CSV and JSON listings are
+     * compared only once none is left to finish between the two requests. */
+    int idle = 0;
+    for (double t0 = rg_test_now(); done && !idle && rg_test_now() - t0 < 120; rg_test_nap(0.1)) {
+        idle = 1;
+        static const char *const busy[] = {"/v1/jobs?status=queued", "/v1/jobs?status=running"};
+        for (int i = 0; i < 2; i++) {
+            long st;
+            json_t *j = get_json(busy[i], &st);
+            idle &= st == 200 && json_array_size(json_object_get(j, "jobs")) == 0;
+            json_decref(j);
+        }
+    }
+    CHECK(idle, "no job left queued or running before the listings are compared");
+    if (done && idle)
         t_csv();
     CHECK(rg_test_daemon_stop(&g_d, SIGTERM, 30) == 0, "the daemon stops with status 0");
     curl_easy_cleanup(g_curl);
