@@ -79,6 +79,8 @@ json_t *fig_theory(double alpha, double beta, double collisions, int samples);
 /* o[a][b] as a number, NaN when it is none. */
 double fig_get(const json_t *o, const char *a, const char *b);
 /* dir/name opened for writing (NULL: error printed). */
+FILE *fig_open_in(const char *dir, const char *name);
+/* fig_open_in(o->dir, name). */
 FILE *fig_open(const fig_opts *o, const char *name);
 /* " x" in the fewest digits that read back as the stored double, or " NaN" (gnuplot leaves it
  * out). */

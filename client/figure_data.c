@@ -32,17 +32,22 @@ double fig_get(const json_t *o, const char *a, const char *b)
     return rg_client_number(json_object_get(json_object_get(o, a), b));
 }
 
-FILE *fig_open(const fig_opts *o, const char *name)
+FILE *fig_open_in(const char *dir, const char *name)
 {
-    char path[1024];
-    snprintf(path, sizeof path, "%s/%s", o->dir, name);
+    char path[1200];
+    snprintf(path, sizeof path, "%s/%s", dir, name);
     FILE *f = fopen(path, "w");
     if (f == NULL) {
-        char msg[1200];
+        char msg[1400];
         snprintf(msg, sizeof msg, "cannot write %s: %s", path, strerror(errno));
         rg_client_print_error("io_error", msg, "out");
     }
     return f;
+}
+
+FILE *fig_open(const fig_opts *o, const char *name)
+{
+    return fig_open_in(o->dir, name);
 }
 
 void fig_num(FILE *f, const json_t *v)

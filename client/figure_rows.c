@@ -185,21 +185,34 @@ int fig1_submit(fig_opts *o, sim_kind *k)
     return fig_submit_job(o, k, 0.7, -0.575, &k->fig1_job);
 }
 
+/* The theory document at (alpha, beta), each simulated kind's file written by sim, and the
+ * theory's data file `name` opened on *d; NULL (nothing left open) on failure. */
+static json_t *theory_and_sims(fig_opts *o, double alpha, double beta, double collisions,
+                               int samples, int (*sim)(fig_opts *, const sim_kind *),
+                               const char *name, FILE **d)
+{
+    json_t *doc = fig_theory(alpha, beta, collisions, samples);
+    if (doc == NULL)
+        return NULL;
+    for (int i = 0; i < o->nkinds; i++)
+        if (sim(o, &o->kinds[i]) != RG_EXIT_OK) {
+            json_decref(doc);
+            return NULL;
+        }
+    *d = fig_open(o, name);
+    if (*d == NULL) {
+        json_decref(doc);
+        return NULL;
+    }
+    return doc;
+}
+
 int fig1_data(fig_opts *o)
 {
-    json_t *doc = fig_theory(0.7, -0.575, 1000, 300);
+    FILE *d;
+    json_t *doc = theory_and_sims(o, 0.7, -0.575, 1000, 300, fig1_sim, "fig1.dat", &d);
     if (doc == NULL)
         return RG_EXIT_FAIL;
-    for (int i = 0; i < o->nkinds; i++)
-        if (fig1_sim(o, &o->kinds[i]) != RG_EXIT_OK) {
-            json_decref(doc);
-            return RG_EXIT_FAIL;
-        }
-    FILE *d = fig_open(o, "fig1.dat");
-    if (d == NULL) {
-        json_decref(doc);
-        return RG_EXIT_FAIL;
-    }
     const json_t *c = json_object_get(doc, "curves");
     fprintf(d, "# Fig. 1: GS evolution at alpha = 0.7, beta = -0.575, kappa = 0.4, theta0 = 1\n# N");
     for (int q = 0; q < RG_NSTATE; q++)
@@ -462,19 +475,10 @@ void fig3_script(FILE *gp, const fig_opts *o)
 
 int fig4_data(fig_opts *o)
 {
-    json_t *doc = fig_theory(0.9, -0.75, 10, 2);
+    FILE *d;
+    json_t *doc = theory_and_sims(o, 0.9, -0.75, 10, 2, fig4_sim, "fig4.dat", &d);
     if (doc == NULL)
         return RG_EXIT_FAIL;
-    for (int i = 0; i < o->nkinds; i++)
-        if (fig4_sim(o, &o->kinds[i]) != RG_EXIT_OK) {
-            json_decref(doc);
-            return RG_EXIT_FAIL;
-        }
-    FILE *d = fig_open(o, "fig4.dat");
-    if (d == NULL) {
-        json_decref(doc);
-        return RG_EXIT_FAIL;
-    }
     const json_t *dist = json_object_get(doc, "distributions");
     fprintf(d, "# Fig. 4: GS marginals at alpha = 0.9, beta = -0.75 (a20 = %g, a02 = %g): x "
                "phi_c(c=x) phi_w(w=x) Maxwellian\n",

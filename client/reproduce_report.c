@@ -2,13 +2,13 @@
  * (for machines; docs/reproduction/claims.schema.json describes it), report.md and report.html
  * (one self-contained file: the figures inline as data: URIs). The two reports are written by
  * the same code, the markup chosen per format. */
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
+#include "figure.h"
 #include "reproduce.h"
 
 typedef struct {
@@ -347,19 +347,6 @@ static void report(out *o, const rp_ctx *c)
         fputs("</body></html>\n", o->f);
 }
 
-static FILE *open_out(const rp_ctx *c, const char *name)
-{
-    char path[1200];
-    snprintf(path, sizeof path, "%s/%s", c->out, name);
-    FILE *f = fopen(path, "w");
-    if (f == NULL) {
-        char msg[1400];
-        snprintf(msg, sizeof msg, "cannot write %s: %s", path, strerror(errno));
-        rg_client_print_error("io_error", msg, "out");
-    }
-    return f;
-}
-
 int rp_write_reports(rp_ctx *c)
 {
     json_t *sz = json_array();
@@ -390,7 +377,7 @@ int rp_write_reports(rp_ctx *c)
         return RG_EXIT_FAIL;
     }
     for (int html = 0; html < 2; html++) {
-        out o = {open_out(c, html ? "report.html" : "report.md"), html};
+        out o = {fig_open_in(c->out, html ? "report.html" : "report.md"), html};
         if (o.f == NULL)
             return RG_EXIT_FAIL;
         report(&o, c);
