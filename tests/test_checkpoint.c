@@ -451,20 +451,6 @@ static int write_file(const char *path, const unsigned char *b, size_t len)
     return fclose(f) == 0 && ok;
 }
 
-static unsigned char *read_file(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (f == NULL)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long sz = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    unsigned char *b = malloc(sz > 0 ? (size_t)sz : 1);
-    *len = b ? fread(b, 1, (size_t)sz, f) : 0;
-    fclose(f);
-    return b;
-}
-
 static int files_in(const char *dir)
 {
     DIR *d = opendir(dir);
@@ -544,7 +530,7 @@ static void test_file(const char *dir)
     if (ok)
         free(pl);
     size_t flen = 0;
-    unsigned char *file = read_file(path, &flen);
+    unsigned char *file = rg_test_slurp(path, &flen);
     if (!CHECK(file != NULL, "read the file"))
         goto out2;
     printf("checkpoint of an 8-particle DSMC state and 1000 bytes: %zu bytes\n", flen);

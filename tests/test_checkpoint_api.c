@@ -143,6 +143,19 @@ static void ckpt_path(const rg_test_daemon *d, int64_t id, char *buf, size_t siz
     snprintf(buf, size, "%s.state/%lld.ckpt", d->db, (long long)id);
 }
 
+/* A daemon saving checkpoints every 0.2 s with job submitted to it, its checkpoint's path in
+ * path; the job's id, -1 when the daemon did not start. */
+static int64_t start_job(rg_test_daemon *d, CURL *h, const char *tmpl, const char *job,
+                         char *path, size_t size)
+{
+    if (!start(d, h, tmpl, "0.2"))
+        return -1;
+    long st;
+    int64_t id = submit(d, h, job, &st);
+    ckpt_path(d, id, path, size);
+    return id;
+}
+
 static int exists(const char *path)
 {
     return access(path, F_OK) == 0;
@@ -233,12 +246,10 @@ static void interrupted(CURL *h, const char *what, const char *job, const char *
                         int n)
 {
     rg_test_daemon d;
-    if (!start(&d, h, "/tmp/rg_ckapi.XXXXXX", "0.2"))
-        return;
-    long st;
-    int64_t id = submit(&d, h, job, &st);
     char path[700], state[32];
-    ckpt_path(&d, id, path, sizeof path);
+    int64_t id = start_job(&d, h, "/tmp/rg_ckapi.XXXXXX", job, path, sizeof path);
+    if (id < 0)
+        return;
     double f[8];
     moments(f, n);
     int kills = 0, metrics_seen = 0;
@@ -287,25 +298,6 @@ static void interrupted(CURL *h, const char *what, const char *job, const char *
     rg_test_daemon_rmdir(&d);
 }
 
-/* The file at path (malloc'd, *len bytes), NULL when it cannot be read. */
-static unsigned char *slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (f == NULL)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    unsigned char *b = n > 0 ? malloc((size_t)n) : NULL;
-    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) {
-        free(b);
-        b = NULL;
-    }
-    fclose(f);
-    *len = b ? (size_t)n : 0;
-    return b;
-}
-
 static int spit(const char *path, const void *data, size_t len)
 {
     FILE *f = fopen(path, "wb");
@@ -341,7 +333,7 @@ static int write_bad(int kind, const char *path, const char *job)
     size_t pll = 0, len = 0;
     int ok = canon && other &&
              rg_checkpoint_read(path, ver, canon, &pl, &pll, NULL, &err) == RG_OK && pl;
-    unsigned char *raw = ok ? slurp(path, &len) : NULL;
+    unsigned char *raw = ok ? rg_test_slurp(path, &len) : NULL;
     ok = ok && raw && len > 200;
     if (ok) {
         rg_ckpt_piece whole = {pl, pll}, junk = {"not a state", 11};
@@ -370,12 +362,10 @@ static int write_bad(int kind, const char *path, const char *job)
 static void refused(CURL *h, const char *job, const char *ref)
 {
     rg_test_daemon d;
-    if (!start(&d, h, "/tmp/rg_ckapi_bad.XXXXXX", "0.2"))
-        return;
-    long st;
-    int64_t id = submit(&d, h, job, &st);
     char path[700], state[32];
-    ckpt_path(&d, id, path, sizeof path);
+    int64_t id = start_job(&d, h, "/tmp/rg_ckapi_bad.XXXXXX", job, path, sizeof path);
+    if (id < 0)
+        return;
     for (int k = 0; k < NBAD; k++) {
         /* running past 4 % with a checkpoint saved (after a refusal: from zero again) */
         int saved = log_count(&d, "checkpoint saved");

@@ -22,15 +22,8 @@ if [ ! -x "$D" ]; then
 fi
 command -v jq >/dev/null || { echo "FAIL: jq is needed (scripts/install-deps.sh installs it)" >&2; exit 1; }
 
-tmp=$(mktemp -d /tmp/rg_client_XXXXXX)
-DPID=
-cleanup() {
-  if [ -n "$DPID" ]; then kill -9 "$DPID" 2>/dev/null; wait "$DPID" 2>/dev/null; fi
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-
 . "$(dirname "$0")/testlib.sh"
+rg_test_tmpdir /tmp/rg_client_XXXXXX
 
 # rg ARGS… : runs the client against the daemon; sets $out, $err, $rc.
 rg() { out=$("$R" "$@" --server "$URL" 2>"$tmp/err"); rc=$?; err=$(cat "$tmp/err"); }

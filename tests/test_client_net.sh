@@ -19,28 +19,16 @@ for t in jq curl openssl python3; do
   command -v $t >/dev/null || { echo "SKIP: $t is not installed"; exit 77; }
 done
 
-tmp=$(mktemp -d /tmp/rg_client_net_XXXXXX)
-DPID=
-cleanup() {
-  if [ -n "$DPID" ]; then kill -9 "$DPID" 2>/dev/null; wait "$DPID" 2>/dev/null; fi
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
 . "$(dirname "$0")/testlib.sh"
+rg_test_tmpdir /tmp/rg_client_net_XXXXXX
 
 # start URL ARGS… : roughgasd with ARGS (its --listen among them); 0 once URL/healthz answers.
 start() {
-  local url=$1 i
+  local url=$1
   shift
   "$D" "$@" >>"$tmp/daemon.log" 2>&1 &
   DPID=$!
-  for i in $(seq 300); do
-    kill -0 "$DPID" 2>/dev/null || break
-    curl -skf "$url/healthz" >/dev/null 2>&1 && return 0
-    sleep 0.05
-  done
-  kill -9 "$DPID" 2>/dev/null; wait "$DPID" 2>/dev/null; DPID=
-  return 1
+  rg_wait_daemon "$url" 300
 }
 stop() { kill "$DPID" 2>/dev/null; wait "$DPID" 2>/dev/null; DPID=; }
 # rg ARGS… : the client; sets $out, $err, $rc.

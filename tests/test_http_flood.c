@@ -13,7 +13,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/resource.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -144,13 +143,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: test_http_flood BUILD_DIR\n");
         return 2;
     }
-    struct rlimit rl;
-    getrlimit(RLIMIT_NOFILE, &rl);
-    if (rl.rlim_cur < rl.rlim_max) {
-        rl.rlim_cur = rl.rlim_max;
-        setrlimit(RLIMIT_NOFILE, &rl);
-    }
-    if (rl.rlim_cur < N_SOCK + 2200) /* the flood here, and the daemon's 1024 + its own */
+    if (rg_test_raise_nofile() < N_SOCK + 2200) /* the flood here, and the daemon's 1024 + its own */
         return rg_test_skip("the open-files limit is under the flood's 3,800 sockets");
     if (rg_test_tcp(0, "127.0.0.31", 0, 1) < 0 && errno == EADDRNOTAVAIL)
         return rg_test_skip("no 127.0.0.x source addresses here");
@@ -219,12 +212,5 @@ int main(int argc, char **argv)
     CHECK(st == 200 && ev && atoll(ev + 41) > 0, "the daemon evicted connections at its limit "
           "(%s)", ev ? ev + 1 : "no counter");
     free(m);
-    CHECK(rg_test_daemon_stop(&g_d, SIGTERM, 30) == 0, "the daemon stops with status 0");
-    curl_easy_cleanup(h);
-    curl_global_cleanup();
-    if (rg_test_failed == 0)
-        rg_test_daemon_rmdir(&g_d);
-    else
-        fprintf(stderr, "daemon log kept in %s\n", g_d.dir);
-    return rg_test_done();
+    return rg_test_daemon_finish(&g_d, h);
 }

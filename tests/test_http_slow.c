@@ -11,7 +11,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/resource.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -57,13 +56,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: test_http_slow BUILD_DIR\n");
         return 2;
     }
-    struct rlimit rl;
-    getrlimit(RLIMIT_NOFILE, &rl);
-    if (rl.rlim_cur < rl.rlim_max) {
-        rl.rlim_cur = rl.rlim_max;
-        setrlimit(RLIMIT_NOFILE, &rl);
-    }
-    if (rl.rlim_cur < N_READERS + 64)
+    if (rg_test_raise_nofile() < N_READERS + 64)
         return rg_test_skip("the open-files limit is under 264");
     /* Under ASan the daemon's RSS includes the quarantine of freed memory (256 MiB by default),
      * which streaming a page a job at a time churns through: kept small, the RSS measures what
@@ -165,12 +158,5 @@ int main(int argc, char **argv)
     st = rg_test_http(h, g_d.base, "GET", "/healthz", NULL, &page);
     CHECK(st == 200, "the daemon answers after (%ld)", st);
     free(page);
-    CHECK(rg_test_daemon_stop(&g_d, SIGTERM, 30) == 0, "the daemon stops with status 0");
-    curl_easy_cleanup(h);
-    curl_global_cleanup();
-    if (rg_test_failed == 0)
-        rg_test_daemon_rmdir(&g_d);
-    else
-        fprintf(stderr, "daemon log kept in %s\n", g_d.dir);
-    return rg_test_done();
+    return rg_test_daemon_finish(&g_d, h);
 }

@@ -288,12 +288,5 @@ int main(int argc, char **argv)
     t_heavy_queue();
     if (done)
         t_csv();
-    CHECK(rg_test_daemon_stop(&g_d, SIGTERM, 30) == 0, "the daemon stops with status 0");
-    curl_easy_cleanup(g_curl);
-    curl_global_cleanup();
-    if (rg_test_failed == 0)
-        rg_test_daemon_rmdir(&g_d);
-    else
-        fprintf(stderr, "daemon log kept in %s\n", g_d.dir);
-    return rg_test_done();
+    return rg_test_daemon_finish(&g_d, g_curl);
 }

@@ -78,3 +78,22 @@ void rg_test_drifting_sample(double *v, double *w, size_t n, double kappa)
             w[3 * i + d] = sqrt(0.5 / I) * rg_test_gauss(&rng);
         }
 }
+
+unsigned char *rg_test_slurp(const char *path, size_t *len)
+{
+    *len = 0;
+    FILE *f = fopen(path, "rb");
+    if (f == NULL)
+        return NULL;
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    unsigned char *b = n > 0 ? malloc((size_t)n) : NULL;
+    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) {
+        free(b);
+        b = NULL;
+    }
+    fclose(f);
+    *len = b ? (size_t)n : 0;
+    return b;
+}

@@ -36,6 +36,10 @@ double rg_test_gauss(rg_rng *r);
  * T_r = 0.5 (θ = 1/4), u = (3, 0, −1), from seed 2024 (v, w: 3n each, packed xyz). */
 void rg_test_drifting_sample(double *v, double *w, size_t n, double kappa);
 
+/* The whole file at path (malloc'd, *len bytes); NULL (*len = 0) when it cannot be read whole
+ * or is empty. */
+unsigned char *rg_test_slurp(const char *path, size_t *len);
+
 /* The exit status of a test that cannot run here (ctest's SKIP_RETURN_CODE, shown "Skipped"). */
 #define RG_TEST_SKIP 77
 /* Prints "SKIP: why" and returns RG_TEST_SKIP, for `return rg_test_skip("...");` in main. */

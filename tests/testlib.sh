@@ -28,6 +28,31 @@ free_port() {
   echo 0
 }
 
+# rg_test_tmpdir TEMPLATE : makes the test's directory $tmp (mktemp -d TEMPLATE) and, at exit,
+# kills the daemon $DPID when one runs and removes $tmp.
+rg_test_tmpdir() {
+  tmp=$(mktemp -d "$1")
+  DPID=
+  trap rg_test_cleanup EXIT
+}
+rg_test_cleanup() {
+  if [ -n "$DPID" ]; then kill -9 "$DPID" 2>/dev/null; wait "$DPID" 2>/dev/null; fi
+  rm -rf "$tmp"
+}
+
+# rg_wait_daemon URL TRIES : polls URL/healthz (TLS unchecked) every 50 ms, at most TRIES
+# times, while the daemon $DPID runs. 0 once it answers; else kills it, clears DPID and returns 1.
+rg_wait_daemon() {
+  local url=$1 n=$2
+  for _ in $(seq "$n"); do
+    kill -0 "$DPID" 2>/dev/null || break
+    curl -skf "$url/healthz" >/dev/null 2>&1 && return 0
+    sleep 0.05
+  done
+  kill -9 "$DPID" 2>/dev/null; wait "$DPID" 2>/dev/null; DPID=
+  return 1
+}
+
 # rg_start_daemon BIN DB LOG ARGS… : starts roughgasd on a free loopback port and waits for
 # /healthz; sets DPID and URL. Returns 1 when five tries fail (LOG says why).
 rg_start_daemon() {
@@ -38,12 +63,7 @@ rg_start_daemon() {
     "$bin" --db "$db" --listen "127.0.0.1:$port" "$@" >>"$log" 2>&1 &
     DPID=$!
     URL=http://127.0.0.1:$port
-    for _ in $(seq 200); do
-      kill -0 "$DPID" 2>/dev/null || break
-      curl -sf "$URL/healthz" >/dev/null 2>&1 && return 0
-      sleep 0.05
-    done
-    kill -9 "$DPID" 2>/dev/null; wait "$DPID" 2>/dev/null; DPID=
+    rg_wait_daemon "$URL" 200 && return 0
   done
   return 1
 }

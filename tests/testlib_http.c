@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include "buf.h"
+#include "testlib.h"
 
 double rg_test_now(void)
 {
@@ -319,4 +320,27 @@ long rg_test_rss_kib(pid_t pid)
             kib = atol(line + 6);
     fclose(f);
     return kib;
+}
+
+rlim_t rg_test_raise_nofile(void)
+{
+    struct rlimit rl;
+    getrlimit(RLIMIT_NOFILE, &rl);
+    if (rl.rlim_cur < rl.rlim_max) {
+        rl.rlim_cur = rl.rlim_max;
+        setrlimit(RLIMIT_NOFILE, &rl);
+    }
+    return rl.rlim_cur;
+}
+
+int rg_test_daemon_finish(rg_test_daemon *d, CURL *h)
+{
+    CHECK(rg_test_daemon_stop(d, SIGTERM, 30) == 0, "the daemon stops with status 0");
+    curl_easy_cleanup(h);
+    curl_global_cleanup();
+    if (rg_test_failed == 0)
+        rg_test_daemon_rmdir(d);
+    else
+        fprintf(stderr, "daemon log kept in %s\n", d->dir);
+    return rg_test_done();
 }

@@ -7,6 +7,7 @@
 
 #include <curl/curl.h>
 #include <jansson.h>
+#include <sys/resource.h>
 #include <sys/types.h>
 
 /* ---- time ---- */
@@ -61,6 +62,10 @@ int rg_test_raw_http(int port, const char *req, size_t len, double timeout, char
 /* A process's resident memory (VmRSS), KiB; -1 when it cannot be read. */
 long rg_test_rss_kib(pid_t pid);
 
+/* Raises this process's open-files limit to its hard limit (the floods and slow readers open
+ * hundreds of sockets); returns the soft limit after. */
+rlim_t rg_test_raise_nofile(void);
+
 /* ---- the daemon ---- */
 
 typedef struct {
@@ -103,5 +108,10 @@ int rg_test_daemon_stop(rg_test_daemon *d, int sig, double timeout);
 
 /* Removes the temporary directory and everything in it (a line on stderr when it cannot). */
 void rg_test_daemon_rmdir(const rg_test_daemon *d);
+
+/* The end of a test's main: checks that the daemon stops on SIGTERM with status 0, cleans up h
+ * and libcurl, removes the directory when every check passed (else says where the daemon log
+ * is kept) and returns rg_test_done(). */
+int rg_test_daemon_finish(rg_test_daemon *d, CURL *h);
 
 #endif
