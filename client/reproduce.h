@@ -15,6 +15,7 @@
 
 #include "cli.h"
 #include "client.h"
+#include "quantity.h"
 
 /* The command table's row (main.c). */
 int rg_client_reproduce(const rg_cli_args *a, const rg_client_globals *g);
@@ -146,6 +147,13 @@ void rp_claim_init(rp_claim_out *o);
 void rp_claim_add(rp_ctx *c, int id, rp_claim_out *o);
 /* Appends to o->detail (printf-style). */
 void rp_say(rp_claim_out *o, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* "what at (a, b)" into buf, for a number's label. */
+const char *rp_at(char *buf, size_t n, const char *what, double a, double b);
+/* The name of the state's quantity q ("theta", "a20", "a02", "a11", "a00_1"). */
+static inline const char *rp_state(int q)
+{
+    return rg_quantity_name((rg_quantity)q);
+}
 /* "x ± se" of a number object (or "noise-limited (noise r of X_s)", "—") into buf. */
 const char *rp_fmt(char *buf, size_t size, const json_t *num);
 /* Folds one sub-verdict into o (the worst wins; z and rel of the worst kept). */

@@ -79,15 +79,6 @@ const rp_claim rp_claims[] = {
 };
 const int rp_nclaims = (int)(sizeof rp_claims / sizeof *rp_claims);
 
-static const char *const STATE[5] = {"theta", "a20", "a02", "a11", "a00_1"};
-
-/* "label (0.9, -0.78)" */
-static const char *at(char *buf, size_t n, const char *what, double a, double b)
-{
-    snprintf(buf, n, "%s at (%g, %g)", what, a, b);
-    return buf;
-}
-
 /* ---- 1, 2: relaxation against alpha and beta */
 
 void rp_check_1(rp_ctx *c, rp_claim_out *o)
@@ -101,10 +92,11 @@ void rp_check_1(rp_ctx *c, rp_claim_out *o)
             rp_job *gj = rp_gs(c, a, b), *dj = rp_sim(c, "dsmc", a, b, 0);
             if (c->run.planning)
                 continue;
-            g[ia][ib] = rp_val(rp_push(o->gs, rp_num(gj, at(l, sizeof l, "N_r", a, b),
+            g[ia][ib] = rp_val(rp_push(o->gs, rp_num(gj, rp_at(l, sizeof l, "N_r", a, b),
                                                      "relaxation.N_r.max", NULL)));
-            rp_push(o->dsmc, rp_num(dj, at(l, sizeof l, "N_r over the resolved quantities", a, b),
-                                    "relaxation.N_r.max_resolved", NULL));
+            rp_push(o->dsmc,
+                    rp_num(dj, rp_at(l, sizeof l, "N_r over the resolved quantities", a, b),
+                           "relaxation.N_r.max_resolved", NULL));
             d[ia][ib] = rp_sim_nr(dj, "max_resolved");
         }
     if (c->run.planning)
@@ -139,7 +131,7 @@ void rp_check_2(rp_ctx *c, rp_claim_out *o)
             rp_job *j = rp_gs(c, rp_alphas[ia], B[ib]);
             if (c->run.planning || j == NULL || j->doc == NULL)
                 continue;
-            tau[ia][ib] = rp_val(rp_push(o->gs, rp_num(j, at(l, sizeof l, "-1/Re(s)",
+            tau[ia][ib] = rp_val(rp_push(o->gs, rp_num(j, rp_at(l, sizeof l, "-1/Re(s)",
                                                               rp_alphas[ia], B[ib]),
                                                        "relaxation.tau_slowest", NULL)));
             const json_t *ev = json_object_get(j->doc, "eigenvalues");
@@ -180,9 +172,9 @@ void rp_check_3(rp_ctx *c, rp_claim_out *o)
     char l[96], p[64], sp[64];
     double dv[5], ds[5];
     for (int q = 0; q < 5; q++) {
-        snprintf(p, sizeof p, "stationary.%s", STATE[q]);
-        snprintf(sp, sizeof sp, "stationary_se.%s", STATE[q]);
-        snprintf(l, sizeof l, "stationary %s", STATE[q]);
+        snprintf(p, sizeof p, "stationary.%s", rp_state(q));
+        snprintf(sp, sizeof sp, "stationary_se.%s", rp_state(q));
+        snprintf(l, sizeof l, "stationary %s", rp_state(q));
         json_t *n = rp_push(o->dsmc, rp_num(d, l, p, sp));
         dv[q] = rp_val(n), ds[q] = rp_se(n);
     }
@@ -191,16 +183,16 @@ void rp_check_3(rp_ctx *c, rp_claim_out *o)
               "2 combined se. ");
     for (int k = 0; k < 2; k++)
         for (int q = 0; q < 5; q++) {
-            snprintf(p, sizeof p, "stationary.%s", STATE[q]);
-            snprintf(sp, sizeof sp, "stationary_se.%s", STATE[q]);
-            snprintf(l, sizeof l, "stationary %s, phi = %g", STATE[q], c->size->md_phi[k]);
+            snprintf(p, sizeof p, "stationary.%s", rp_state(q));
+            snprintf(sp, sizeof sp, "stationary_se.%s", rp_state(q));
+            snprintf(l, sizeof l, "stationary %s, phi = %g", rp_state(q), c->size->md_phi[k]);
             json_t *n = rp_push(o->md, rp_num(m[k], l, p, sp));
             double x = rp_val(n) - dv[q], se = hypot(rp_se(n), ds[q]);
             double tol = q == 0 ? 0.03 * fabs(dv[0]) : 0.03;
             rp_verdict v = rp_on(m[k], rp_on(d, rp_judge(x, se, 0, tol)));
             v.rel = isfinite(dv[q]) && dv[q] != 0 ? x / fabs(dv[q]) : NAN;
             if (v.v != RP_REPRODUCED)
-                rp_say(o, "%s at phi %g: MD - DSMC = %.3g +- %.2g (%s). ", STATE[q],
+                rp_say(o, "%s at phi %g: MD - DSMC = %.3g +- %.2g (%s). ", rp_state(q),
                        c->size->md_phi[k], x, se, rp_verdict_name(v.v));
             rp_fold(o, v);
         }
@@ -216,14 +208,14 @@ static double worst_gap(const json_t *dc, const json_t *gc, double lo, double hi
     const json_t *N = json_object_get(dc, "N");
     for (int q = 1; q < 5; q++) {
         char k[16];
-        snprintf(k, sizeof k, "%s_se", STATE[q]);
+        snprintf(k, sizeof k, "%s_se", rp_state(q));
         for (size_t i = 0; i < json_array_size(N); i++) {
             double n = rg_client_number(json_array_get(N, i));
             if (!(n > lo && n <= hi))
                 continue;
-            double x = rg_client_number(json_array_get(json_object_get(dc, STATE[q]), i));
+            double x = rg_client_number(json_array_get(json_object_get(dc, rp_state(q)), i));
             double s = rg_client_number(json_array_get(json_object_get(dc, k), i));
-            double g = rg_client_number(json_array_get(json_object_get(gc, STATE[q]), i));
+            double g = rg_client_number(json_array_get(json_object_get(gc, rp_state(q)), i));
             s = isfinite(s) ? s : 0;
             if (isfinite(x) && isfinite(g) && fabs(x - g) - 2 * s > w)
                 w = fabs(x - g) - 2 * s, *diff = x - g, *se = s;
@@ -293,13 +285,13 @@ void rp_check_5(rp_ctx *c, rp_claim_out *o)
             double peak = 0; /* the largest |cumulant| of the simulated curves */
             const json_t *dc = json_object_get(d->doc, "curves");
             for (int q = 1; q < 5; q++)
-                for (size_t i = 0; i < json_array_size(json_object_get(dc, STATE[q])); i++)
+                for (size_t i = 0; i < json_array_size(json_object_get(dc, rp_state(q))); i++)
                     peak = fmax(peak, fabs(rg_client_number(
-                                          json_array_get(json_object_get(dc, STATE[q]), i))));
+                                          json_array_get(json_object_get(dc, rp_state(q)), i))));
             json_t *in = json_array();
             json_array_append_new(in, rp_job_ref(d));
             json_array_append_new(in, rp_job_ref(g));
-            rp_push(o->dsmc, rp_derived(at(l, sizeof l, "largest |DSMC - GS| over N", a, B[ib]),
+            rp_push(o->dsmc, rp_derived(rp_at(l, sizeof l, "largest |DSMC - GS| over N", a, B[ib]),
                                         diff, se, "max over N and the cumulants", in));
             rp_verdict v = rp_on(d, rp_judge(diff, se, 0, 0.03));
             if (peak < 0.3) {
@@ -338,9 +330,9 @@ void rp_check_6(rp_ctx *c, rp_claim_out *o)
             rp_job *d = rp_sim(c, "dsmc", a, B[ib], 0), *g = rp_gs(c, a, B[ib]);
             if (c->run.planning || !d || !g || !g->doc)
                 continue;
-            rp_push(o->gs, rp_num(g, at(l, sizeof l, "N_r", a, B[ib]), "relaxation.N_r.max",
+            rp_push(o->gs, rp_num(g, rp_at(l, sizeof l, "N_r", a, B[ib]), "relaxation.N_r.max",
                                   NULL));
-            rp_push(o->dsmc, rp_num(d, at(l, sizeof l, "N_r over the resolved quantities", a,
+            rp_push(o->dsmc, rp_num(d, rp_at(l, sizeof l, "N_r over the resolved quantities", a,
                                           B[ib]),
                                     "relaxation.N_r.max_resolved", NULL));
             /* GS over the quantities the run resolves: the like-for-like comparison */
@@ -348,8 +340,8 @@ void rp_check_6(rp_ctx *c, rp_claim_out *o)
             int arg = 0;
             for (int q = 0; q < 5; q++) {
                 char p[48];
-                snprintf(p, sizeof p, "relaxation.N_r.%s", STATE[q]);
-                double gq = rp_doc_num(g->doc, p), sq = rp_sim_nr(d, STATE[q]);
+                snprintf(p, sizeof p, "relaxation.N_r.%s", rp_state(q));
+                double gq = rp_doc_num(g->doc, p), sq = rp_sim_nr(d, rp_state(q));
                 if (isfinite(gq) && gq > rp_doc_num(g->doc, "relaxation.N_r.max") - 1e-12)
                     arg = q;
                 if (isfinite(sq))
@@ -387,9 +379,9 @@ void rp_check_7(rp_ctx *c, rp_claim_out *o)
         rp_job *g = rp_gs(c, a, 0), *d = rp_sim(c, "dsmc", a, 0, 0);
         if (c->run.planning)
             continue;
-        double gv = rp_val(rp_push(o->gs, rp_num(g, at(l, sizeof l, "N_r", a, 0.0),
+        double gv = rp_val(rp_push(o->gs, rp_num(g, rp_at(l, sizeof l, "N_r", a, 0.0),
                                                  "relaxation.N_r.max", NULL)));
-        rp_push(o->dsmc, rp_num(d, at(l, sizeof l, "N_r over the resolved quantities", a, 0.0),
+        rp_push(o->dsmc, rp_num(d, rp_at(l, sizeof l, "N_r over the resolved quantities", a, 0.0),
                                 "relaxation.N_r.max_resolved", NULL));
         rp_fold(o, rp_judge(gv, 0, 10, 4));
         rp_fold(o, rp_judge(rp_sim_nr(d, "max_resolved"), 0, 10, 4));
@@ -409,18 +401,18 @@ void rp_check_8(rp_ctx *c, rp_claim_out *o)
         for (int ib = 0; ib < 2; ib++) {
             rp_job *g = rp_gs(c, a, B[ib]);
             if (!c->run.planning && ib == 1)
-                rp_fold(o, rp_bool(rp_val(rp_push(o->gs, rp_num(g, at(l, sizeof l, "N_r", a,
+                rp_fold(o, rp_bool(rp_val(rp_push(o->gs, rp_num(g, rp_at(l, sizeof l, "N_r", a,
                                                                         B[ib]),
                                                                  "relaxation.N_r.max", NULL))) >=
                                    1000));
             else if (!c->run.planning)
-                rp_push(o->gs, rp_num(g, at(l, sizeof l, "N_r", a, B[ib]), "relaxation.N_r.max",
+                rp_push(o->gs, rp_num(g, rp_at(l, sizeof l, "N_r", a, B[ib]), "relaxation.N_r.max",
                                       NULL));
         }
         rp_job *d = rp_sim(c, "dsmc", a, -0.95, 0);
         if (c->run.planning)
             continue;
-        rp_push(o->dsmc, rp_num(d, at(l, sizeof l, "N_r over the resolved quantities", a, -0.95),
+        rp_push(o->dsmc, rp_num(d, rp_at(l, sizeof l, "N_r over the resolved quantities", a, -0.95),
                                 "relaxation.N_r.max_resolved", NULL));
         double x = rp_sim_nr(d, "max_resolved");
         rp_fold(o, ia == 0 ? (isfinite(x) ? rp_bool(x >= 500) : rp_within(NAN, 0, 0))
@@ -444,15 +436,15 @@ void rp_check_9(rp_ctx *c, rp_claim_out *o)
         if (c->run.planning || d == NULL)
             continue;
         double four = fmax(rp_sim_nr(d, "a20"), rp_sim_nr(d, "a02")), higher = -INFINITY;
-        rp_push(o->dsmc, rp_num(d, at(l, sizeof l, "N_r of a20", P[k][0], P[k][1]),
+        rp_push(o->dsmc, rp_num(d, rp_at(l, sizeof l, "N_r of a20", P[k][0], P[k][1]),
                                 "relaxation.N_r.a20", NULL));
-        rp_push(o->dsmc, rp_num(d, at(l, sizeof l, "N_r of a02", P[k][0], P[k][1]),
+        rp_push(o->dsmc, rp_num(d, rp_at(l, sizeof l, "N_r of a02", P[k][0], P[k][1]),
                                 "relaxation.N_r.a02", NULL));
         for (int m = 0; m < 4; m++) {
             snprintf(p, sizeof p, "relaxation.N_r_moments.%s", M[m]);
             char what[32];
             snprintf(what, sizeof what, "N_r of <%c^%c>", M[m][0], M[m][1]);
-            rp_push(o->dsmc, rp_num(d, at(l, sizeof l, what, P[k][0], P[k][1]), p, NULL));
+            rp_push(o->dsmc, rp_num(d, rp_at(l, sizeof l, what, P[k][0], P[k][1]), p, NULL));
             higher = fmax(higher, rp_long_enough(d) ? rp_doc_num(d->doc, p) : NAN);
         }
         rp_verdict v = rp_within(higher / four, 0.5, 2);
@@ -480,12 +472,12 @@ void rp_check_10(rp_ctx *c, rp_claim_out *o)
             if (c->run.planning)
                 continue;
             for (int k = 0; k < 3; k++) {
-                const char *q = STATE[QS[k]];
+                const char *q = rp_state(QS[k]);
                 snprintf(p, sizeof p, "stationary.%s", q);
                 snprintf(sp, sizeof sp, "stationary_se.%s", q);
-                double gv = rp_val(rp_push(o->gs, rp_num(g, at(l, sizeof l, q, a, B[ib]), p,
+                double gv = rp_val(rp_push(o->gs, rp_num(g, rp_at(l, sizeof l, q, a, B[ib]), p,
                                                          NULL)));
-                json_t *n = rp_push(o->dsmc, rp_num(d, at(l, sizeof l, q, a, B[ib]), p, sp));
+                json_t *n = rp_push(o->dsmc, rp_num(d, rp_at(l, sizeof l, q, a, B[ib]), p, sp));
                 double tol = k == 0 ? 0.03 * fabs(gv) : 0.015;
                 rp_verdict v = rp_on(d, rp_judge(rp_val(n), rp_se(n), gv, tol));
                 if (v.v == RP_DIFFERS) {

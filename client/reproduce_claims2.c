@@ -11,14 +11,6 @@
 #include "job.h"
 #include "reproduce.h"
 
-static const char *const STATE[5] = {"theta", "a20", "a02", "a11", "a00_1"};
-
-static const char *at(char *buf, size_t n, const char *what, double a, double b)
-{
-    snprintf(buf, n, "%s at (%g, %g)", what, a, b);
-    return buf;
-}
-
 static json_t *refs2(const rp_job *a, const rp_job *b)
 {
     json_t *in = json_array();
@@ -41,9 +33,9 @@ void rp_check_11(rp_ctx *c, rp_claim_out *o)
             rp_job *d = rp_sim(c, "dsmc", a, B[ib], 0), *g = rp_gs(c, a, B[ib]);
             if (c->run.planning)
                 continue;
-            double gv = rp_val(rp_push(o->gs, rp_num(g, at(l, sizeof l, "a11", a, B[ib]),
+            double gv = rp_val(rp_push(o->gs, rp_num(g, rp_at(l, sizeof l, "a11", a, B[ib]),
                                                      "stationary.a11", NULL)));
-            json_t *n = rp_push(o->dsmc, rp_num(d, at(l, sizeof l, "a11", a, B[ib]),
+            json_t *n = rp_push(o->dsmc, rp_num(d, rp_at(l, sizeof l, "a11", a, B[ib]),
                                                 "stationary.a11", "stationary_se.a11"));
             rp_verdict v = rp_on(d, rp_judge(rp_val(n), rp_se(n), gv, 0.02));
             if (rp_doc_num(d ? d->doc : NULL, "stationary.a02") < 0.3) {
@@ -82,7 +74,7 @@ static json_t *peak_scan(rp_ctx *c, rp_claim_out *o, int ia, double *bmax, int *
         if (c->run.planning)
             continue;
         jobs[n] = d;
-        nums[n] = rp_push(o->dsmc, rp_num(d, at(l, sizeof l, "a02", a, B[ib]), "stationary.a02",
+        nums[n] = rp_push(o->dsmc, rp_num(d, rp_at(l, sizeof l, "a02", a, B[ib]), "stationary.a02",
                                           "stationary_se.a02"));
         x[n] = rp_val(nums[n]), s[n] = rp_se(nums[n]), idx[n] = ib;
         if (isfinite(x[n]) && (best < 0 || x[n] > x[best]))
@@ -118,7 +110,7 @@ static void peak_claim(rp_ctx *c, rp_claim_out *o, int ia, double paper)
                     rp_sim(c, "md", a, pb, c->size->md_phi[1])};
     if (c->run.planning)
         return;
-    rp_push(o->gs, rp_num(g, at(l, sizeof l, "a02", a, pb), "stationary.a02", NULL));
+    rp_push(o->gs, rp_num(g, rp_at(l, sizeof l, "a02", a, pb), "stationary.a02", NULL));
     double tol = 0.1 * paper;
     rp_verdict v = rp_on(bj, rp_judge(rp_val(best), rp_se(best), paper, tol));
     rp_say(o, "Rule: the largest DSMC a02 of the grid around beta_max within 10 %% of the "
@@ -225,17 +217,18 @@ void rp_check_15(rp_ctx *c, rp_claim_out *o)
             continue;
         json_t *bn = json_deep_copy(best);
         rp_push(o->dsmc, bn);
-        json_t *n9 = rp_push(o->dsmc, rp_num(d9, at(l, sizeof l, "a02", a, -0.9),
+        json_t *n9 = rp_push(o->dsmc, rp_num(d9, rp_at(l, sizeof l, "a02", a, -0.9),
                                              "stationary.a02", "stationary_se.a02"));
         rp_fold(o, rp_on(d9, rp_on(bj, rp_positive(rp_val(best) - rp_val(n9),
                                                    hypot(rp_se(best), rp_se(n9))))));
-        double g9a = rp_val(rp_push(o->gs, rp_num(g9, at(l, sizeof l, "a02", a, -0.9),
+        double g9a = rp_val(rp_push(o->gs, rp_num(g9, rp_at(l, sizeof l, "a02", a, -0.9),
                                                   "stationary.a02", NULL)));
-        double gpa = rp_val(rp_push(o->gs, rp_num(gp, at(l, sizeof l, "a02", a, rp_peak_beta[ia]),
+        double gpa = rp_val(rp_push(o->gs, rp_num(gp, rp_at(l, sizeof l, "a02", a,
+                                                            rp_peak_beta[ia]),
                                                   "stationary.a02", NULL)));
-        double nr9 = rp_val(rp_push(o->gs, rp_num(g9, at(l, sizeof l, "N_r", a, -0.9),
+        double nr9 = rp_val(rp_push(o->gs, rp_num(g9, rp_at(l, sizeof l, "N_r", a, -0.9),
                                                   "relaxation.N_r.max", NULL)));
-        double np = rp_val(rp_push(o->gs, rp_num(gp, at(l, sizeof l, "N_r", a, rp_peak_beta[ia]),
+        double np = rp_val(rp_push(o->gs, rp_num(gp, rp_at(l, sizeof l, "N_r", a, rp_peak_beta[ia]),
                                                  "relaxation.N_r.max", NULL)));
         rp_fold(o, rp_bool(gpa > g9a));
         rp_fold(o, rp_bool(nr9 > np));
@@ -504,16 +497,16 @@ void rp_check_19(rp_ctx *c, rp_claim_out *o)
         if (c->run.planning)
             continue;
         for (int q = 0; q < 5; q++) {
-            snprintf(p, sizeof p, "stationary.%s", STATE[q]);
-            snprintf(sp, sizeof sp, "stationary_se.%s", STATE[q]);
-            double gv = rp_val(rp_push(o->gs, rp_num(g, at(l, sizeof l, STATE[q], a, 0.5), p,
+            snprintf(p, sizeof p, "stationary.%s", rp_state(q));
+            snprintf(sp, sizeof sp, "stationary_se.%s", rp_state(q));
+            double gv = rp_val(rp_push(o->gs, rp_num(g, rp_at(l, sizeof l, rp_state(q), a, 0.5), p,
                                                      NULL)));
-            json_t *n = rp_push(o->dsmc, rp_num(d, at(l, sizeof l, STATE[q], a, 0.5), p, sp));
+            json_t *n = rp_push(o->dsmc, rp_num(d, rp_at(l, sizeof l, rp_state(q), a, 0.5), p, sp));
             double tol = q == 0 ? 0.02 * fabs(gv) : 0.01;
             rp_fold(o, rp_on(d, rp_judge(rp_val(n), rp_se(n), gv, tol)));
         }
-        rp_push(o->gs, rp_num(g, at(l, sizeof l, "N_r", a, 0.5), "relaxation.N_r.max", NULL));
-        rp_push(o->dsmc, rp_num(d, at(l, sizeof l, "N_r over the resolved quantities", a, 0.5),
+        rp_push(o->gs, rp_num(g, rp_at(l, sizeof l, "N_r", a, 0.5), "relaxation.N_r.max", NULL));
+        rp_push(o->dsmc, rp_num(d, rp_at(l, sizeof l, "N_r over the resolved quantities", a, 0.5),
                                 "relaxation.N_r.max_resolved", NULL));
     }
     if (!c->run.planning)

@@ -11,8 +11,6 @@
 #include "gs.h"
 #include "reproduce.h"
 
-static const char *const STATE[5] = {"theta", "a20", "a02", "a11", "a00_1"};
-
 static void add_figure(rp_ctx *c, const char *name, const char *title, const char *note)
 {
     char file[64];
@@ -29,7 +27,7 @@ static int curves_file(const fig_opts *o, const rp_job *j, const char *name)
         return -1;
     fprintf(d, "# %s\n# N", j ? j->canon : "missing");
     for (int q = 0; q < 5; q++)
-        fprintf(d, " %s %s_se", STATE[q], STATE[q]);
+        fprintf(d, " %s %s_se", rp_state(q), rp_state(q));
     fputc('\n', d);
     const json_t *c = j && j->doc ? json_object_get(j->doc, "curves") : NULL;
     const json_t *N = json_object_get(c, "N");
@@ -39,8 +37,8 @@ static int curves_file(const fig_opts *o, const rp_job *j, const char *name)
         fig_num(d, json_array_get(N, i));
         for (int q = 0; q < 5; q++) {
             char k[16];
-            snprintf(k, sizeof k, "%s_se", STATE[q]);
-            fig_num(d, json_array_get(json_object_get(c, STATE[q]), i));
+            snprintf(k, sizeof k, "%s_se", rp_state(q));
+            fig_num(d, json_array_get(json_object_get(c, rp_state(q)), i));
             fig_num(d, json_array_get(json_object_get(c, k), i));
         }
         fputc('\n', d);
@@ -70,7 +68,7 @@ static int fig_evolution(rp_ctx *c, const fig_opts *o)
         int q0 = panel ? 1 : 0, q1 = panel ? 4 : 0;
         for (int q = q0; q <= q1; q++) {
             fprintf(gp, "%s'r1_gs.dat' using 1:%d w l lw 2 lc %d t '%s'", q > q0 ? ", " : "",
-                    2 + 2 * q, q + 1, STATE[q]);
+                    2 + 2 * q, q + 1, rp_state(q));
             static const int pt[3] = {4, 8, 10};
             for (int k = 0; k < 3; k++)
                 fprintf(gp, ", '%s' every 3 using 1:%d:%d w yerrorbars lc %d pt %d ps 0.6 %s",
@@ -94,7 +92,7 @@ static int fig_evolution(rp_ctx *c, const fig_opts *o)
 static void nr_rows(FILE *d, const rp_job *j, double beta, int *left_out)
 {
     for (int q = 0; q < 5; q++) {
-        double x = rp_sim_nr(j, STATE[q]);
+        double x = rp_sim_nr(j, rp_state(q));
         if (isfinite(x))
             fprintf(d, "%.6g %d %.10g %lld\n", beta, q, x, j ? j->id : 0LL);
         else
@@ -122,7 +120,8 @@ static int fig_relaxation(rp_ctx *c, const fig_opts *o)
                 continue;
             fprintf(d, "%.6g", b);
             for (int q = 0; q < 5; q++)
-                fprintf(d, " %.8g", fig_get(json_object_get(doc, "relaxation"), "N_r", STATE[q]));
+                fprintf(d, " %.8g",
+                        fig_get(json_object_get(doc, "relaxation"), "N_r", rp_state(q)));
             fprintf(d, " %.8g %.8g\n", fig_get(json_object_get(doc, "relaxation"), "N_r", "max"),
                     rg_client_number(json_object_get(json_object_get(doc, "relaxation"),
                                                      "tau_slowest")));
@@ -153,7 +152,7 @@ static int fig_relaxation(rp_ctx *c, const fig_opts *o)
             fprintf(gp, ", 'r2.dat' index %d using 1:%d w l lw 1 lc %d notitle, "
                         "'r2_dsmc.dat' index %d using 1:($2 == %d ? $3 : 1/0) w p pt %d lc %d "
                         "ps 1 t 'DSMC %s'",
-                    ia, 2 + q, q + 1, ia, q, pt[q], q + 1, STATE[q]);
+                    ia, 2 + q, q + 1, ia, q, pt[q], q + 1, rp_state(q));
         fputc('\n', gp);
     }
     fputs("unset multiplot\n", gp);

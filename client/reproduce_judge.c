@@ -91,6 +91,12 @@ double rp_se(const json_t *num)
     return rg_client_number(json_object_get(num, "se"));
 }
 
+const char *rp_at(char *buf, size_t n, const char *what, double a, double b)
+{
+    snprintf(buf, n, "%s at (%g, %g)", what, a, b);
+    return buf;
+}
+
 const char *rp_fmt(char *buf, size_t size, const json_t *num)
 {
     double x = rp_val(num), se = rp_se(num);
