@@ -29,11 +29,13 @@
 
 static const char *build_dir;
 
-/* Seeded and small: a few seconds each under ASan. */
+/* Seeded, and long enough (several seconds under ASan on a quiet machine) that a moment 6 % of
+ * the run after a restart is still seen running between two 50 ms polls: at 120 and 40
+ * collisions a quiet machine finished the DSMC job before its third SIGTERM. */
 static const char DSMC_JOB[] = "{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0.2,\"particles\":20000,"
-                               "\"replicas\":2,\"collisions\":120,\"seed\":7}";
+                               "\"replicas\":2,\"collisions\":500,\"seed\":7}";
 static const char MD_JOB[] = "{\"kind\":\"md\",\"alpha\":0.9,\"beta\":0.2,\"particles\":2000,"
-                             "\"replicas\":2,\"collisions\":40,\"seed\":7}";
+                             "\"replicas\":2,\"collisions\":160,\"seed\":7}";
 
 /* ---- the daemon ---- */
 
