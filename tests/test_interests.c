@@ -27,13 +27,6 @@
 #include "testlib.h"
 #include "testlib_http.h"
 
-static int parse(const char *text, rg_params *p)
-{
-    rg_error err;
-    return CHECK(rg_params_from_text(text, strlen(text), NULL, p, &err) == RG_OK, "parse %s: %s",
-                 text, err.message);
-}
-
 static long long db_int(sqlite3 *db, const char *sql)
 {
     sqlite3_stmt *s = NULL;
@@ -88,7 +81,7 @@ static int quota_holds(sqlite3 *db, int64_t user)
 static void t_shared(sqlite3 *db, int64_t alice, int64_t bob)
 {
     rg_params p;
-    if (!parse("{\"kind\":\"dsmc\",\"alpha\":0.8,\"beta\":0.1,\"particles\":1000,\"collisions\":3,"
+    if (!rg_test_parse_job("{\"kind\":\"dsmc\",\"alpha\":0.8,\"beta\":0.1,\"particles\":1000,\"collisions\":3,"
                "\"seed\":5}", &p))
         return;
     rg_submitter a = {alice, "mylab", 0.0, 0, 0.0}, b = {bob, "otherlab", 0.0, 0, 0.0};
@@ -168,7 +161,7 @@ static void t_shared(sqlite3 *db, int64_t alice, int64_t bob)
 static void t_queued_and_labels(sqlite3 *db, int64_t alice, int64_t bob, int64_t carol)
 {
     rg_params p;
-    if (!parse("{\"kind\":\"theory\",\"alpha\":0.55,\"beta\":0}", &p))
+    if (!rg_test_parse_job("{\"kind\":\"theory\",\"alpha\":0.55,\"beta\":0}", &p))
         return;
     rg_submitter a = {alice, NULL, 0.0, 0, 0.0}, b = {bob, "x1", 0.0, 0, 0.0};
     int64_t id = 0, id2 = 0;
@@ -210,8 +203,8 @@ static void t_queued_and_labels(sqlite3 *db, int64_t alice, int64_t bob, int64_t
 static void t_sweep(sqlite3 *db, int64_t alice, int64_t bob)
 {
     rg_params pts[2];
-    if (!parse("{\"kind\":\"theory\",\"alpha\":0.31,\"beta\":0}", &pts[0]) ||
-        !parse("{\"kind\":\"theory\",\"alpha\":0.32,\"beta\":0}", &pts[1]))
+    if (!rg_test_parse_job("{\"kind\":\"theory\",\"alpha\":0.31,\"beta\":0}", &pts[0]) ||
+        !rg_test_parse_job("{\"kind\":\"theory\",\"alpha\":0.32,\"beta\":0}", &pts[1]))
         return;
     rg_submitter a = {alice, "sa", 0.0, 0, 0.0}, b = {bob, "sb", 0.0, 0, 0.0};
     int64_t sid = 0, sid2 = 0;

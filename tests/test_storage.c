@@ -27,13 +27,6 @@
 
 static char g_build[1024];
 
-static int parse(const char *text, rg_params *p)
-{
-    rg_error err;
-    return CHECK(rg_params_from_text(text, strlen(text), NULL, p, &err) == RG_OK, "parse %s: %s",
-                 text, err.message);
-}
-
 static long long db_int(sqlite3 *db, const char *sql)
 {
     sqlite3_stmt *s = NULL;
@@ -48,7 +41,7 @@ static long long db_int(sqlite3 *db, const char *sql)
 static int64_t run_stored(sqlite3 *db, const char *text, const rg_submitter *who)
 {
     rg_params p;
-    if (!parse(text, &p))
+    if (!rg_test_parse_job(text, &p))
         return 0;
     int64_t id = 0, claimed = 0;
     int outcome, attempts;
@@ -96,7 +89,7 @@ static void t_quota(sqlite3 *db, int64_t bob)
     rg_submitter who = {bob, NULL, 0.0, 0, 0.0};
     rg_params p;
     const char *big = "{\"kind\":\"theory\",\"alpha\":0.8,\"beta\":0,\"samples\":1000}";
-    if (!parse(big, &p))
+    if (!rg_test_parse_job(big, &p))
         return;
     who.user_storage = rg_store_estimate_bytes(&p) + 1000.0;
     int64_t id = run_stored(db, big, &who);
@@ -108,7 +101,7 @@ static void t_quota(sqlite3 *db, int64_t bob)
     CHECK(rg_store_submit(db, &p, 0, &who, &id2, &outcome, &ex) == RG_OK && id2 == id &&
               outcome == RG_SUBMIT_CACHED, "a cache hit over the storage quota is not refused");
     const char *other = "{\"kind\":\"theory\",\"alpha\":0.7,\"beta\":0,\"samples\":1000}";
-    if (!parse(other, &p))
+    if (!rg_test_parse_job(other, &p))
         return;
     long long before = db_int(db, "SELECT count(*) FROM jobs");
     rg_status st = rg_store_submit(db, &p, 0, &who, &id2, &outcome, &ex);
@@ -123,8 +116,8 @@ static void t_quota(sqlite3 *db, int64_t bob)
     rg_params pts[2];
     int cached = 0, existing = 0;
     int64_t sid = 0;
-    if (!parse("{\"kind\":\"theory\",\"alpha\":0.6,\"beta\":0,\"samples\":400}", &pts[0]) ||
-        !parse("{\"kind\":\"theory\",\"alpha\":0.5,\"beta\":0,\"samples\":400}", &pts[1]))
+    if (!rg_test_parse_job("{\"kind\":\"theory\",\"alpha\":0.6,\"beta\":0,\"samples\":400}", &pts[0]) ||
+        !rg_test_parse_job("{\"kind\":\"theory\",\"alpha\":0.5,\"beta\":0,\"samples\":400}", &pts[1]))
         return;
     char sql[128];
     snprintf(sql, sizeof sql, "SELECT stored_bytes FROM jobs WHERE id=%lld", (long long)id);
@@ -160,7 +153,7 @@ static void t_cancel_withdrawn(sqlite3 *db, int64_t alice, int64_t bob)
      * alone; alice's withdrawal stands (her quota no longer holds it), though the job's first
      * submitter is still alice. */
     rg_params p;
-    if (!parse("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":1000,\"collisions\":3,"
+    if (!rg_test_parse_job("{\"kind\":\"dsmc\",\"alpha\":0.9,\"beta\":0,\"particles\":1000,\"collisions\":3,"
                "\"seed\":99}", &p))
         return;
     rg_submitter a = {alice, NULL, 1e9, 0, 0.0}, b = {bob, NULL, 1e9, 0, 0.0};
@@ -209,7 +202,7 @@ static void t_clean_user(sqlite3 *db, const char *dbpath, int64_t alice, int64_t
     /* A job of bob's that alice's sweep holds stays (his interest in it withdrawn, alice holds
      * it); bob's other finished jobs go. */
     rg_params pt;
-    if (!parse("{\"kind\":\"theory\",\"alpha\":0.4,\"beta\":0,\"samples\":50}", &pt))
+    if (!rg_test_parse_job("{\"kind\":\"theory\",\"alpha\":0.4,\"beta\":0,\"samples\":50}", &pt))
         return;
     rg_submitter b = {bob, NULL, 0.0, 0, 0.0}, a = {alice, NULL, 0.0, 0, 0.0};
     int64_t held = run_stored(db, "{\"kind\":\"theory\",\"alpha\":0.4,\"beta\":0,\"samples\":50}", &b);

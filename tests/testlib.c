@@ -97,3 +97,11 @@ unsigned char *rg_test_slurp(const char *path, size_t *len)
     *len = b ? (size_t)n : 0;
     return b;
 }
+
+int rg_test_parse_job(const char *text, rg_params *p)
+{
+    rg_error err;
+    rg_error_clear(&err);
+    return CHECK(rg_params_from_text(text, strlen(text), NULL, p, &err) == RG_OK, "parse %s: %s",
+                 text, err.message);
+}

@@ -24,10 +24,15 @@ int rg_test_done(void);
 /* ---- helpers the physics tests share (testlib.c) */
 #include <jansson.h>
 
+#include "params.h"
 #include "rng.h"
 
 /* Parses and runs one job (a failed check when it cannot); the document or NULL. */
 json_t *rg_test_run_job(const char *text);
+
+/* Parses a job's text into *p with the default limits; 1 when it parses (a failed check naming
+ * the text and the error when not). */
+int rg_test_parse_job(const char *text, rg_params *p);
 
 /* One standard normal deviate (polar method, the second deviate dropped). */
 double rg_test_gauss(rg_rng *r);
